@@ -1,0 +1,2 @@
+find_package(benchmark REQUIRED)
+find_package(embree 3 REQUIRED)

@@ -1,0 +1,50 @@
+#pragma once
+// Readers and writers of mesh files, and the built-in demo mesh.
+#include <string>
+#include <vector>
+
+#include "tetcast/mesh.hpp"
+
+namespace tetcast {
+
+struct LoadOptions {
+  std::string scalar;  // array name (VTK) or PLOT3D quantity; empty = default
+  std::string q_file;  // PLOT3D solution file; empty = none
+};
+
+// Opens a mesh by its file: legacy VTK (.vtk) or a PLOT3D grid (any other
+// name, or whenever options.q_file is set). Throws Error on bad input.
+TetMesh load_mesh(const std::string& path, const LoadOptions& options = {});
+
+// The whole content of a file, for the readers. Throws Error
+// "PATH: cannot open: <reason>" if it is missing, unreadable or a directory.
+std::string read_whole_file(const std::string& path);
+
+// Legacy VTK UNSTRUCTURED_GRID, ASCII or BINARY, versions 2.0 to 5.1.
+// Only tetrahedra (cell type 10) are accepted. `scalar` picks a POINT_DATA
+// array by name (SCALARS or FIELD); empty picks the first one.
+TetMesh read_vtk(const std::string& path, const std::string& scalar = "");
+
+// PLOT3D whole-grid files (xyz and optional q), either byte order, with or
+// without Fortran record markers. `quantity` is one of density, pressure,
+// energy, velocity-magnitude, momentum-x, momentum-y, momentum-z (empty =
+// density; without a q file the scalar is 0). Each hex becomes 5 tets.
+TetMesh read_plot3d(const std::string& xyz_path, const std::string& q_path,
+                    const std::string& quantity = "");
+
+// Writes the mesh and its scalar as a binary legacy VTK file. The file is
+// written to a temporary name and renamed, so it appears whole or not at all.
+void write_vtk(const TetMesh& mesh, const std::string& path);
+
+// Tetrahedra of a structured (curvilinear) grid of ni*nj*nk points with
+// Fortran order (i fastest): every hex is split into 5 tets with the
+// checkerboard parity that makes faces of neighbouring hexes match.
+// `periodic_i` joins the last i layer of cells to the first (ni even).
+std::vector<uint32_t> split_structured_grid(int ni, int nj, int nk,
+                                            bool periodic_i = false);
+
+// The built-in demo: two disconnected, non-convex parts (an open ring and a
+// twisted tube around it), about 200k tets, with a smooth scalar field.
+TetMesh make_demo_mesh();
+
+}  // namespace tetcast

@@ -1,0 +1,90 @@
+#pragma once
+// Rendering: prepare a mesh once (Prep.I), then render any number of views.
+// render() is reentrant and thread-safe: it reads the prepared mesh and
+// keeps all per-frame data in the call.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "tetcast/mesh.hpp"
+#include "tetcast/transfer_function.hpp"
+
+namespace tetcast {
+
+// Orthographic camera. The view box is centred on the mesh bounding box;
+// r is half its diagonal; the image height spans 2r/zoom.
+struct Camera {
+  glm::dvec3 view_dir{-1, -1, -1};  // direction the rays travel
+  std::optional<glm::dvec3> up;   // default: +z or +y, least parallel
+  double zoom = 1.0;
+  int width = 512;
+  int height = 512;
+};
+
+enum class Integrator { paper, exact };
+
+struct RenderOptions {
+  Camera camera;
+  TransferFunction transfer = TransferFunction::default_function();
+  Integrator integrator = Integrator::exact;
+  std::optional<std::pair<double, double>> scalar_range;  // default: data
+  double unit_distance = 1.0;   // attenuation is divided by it
+  double max_alpha = 0.995;     // early ray termination; 1 disables it
+  glm::dvec4 background{0, 0, 0, 0};  // straight RGBA behind the volume
+  int threads = 0;              // 0 = all cores
+};
+
+// Premultiplied float RGBA, rows from the top, background composited.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgba;
+  const float* pixel(int i, int j) const { return &rgba[4 * (size_t(j) * width + i)]; }
+};
+
+struct RenderStats {
+  int width = 0, height = 0;
+  uint64_t active_pixels = 0;      // pixels whose ray enters the mesh
+  uint64_t samples = 0;            // ray-tet segments integrated
+  uint64_t degenerate_pixels = 0;  // rays through an edge or vertex (tie rule used)
+  uint64_t fallback_pixels = 0;    // rays that needed the last-resort search
+  double prep1_s = 0, prep2_s = 0, visibility_s = 0, raycast_s = 0, total_s = 0;
+  uint64_t frame_bytes = 0;        // per-frame data: screen points + pixel lists
+};
+
+struct MeshInfo {
+  uint64_t points = 0, tets = 0, triangles = 0, boundary_triangles = 0;
+  uint64_t components = 0;
+  uint64_t dropped_degenerate = 0, reoriented = 0;
+  Bounds bounds;
+  double scalar_min = 0, scalar_max = 0;
+  uint64_t memory_bytes = 0;       // prepared mesh (points, scalars, tets, neighbours, boundary)
+  std::vector<std::string> warnings;  // e.g. degenerate tets dropped
+};
+
+class PreparedMesh;
+
+// Prep.I: validation, orientation, connectivity. Degenerate (zero-volume)
+// tets are dropped and counted; tets with negative orientation are
+// reoriented; non-manifold or overlapping (inverted) tets throw Error.
+std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads = 0);
+
+MeshInfo mesh_info(const PreparedMesh& mesh);
+double prepare_seconds(const PreparedMesh& mesh);
+
+struct RenderResult {
+  Image image;
+  RenderStats stats;
+};
+
+RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
+
+// Writes PNG (straight 8-bit RGBA) or EXR (premultiplied float RGBA), by the
+// extension, through a temporary file, so the image is whole or absent.
+void write_image(const Image& image, const std::string& path);
+
+}  // namespace tetcast

@@ -1,0 +1,7 @@
+#pragma once
+// tetcast: ray casting of scalar fields on tetrahedral meshes.
+#include "tetcast/error.hpp"
+#include "tetcast/io.hpp"
+#include "tetcast/mesh.hpp"
+#include "tetcast/render.hpp"
+#include "tetcast/transfer_function.hpp"

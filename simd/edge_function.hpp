@@ -1,0 +1,70 @@
+#pragma once
+// The scalar reference kernel of tetcast: the 2D edge function and the
+// point-in-triangle test built from it, in screen space (pixel units).
+//
+// Why rays are never lost: for a pixel centre p and a directed edge a->b,
+// E = (b-a) x (p-a) says on which side of the edge p lies. Two rules make
+// the test consistent on every shared edge:
+//  1. An edge is always evaluated from its lower-numbered vertex to its
+//     higher one, and negated for the other direction, so the triangles on
+//     both sides of an edge see bitwise-opposite values.
+//  2. An exact zero (p on the edge line) is decided as if p were moved by
+//     (eps, eps^2) for an infinitesimal eps: sign = sign(a.y - b.y), or
+//     sign(b.x - a.x) for a horizontal edge. This rule is exact and
+//     antisymmetric, so p is claimed by exactly one side (a top-left rule).
+// An edge whose endpoints project to the same point gets sign 0: faces
+// containing it are seen edge-on and are never crossed.
+#include <cstdint>
+
+namespace tetcast::simd {
+
+struct EdgeTest {
+  double value;  // twice the signed area of (a, b, p)
+  int sign;      // +1 or -1 (0 only for an edge of zero projected length)
+};
+
+inline double edge_value(double ax, double ay, double bx, double by, double px, double py) {
+  return (bx - ax) * (py - ay) - (by - ay) * (px - ax);
+}
+
+inline int tie_sign(double ax, double ay, double bx, double by) {
+  if (ay != by) return ay > by ? 1 : -1;
+  if (ax != bx) return bx > ax ? 1 : -1;
+  return 0;
+}
+
+// Edge a->b of points ia, ib (indices into the screen arrays x, y).
+inline EdgeTest directed_edge(const double* x, const double* y, uint32_t ia, uint32_t ib,
+                              double px, double py) {
+  const bool flip = ia > ib;
+  const uint32_t lo = flip ? ib : ia, hi = flip ? ia : ib;
+  double v = edge_value(x[lo], y[lo], x[hi], y[hi], px, py);
+  int s = v > 0 ? 1 : v < 0 ? -1 : tie_sign(x[lo], y[lo], x[hi], y[hi]);
+  return flip ? EdgeTest{-v, -s} : EdgeTest{v, s};
+}
+
+// The three edge tests of triangle (u, v, w) at p, in the order
+// u->v, v->w, w->u.
+struct TriangleTest {
+  EdgeTest e[3];
+  // +1 or -1 when p is inside with that orientation, else 0.
+  int side() const {
+    return (e[0].sign == e[1].sign && e[1].sign == e[2].sign) ? e[0].sign : 0;
+  }
+  bool on_edge() const { return e[0].value == 0 || e[1].value == 0 || e[2].value == 0; }
+  // Interpolates per-vertex values at p (barycentric weights from the
+  // edge values: the weight of u is the edge v->w, and so on).
+  double interpolate(double fu, double fv, double fw) const {
+    double sum = e[0].value + e[1].value + e[2].value;
+    if (sum == 0) return (fu + fv + fw) / 3;
+    return (e[1].value * fu + e[2].value * fv + e[0].value * fw) / sum;
+  }
+};
+
+inline TriangleTest triangle_test(const double* x, const double* y, uint32_t u, uint32_t v,
+                                  uint32_t w, double px, double py) {
+  return {{directed_edge(x, y, u, v, px, py), directed_edge(x, y, v, w, px, py),
+           directed_edge(x, y, w, u, px, py)}};
+}
+
+}  // namespace tetcast::simd

@@ -1,0 +1,350 @@
+// tetcast: the command line. Subcommands info, render, orbit, convert.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "tetcast/tetcast.hpp"
+
+namespace {
+
+using namespace tetcast;
+
+// ---------------------------------------------------------------- options
+struct MeshArgs {
+  std::string path;
+  std::string q_file;
+  std::string scalar;
+  bool demo = false;
+};
+
+struct ViewArgs {
+  std::string view_dir = "-1,-1,-1";
+  std::string up;
+  double zoom = 1;
+  std::string size = "512";
+  std::string transfer;
+  std::string integrator = "exact";
+  std::string scalar_range;
+  double unit_distance = 1;
+  double max_alpha = 0.995;
+  std::string background = "0,0,0,0";
+  int threads = 0;
+};
+
+void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
+  if (positional) cmd->add_option("mesh", m.path, "Mesh file: .vtk, or a PLOT3D xyz grid");
+  cmd->add_option("--q", m.q_file, "PLOT3D solution (q) file");
+  cmd->add_option("--scalar", m.scalar,
+                  "Point array (VTK) or PLOT3D quantity: density, pressure, energy, "
+                  "velocity-magnitude, momentum-x, momentum-y, momentum-z");
+  cmd->add_flag("--demo", m.demo, "Use the built-in demo mesh instead of a file");
+}
+
+void add_view_options(CLI::App* cmd, ViewArgs& v) {
+  cmd->add_option("--view-dir", v.view_dir, "Direction the rays travel, X,Y,Z")->capture_default_str();
+  cmd->add_option("--up", v.up, "Up vector X,Y,Z (default: +z or +y, least parallel to the view)");
+  cmd->add_option("--zoom", v.zoom, "Zoom factor")->capture_default_str();
+  cmd->add_option("--size", v.size, "Image size W or WxH")->capture_default_str();
+  cmd->add_option("--tf", v.transfer, "Transfer function file (lines: s r g b a)");
+  cmd->add_option("--integrator", v.integrator, "exact or paper")
+      ->check(CLI::IsMember({"exact", "paper"}))->capture_default_str();
+  cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
+  cmd->add_option("--unit-distance", v.unit_distance, "Attenuation is per this distance")->capture_default_str();
+  cmd->add_option("--max-alpha", v.max_alpha, "Early ray termination opacity; 1 disables")->capture_default_str();
+  cmd->add_option("--background", v.background, "Background R,G,B,A in [0,1]")->capture_default_str();
+  cmd->add_option("--threads", v.threads, "Worker threads (0 = all cores)")->capture_default_str();
+}
+
+std::vector<double> parse_numbers(const std::string& text, size_t count, const std::string& what) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      out.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument("junk");
+    } catch (const std::exception&) {
+      throw Error(what + ": '" + text + "' is not a list of " + std::to_string(count) + " numbers");
+    }
+  }
+  if (out.size() != count || !std::all_of(out.begin(), out.end(), [](double d) { return std::isfinite(d); }))
+    throw Error(what + ": '" + text + "' is not a list of " + std::to_string(count) + " numbers");
+  return out;
+}
+
+glm::dvec3 parse_vec3(const std::string& text, const std::string& what) {
+  auto v = parse_numbers(text, 3, what);
+  return {v[0], v[1], v[2]};
+}
+
+void parse_size(const std::string& text, Camera& cam) {
+  size_t x = text.find_first_of("xX");
+  auto parse_int = [&](const std::string& s) {
+    try {
+      size_t used = 0;
+      int v = std::stoi(s, &used);
+      if (used == s.size() && v > 0) return v;
+    } catch (const std::exception&) {
+    }
+    throw Error("--size: '" + text + "' is not W or WxH with positive integers");
+  };
+  if (x == std::string::npos) {
+    cam.width = cam.height = parse_int(text);
+  } else {
+    cam.width = parse_int(text.substr(0, x));
+    cam.height = parse_int(text.substr(x + 1));
+  }
+}
+
+RenderOptions make_render_options(const ViewArgs& v) {
+  RenderOptions o;
+  o.camera.view_dir = parse_vec3(v.view_dir, "--view-dir");
+  if (!v.up.empty()) o.camera.up = parse_vec3(v.up, "--up");
+  o.camera.zoom = v.zoom;
+  parse_size(v.size, o.camera);
+  if (!v.transfer.empty()) o.transfer = TransferFunction::load(v.transfer);
+  o.integrator = v.integrator == "paper" ? Integrator::paper : Integrator::exact;
+  if (!v.scalar_range.empty()) {
+    auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
+    o.scalar_range = std::make_pair(r[0], r[1]);
+  }
+  o.unit_distance = v.unit_distance;
+  o.max_alpha = v.max_alpha;
+  auto bg = parse_numbers(v.background, 4, "--background");
+  o.background = {bg[0], bg[1], bg[2], bg[3]};
+  o.threads = v.threads;
+  return o;
+}
+
+// ------------------------------------------------------------------ mesh
+std::shared_ptr<const PreparedMesh> load_and_prepare(const MeshArgs& m, int threads) {
+  TetMesh mesh;
+  if (m.demo) {
+    if (!m.path.empty()) throw Error("give either a mesh file or --demo, not both");
+    mesh = make_demo_mesh();
+  } else {
+    if (m.path.empty()) throw Error("no mesh given (a file, or --demo)");
+    mesh = load_mesh(m.path, LoadOptions{m.scalar, m.q_file});
+  }
+  auto pm = prepare(std::move(mesh), threads);
+  for (const std::string& w : mesh_info(*pm).warnings) std::cerr << "tetcast: warning: " << w << "\n";
+  return pm;
+}
+
+// ------------------------------------------------------------------ JSON
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += c;
+    else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else out += c;
+  }
+  return out + "\"";
+}
+
+uint64_t peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return uint64_t(usage.ru_maxrss) * 1024;
+}
+
+std::string info_json(const MeshInfo& i) {
+  std::ostringstream o;
+  auto arr = [](const double* v) {
+    return "[" + json_number(v[0]) + ", " + json_number(v[1]) + ", " + json_number(v[2]) + "]";
+  };
+  o << "{\n"
+    << "  \"points\": " << i.points << ",\n"
+    << "  \"tets\": " << i.tets << ",\n"
+    << "  \"triangles\": " << i.triangles << ",\n"
+    << "  \"boundary_triangles\": " << i.boundary_triangles << ",\n"
+    << "  \"components\": " << i.components << ",\n"
+    << "  \"dropped_degenerate_tets\": " << i.dropped_degenerate << ",\n"
+    << "  \"reoriented_tets\": " << i.reoriented << ",\n"
+    << "  \"bbox\": {\"min\": " << arr(i.bounds.lo) << ", \"max\": " << arr(i.bounds.hi) << "},\n"
+    << "  \"scalar_range\": [" << json_number(i.scalar_min) << ", " << json_number(i.scalar_max) << "],\n"
+    << "  \"memory_bytes\": " << i.memory_bytes << ",\n"
+    << "  \"bytes_per_tet\": " << json_number(i.tets ? double(i.memory_bytes) / i.tets : 0) << "\n"
+    << "}\n";
+  return o.str();
+}
+
+std::string stats_json(const RenderStats& s, const MeshInfo& info, const std::string& indent = "") {
+  std::ostringstream o;
+  uint64_t bytes = info.memory_bytes + s.frame_bytes;
+  o << indent << "{\n"
+    << indent << "  \"width\": " << s.width << ",\n"
+    << indent << "  \"height\": " << s.height << ",\n"
+    << indent << "  \"active_pixels\": " << s.active_pixels << ",\n"
+    << indent << "  \"samples\": " << s.samples << ",\n"
+    << indent << "  \"degenerate_pixels\": " << s.degenerate_pixels << ",\n"
+    << indent << "  \"fallback_pixels\": " << s.fallback_pixels << ",\n"
+    << indent << "  \"prep1_s\": " << json_number(s.prep1_s) << ",\n"
+    << indent << "  \"prep2_s\": " << json_number(s.prep2_s) << ",\n"
+    << indent << "  \"visibility_s\": " << json_number(s.visibility_s) << ",\n"
+    << indent << "  \"raycast_s\": " << json_number(s.raycast_s) << ",\n"
+    << indent << "  \"total_s\": " << json_number(s.total_s) << ",\n"
+    << indent << "  \"render_bytes\": " << bytes << ",\n"
+    << indent << "  \"bytes_per_tet\": " << json_number(info.tets ? double(bytes) / info.tets : 0) << ",\n"
+    << indent << "  \"peak_rss_bytes\": " << peak_rss_bytes() << "\n"
+    << indent << "}";
+  return o.str();
+}
+
+// Writes text through a temporary file, so the file is whole or absent.
+void write_text_file(const std::string& path, const std::string& text) {
+  std::string temp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(temp, std::ios::binary);
+    out << text;
+    out.close();
+    if (!out) {
+      std::filesystem::remove(temp);
+      throw Error(path + ": cannot write");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::filesystem::remove(temp);
+    throw Error(path + ": cannot write: " + ec.message());
+  }
+}
+
+// -------------------------------------------------------------- commands
+int run_info(const MeshArgs& m) {
+  auto pm = load_and_prepare(m, 0);
+  std::cout << info_json(mesh_info(*pm));
+  return 0;
+}
+
+int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, const std::string& stats_path) {
+  RenderOptions opt = make_render_options(v);
+  auto pm = load_and_prepare(m, opt.threads);
+  RenderResult r = render(*pm, opt);
+  write_image(r.image, out);
+  std::string json = stats_json(r.stats, mesh_info(*pm)) + "\n";
+  if (!stats_path.empty()) write_text_file(stats_path, json);
+  std::cerr << "tetcast: wrote " << out << " (" << r.stats.width << "x" << r.stats.height << ", "
+            << r.stats.active_pixels << " active pixels, " << r.stats.samples << " samples, "
+            << json_number(r.stats.total_s) << " s)\n";
+  return 0;
+}
+
+// Rotates `dir` about `axis` by `angle` radians.
+glm::dvec3 rotate_about(const glm::dvec3& dir, const glm::dvec3& axis, double angle) {
+  glm::dmat4 rot = glm::rotate(glm::dmat4(1.0), angle, glm::normalize(axis));
+  return glm::dvec3(rot * glm::dvec4(dir, 0.0));
+}
+
+int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::string& dir,
+              const std::string& stats_path) {
+  if (frames <= 0) throw Error("--frames must be positive");
+  RenderOptions opt = make_render_options(v);
+  auto pm = load_and_prepare(m, opt.threads);
+  MeshInfo info = mesh_info(*pm);
+  std::filesystem::create_directories(dir);
+  glm::dvec3 view = glm::normalize(opt.camera.view_dir);
+  glm::dvec3 axis = opt.camera.up ? *opt.camera.up
+                                  : (std::abs(view.z) <= std::abs(view.y) ? glm::dvec3(0, 0, 1)
+                                                                          : glm::dvec3(0, 1, 0));
+  opt.camera.up = axis;
+  std::printf("Prep.I %.4f s  (%llu tets)\n", prepare_seconds(*pm), (unsigned long long)info.tets);
+  std::printf("%5s %9s %10s %9s %9s %9s %9s %6s %6s\n", "frame", "active", "samples", "prep2_s",
+              "visib_s", "raycast_s", "total_s", "degen", "fallbk");
+  std::string all = "[\n";
+  for (int k = 0; k < frames; ++k) {
+    opt.camera.view_dir = rotate_about(view, axis, 2 * M_PI * k / frames);
+    RenderResult r = render(*pm, opt);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04d.png", k);
+    write_image(r.image, (std::filesystem::path(dir) / name).string());
+    const RenderStats& s = r.stats;
+    std::printf("%5d %9llu %10llu %9.4f %9.4f %9.4f %9.4f %6llu %6llu\n", k,
+                (unsigned long long)s.active_pixels, (unsigned long long)s.samples, s.prep2_s,
+                s.visibility_s, s.raycast_s, s.total_s, (unsigned long long)s.degenerate_pixels,
+                (unsigned long long)s.fallback_pixels);
+    all += stats_json(s, info, "  ") + (k + 1 < frames ? ",\n" : "\n");
+  }
+  all += "]\n";
+  if (!stats_path.empty()) write_text_file(stats_path, all);
+  return 0;
+}
+
+int run_convert(const MeshArgs& m, const std::string& out) {
+  if (m.demo && !m.path.empty()) throw Error("give either a mesh file or --demo, not both");
+  TetMesh mesh = m.demo ? make_demo_mesh() : load_mesh(m.path, LoadOptions{m.scalar, m.q_file});
+  validate_mesh(mesh);
+  write_vtk(mesh, out);
+  std::cerr << "tetcast: wrote " << out << " (" << mesh.point_count() << " points, "
+            << mesh.tet_count() << " tets)\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"tetcast: ray casting of scalar fields on tetrahedral meshes"};
+  app.require_subcommand(1);
+
+  MeshArgs mesh_args;
+  ViewArgs view_args;
+  std::string out, stats_path;
+  int frames = 36;
+
+  auto* info = app.add_subcommand("info", "Print mesh facts as JSON");
+  add_mesh_options(info, mesh_args);
+
+  auto* render_cmd = app.add_subcommand("render", "Render one view to an image (.png or .exr)");
+  add_mesh_options(render_cmd, mesh_args);
+  add_view_options(render_cmd, view_args);
+  render_cmd->add_option("-o,--output", out, "Output image (.png or .exr)")->required();
+  render_cmd->add_option("--stats-json", stats_path, "Write the frame's statistics as JSON");
+
+  auto* orbit = app.add_subcommand("orbit", "Render views around the up axis, timing every stage");
+  add_mesh_options(orbit, mesh_args);
+  add_view_options(orbit, view_args);
+  orbit->add_option("--frames", frames, "Number of views")->capture_default_str();
+  orbit->add_option("-o,--output", out, "Output folder for frame_NNNN.png")->required();
+  orbit->add_option("--stats-json", stats_path, "Write every frame's statistics as a JSON array");
+
+  auto* convert = app.add_subcommand("convert", "Write the tetrahedral mesh as binary legacy VTK");
+  add_mesh_options(convert, mesh_args);
+  convert->add_option("-o,--output", out, "Output .vtk file")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*info) return run_info(mesh_args);
+    if (*render_cmd) return run_render(mesh_args, view_args, out, stats_path);
+    if (*orbit) return run_orbit(mesh_args, view_args, frames, out, stats_path);
+    if (*convert) return run_convert(mesh_args, out);
+  } catch (const std::exception& e) {
+    std::cerr << "tetcast: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,46 @@
+#pragma once
+// Prep.I: view-independent connectivity of a tetrahedral mesh.
+//
+// Local numbering: face f of a tet is the triangle opposite its vertex f.
+// After build_connectivity every tet is positively oriented, and
+// kFaceVertices lists each face's vertices in outward order (the
+// right-hand normal points out of the tet).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tetcast/mesh.hpp"
+
+namespace tetcast {
+
+inline constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
+inline constexpr int kFaceVertices[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+
+// A face handle packs a tet and one of its faces: 4 * tet + face.
+inline uint32_t face_handle(uint32_t tet, int face) { return 4 * tet + uint32_t(face); }
+inline uint32_t handle_tet(uint32_t handle) { return handle >> 2; }
+inline int handle_face(uint32_t handle) { return int(handle & 3); }
+
+struct Connectivity {
+  // 4 per tet: the handle of the same triangle seen from the tet on the
+  // other side, or kNoNeighbor on the boundary.
+  std::vector<uint32_t> neighbor;
+  // Handles of all boundary faces (triangles with one tet), ascending.
+  std::vector<uint32_t> boundary_faces;
+  uint64_t triangles = 0;       // unique triangles
+  uint64_t components = 0;      // connected parts (through shared faces)
+  uint64_t dropped_degenerate = 0;
+  uint64_t reoriented = 0;
+  std::vector<std::string> warnings;
+};
+
+// Orients every tet positively (swapping two vertices where needed),
+// drops zero-volume tets (counted, with a warning), finds the unique
+// triangles and links neighbours. Throws Error naming mesh.source for a
+// triangle shared by three or more tets (non-manifold) and for two tets on
+// the same side of their shared triangle (an inverted, folded tet).
+// Expected O(n): faces are bucketed by their smallest vertex (counting
+// sort), then matched within each small bucket. `mesh.tets` is rewritten.
+Connectivity build_connectivity(TetMesh& mesh);
+
+}  // namespace tetcast

@@ -1,0 +1,37 @@
+#pragma once
+// Integration of colour and opacity along one ray, segment by segment
+// (front to back). A segment is the part of the ray inside one tet; its
+// ends carry the normalised scalar s in [0,255] and the distance between
+// them is `length` (world units).
+#include "tetcast/transfer_function.hpp"
+
+namespace tetcast {
+
+// Premultiplied colour and opacity accumulated so far, front to back.
+struct RayColor {
+  double r = 0, g = 0, b = 0, a = 0;
+};
+
+// The paper's analytic formulas (bunyk97.md): colour and opacity linear
+// in z between the transfer function values at the two ends; opacity
+// accumulates additively and is clamped at 1.
+void integrate_paper(const ColorAttenuation& front, const ColorAttenuation& back,
+                     double length, RayColor& acc);
+
+// Emission-absorption with colour and attenuation linear within a piece,
+// in closed form (the model of VTK's linear ray integrator). The segment
+// is split wherever s crosses a control point of the transfer function,
+// so each piece is exactly linear. `inv_unit` divides attenuation.
+void integrate_exact(const TransferFunction& tf, double s_front, double s_back,
+                     double length, double inv_unit, RayColor& acc);
+
+// One linear piece of the exact model: colour c_f -> c_b, attenuation
+// tau_f -> tau_b over `length`. Composites behind acc.
+void integrate_linear_piece(const ColorAttenuation& front, const ColorAttenuation& back,
+                            double length, RayColor& acc);
+
+// Mean transmittance over a piece: Psi = \int_0^1 exp(-(a u + b u^2)) du
+// with a = length*tau_f, b = length*(tau_b - tau_f)/2 (a >= 0, a + 2b >= 0).
+double mean_transmittance(double a, double b);
+
+}  // namespace tetcast

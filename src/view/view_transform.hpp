@@ -1,0 +1,37 @@
+#pragma once
+// Prep.II: the per-frame transform of every point to screen space.
+//
+// Screen space: X grows to the right and Y downwards, in pixels, with the
+// centre of pixel (i, j) at (i + 1/2, j + 1/2); Z is the distance along the
+// view direction (world units). Rays are the lines X, Y = const, travelling
+// towards +Z. The map is a rotation, a scale and a reflection of Y, whose
+// determinant is positive, so tets stay positively oriented.
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "tetcast/mesh.hpp"
+#include "tetcast/render.hpp"
+
+namespace tetcast {
+
+struct ViewFrame {
+  glm::dvec3 centre, right, up, view;
+  double pixel_size = 1;  // world units per pixel
+  int width = 0, height = 0;
+};
+
+// The camera of the documentation (docs/formats.md). Throws Error for a
+// zero view direction, an up vector parallel to it, or a bad size/zoom.
+ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
+
+// Screen coordinates of every point and the scalar normalised to [0,255].
+struct ScreenPoints {
+  std::vector<double> x, y, z, s;
+};
+
+// Normalises s to [0,255] over [lo, hi] (a constant field maps to 0).
+void transform_points(const TetMesh& mesh, const ViewFrame& frame, double lo, double hi,
+                      ScreenPoints& out);
+
+}  // namespace tetcast

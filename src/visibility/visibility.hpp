@@ -1,0 +1,44 @@
+#pragma once
+// Visibility: for every pixel, the boundary triangles where its ray enters
+// the mesh, sorted by the depth at which the ray crosses each of them.
+//
+// Layout: counts turned into prefix sums (offset, one per pixel plus one)
+// and one array of entries, so a pixel's list is entries[offset[p] ..
+// offset[p+1]). Built tile by tile in parallel; the result does not depend
+// on the number of threads.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "view/view_transform.hpp"
+
+namespace tetcast {
+
+class PreparedMesh;
+
+struct PixelEntry {
+  double depth;     // Z where the ray crosses the triangle
+  uint32_t face;    // face handle (4 * tet + face) of the boundary triangle
+};
+
+struct PixelLists {
+  int width = 0, height = 0;
+  std::vector<uint32_t> offset;
+  std::vector<PixelEntry> entries;
+
+  std::span<const PixelEntry> at(int i, int j) const {
+    size_t p = size_t(j) * width + i;
+    return {entries.data() + offset[p], entries.data() + offset[p + 1]};
+  }
+  uint64_t bytes() const {
+    return offset.capacity() * sizeof(uint32_t) + entries.capacity() * sizeof(PixelEntry);
+  }
+};
+
+// Square screen tiles: the unit of parallel work in visibility and ray casting.
+inline constexpr int kTileSize = 16;
+
+void build_pixel_lists(const PreparedMesh& mesh, const ScreenPoints& screen, int width,
+                       int height, PixelLists& lists);
+
+}  // namespace tetcast

@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+find_package(embree 3 REQUIRED)
+include(GoogleTest)
+
+# One executable per tests/test_*.cpp; each sees the library's internals
+# (src/, simd/) because the tests check the stages one by one.
+file(GLOB TETCAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(source ${TETCAST_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source} reference/brute_force.cpp reference/embree_scene.cpp)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
+                                             ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE tetcast GTest::gtest_main embree TBB::tbb)
+  target_compile_definitions(${name} PRIVATE
+    TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>"
+    TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(${name} tetcast_cli)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+
+# The example in docs/ builds against an installed tetcast package.
+add_test(NAME installed_package_example
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBINARY_DIR=${PROJECT_BINARY_DIR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example.cmake)
+set_tests_properties(installed_package_example PROPERTIES TIMEOUT 900)
