@@ -1,0 +1,171 @@
+// Prep.I against independent counts: the formula 4H + 2Q for structured
+// grids split into 5 tets per hex, and the paper's Table 1.
+#include <map>
+#include <set>
+
+#include "render/prepared_mesh.hpp"
+#include "test_util.hpp"
+#include "tetcast/tetcast.hpp"
+
+namespace tetcast {
+namespace {
+
+TetMesh grid_mesh(int ni, int nj, int nk) {
+  TetMesh m;
+  for (int k = 0; k < nk; ++k)
+    for (int j = 0; j < nj; ++j)
+      for (int i = 0; i < ni; ++i) {
+        m.x.push_back(i);
+        m.y.push_back(1.5 * j);
+        m.z.push_back(0.7 * k + 0.1 * i);
+        m.scalar.push_back(i + j + k);
+      }
+  m.tets = split_structured_grid(ni, nj, nk);
+  m.source = "grid";
+  return m;
+}
+
+struct GridCounts {
+  uint64_t hexes, quads, boundary_quads;
+};
+
+GridCounts grid_counts(uint64_t ni, uint64_t nj, uint64_t nk) {
+  GridCounts c;
+  c.hexes = (ni - 1) * (nj - 1) * (nk - 1);
+  c.quads = ni * (nj - 1) * (nk - 1) + (ni - 1) * nj * (nk - 1) + (ni - 1) * (nj - 1) * nk;
+  c.boundary_quads = 2 * ((nj - 1) * (nk - 1) + (ni - 1) * (nk - 1) + (ni - 1) * (nj - 1));
+  return c;
+}
+
+TEST(Connectivity, StructuredGridsMatchFormula) {
+  const int sizes[][3] = {{2, 2, 2}, {3, 2, 2}, {3, 3, 3}, {5, 4, 3}, {8, 7, 6}, {17, 9, 12}};
+  for (auto& s : sizes) {
+    auto pm = prepare(grid_mesh(s[0], s[1], s[2]), 2);
+    MeshInfo info = mesh_info(*pm);
+    GridCounts c = grid_counts(s[0], s[1], s[2]);
+    SCOPED_TRACE(std::to_string(s[0]) + "x" + std::to_string(s[1]) + "x" + std::to_string(s[2]));
+    EXPECT_EQ(info.tets, 5 * c.hexes);
+    EXPECT_EQ(info.triangles, 4 * c.hexes + 2 * c.quads);
+    EXPECT_EQ(info.boundary_triangles, 2 * c.boundary_quads);
+    EXPECT_EQ(info.components, 1u);
+    EXPECT_EQ(info.dropped_degenerate, 0u);
+  }
+}
+
+// Neighbour links are symmetric, join tets that share 3 vertices, and the
+// two tets lie on opposite sides of the shared face.
+TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
+  auto pm = prepare(grid_mesh(6, 5, 4), 1);
+  const auto& n = pm->connectivity.neighbor;
+  const auto& tets = pm->mesh.tets;
+  size_t boundary = 0;
+  for (uint32_t h = 0; h < n.size(); ++h) {
+    if (n[h] == kNoNeighbor) {
+      ++boundary;
+      continue;
+    }
+    ASSERT_EQ(n[n[h]], h);
+    std::set<uint32_t> a, b;
+    for (int k = 0; k < 3; ++k) {
+      a.insert(tets[4 * handle_tet(h) + kFaceVertices[handle_face(h)][k]]);
+      b.insert(tets[4 * handle_tet(n[h]) + kFaceVertices[handle_face(n[h])][k]]);
+    }
+    ASSERT_EQ(a, b);
+    // The opposite vertices are not on the face.
+    EXPECT_FALSE(a.count(tets[4 * handle_tet(n[h]) + handle_face(n[h])]));
+  }
+  EXPECT_EQ(boundary, pm->connectivity.boundary_faces.size());
+}
+
+TEST(Connectivity, CountsDisconnectedParts) {
+  TetMesh a = grid_mesh(3, 3, 3), b = grid_mesh(4, 3, 2);
+  uint32_t offset = uint32_t(a.point_count());
+  for (size_t i = 0; i < b.point_count(); ++i) {
+    a.x.push_back(b.x[i] + 100);
+    a.y.push_back(b.y[i]);
+    a.z.push_back(b.z[i]);
+    a.scalar.push_back(b.scalar[i]);
+  }
+  for (uint32_t v : b.tets) a.tets.push_back(v + offset);
+  EXPECT_EQ(mesh_info(*prepare(a)).components, 2u);
+}
+
+TEST(Connectivity, ReorientsNegativeTetsAndDropsFlatOnes) {
+  TetMesh m = grid_mesh(3, 3, 3);
+  std::swap(m.tets[0], m.tets[1]);  // tet 0 now has negative volume
+  // A flat tet: four points of one grid face.
+  m.tets.insert(m.tets.end(), {0, 1, 3, 4});
+  auto pm = prepare(m);
+  MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.dropped_degenerate, 1u);
+  EXPECT_GE(info.reoriented, 1u);
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_NE(info.warnings[0].find("degenerate"), std::string::npos);
+  EXPECT_EQ(info.triangles, 4 * 8 + 2 * grid_counts(3, 3, 3).quads);
+}
+
+TEST(Connectivity, RejectsNonManifoldFace) {
+  TetMesh m = TetMesh::from_arrays(
+      std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 1, 1, 1},
+      std::vector<uint32_t>{0, 1, 2, 3, 0, 2, 1, 4, 0, 1, 2, 5}, std::vector<double>(6, 1.0),
+      "three.vtk");
+  try {
+    prepare(m);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("three.vtk"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("non-manifold"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Connectivity, RejectsFoldedTets) {
+  // Two tets on the same side of their shared face (0,1,2).
+  TetMesh m = TetMesh::from_arrays(
+      std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.2, 0.2, 0.5},
+      std::vector<uint32_t>{0, 1, 2, 3, 0, 1, 2, 4}, std::vector<double>(5, 1.0), "folded.vtk");
+  try {
+    prepare(m);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("inverted"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Connectivity, ResultDoesNotDependOnThreads) {
+  auto a = prepare(grid_mesh(12, 9, 7), 1), b = prepare(grid_mesh(12, 9, 7), 2);
+  EXPECT_EQ(a->connectivity.neighbor, b->connectivity.neighbor);
+  EXPECT_EQ(a->connectivity.boundary_faces, b->connectivity.boundary_faces);
+}
+
+struct Table1Row {
+  const char* xyz;
+  const char* q;
+  uint64_t points, tets, triangles;
+};
+
+TEST(Connectivity, PaperTable1) {
+  const Table1Row rows[] = {
+      {"bluntfin/bluntfinxyz.bin", "bluntfin/bluntfinq.bin", 40960, 187395, 381548},
+      {"combustion/combxyz.bin", "combustion/combq.bin", 47025, 215040, 437888},
+  };
+  for (const Table1Row& row : rows) {
+    TETCAST_REQUIRE_DATA(row.xyz);
+    auto dir = test::data_dir();
+    auto pm = prepare(read_plot3d((dir / row.xyz).string(), (dir / row.q).string()));
+    MeshInfo info = mesh_info(*pm);
+    EXPECT_EQ(info.points, row.points);
+    EXPECT_EQ(info.tets, row.tets);
+    EXPECT_EQ(info.triangles, row.triangles);
+    EXPECT_EQ(info.components, 1u);
+    // The command line prints the same counts.
+    auto r = test::run_cli("info '" + (dir / row.xyz).string() + "' --q '" + (dir / row.q).string() + "'");
+    EXPECT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("\"points\": " + std::to_string(row.points)), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("\"tets\": " + std::to_string(row.tets)), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("\"triangles\": " + std::to_string(row.triangles)), std::string::npos)
+        << r.output;
+  }
+}
+
+}  // namespace
+}  // namespace tetcast
