@@ -1,0 +1,105 @@
+// TetMesh construction and validation.
+#include "tetcast/mesh.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "tetcast/error.hpp"
+
+namespace tetcast {
+
+namespace {
+
+[[noreturn]] void fail(const TetMesh& mesh, const std::string& what) {
+  throw Error(mesh.source + ": " + what);
+}
+
+void check_sizes(const TetMesh& mesh) {
+  const size_t n = mesh.x.size();
+  if (mesh.y.size() != n || mesh.z.size() != n)
+    fail(mesh, "coordinate arrays differ in length (x " + std::to_string(n) + ", y " +
+                   std::to_string(mesh.y.size()) + ", z " + std::to_string(mesh.z.size()) + ")");
+  if (mesh.scalar.size() != n)
+    fail(mesh, "there are " + std::to_string(n) + " points but " +
+                   std::to_string(mesh.scalar.size()) + " scalar values");
+  if (mesh.tets.size() % 4 != 0)
+    fail(mesh, "the tet index array has " + std::to_string(mesh.tets.size()) +
+                   " entries, not a multiple of 4");
+  // Point indices are uint32, so the last one must be representable.
+  if (n > std::numeric_limits<uint32_t>::max())
+    fail(mesh, "too many points (" + std::to_string(n) + "), the limit is 2^32-1");
+}
+
+const char* non_finite_name(double v) { return std::isnan(v) ? "NaN" : "Inf"; }
+
+void check_finite(const TetMesh& mesh) {
+  static constexpr const char* axis[3] = {"x", "y", "z"};
+  const std::vector<double>* coords[3] = {&mesh.x, &mesh.y, &mesh.z};
+  for (size_t i = 0; i < mesh.x.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const double v = (*coords[a])[i];
+      if (!std::isfinite(v))
+        fail(mesh, std::string("point ") + std::to_string(i) + " has a " + non_finite_name(v) +
+                       " coordinate (" + axis[a] + ")");
+    }
+    if (!std::isfinite(mesh.scalar[i]))
+      fail(mesh, std::string("point ") + std::to_string(i) + " has a " +
+                     non_finite_name(mesh.scalar[i]) + " scalar value (" + mesh.scalar_name + ")");
+  }
+}
+
+void check_indices(const TetMesh& mesh) {
+  const size_t n = mesh.x.size();
+  for (size_t t = 0; t < mesh.tet_count(); ++t)
+    for (int c = 0; c < 4; ++c) {
+      const uint32_t p = mesh.tets[4 * t + c];
+      if (p >= n)
+        fail(mesh, "tet " + std::to_string(t) + " has point index " + std::to_string(p) +
+                       " but there are " + std::to_string(n) + " points (out of range)");
+    }
+}
+
+}  // namespace
+
+TetMesh TetMesh::from_arrays(std::span<const double> xyz, std::span<const uint32_t> tets,
+                             std::span<const double> scalars, std::string source) {
+  TetMesh mesh;
+  mesh.source = std::move(source);
+  if (xyz.size() % 3 != 0)
+    fail(mesh, "the coordinate array has " + std::to_string(xyz.size()) +
+                   " entries, not a multiple of 3");
+  const size_t n = xyz.size() / 3;
+  mesh.x.resize(n);
+  mesh.y.resize(n);
+  mesh.z.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    mesh.x[i] = xyz[3 * i];
+    mesh.y[i] = xyz[3 * i + 1];
+    mesh.z[i] = xyz[3 * i + 2];
+  }
+  mesh.scalar.assign(scalars.begin(), scalars.end());
+  mesh.tets.assign(tets.begin(), tets.end());
+  validate_mesh(mesh);
+  return mesh;
+}
+
+void validate_mesh(const TetMesh& mesh) {
+  check_sizes(mesh);
+  check_finite(mesh);
+  check_indices(mesh);
+}
+
+Bounds mesh_bounds(const TetMesh& mesh) {
+  Bounds b;
+  if (mesh.x.empty()) return b;
+  const std::vector<double>* coords[3] = {&mesh.x, &mesh.y, &mesh.z};
+  for (int a = 0; a < 3; ++a) {
+    const auto [lo, hi] = std::minmax_element(coords[a]->begin(), coords[a]->end());
+    b.lo[a] = *lo;
+    b.hi[a] = *hi;
+  }
+  return b;
+}
+
+}  // namespace tetcast
