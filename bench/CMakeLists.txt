@@ -1,2 +1,14 @@
 find_package(benchmark REQUIRED)
 find_package(embree 3 REQUIRED)
+
+# One executable of Google Benchmark benchmarks, from every bench_*.cpp;
+# never run by ctest (it takes minutes and its numbers are not pass/fail).
+# It sees the library's internals to time the stages one by one.
+file(GLOB TETCAST_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+add_executable(tetcast_bench ${TETCAST_BENCH_SOURCES})
+target_include_directories(tetcast_bench PRIVATE
+  ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tetcast_bench PRIVATE tetcast benchmark::benchmark embree TBB::tbb)
+# Same rounding as the library: the inlined edge tests must not be fused.
+target_compile_options(tetcast_bench PRIVATE -ffp-contract=off -Wall -Wextra)
+target_compile_definitions(tetcast_bench PRIVATE TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

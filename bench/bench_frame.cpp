@@ -1,0 +1,44 @@
+// A whole frame, render() at the fixed 512^2 view, on one thread and on
+// all, with the time of each stage as counters (milliseconds per frame).
+#include "bench_common.hpp"
+
+namespace tetcast::bench {
+namespace {
+
+void BM_frame(benchmark::State& state, const std::string& name, int threads) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  const RenderOptions opt = view_options(kImageSize, threads);
+  double prep2 = 0, visibility = 0, raycast = 0;
+  RenderStats last;
+  for (auto _ : state) {
+    RenderResult r = render(*pm, opt);
+    benchmark::DoNotOptimize(r.image.rgba.data());
+    prep2 += r.stats.prep2_s;
+    visibility += r.stats.visibility_s;
+    raycast += r.stats.raycast_s;
+    last = r.stats;
+  }
+  using benchmark::Counter;
+  state.counters["prep2_ms"] = Counter(prep2 * 1e3, Counter::kAvgIterations);
+  state.counters["visibility_ms"] = Counter(visibility * 1e3, Counter::kAvgIterations);
+  state.counters["raycast_ms"] = Counter(raycast * 1e3, Counter::kAvgIterations);
+  state.counters["active_px"] = double(last.active_pixels);
+  state.counters["samples"] = double(last.samples);
+  state.counters["frame_MB"] = double(last.frame_bytes) / (1 << 20);
+}
+
+#define TETCAST_FRAME_BENCH(dataset)                                              \
+  BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1)                    \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime();                                                            \
+  BENCHMARK_CAPTURE(BM_frame, dataset##_all_threads, #dataset, 0)                 \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime()
+
+TETCAST_FRAME_BENCH(bluntfin);
+TETCAST_FRAME_BENCH(combustion);
+TETCAST_FRAME_BENCH(demo);
+
+}  // namespace
+}  // namespace tetcast::bench
