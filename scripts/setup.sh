@@ -5,9 +5,11 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
+# openimageio-tools: Debian's OpenImageIO CMake package names its command-line
+# tools as imported targets, and find_package(OpenImageIO) fails without them.
 packages=(
   build-essential cmake pkg-config
-  libembree-dev libglm-dev libopenimageio-dev libbenchmark-dev
+  libembree-dev libglm-dev libopenimageio-dev openimageio-tools libbenchmark-dev
   libgtest-dev libtbb-dev libcli11-dev
 )
 
