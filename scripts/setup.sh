@@ -5,12 +5,14 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-# openimageio-tools: Debian's OpenImageIO CMake package names its command-line
-# tools as imported targets, and find_package(OpenImageIO) fails without them.
+# Debian 12's OpenImageIO CMake package refers to files of two packages that
+# libopenimageio-dev does not pull in: its command-line tools (imported
+# targets, openimageio-tools) and /usr/include/opencv4 (an include
+# directory, libopencv-core-dev). find_package(OpenImageIO) fails without them.
 packages=(
   build-essential cmake pkg-config
-  libembree-dev libglm-dev libopenimageio-dev openimageio-tools libbenchmark-dev
-  libgtest-dev libtbb-dev libcli11-dev
+  libembree-dev libglm-dev libopenimageio-dev openimageio-tools libopencv-core-dev
+  libbenchmark-dev libgtest-dev libtbb-dev libcli11-dev
 )
 
 missing=()
