@@ -39,13 +39,28 @@ std::filesystem::path data_dir() {
   return std::filesystem::path(TETCAST_SOURCE_DIR) / ".." / "shared" / "data";
 }
 
-std::shared_ptr<const PreparedMesh> mesh(const std::string& name) {
-  static std::map<std::string, std::shared_ptr<const PreparedMesh>> cache;
+std::shared_ptr<const PreparedMesh> mesh(const std::string& name, std::string* why) {
+  struct Entry {
+    std::shared_ptr<const PreparedMesh> pm;
+    std::string error;
+  };
+  static std::map<std::string, Entry> cache;
   auto it = cache.find(name);
-  if (it != cache.end()) return it->second;
-  std::shared_ptr<const PreparedMesh> pm = available(name) ? prepare(load(name)) : nullptr;
-  cache[name] = pm;
-  return pm;
+  if (it == cache.end()) {
+    Entry e;
+    if (!available(name)) {
+      e.error = "no dataset '" + name + "' in " + data_dir().string();
+    } else {
+      try {
+        e.pm = prepare(load(name));
+      } catch (const std::exception& ex) {
+        e.error = name + ": " + ex.what();
+      }
+    }
+    it = cache.emplace(name, std::move(e)).first;
+  }
+  if (why) *why = it->second.error;
+  return it->second.pm;
 }
 
 RenderOptions view_options(int size, int threads) {
@@ -73,8 +88,9 @@ const View& view(const std::string& name) {
 }
 
 std::shared_ptr<const PreparedMesh> mesh_or_skip(benchmark::State& state, const std::string& name) {
-  auto pm = mesh(name);
-  if (!pm) state.SkipWithError(("no dataset '" + name + "' in " + data_dir().string()).c_str());
+  std::string why;
+  auto pm = mesh(name, &why);
+  if (!pm) state.SkipWithError(why.c_str());
   return pm;
 }
 

@@ -23,16 +23,18 @@
 namespace tetcast::bench {
 
 // The view of every benchmark and of scripts/table2.sh (keep them equal):
-// a three-quarter view that shows the whole of each NASA grid.
-inline constexpr double kViewDir[3] = {1, 0.4, -0.6};
+// the command line's default, a three-quarter view that shows the whole of
+// each NASA grid and covers about 30% of the image, as in the paper.
+inline constexpr double kViewDir[3] = {-1, -1, -1};
 inline constexpr int kImageSize = 512;
 
 // TETCAST_DATA, else ../shared/data beside the source tree.
 std::filesystem::path data_dir();
 
 // "bluntfin", "combustion" (NASA PLOT3D grids, density) or "demo", prepared
-// once; nullptr when the dataset's files are missing.
-std::shared_ptr<const PreparedMesh> mesh(const std::string& name);
+// once; nullptr when the dataset's files are missing or cannot be read or
+// prepared, with the reason in *why.
+std::shared_ptr<const PreparedMesh> mesh(const std::string& name, std::string* why = nullptr);
 
 // The render options of the fixed view at size x size, default transfer function.
 RenderOptions view_options(int size = kImageSize, int threads = 0);
@@ -70,7 +72,7 @@ class CostCounter {
   int64_t t0_ = 0, ns_ = 0;
 };
 
-// Skips the benchmark (with a message) when the mesh is missing.
+// Skips the benchmark, with the reason, when the mesh is not available.
 std::shared_ptr<const PreparedMesh> mesh_or_skip(benchmark::State& state, const std::string& name);
 
 }  // namespace tetcast::bench

@@ -10,12 +10,13 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 cli=${TETCAST_CLI:-build/tetcast}
 data=${TETCAST_DATA:-../shared/data}
-view_dir=1,0.4,-0.6   # the view of the benchmarks too (bench/bench_common.hpp)
+view_dir=-1,-1,-1   # the default view, also that of the benchmarks (bench/bench_common.hpp)
 sizes=(128 256 512 1024)
 
 [[ -x $cli ]] || { echo "table2.sh: no $cli; run bash scripts/setup.sh first" >&2; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+failed=0
 
 # The value of "key" in the flat JSON that --stats-json writes.
 field() { sed -n "s/^ *\"$1\": \([^,]*\),\{0,1\}\$/\1/p" "$2"; }
@@ -23,9 +24,9 @@ field() { sed -n "s/^ *\"$1\": \([^,]*\),\{0,1\}\$/\1/p" "$2"; }
 cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -n 1)
 echo "Machine: ${cpu:-unknown CPU}, $(nproc) hardware threads, $(uname -sr)"
 echo
-echo "Command: bash scripts/table2.sh $*"
+echo "Command: bash scripts/table2.sh${*:+ $*}"
 echo
-echo "Each row: \`$cli render MESH --q Q --size N --view-dir $view_dir $*\`. Times in seconds:"
+echo "Each row: \`$cli render MESH --q Q --size N --view-dir $view_dir${*:+ $*}\`. Times in seconds:"
 echo "Prep.I once per mesh; total = Prep.II + visibility + ray casting of one frame."
 echo "MB = prepared mesh + per-frame data (MiB); RSS = peak resident size of the process (MiB)."
 echo
@@ -40,10 +41,14 @@ for dataset in "Blunt Fin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin" \
   fi
   for n in "${sizes[@]}"; do
     json=$work/stats.json
+    rm -f "$json"
     if ! "$cli" render "$data/$xyz" --q "$data/$q" -o "$work/image.png" --size "$n" \
         --view-dir "$view_dir" --stats-json "$json" "$@" 2>"$work/log"; then
-      cat "$work/log" >&2
-      exit 1
+      # One row saying so, the reason on stderr, and on to the next dataset.
+      grep -v 'warning' "$work/log" >&2 || true
+      echo "| $label | ${n}² | failed (see stderr) |||||||||||"
+      failed=1
+      continue 2
     fi
     printf '| %s | %d² | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %s | %s | %s |\n' \
       "$label" "$n" "$(field active_pixels "$json")" "$(field prep1_s "$json")" \
@@ -53,3 +58,4 @@ for dataset in "Blunt Fin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin" \
       "$(field samples "$json")" "$(field degenerate_pixels "$json")" "$(field fallback_pixels "$json")"
   done
 done
+exit "$failed"
