@@ -112,13 +112,14 @@ std::optional<Layout> try_layout(std::string_view data, bool big, bool markers, 
   return l;
 }
 
-// Every plausible layout, most common first (the NASA files are big-endian
-// and plain).
+// Every plausible layout, those with more evidence first: record markers
+// and a block count are checked values, whereas a plain file could also
+// read a marker (12) as its first dimension.
 std::vector<Layout> plausible_layouts(std::string_view data) {
   std::vector<Layout> found;
   for (bool big : {true, false})
-    for (bool markers : {false, true})
-      for (bool block_count : {false, true})
+    for (bool markers : {true, false})
+      for (bool block_count : {true, false})
         if (auto l = try_layout(data, big, markers, block_count)) found.push_back(*l);
   return found;
 }

@@ -110,17 +110,26 @@ int64_t decode_integer(const char* p, DataType t) {
   return static_cast<int64_t>(bits << shift) >> shift;
 }
 
-bool parse_real(std::string_view token, double& out) {
+template <class Number>
+bool parse_number(std::string_view token, Number& out) {
   if (!token.empty() && token.front() == '+') token.remove_prefix(1);
   const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), out);
   return ec == std::errc() && end == token.data() + token.size();
 }
 
-bool parse_integer(std::string_view token, int64_t& out) {
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), out);
-  return ec == std::errc() && end == token.data() + token.size();
+bool parse_real(std::string_view token, double& out) { return parse_number(token, out); }
+
+// ASCII values of a float array are rounded to float, as VTK stores them,
+// so that an ASCII file and its binary twin read the same.
+bool parse_real(std::string_view token, DataType t, double& out) {
+  if (t.kind != Kind::real || t.bytes != 4) return parse_number(token, out);
+  float f;
+  if (!parse_number(token, f)) return false;
+  out = f;
+  return true;
 }
+
+bool parse_integer(std::string_view token, int64_t& out) { return parse_number(token, out); }
 
 const char* cell_type_name(int64_t type) {
   switch (type) {
@@ -350,7 +359,7 @@ class VtkReader {
       }
       const std::string_view token = value_token(b, i);
       double v;
-      if (!parse_real(token, v)) fail_not_number(b, i, token);
+      if (!parse_real(token, t, v)) fail_not_number(b, i, token);
       sink(i, v);
     }
   }
