@@ -404,7 +404,7 @@ TEST(Mesh, FromArraysValidates) {
     TetMesh::from_arrays(xyz, kTets, scalars, "nan");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "nan: point 2 has a NaN coordinate (y)");
+    EXPECT_EQ(std::string(e.what()), "nan: point 2: coordinate y is NaN");
   }
   std::vector<uint32_t> tets(kTets, kTets + 8);
   tets[6] = 5;

@@ -40,12 +40,11 @@ void check_finite(const TetMesh& mesh) {
     for (int a = 0; a < 3; ++a) {
       const double v = (*coords[a])[i];
       if (!std::isfinite(v))
-        fail(mesh, std::string("point ") + std::to_string(i) + " has a " + non_finite_name(v) +
-                       " coordinate (" + axis[a] + ")");
+        fail(mesh, "point " + std::to_string(i) + ": coordinate " + axis[a] + " is " + non_finite_name(v));
     }
     if (!std::isfinite(mesh.scalar[i]))
-      fail(mesh, std::string("point ") + std::to_string(i) + " has a " +
-                     non_finite_name(mesh.scalar[i]) + " scalar value (" + mesh.scalar_name + ")");
+      fail(mesh, "point " + std::to_string(i) + ": the scalar (" + mesh.scalar_name + ") is " +
+                     non_finite_name(mesh.scalar[i]));
   }
 }
 

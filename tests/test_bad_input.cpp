@@ -1,0 +1,231 @@
+// Bad input through the real command line: `tetcast info FILE` must fail
+// with status 1 and a message that names the file and the problem, and
+// never crash. Each test makes its own bad file.
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "test_util.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tetcast::test::CommandResult;
+using tetcast::test::run_cli;
+
+fs::path scratch() { return tetcast::test::temp_dir("bad_input"); }
+
+fs::path write_file(const std::string& name, const std::string& bytes) {
+  const fs::path path = scratch() / name;
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  return path;
+}
+
+std::string quote(const fs::path& path) { return "'" + path.string() + "'"; }
+
+CommandResult info(const fs::path& path, const std::string& extra = "") {
+  return run_cli("info " + quote(path) + (extra.empty() ? "" : " " + extra));
+}
+
+// The command failed normally (status 1, not a crash) and its message has
+// the file name and every phrase.
+void expect_failure(const CommandResult& r, const fs::path& file, const std::vector<std::string>& phrases) {
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("tetcast: error: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(file.filename().string()), std::string::npos) << r.output;
+  for (const std::string& phrase : phrases) EXPECT_NE(r.output.find(phrase), std::string::npos) << phrase << "\n" << r.output;
+}
+
+// --- VTK -------------------------------------------------------------------------------
+
+// An ASCII VTK file with the given points (one "x y z" per entry), tets
+// (as "4 a b c d" lines) and cell types; the scalar is 1 everywhere.
+std::string ascii_vtk(const std::vector<std::string>& points, const std::vector<std::string>& cells,
+                      const std::string& type = "10", size_t declared_points = 0) {
+  std::string s = "# vtk DataFile Version 3.0\nbad input test\nASCII\nDATASET UNSTRUCTURED_GRID\n";
+  s += "POINTS " + std::to_string(declared_points ? declared_points : points.size()) + " float\n";
+  for (const std::string& p : points) s += p + "\n";
+  size_t size = 0;
+  for (const std::string& c : cells) size += 1 + std::count(c.begin(), c.end(), ' ');
+  s += "CELLS " + std::to_string(cells.size()) + " " + std::to_string(size) + "\n";
+  for (const std::string& c : cells) s += c + "\n";
+  s += "CELL_TYPES " + std::to_string(cells.size()) + "\n";
+  for (size_t i = 0; i < cells.size(); ++i) s += type + "\n";
+  s += "POINT_DATA " + std::to_string(points.size()) + "\nSCALARS s float 1\nLOOKUP_TABLE default\n";
+  for (size_t i = 0; i < points.size(); ++i) s += "1\n";
+  return s;
+}
+
+const std::vector<std::string> kPoints = {"0 0 0", "1 0 0", "0 1 0", "0 0 1", "1 1 1"};
+const std::vector<std::string> kCells = {"4 0 1 2 3", "4 1 2 3 4"};
+
+TEST(BadInput, ValidFilePasses) {  // the baseline the other tests break
+  const fs::path path = write_file("good.vtk", ascii_vtk(kPoints, kCells));
+  const CommandResult r = info(path);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("\"tets\": 2"), std::string::npos) << r.output;
+}
+
+TEST(BadInput, TruncatedAsciiVtk) {
+  const std::string whole = ascii_vtk(kPoints, kCells);
+  const fs::path path = write_file("truncated_ascii.vtk", whole.substr(0, whole.find("0 1 0")));
+  expect_failure(info(path), path, {"POINTS", "expected 5 points", "truncated"});
+}
+
+std::string be32(uint32_t v) {
+  const char b[4] = {char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+  return std::string(b, 4);
+}
+
+std::string be_float(float f) {
+  uint32_t bits;
+  std::memcpy(&bits, &f, 4);
+  return be32(bits);
+}
+
+TEST(BadInput, TruncatedBinaryVtk) {
+  std::string s = "# vtk DataFile Version 3.0\nbinary\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 float\n";
+  for (int i = 0; i < 15; ++i) s += be_float(float(i % 3 == 0));
+  s += "\nCELLS 2 10\n" + be32(4) + be32(0) + be32(1);  // ends inside the cell list
+  const fs::path path = write_file("truncated_binary.vtk", s);
+  expect_failure(info(path), path, {"byte", "CELLS", "expected", "truncated"});
+}
+
+TEST(BadInput, WrongPointsCount) {
+  const fs::path path = write_file("wrong_count.vtk", ascii_vtk(kPoints, kCells, "10", 7));
+  expect_failure(info(path), path, {"line", "POINTS: expected 7 points", "CELLS"});
+}
+
+TEST(BadInput, CellIndexOutOfRange) {
+  const fs::path path = write_file("out_of_range.vtk", ascii_vtk(kPoints, {"4 0 1 2 3", "4 1 2 3 55"}));
+  expect_failure(info(path), path, {"line 13", "cell 1", "point index 55", "out of range"});
+}
+
+TEST(BadInput, NaNCoordinate) {
+  const fs::path path = write_file("nan.vtk", ascii_vtk({"0 0 0", "1 0 0", "0 nan 0", "0 0 1", "1 1 1"}, kCells));
+  expect_failure(info(path), path, {"point 2", "NaN"});
+}
+
+TEST(BadInput, InfCoordinate) {
+  const fs::path path = write_file("inf.vtk", ascii_vtk({"0 0 0", "1 0 0", "0 1 0", "0 0 -inf", "1 1 1"}, kCells));
+  expect_failure(info(path), path, {"point 3", "Inf"});
+}
+
+TEST(BadInput, NonTetCell) {
+  const std::vector<std::string> cube = {"0 0 0", "1 0 0", "1 1 0", "0 1 0", "0 0 1", "1 0 1", "1 1 1", "0 1 1"};
+  const fs::path path = write_file("hexahedron.vtk", ascii_vtk(cube, {"8 0 1 2 3 4 5 6 7"}, "12"));
+  expect_failure(info(path), path, {"cell 0", "cell type 12"});
+}
+
+TEST(BadInput, MissingFile) {
+  const fs::path path = scratch() / "does_not_exist.vtk";
+  expect_failure(info(path), path, {"cannot open", "No such file"});
+}
+
+TEST(BadInput, DirectoryGivenAsFile) {
+  const fs::path path = scratch() / "a_directory.vtk";
+  fs::create_directories(path);
+  expect_failure(info(path), path, {"cannot open", "directory"});
+}
+
+TEST(BadInput, NotAVtkFile) {
+  const fs::path path = write_file("garbage.vtk", "hello\nworld\n");
+  expect_failure(info(path), path, {"not a legacy VTK file"});
+}
+
+TEST(BadInput, UnknownScalarName) {
+  const fs::path path = write_file("scalar.vtk", ascii_vtk(kPoints, kCells));
+  expect_failure(info(path, "--scalar pressure"), path, {"pressure", "available: s"});
+}
+
+// --- PLOT3D ----------------------------------------------------------------------------
+
+// A plain big-endian 3x3x3 grid and its q file.
+constexpr int kDim = 3, kN = kDim * kDim * kDim;
+
+std::string plot3d_grid() {
+  std::string s = be32(kDim) + be32(kDim) + be32(kDim);
+  for (int a = 0; a < 3; ++a)
+    for (int p = 0; p < kN; ++p) {
+      const int c[3] = {p % kDim, (p / kDim) % kDim, p / (kDim * kDim)};
+      s += be_float(float(c[a]));
+    }
+  return s;
+}
+
+std::string plot3d_q(int nk = kDim) {
+  std::string s = be32(kDim) + be32(kDim) + be32(uint32_t(nk));
+  for (int h = 0; h < 4; ++h) s += be_float(0);
+  for (int v = 0; v < 5; ++v)
+    for (int p = 0; p < kDim * kDim * nk; ++p) s += be_float(1.0f + v + p);
+  return s;
+}
+
+TEST(BadInput, Plot3dBaselinePasses) {
+  const fs::path xyz = write_file("good.xyz", plot3d_grid()), q = write_file("good.q", plot3d_q());
+  const CommandResult r = info(xyz, "--q " + quote(q));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("\"tets\": 40"), std::string::npos) << r.output;
+}
+
+TEST(BadInput, TruncatedPlot3dXyz) {
+  const std::string grid = plot3d_grid();
+  const fs::path xyz = write_file("truncated.xyz", grid.substr(0, grid.size() - 10));
+  const fs::path q = write_file("for_truncated.q", plot3d_q());
+  expect_failure(info(xyz, "--q " + quote(q)), xyz, {"expected 336 bytes", "3 x 3 x 3", "truncated"});
+}
+
+TEST(BadInput, TruncatedPlot3dQ) {
+  const std::string solution = plot3d_q();
+  const fs::path xyz = write_file("for_truncated_q.xyz", plot3d_grid());
+  const fs::path q = write_file("truncated.q", solution.substr(0, solution.size() - 1));
+  expect_failure(info(xyz, "--q " + quote(q)), q, {"expected", "truncated"});
+}
+
+TEST(BadInput, Plot3dQDimsMismatch) {
+  const fs::path xyz = write_file("mismatch.xyz", plot3d_grid());
+  const fs::path q = write_file("mismatch.q", plot3d_q(4));
+  expect_failure(info(xyz, "--q " + quote(q)), q, {"3 x 3 x 4", "do not match", "3 x 3 x 3"});
+}
+
+TEST(BadInput, Plot3dUnknownQuantity) {
+  const fs::path xyz = write_file("quantity.xyz", plot3d_grid()), q = write_file("quantity.q", plot3d_q());
+  expect_failure(info(xyz, "--q " + quote(q) + " --scalar vorticity"), q,
+                 {"unknown PLOT3D quantity", "vorticity", "density"});
+}
+
+// --- found later, by prepare() ------------------------------------------------------------
+
+TEST(BadInput, NonManifoldFace) {
+  // The triangle (0,1,2) is shared by three tets: apexes 3 and 5 above, 4 below.
+  const fs::path path = write_file(
+      "non_manifold.vtk", ascii_vtk({"0 0 0", "1 0 0", "0 1 0", "0.2 0.2 1", "0.2 0.2 -1", "0.3 0.3 2"},
+                                    {"4 0 1 2 3", "4 0 2 1 4", "4 0 1 2 5"}));
+  expect_failure(info(path), path, {"non-manifold"});
+}
+
+TEST(BadInput, OverlappingTets) {
+  // Tets 0 and 1 share the face (0,1,2) and both lie above it.
+  const fs::path path = write_file(
+      "overlap.vtk", ascii_vtk({"0 0 0", "1 0 0", "0 1 0", "0.2 0.2 1", "0.3 0.3 2"}, {"4 0 1 2 3", "4 0 1 2 4"}));
+  expect_failure(info(path), path, {"inverted"});
+}
+
+TEST(BadInput, DegenerateTetIsDroppedWithAWarning) {
+  // Two good tets and a flat one (all four points in the plane z = 5).
+  std::vector<std::string> points = kPoints;
+  for (const char* p : {"5 5 5", "6 5 5", "5 6 5", "6 6 5"}) points.push_back(p);
+  const fs::path path = write_file("degenerate.vtk", ascii_vtk(points, {"4 0 1 2 3", "4 1 2 3 4", "4 5 6 7 8"}));
+  const CommandResult r = info(path);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("degenerate"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"tets\": 2"), std::string::npos) << r.output;
+}
+
+}  // namespace
