@@ -6,6 +6,9 @@
 # Needs a build (bash scripts/setup.sh) and the datasets in TETCAST_DATA
 # or ../shared/data.
 set -euo pipefail
+# Paths given in the environment are relative to where the script was started.
+[[ -n ${TETCAST_DATA:-} ]] && TETCAST_DATA=$(realpath -m "$TETCAST_DATA")
+[[ -n ${TETCAST_CLI:-} ]] && TETCAST_CLI=$(realpath -m "$TETCAST_CLI")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 cli=${TETCAST_CLI:-build/tetcast}
@@ -50,7 +53,7 @@ for dataset in "Blunt Fin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin" \
       failed=1
       continue 2
     fi
-    printf '| %s | %d² | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %s | %s | %s |\n' \
+    printf '| %s | %d² | %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.1f | %.1f | %s | %s | %s |\n' \
       "$label" "$n" "$(field active_pixels "$json")" "$(field prep1_s "$json")" \
       "$(field prep2_s "$json")" "$(field visibility_s "$json")" "$(field raycast_s "$json")" \
       "$(field total_s "$json")" "$(awk "BEGIN { print $(field render_bytes "$json") / 1048576 }")" \
