@@ -1,6 +1,7 @@
 #pragma once
 // Readers and writers of mesh files, and the built-in demo mesh.
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tetcast/mesh.hpp"
@@ -16,9 +17,26 @@ struct LoadOptions {
 // name, or whenever options.q_file is set). Throws Error on bad input.
 TetMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 
-// The whole content of a file, for the readers. Throws Error
+// The whole content of a file, for the readers: mapped read-only when
+// possible (much cheaper than copying), else read into memory. Throws Error
 // "PATH: cannot open: <reason>" if it is missing, unreadable or a directory.
-std::string read_whole_file(const std::string& path);
+class FileContents {
+ public:
+  explicit FileContents(const std::string& path);
+  ~FileContents();
+  FileContents(const FileContents&) = delete;
+  FileContents& operator=(const FileContents&) = delete;
+
+  std::string_view bytes() const { return {data_, size_}; }
+
+ private:
+  void read_all(const std::string& path, int fd);
+
+  const char* data_ = "";
+  size_t size_ = 0;
+  void* mapping_ = nullptr;  // unmapped by the destructor
+  std::string copy_;         // used when the file cannot be mapped (a pipe)
+};
 
 // Legacy VTK UNSTRUCTURED_GRID, ASCII or BINARY, versions 2.0 to 5.1.
 // Only tetrahedra (cell type 10) are accepted. `scalar` picks a POINT_DATA

@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -19,7 +20,7 @@ namespace {
   throw Error(path + ": cannot open: " + std::strerror(error));
 }
 
-// Closes the descriptor on every path out of read_whole_file.
+// Closes the descriptor on every path out of the constructor.
 struct FileDescriptor {
   int fd;
   ~FileDescriptor() {
@@ -38,19 +39,37 @@ bool has_vtk_extension(std::string_view path) {
 
 }  // namespace
 
-std::string read_whole_file(const std::string& path) {
+FileContents::FileContents(const std::string& path) {
   FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
   if (file.fd < 0) cannot_open(path, errno);
   struct stat info {};
   if (::fstat(file.fd, &info) != 0) cannot_open(path, errno);
   // A directory opens fine on Linux; only reading it fails, so say it now.
   if (S_ISDIR(info.st_mode)) cannot_open(path, EISDIR);
-  // One spare byte lets a regular file end with a read of 0 and no regrowth.
-  std::string data(S_ISREG(info.st_mode) ? static_cast<size_t>(info.st_size) + 1 : 1 << 16, '\0');
+  if (S_ISREG(info.st_mode) && info.st_size > 0) {
+    // Mapping avoids copying the file and touching fresh memory for it.
+    void* p = ::mmap(nullptr, static_cast<size_t>(info.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd, 0);
+    if (p != MAP_FAILED) {
+      mapping_ = p;
+      data_ = static_cast<const char*>(p);
+      size_ = static_cast<size_t>(info.st_size);
+      return;
+    }
+  }
+  read_all(path, file.fd);
+}
+
+FileContents::~FileContents() {
+  if (mapping_) ::munmap(mapping_, size_);
+}
+
+// The fallback for files that cannot be mapped: pipes, special files.
+void FileContents::read_all(const std::string& path, int fd) {
+  copy_.resize(1 << 16);
   size_t used = 0;
   for (;;) {
-    if (used == data.size()) data.resize(2 * data.size());
-    const ssize_t n = ::read(file.fd, data.data() + used, data.size() - used);
+    if (used == copy_.size()) copy_.resize(2 * copy_.size());
+    const ssize_t n = ::read(fd, copy_.data() + used, copy_.size() - used);
     if (n == 0) break;
     if (n < 0) {
       if (errno == EINTR) continue;
@@ -58,8 +77,9 @@ std::string read_whole_file(const std::string& path) {
     }
     used += static_cast<size_t>(n);
   }
-  data.resize(used);
-  return data;
+  copy_.resize(used);
+  data_ = copy_.data();
+  size_ = used;
 }
 
 TetMesh load_mesh(const std::string& path, const LoadOptions& options) {

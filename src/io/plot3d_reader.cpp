@@ -141,7 +141,7 @@ struct Grid {
   std::vector<double> x, y, z;
 };
 
-[[noreturn]] void fail_grid_size(const std::string& path, const std::string& data, const std::vector<Layout>& layouts) {
+[[noreturn]] void fail_grid_size(const std::string& path, std::string_view data, const std::vector<Layout>& layouts) {
   if (data.size() < 12)
     throw Error(path + ": byte " + std::to_string(data.size()) +
                 ": file ends, expected a 12-byte PLOT3D header of grid dimensions (truncated)");
@@ -160,7 +160,8 @@ struct Grid {
 }
 
 Grid read_grid(const std::string& path) {
-  const std::string data = read_whole_file(path);
+  const FileContents file(path);
+  const std::string_view data = file.bytes();
   const std::vector<Layout> layouts = plausible_layouts(data);
   for (const Layout& l : layouts) {
     const Bytes b(data, l.big_endian);
@@ -188,7 +189,7 @@ struct Solution {
   std::array<std::vector<double>, kQVariables> q;
 };
 
-Layout find_q_layout(const std::string& path, const std::string& data, const Grid& grid,
+Layout find_q_layout(const std::string& path, std::string_view data, const Grid& grid,
                      const std::string& grid_path) {
   const std::vector<Layout> layouts = plausible_layouts(data);
   for (const Layout& l : layouts)
@@ -203,7 +204,8 @@ Layout find_q_layout(const std::string& path, const std::string& data, const Gri
 }
 
 Solution read_solution(const std::string& path, const Grid& grid, const std::string& grid_path) {
-  const std::string data = read_whole_file(path);
+  const FileContents file(path);
+  const std::string_view data = file.bytes();
   const Layout l = find_q_layout(path, data, grid, grid_path);
   const Bytes b(data, l.big_endian);
   const int p = grid.precision;

@@ -457,11 +457,11 @@ class VtkReader {
 
   // Checks a point index of `cell` while it is read, so the message can
   // say where it is in the file.
-  uint32_t checked_index(const std::string& section, size_t cell, int64_t index) {
+  uint32_t checked_index(const char* section, size_t cell, int64_t index) {
     const int64_t limit = points_ ? static_cast<int64_t>(*points_)
                                   : int64_t(std::numeric_limits<uint32_t>::max()) + 1;
     if (index < 0 || index >= limit)
-      fail(section + ": cell " + std::to_string(cell) + " has point index " + std::to_string(index) +
+      fail(std::string(section) + ": cell " + std::to_string(cell) + " has point index " + std::to_string(index) +
            (points_ ? " but there are " + std::to_string(*points_) + " points" : std::string()) +
            " (out of range)");
     return static_cast<uint32_t>(index);
@@ -737,8 +737,8 @@ class VtkReader {
 }  // namespace
 
 TetMesh read_vtk(const std::string& path, const std::string& scalar) {
-  const std::string data = read_whole_file(path);
-  return VtkReader(path, data, scalar).read();
+  const FileContents file(path);
+  return VtkReader(path, file.bytes(), scalar).read();
 }
 
 }  // namespace tetcast
