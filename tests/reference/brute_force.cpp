@@ -1,0 +1,208 @@
+#include "reference/brute_force.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <glm/geometric.hpp>
+#include <tbb/parallel_for.h>
+
+#include "integration/integrator.hpp"
+#include "render/prepared_mesh.hpp"
+
+namespace tetcast::test {
+namespace {
+
+// Rays within this distance (in pixels, relative to the size of the scene
+// in pixels) of a tet count as inside it. Far above the rounding of the
+// plane tests (~1e-14), far below anything visible.
+constexpr double kInclusion = 1e-9;
+
+struct Vec {
+  double x, y, z;
+};
+Vec sub(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec cross(Vec a, Vec b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+}  // namespace
+
+BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, double hi) {
+  const TetMesh& m = pm.mesh;
+  const size_t n = m.point_count();
+  x_.resize(n);
+  y_.resize(n);
+  z_.resize(n);
+  s_.resize(n);
+  pixel_size_ = f.pixel_size;
+  const double scale = hi > lo ? 255 / (hi - lo) : 0;
+  for (size_t p = 0; p < n; ++p) {
+    glm::dvec3 d(m.x[p] - f.centre.x, m.y[p] - f.centre.y, m.z[p] - f.centre.z);
+    x_[p] = glm::dot(d, f.right) / f.pixel_size + 0.5 * f.width;
+    y_[p] = 0.5 * f.height - glm::dot(d, f.up) / f.pixel_size;
+    z_[p] = glm::dot(d, f.view) / f.pixel_size;
+    s_[p] = (m.scalar[p] - lo) * scale;
+  }
+  if (n) {
+    auto [zl, zh] = std::minmax_element(z_.begin(), z_.end());
+    z_lo_ = *zl;
+    z_hi_ = *zh;
+  }
+  tolerance_ = kInclusion * (f.width + f.height + (z_hi_ - z_lo_));
+  tets_.reserve(m.tet_count());
+  for (size_t t = 0; t < m.tet_count(); ++t) tets_.push_back(make_tet(&m.tets[4 * t]));
+}
+
+BruteForce::Tet BruteForce::make_tet(const uint32_t* v) const {
+  auto point = [&](uint32_t i) { return Vec{x_[i], y_[i], z_[i]}; };
+  Tet t;
+  t.xmin = t.ymin = std::numeric_limits<double>::infinity();
+  t.xmax = t.ymax = -t.xmin;
+  for (int k = 0; k < 4; ++k) {
+    t.xmin = std::min(t.xmin, x_[v[k]] - tolerance_);
+    t.xmax = std::max(t.xmax, x_[v[k]] + tolerance_);
+    t.ymin = std::min(t.ymin, y_[v[k]] - tolerance_);
+    t.ymax = std::max(t.ymax, y_[v[k]] + tolerance_);
+  }
+  for (int f = 0; f < 4; ++f) {
+    uint32_t w[3], k = 0;
+    for (int i = 0; i < 4; ++i)
+      if (i != f) w[k++] = v[i];
+    std::sort(w, w + 3);
+    Vec a = point(w[0]);
+    Vec nrm = cross(sub(point(w[1]), a), sub(point(w[2]), a));
+    // Outward: away from the vertex opposite the face (the tet's own
+    // orientation is not trusted here).
+    double opposite = dot(nrm, sub(point(v[f]), a));
+    double slack = tolerance_ * std::sqrt(dot(nrm, nrm));
+    t.face[f] = {nrm.x, nrm.y, nrm.z, slack, w[0], opposite > 0 ? -1.0 : 1.0};
+  }
+  // Gradient of the linear scalar by Cramer's rule: rows e_k = P_k - P_0.
+  Vec p0 = point(v[0]);
+  Vec e1 = sub(point(v[1]), p0), e2 = sub(point(v[2]), p0), e3 = sub(point(v[3]), p0);
+  Vec c23 = cross(e2, e3), c31 = cross(e3, e1), c12 = cross(e1, e2);
+  double det = dot(e1, c23);
+  double d1 = s_[v[1]] - s_[v[0]], d2 = s_[v[2]] - s_[v[0]], d3 = s_[v[3]] - s_[v[0]];
+  t.v0 = v[0];
+  t.grad[0] = (d1 * c23.x + d2 * c31.x + d3 * c12.x) / det;
+  t.grad[1] = (d1 * c23.y + d2 * c31.y + d3 * c12.y) / det;
+  t.grad[2] = (d1 * c23.z + d2 * c31.z + d3 * c12.z) / det;
+  return t;
+}
+
+// The ray is inside the tet (grown by the tolerance) where it is on the
+// inner side of all four face planes: n_out . (p - base) <= slack. A plane
+// not parallel to the ray bounds z from below (front face) or above (back
+// face); a parallel one keeps or excludes the whole ray. The tolerance is
+// what keeps rays that run along a shared face or edge from being lost to
+// rounding: every tet around them takes the ray, and the overlap is
+// resolved in segments().
+bool BruteForce::clip(const Tet& t, double px, double py, double& z_in, double& z_out) const {
+  double lo = -std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Plane& p : t.face) {
+    double c = p.outward * (p.nx * (px - x_[p.base]) + p.ny * (py - y_[p.base]));
+    double nz = p.outward * p.nz;
+    if (nz == 0) {
+      if (c > p.slack) return false;
+      continue;
+    }
+    double z = z_[p.base] + (p.slack - c) / nz;
+    if (nz < 0)
+      lo = std::max(lo, z);
+    else
+      hi = std::min(hi, z);
+  }
+  z_in = lo;
+  z_out = hi;
+  return lo < hi && std::isfinite(lo) && std::isfinite(hi);
+}
+
+double BruteForce::scalar_at(const Tet& t, double px, double py, double z) const {
+  return s_[t.v0] + t.grad[0] * (px - x_[t.v0]) + t.grad[1] * (py - y_[t.v0]) +
+         t.grad[2] * (z - z_[t.v0]);
+}
+
+// Tets overlap only by the tolerance, or wholly where the ray runs in a
+// shared face or edge; the scalar is continuous there, so any covering tet
+// gives the same field. A sweep in depth order keeps each stretch of the
+// ray once, from the first tet that covers it.
+std::vector<RaySegment> BruteForce::segments(double px, double py) const {
+  std::vector<RaySegment> found;
+  for (uint32_t k = 0; k < tets_.size(); ++k) {
+    const Tet& t = tets_[k];
+    if (px < t.xmin || px > t.xmax || py < t.ymin || py > t.ymax) continue;
+    double zi, zo;
+    if (clip(t, px, py, zi, zo)) found.push_back({zi, zo, 0, 0, k});
+  }
+  std::sort(found.begin(), found.end(), [](const RaySegment& a, const RaySegment& b) {
+    return a.z_in != b.z_in ? a.z_in < b.z_in : a.z_out < b.z_out;
+  });
+  std::vector<RaySegment> pieces;
+  double covered = -std::numeric_limits<double>::infinity();
+  for (const RaySegment& s : found) {
+    if (s.z_out <= covered) continue;
+    double zi = std::max(s.z_in, covered);
+    const Tet& t = tets_[s.tet];
+    pieces.push_back({zi * pixel_size_, s.z_out * pixel_size_, scalar_at(t, px, py, zi),
+                      scalar_at(t, px, py, s.z_out), s.tet});
+    covered = s.z_out;
+  }
+  return pieces;
+}
+
+namespace {
+
+// Front to back, stopping after the segment that reaches max_alpha, as
+// the walk does.
+RayColor integrate_ray(const std::vector<RaySegment>& segs, const RenderOptions& o) {
+  RayColor color;
+  const double inv_unit = 1 / o.unit_distance;
+  for (const RaySegment& s : segs) {
+    double length = s.z_out - s.z_in;
+    if (o.integrator == Integrator::paper) {
+      ColorAttenuation f = o.transfer.at(s.s_in), b = o.transfer.at(s.s_out);
+      f.a *= inv_unit;
+      b.a *= inv_unit;
+      integrate_paper(f, b, length, color);
+    } else {
+      integrate_exact(o.transfer, s.s_in, s.s_out, length, inv_unit, color);
+    }
+    if (color.a >= o.max_alpha) break;
+  }
+  return color;
+}
+
+// Clamped and composited over the straight background, as render does.
+void store_pixel(const RayColor& c, const glm::dvec4& bg, float* px) {
+  const double bg_pre[4] = {bg.r * bg.a, bg.g * bg.a, bg.b * bg.a, bg.a};
+  const double a = std::clamp(c.a, 0.0, 1.0);
+  const double rgb[3] = {std::clamp(c.r, 0.0, 1.0), std::clamp(c.g, 0.0, 1.0), std::clamp(c.b, 0.0, 1.0)};
+  for (int k = 0; k < 3; ++k) px[k] = float(rgb[k] + (1 - a) * bg_pre[k]);
+  px[3] = float(a + (1 - a) * bg_pre[3]);
+}
+
+}  // namespace
+
+ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) {
+  ViewFrame frame = make_view_frame(o.camera, pm.bounds);
+  double lo = pm.scalar_min, hi = pm.scalar_max;
+  if (o.scalar_range) std::tie(lo, hi) = *o.scalar_range;
+  BruteForce bf(pm, frame, lo, hi);
+  const int w = frame.width, h = frame.height;
+  ReferenceImage out;
+  out.image.width = w;
+  out.image.height = h;
+  out.image.rgba.assign(size_t(w) * h * 4, 0.0f);
+  out.coverage.assign(size_t(w) * h, 0.0);
+  tbb::parallel_for(0, h, [&](int j) {
+    for (int i = 0; i < w; ++i) {
+      const size_t p = size_t(j) * w + i;
+      std::vector<RaySegment> segs = bf.segments(i + 0.5, j + 0.5);
+      for (const RaySegment& s : segs) out.coverage[p] += s.z_out - s.z_in;
+      store_pixel(integrate_ray(segs, o), o.background, &out.image.rgba[4 * p]);
+    }
+  });
+  return out;
+}
+
+}  // namespace tetcast::test

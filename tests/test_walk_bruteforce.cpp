@@ -1,0 +1,206 @@
+// render() against the brute-force reference (every ray clipped against
+// every tet), for random and pixel-aligned views, both integrators, with
+// and without early termination: every pixel must agree within 1e-5 per
+// channel, and no pixel the reference sees as covered may be inactive.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "reference/brute_force.hpp"
+#include "reference/meshes.hpp"
+#include "render/prepared_mesh.hpp"
+#include "tetcast/render.hpp"
+#include "tetcast/transfer_function.hpp"
+#include "view/view_transform.hpp"
+#include "visibility/visibility.hpp"
+
+namespace tetcast::test {
+namespace {
+
+constexpr double kChannelTolerance = 1e-5;
+
+// Colours that differ between neighbouring control points and a modest
+// attenuation (optical depth about 1 across the mesh), so that colour
+// errors anywhere along the ray stay visible.
+TransferFunction modest_transfer() {
+  return TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
+                           {70, 0.1, 0.9, 0.7, 0.8},
+                           {128, 0.9, 0.9, 0.1, 0.1},
+                           {190, 0.9, 0.3, 0.1, 1.2},
+                           {255, 1.0, 1.0, 1.0, 0.4}});
+}
+
+struct Setting {
+  std::string name;
+  Integrator integrator;
+  bool dense;        // the default transfer function and 30x shorter unit distance
+  double max_alpha;
+  glm::dvec4 background;
+};
+
+const std::vector<Setting>& settings() {
+  static const std::vector<Setting> all = {
+      {"exact", Integrator::exact, false, 0.995, {0, 0, 0, 0}},
+      {"paper", Integrator::paper, false, 0.995, {0.2, 0.3, 0.4, 0.5}},
+      {"exact dense max_alpha=1", Integrator::exact, true, 1.0, {0, 0, 0, 0}},
+      {"paper dense max_alpha=1", Integrator::paper, true, 1.0, {0, 0, 0, 0}},
+      {"exact dense max_alpha=0.9", Integrator::exact, true, 0.9, {1, 1, 1, 1}},
+  };
+  return all;
+}
+
+double diagonal(const Bounds& b) {
+  return std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
+}
+
+RenderOptions options_for(const Setting& s, const Camera& camera, const PreparedMesh& pm) {
+  RenderOptions o;
+  o.camera = camera;
+  o.integrator = s.integrator;
+  o.transfer = s.dense ? TransferFunction::default_function() : modest_transfer();
+  o.unit_distance = diagonal(pm.bounds) / (s.dense ? 30 : 1);
+  o.max_alpha = s.max_alpha;
+  o.background = s.background;
+  return o;
+}
+
+// Which pixels the walk starts at: the visibility lists of the same frame.
+std::vector<bool> walk_active(const PreparedMesh& pm, const Camera& camera) {
+  ViewFrame f = make_view_frame(camera, pm.bounds);
+  ScreenPoints sp;
+  transform_points(pm.mesh, f, pm.scalar_min, pm.scalar_max, sp);
+  PixelLists lists;
+  build_pixel_lists(pm, sp, f.width, f.height, lists);
+  std::vector<bool> active(size_t(f.width) * f.height);
+  for (int j = 0; j < f.height; ++j)
+    for (int i = 0; i < f.width; ++i) active[size_t(j) * f.width + i] = !lists.at(i, j).empty();
+  return active;
+}
+
+struct ViewResult {
+  uint64_t covered = 0, lost = 0, bad = 0;
+  double max_diff = 0;
+  RenderStats stats;
+};
+
+double max_channel_diff(const Image& a, const Image& b, size_t p) {
+  double d = 0;
+  for (int k = 0; k < 4; ++k) d = std::max(d, double(std::abs(a.rgba[4 * p + k] - b.rgba[4 * p + k])));
+  return d;
+}
+
+// Renders one view with 1 and 2 threads and compares both with the
+// reference; failures name the view, the setting and the first pixels.
+ViewResult compare_view(const PreparedMesh& pm, const Camera& camera, const Setting& s, const std::string& label) {
+  RenderOptions o = options_for(s, camera, pm);
+  ReferenceImage ref = reference_render(pm, o);
+  o.threads = 1;
+  RenderResult one = render(pm, o);
+  o.threads = 2;
+  RenderResult two = render(pm, o);
+  EXPECT_EQ(one.image.rgba, two.image.rgba) << label << ": the image depends on the thread count";
+  EXPECT_EQ(one.stats.fallback_pixels, two.stats.fallback_pixels) << label;
+  EXPECT_EQ(one.stats.samples, two.stats.samples) << label;
+
+  std::vector<bool> active = walk_active(pm, camera);
+  const double coverage_tol = 1e-7 * diagonal(pm.bounds);
+  ViewResult r;
+  r.stats = one.stats;
+  EXPECT_EQ(uint64_t(std::count(active.begin(), active.end(), true)), one.stats.active_pixels) << label;
+  const int w = one.image.width;
+  for (size_t p = 0; p < active.size(); ++p) {
+    double diff = max_channel_diff(one.image, ref.image, p);
+    r.max_diff = std::max(r.max_diff, diff);
+    bool covered = ref.coverage[p] > coverage_tol;
+    r.covered += covered;
+    bool lost = covered && !active[p];
+    r.lost += lost;
+    if ((diff > kChannelTolerance || lost) && r.bad++ < 4)
+      ADD_FAILURE() << label << ": pixel (" << p % w << "," << p / w << ") walk "
+                    << one.image.rgba[4 * p] << " " << one.image.rgba[4 * p + 1] << " "
+                    << one.image.rgba[4 * p + 2] << " " << one.image.rgba[4 * p + 3] << " reference "
+                    << ref.image.rgba[4 * p] << " " << ref.image.rgba[4 * p + 1] << " "
+                    << ref.image.rgba[4 * p + 2] << " " << ref.image.rgba[4 * p + 3] << " coverage "
+                    << ref.coverage[p] << (active[p] ? " active" : " inactive");
+  }
+  EXPECT_EQ(r.bad, 0u) << label << " (max difference " << r.max_diff << ", lost " << r.lost << ")";
+  EXPECT_GE(one.stats.active_pixels, r.covered) << label;
+  return r;
+}
+
+std::string view_label(const std::string& mesh, const Camera& c, const Setting& s) {
+  std::ostringstream out;
+  out << mesh << " dir (" << c.view_dir.x << "," << c.view_dir.y << "," << c.view_dir.z << ") " << c.width
+      << "x" << c.height << " zoom " << c.zoom << " [" << s.name << "]";
+  return out.str();
+}
+
+void check_random_views(const std::string& name, TetMesh mesh, uint64_t seed, int views, int w0, int w1,
+                        int h0, int h1) {
+  auto pm = prepare(std::move(mesh));
+  double max_diff = 0;
+  uint64_t covered = 0, fallback = 0;
+  for (int v = 0; v < views; ++v) {
+    Camera camera = random_camera(seed + v, w0, w1, h0, h1);
+    for (const Setting& s : settings()) {
+      ViewResult r = compare_view(*pm, camera, s, view_label(name, camera, s));
+      max_diff = std::max(max_diff, r.max_diff);
+      covered += r.covered;
+      fallback += r.stats.fallback_pixels;
+    }
+  }
+  std::cout << "[walk] " << name << ": " << views << " views x " << settings().size() << " settings, "
+            << covered << " covered pixels, max channel difference " << max_diff << ", fallback pixels "
+            << fallback << "\n";
+}
+
+TEST(WalkBruteForce, ConvexCube) { check_random_views("cube", unit_cube_grid(6), 100, 4, 48, 96, 40, 96); }
+TEST(WalkBruteForce, NonConvexU) { check_random_views("U shape", u_shaped_grid(), 200, 4, 48, 96, 40, 96); }
+TEST(WalkBruteForce, Disconnected) { check_random_views("two cubes", two_cubes(), 300, 4, 48, 96, 40, 96); }
+TEST(WalkBruteForce, Cavity) { check_random_views("cavity", cavity_grid(), 400, 4, 48, 96, 40, 96); }
+TEST(WalkBruteForce, Jittered) { check_random_views("jittered", jittered_grid(), 500, 4, 48, 96, 40, 96); }
+
+TEST(WalkBruteForce, Spx) {
+  TETCAST_REQUIRE_DATA("spx/spx.vtk");
+  check_random_views("spx", *spx_mesh(), 600, 2, 48, 48, 40, 40);
+}
+
+// Pixel-aligned views: rays run exactly (or within rounding) through
+// vertices, along edges and inside faces. The tie rule must keep every
+// exit choice consistent, so no ray may need the fallback search.
+void check_aligned_view(const TetMesh& mesh, const Camera& camera, const std::string& name) {
+  auto pm = prepare(mesh);
+  double max_diff = 0;
+  for (const Setting& s : settings()) {
+    ViewResult r = compare_view(*pm, camera, s, view_label(name, camera, s));
+    max_diff = std::max(max_diff, r.max_diff);
+    if (&s == &settings().front())
+      std::cout << "[aligned walk] " << name << ": " << r.stats.active_pixels << " active, " << r.covered
+                << " covered, degenerate_pixels " << r.stats.degenerate_pixels << ", fallback_pixels "
+                << r.stats.fallback_pixels << ", samples " << r.stats.samples << "\n";
+    EXPECT_EQ(r.stats.fallback_pixels, 0u) << name << " [" << s.name << "]";
+  }
+  std::cout << "[aligned walk] " << name << ": max channel difference " << max_diff << "\n";
+}
+
+TEST(WalkAligned, AlongX) { check_aligned_view(axis_aligned_grid(), axis_camera({1, 0, 0}), "+x"); }
+TEST(WalkAligned, AlongMinusY) { check_aligned_view(axis_aligned_grid(), axis_camera({0, -1, 0}), "-y"); }
+TEST(WalkAligned, AlongZ) { check_aligned_view(axis_aligned_grid(), axis_camera({0, 0, 1}), "+z"); }
+TEST(WalkAligned, AlongXUpY) {
+  check_aligned_view(axis_aligned_grid(), axis_camera({1, 0, 0}, glm::dvec3(0, 1, 0)), "(1,0,0) up +y");
+}
+TEST(WalkAligned, FaceDiagonal) {
+  TetMesh m = diagonal_grid();
+  check_aligned_view(m, diagonal_camera({1, 1, 0}, mesh_bounds(m)), "(1,1,0)");
+}
+TEST(WalkAligned, BodyDiagonal) {
+  TetMesh m = diagonal_grid();
+  check_aligned_view(m, diagonal_camera({1, 1, 1}, mesh_bounds(m)), "(1,1,1)");
+}
+
+}  // namespace
+}  // namespace tetcast::test
