@@ -98,10 +98,15 @@ TEST(Connectivity, ReorientsNegativeTetsAndDropsFlatOnes) {
   auto pm = prepare(m);
   MeshInfo info = mesh_info(*pm);
   EXPECT_EQ(info.dropped_degenerate, 1u);
+  EXPECT_EQ(info.dropped_inverted, 0u);
   EXPECT_GE(info.reoriented, 1u);
   ASSERT_EQ(info.warnings.size(), 1u);
   EXPECT_NE(info.warnings[0].find("degenerate"), std::string::npos);
-  EXPECT_EQ(info.triangles, 4 * 8 + 2 * grid_counts(3, 3, 3).quads);
+  EXPECT_EQ(info.tets, 41u);         // as read
+  EXPECT_EQ(info.render_tets, 40u);  // as rendered
+  // The flat tet's faces (0,1,3) and (0,3,4)... are new triangles; those it
+  // shares with the grid are not.
+  EXPECT_EQ(info.render_boundary_triangles, 2 * grid_counts(3, 3, 3).boundary_quads);
 }
 
 TEST(Connectivity, RejectsNonManifoldFace) {
@@ -116,6 +121,36 @@ TEST(Connectivity, RejectsNonManifoldFace) {
     EXPECT_NE(std::string(e.what()).find("three.vtk"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("non-manifold"), std::string::npos) << e.what();
   }
+}
+
+TEST(Connectivity, DropsAnIsolatedInvertedTet) {
+  // A grid where one interior point is pushed through a face of its cell:
+  // Fewer than 1% of tets may be dropped, so use a large enough grid.
+  TetMesh m = grid_mesh(8, 8, 8);
+  // Reverse one tet's vertex order AND mirror it through its face: the
+  // simplest fold is a tet whose 4th vertex is moved to the other side of
+  // the opposite face, leaving its neighbours unchanged. Build that by
+  // adding an extra point.
+  uint32_t t = 5 * 100 + 2;  // some interior tet
+  uint32_t* v = &m.tets[4 * t];
+  double cx = (m.x[v[0]] + m.x[v[1]] + m.x[v[2]]) / 3, cy = (m.y[v[0]] + m.y[v[1]] + m.y[v[2]]) / 3,
+         cz = (m.z[v[0]] + m.z[v[1]] + m.z[v[2]]) / 3;
+  m.x.push_back(2 * cx - m.x[v[3]]);
+  m.y.push_back(2 * cy - m.y[v[3]]);
+  m.z.push_back(2 * cz - m.z[v[3]]);
+  m.scalar.push_back(0);
+  // The folded tet keeps face (v0,v1,v2) shared with its old neighbour
+  // across it, but lies on that neighbour's side.
+  std::vector<uint32_t> folded{v[0], v[1], v[2], uint32_t(m.x.size() - 1)};
+  // Remove the original tet and its neighbour across (v0,v1,v2) stays.
+  m.tets.erase(m.tets.begin() + 4 * t, m.tets.begin() + 4 * t + 4);
+  m.tets.insert(m.tets.end(), folded.begin(), folded.end());
+  auto pm = prepare(m);
+  MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.dropped_inverted, 1u);
+  EXPECT_EQ(info.render_tets, info.tets - 1);
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_NE(info.warnings[0].find("inverted"), std::string::npos);
 }
 
 TEST(Connectivity, RejectsFoldedTets) {
@@ -156,6 +191,7 @@ TEST(Connectivity, PaperTable1) {
     EXPECT_EQ(info.points, row.points);
     EXPECT_EQ(info.tets, row.tets);
     EXPECT_EQ(info.triangles, row.triangles);
+    EXPECT_EQ(info.render_tets + info.dropped_degenerate + info.dropped_inverted, row.tets);
     EXPECT_EQ(info.components, 1u);
     // The command line prints the same counts.
     auto r = test::run_cli("info '" + (dir / row.xyz).string() + "' --q '" + (dir / row.q).string() + "'");

@@ -57,9 +57,11 @@ struct RenderStats {
 };
 
 struct MeshInfo {
+  // The mesh as read: the counts of the paper's Table 1.
   uint64_t points = 0, tets = 0, triangles = 0, boundary_triangles = 0;
-  uint64_t components = 0;
-  uint64_t dropped_degenerate = 0, reoriented = 0;
+  // The mesh as rendered, after dropping degenerate and inverted tets.
+  uint64_t render_tets = 0, render_boundary_triangles = 0, components = 0;
+  uint64_t dropped_degenerate = 0, dropped_inverted = 0, reoriented = 0;
   Bounds bounds;
   double scalar_min = 0, scalar_max = 0;
   uint64_t memory_bytes = 0;       // prepared mesh (points, scalars, tets, neighbours, boundary)
@@ -69,8 +71,9 @@ struct MeshInfo {
 class PreparedMesh;
 
 // Prep.I: validation, orientation, connectivity. Degenerate (zero-volume)
-// tets are dropped and counted; tets with negative orientation are
-// reoriented; non-manifold or overlapping (inverted) tets throw Error.
+// and isolated inverted (folded) tets are dropped, counted and reported in
+// MeshInfo::warnings; tets with negative orientation are reoriented;
+// non-manifold faces and folded meshes throw Error.
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads = 0);
 
 MeshInfo mesh_info(const PreparedMesh& mesh);

@@ -178,13 +178,16 @@ std::string info_json(const MeshInfo& i) {
     << "  \"tets\": " << i.tets << ",\n"
     << "  \"triangles\": " << i.triangles << ",\n"
     << "  \"boundary_triangles\": " << i.boundary_triangles << ",\n"
+    << "  \"render_tets\": " << i.render_tets << ",\n"
+    << "  \"render_boundary_triangles\": " << i.render_boundary_triangles << ",\n"
     << "  \"components\": " << i.components << ",\n"
     << "  \"dropped_degenerate_tets\": " << i.dropped_degenerate << ",\n"
+    << "  \"dropped_inverted_tets\": " << i.dropped_inverted << ",\n"
     << "  \"reoriented_tets\": " << i.reoriented << ",\n"
     << "  \"bbox\": {\"min\": " << arr(i.bounds.lo) << ", \"max\": " << arr(i.bounds.hi) << "},\n"
     << "  \"scalar_range\": [" << json_number(i.scalar_min) << ", " << json_number(i.scalar_max) << "],\n"
     << "  \"memory_bytes\": " << i.memory_bytes << ",\n"
-    << "  \"bytes_per_tet\": " << json_number(i.tets ? double(i.memory_bytes) / i.tets : 0) << "\n"
+    << "  \"bytes_per_tet\": " << json_number(i.render_tets ? double(i.memory_bytes) / i.render_tets : 0) << "\n"
     << "}\n";
   return o.str();
 }
@@ -205,7 +208,7 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, const std::st
     << indent << "  \"raycast_s\": " << json_number(s.raycast_s) << ",\n"
     << indent << "  \"total_s\": " << json_number(s.total_s) << ",\n"
     << indent << "  \"render_bytes\": " << bytes << ",\n"
-    << indent << "  \"bytes_per_tet\": " << json_number(info.tets ? double(bytes) / info.tets : 0) << ",\n"
+    << indent << "  \"bytes_per_tet\": " << json_number(info.render_tets ? double(bytes) / info.render_tets : 0) << ",\n"
     << indent << "  \"peak_rss_bytes\": " << peak_rss_bytes() << "\n"
     << indent << "}";
   return o.str();

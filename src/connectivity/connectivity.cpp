@@ -44,43 +44,29 @@ TetShape tet_shape(const TetMesh& m, const uint32_t* v) {
 // (~1e-16) and far below any tet a solver would produce.
 constexpr double kDegenerateRelativeVolume = 1e-12;
 
-// Orients tets positively and removes flat ones. Returns counts.
-void orient_and_compact(TetMesh& mesh, Connectivity& conn) {
+enum TetState : uint8_t { kKeep, kFlat, kInverted };
+
+// Orients tets positively in place and marks flat ones.
+std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
   const size_t n = mesh.tet_count();
-  std::vector<uint8_t> state(n);  // 0 keep, 1 flip, 2 drop
+  std::vector<uint8_t> state(n, kKeep);
+  std::atomic<uint64_t> flipped{0};
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](auto range) {
+    uint64_t local = 0;
     for (size_t t = range.begin(); t != range.end(); ++t) {
-      TetShape shape = tet_shape(mesh, &mesh.tets[4 * t]);
-      if (!(std::abs(shape.volume6) > kDegenerateRelativeVolume * shape.scale3))
-        state[t] = 2;
-      else
-        state[t] = shape.volume6 < 0 ? 1 : 0;
+      uint32_t* v = &mesh.tets[4 * t];
+      TetShape shape = tet_shape(mesh, v);
+      if (!(std::abs(shape.volume6) > kDegenerateRelativeVolume * shape.scale3)) {
+        state[t] = kFlat;
+      } else if (shape.volume6 < 0) {
+        std::swap(v[2], v[3]);
+        ++local;
+      }
     }
+    flipped += local;
   });
-  size_t kept = 0;
-  size_t first_dropped = n;
-  for (size_t t = 0; t < n; ++t) {
-    if (state[t] == 2) {
-      if (first_dropped == n) first_dropped = t;
-      ++conn.dropped_degenerate;
-      continue;
-    }
-    uint32_t* dst = &mesh.tets[4 * kept];
-    std::copy_n(&mesh.tets[4 * t], 4, dst);
-    if (state[t] == 1) {
-      std::swap(dst[2], dst[3]);
-      ++conn.reoriented;
-    }
-    ++kept;
-  }
-  mesh.tets.resize(4 * kept);
-  if (conn.dropped_degenerate) {
-    std::ostringstream msg;
-    msg << mesh.source << ": dropped " << conn.dropped_degenerate
-        << " degenerate (zero-volume) tets, the first is tet " << first_dropped;
-    conn.warnings.push_back(msg.str());
-  }
-  if (kept == 0) throw Error(mesh.source + ": no tetrahedron with non-zero volume");
+  conn.reoriented = flipped.load();
+  return state;
 }
 
 // A face in its bucket (keyed by its smallest vertex): the other two
@@ -134,35 +120,32 @@ std::string face_text(uint32_t a, uint32_t b, uint32_t c) {
   return "points " + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c);
 }
 
+// Links of the input tets, before anything is dropped.
+struct Links {
+  std::vector<uint32_t> neighbor;  // 4 per input tet
+  std::vector<uint8_t> conflict;   // 1 where the two tets lie on the same side
+  std::atomic<uint64_t> triangles{0}, boundary{0};
+};
+
 // Matches the faces of one bucket. Returns an error message, or "".
-std::string match_bucket(const TetMesh& mesh, uint32_t low, BucketFace* begin, BucketFace* end,
-                         Connectivity& conn, std::atomic<uint64_t>& boundary_count,
-                         std::atomic<uint64_t>& triangle_count) {
+std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t low,
+                         BucketFace* begin, BucketFace* end, Links& links) {
   std::sort(begin, end, [](const BucketFace& a, const BucketFace& b) {
     return a.mid != b.mid ? a.mid < b.mid : a.high != b.high ? a.high < b.high : a.handle < b.handle;
   });
+  auto parity = [&](uint32_t h) {
+    const uint32_t* v = &mesh.tets[4 * handle_tet(h)];
+    const int* fv = kFaceVertices[handle_face(h)];
+    return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
+  };
   uint64_t boundary = 0, triangles = 0;
   for (BucketFace* run = begin; run != end;) {
     BucketFace* stop = run + 1;
     while (stop != end && stop->mid == run->mid && stop->high == run->high) ++stop;
     ++triangles;
     const size_t count = size_t(stop - run);
-    if (count == 1) {
-      ++boundary;
-    } else if (count == 2) {
-      auto parity = [&](uint32_t h) {
-        const uint32_t* v = &mesh.tets[4 * handle_tet(h)];
-        const int* fv = kFaceVertices[handle_face(h)];
-        return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
-      };
-      if (parity(run[0].handle) == parity(run[1].handle))
-        return mesh.source + ": tets " + std::to_string(handle_tet(run[0].handle)) + " and " +
-               std::to_string(handle_tet(run[1].handle)) +
-               " (after dropping degenerate tets) lie on the same side of their shared face (" +
-               face_text(low, run->mid, run->high) + "): an inverted or folded tet";
-      conn.neighbor[run[0].handle] = run[1].handle;
-      conn.neighbor[run[1].handle] = run[0].handle;
-    } else {
+    boundary += count == 1;
+    if (count > 2) {
       std::string tets;
       for (BucketFace* f = run; f != stop; ++f)
         tets += (f == run ? "" : ", ") + std::to_string(handle_tet(f->handle));
@@ -170,23 +153,29 @@ std::string match_bucket(const TetMesh& mesh, uint32_t low, BucketFace* begin, B
              face_text(low, run->mid, run->high) + ") is shared by " + std::to_string(count) +
              " tets (" + tets + ")";
     }
+    if (count == 2 && state[handle_tet(run[0].handle)] == kKeep &&
+        state[handle_tet(run[1].handle)] == kKeep) {
+      uint32_t a = run[0].handle, b = run[1].handle;
+      links.neighbor[a] = b;
+      links.neighbor[b] = a;
+      links.conflict[a] = links.conflict[b] = parity(a) == parity(b);
+    }
     run = stop;
   }
-  boundary_count += boundary;
-  triangle_count += triangles;
+  links.boundary += boundary;
+  links.triangles += triangles;
   return "";
 }
 
-void link_faces(const TetMesh& mesh, Connectivity& conn) {
+void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links) {
   FaceBuckets b = bucket_faces(mesh);
-  conn.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
-  std::atomic<uint64_t> boundary{0}, triangles{0};
+  links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
+  links.conflict.assign(4 * mesh.tet_count(), 0);
   const uint32_t points = uint32_t(mesh.point_count());
   std::atomic<uint32_t> first_bad{points};
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, points, 1024), [&](auto range) {
     for (uint32_t v = range.begin(); v != range.end(); ++v) {
-      std::string err = match_bucket(mesh, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]],
-                                     conn, boundary, triangles);
+      std::string err = match_bucket(mesh, state, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], links);
       if (!err.empty()) {
         uint32_t cur = first_bad.load();
         while (v < cur && !first_bad.compare_exchange_weak(cur, v)) {
@@ -197,14 +186,79 @@ void link_faces(const TetMesh& mesh, Connectivity& conn) {
   if (first_bad.load() < points) {
     // Report the lowest bad bucket so the message does not depend on threads.
     uint32_t v = first_bad.load();
-    std::atomic<uint64_t> ignore{0};
-    throw Error(match_bucket(mesh, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], conn,
-                             ignore, ignore));
+    throw Error(match_bucket(mesh, state, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], links));
   }
-  conn.triangles = triangles.load();
-  conn.boundary_faces.reserve(boundary.load());
+}
+
+// An inverted tet, once oriented, sees most of its shared faces with the
+// same parity as the neighbour: it is folded over them. Such tets are
+// dropped; a conflict that remains means the fold cannot be located.
+void drop_inverted(const TetMesh& mesh, Links& links, std::vector<uint8_t>& state) {
+  const size_t n = mesh.tet_count();
+  for (size_t t = 0; t < n; ++t) {
+    if (state[t] != kKeep) continue;
+    int conflicts = 0, agreements = 0;
+    for (int f = 0; f < 4; ++f) {
+      if (links.neighbor[4 * t + f] == kNoNeighbor) continue;
+      (links.conflict[4 * t + f] ? conflicts : agreements) += 1;
+    }
+    if (conflicts > agreements) state[t] = kInverted;
+  }
+  for (size_t h = 0; h < 4 * n; ++h) {
+    uint32_t other = links.neighbor[h];
+    if (other == kNoNeighbor || state[h / 4] != kKeep || state[handle_tet(other)] != kKeep) continue;
+    if (links.conflict[h])
+      throw Error(mesh.source + ": tets " + std::to_string(h / 4) + " and " +
+                  std::to_string(handle_tet(other)) +
+                  " lie on the same side of their shared face: the mesh is folded "
+                  "(inverted tets that cannot be told from their neighbours)");
+  }
+}
+
+// Keeps the tets marked kKeep, renumbers them and their links.
+void compact(TetMesh& mesh, const std::vector<uint8_t>& state, const Links& links, Connectivity& conn) {
+  const size_t n = mesh.tet_count();
+  std::vector<uint32_t> new_index(n, kNoNeighbor);
+  uint32_t kept = 0;
+  for (size_t t = 0; t < n; ++t)
+    if (state[t] == kKeep) new_index[t] = kept++;
+  conn.neighbor.assign(4 * size_t(kept), kNoNeighbor);
+  for (size_t t = 0; t < n; ++t) {
+    if (state[t] != kKeep) continue;
+    uint32_t nt = new_index[t];
+    std::copy_n(&mesh.tets[4 * t], 4, &mesh.tets[4 * size_t(nt)]);
+    for (int f = 0; f < 4; ++f) {
+      uint32_t other = links.neighbor[4 * t + f];
+      if (other != kNoNeighbor && state[handle_tet(other)] == kKeep)
+        conn.neighbor[face_handle(nt, f)] = face_handle(new_index[handle_tet(other)], handle_face(other));
+    }
+  }
+  mesh.tets.resize(4 * size_t(kept));
+  mesh.tets.shrink_to_fit();
   for (uint32_t h = 0; h < conn.neighbor.size(); ++h)
     if (conn.neighbor[h] == kNoNeighbor) conn.boundary_faces.push_back(h);
+}
+
+void report_dropped(const TetMesh& mesh, const std::vector<uint8_t>& state, Connectivity& conn) {
+  auto first = [&](uint8_t which) {
+    return size_t(std::find(state.begin(), state.end(), which) - state.begin());
+  };
+  conn.dropped_degenerate = size_t(std::count(state.begin(), state.end(), uint8_t(kFlat)));
+  conn.dropped_inverted = size_t(std::count(state.begin(), state.end(), uint8_t(kInverted)));
+  if (conn.dropped_degenerate)
+    conn.warnings.push_back(mesh.source + ": dropped " + std::to_string(conn.dropped_degenerate) +
+                            " degenerate (zero-volume) tets; the first is tet " +
+                            std::to_string(first(kFlat)));
+  if (conn.dropped_inverted)
+    conn.warnings.push_back(mesh.source + ": dropped " + std::to_string(conn.dropped_inverted) +
+                            " inverted tets (folded over their neighbours); the first is tet " +
+                            std::to_string(first(kInverted)));
+  // Dropping a few bad cells is repair; dropping many hides a broken mesh.
+  if (conn.dropped_inverted > std::max<uint64_t>(1, state.size() / 100))
+    throw Error(mesh.source + ": " + std::to_string(conn.dropped_inverted) +
+                " inverted tets (folded over their neighbours): the mesh is not a valid tessellation");
+  if (conn.dropped_degenerate + conn.dropped_inverted == state.size())
+    throw Error(mesh.source + ": no tetrahedron with non-zero volume");
 }
 
 uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
@@ -236,8 +290,15 @@ Connectivity build_connectivity(TetMesh& mesh) {
     throw Error(mesh.source + ": too many tets (" + std::to_string(mesh.tet_count()) +
                 "); at most 2^30 are supported");
   Connectivity conn;
-  orient_and_compact(mesh, conn);
-  link_faces(mesh, conn);
+  conn.input_tets = mesh.tet_count();
+  std::vector<uint8_t> state = orient_tets(mesh, conn);
+  Links links;
+  match_faces(mesh, state, links);
+  conn.triangles = links.triangles.load();
+  conn.input_boundary = links.boundary.load();
+  drop_inverted(mesh, links, state);
+  report_dropped(mesh, state, conn);
+  compact(mesh, state, links, conn);
   conn.components = count_components(conn, mesh.tet_count());
   return conn;
 }

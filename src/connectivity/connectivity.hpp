@@ -27,20 +27,29 @@ struct Connectivity {
   std::vector<uint32_t> neighbor;
   // Handles of all boundary faces (triangles with one tet), ascending.
   std::vector<uint32_t> boundary_faces;
-  uint64_t triangles = 0;       // unique triangles
-  uint64_t components = 0;      // connected parts (through shared faces)
-  uint64_t dropped_degenerate = 0;
-  uint64_t reoriented = 0;
+  // The mesh as read (the paper's Table 1 counts these):
+  uint64_t input_tets = 0;
+  uint64_t triangles = 0;            // unique triangles of all input tets
+  uint64_t input_boundary = 0;       // of them, triangles with one tet
+  // What was done to make it renderable:
+  uint64_t dropped_degenerate = 0;   // zero-volume tets
+  uint64_t dropped_inverted = 0;     // tets folded over their neighbours
+  uint64_t reoriented = 0;           // negative tets whose vertices were swapped
+  uint64_t components = 0;           // connected parts of the kept tets
   std::vector<std::string> warnings;
 };
 
 // Orients every tet positively (swapping two vertices where needed),
-// drops zero-volume tets (counted, with a warning), finds the unique
-// triangles and links neighbours. Throws Error naming mesh.source for a
-// triangle shared by three or more tets (non-manifold) and for two tets on
-// the same side of their shared triangle (an inverted, folded tet).
+// finds the unique triangles and links neighbours. Zero-volume tets and
+// isolated inverted tets (folded over most of their neighbours: both lie on
+// the same side of the shared face) are dropped, counted and reported in
+// `warnings`; the faces they leave become boundary faces, which the
+// per-pixel lists step over. Throws Error naming mesh.source for a triangle
+// shared by three or more tets (non-manifold) and for a mesh whose
+// inverted tets cannot be told from their neighbours (a folded mesh).
 // Expected O(n): faces are bucketed by their smallest vertex (counting
-// sort), then matched within each small bucket. `mesh.tets` is rewritten.
+// sort), then matched within each small bucket. `mesh.tets` is rewritten
+// to the kept tets.
 Connectivity build_connectivity(TetMesh& mesh);
 
 }  // namespace tetcast

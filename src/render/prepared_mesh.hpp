@@ -12,7 +12,6 @@ class PreparedMesh {
   Connectivity connectivity;
   Bounds bounds;
   double scalar_min = 0, scalar_max = 0;
-  uint64_t input_tets = 0;   // before degenerate tets were dropped
   double prep1_seconds = 0;
 };
 

@@ -96,7 +96,6 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   auto t0 = Clock::now();
   validate_mesh(mesh);
   auto pm = std::make_shared<PreparedMesh>();
-  pm->input_tets = mesh.tet_count();
   pm->bounds = mesh_bounds(mesh);
   if (!mesh.scalar.empty()) {
     auto [lo, hi] = std::minmax_element(mesh.scalar.begin(), mesh.scalar.end());
@@ -115,11 +114,14 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   const Connectivity& c = pm.connectivity;
   MeshInfo info;
   info.points = pm.mesh.point_count();
-  info.tets = pm.mesh.tet_count();
+  info.tets = c.input_tets;
   info.triangles = c.triangles;
-  info.boundary_triangles = c.boundary_faces.size();
+  info.boundary_triangles = c.input_boundary;
+  info.render_tets = pm.mesh.tet_count();
+  info.render_boundary_triangles = c.boundary_faces.size();
   info.components = c.components;
   info.dropped_degenerate = c.dropped_degenerate;
+  info.dropped_inverted = c.dropped_inverted;
   info.reoriented = c.reoriented;
   info.bounds = pm.bounds;
   info.scalar_min = pm.scalar_min;
