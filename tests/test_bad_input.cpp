@@ -225,7 +225,7 @@ TEST(BadInput, DegenerateTetIsDroppedWithAWarning) {
   const CommandResult r = info(path);
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("degenerate"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("\"tets\": 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"dropped_degenerate_tets\": 1"), std::string::npos) << r.output;
 }
 
 }  // namespace
