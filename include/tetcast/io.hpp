@@ -61,8 +61,9 @@ void write_vtk(const TetMesh& mesh, const std::string& path);
 std::vector<uint32_t> split_structured_grid(int ni, int nj, int nk,
                                             bool periodic_i = false);
 
-// The built-in demo: two disconnected, non-convex parts (an open ring and a
-// twisted tube around it), about 200k tets, with a smooth scalar field.
+// The built-in demo: two disconnected, non-convex parts (three quarters of
+// a thick hollow torus, and a closed hollow torus linked through it like a
+// chain), about 211k tets, with a smooth scalar field named "demo".
 TetMesh make_demo_mesh();
 
 }  // namespace tetcast
