@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -200,6 +201,123 @@ TEST(WalkAligned, FaceDiagonal) {
 TEST(WalkAligned, BodyDiagonal) {
   TetMesh m = diagonal_grid();
   check_aligned_view(m, diagonal_camera({1, 1, 1}, mesh_bounds(m)), "(1,1,1)");
+}
+
+// Moves every interior point of a grid, in the image plane of `camera`,
+// onto the nearest pixel centre (the box, hence the frame, is unchanged):
+// in a generic view, rays then pass within rounding of vertices.
+TetMesh snap_to_pixel_centres(TetMesh m, const Camera& camera) {
+  const Bounds b = mesh_bounds(m);
+  const ViewFrame f = make_view_frame(camera, b);
+  for (size_t p = 0; p < m.point_count(); ++p) {
+    glm::dvec3 q(m.x[p], m.y[p], m.z[p]);
+    bool interior = true;
+    for (int k = 0; k < 3; ++k) interior &= q[k] > b.lo[k] && q[k] < b.hi[k];
+    if (!interior) continue;
+    glm::dvec3 d = q - f.centre;
+    double x = glm::dot(d, f.right) / f.pixel_size + 0.5 * f.width;
+    double y = 0.5 * f.height - glm::dot(d, f.up) / f.pixel_size;
+    q += (std::floor(x) + 0.5 - x) * f.pixel_size * f.right - (std::floor(y) + 0.5 - y) * f.pixel_size * f.up;
+    m.x[p] = q.x, m.y[p] = q.y, m.z[p] = q.z;
+  }
+  set_smooth_scalar(m);
+  return m;
+}
+
+TEST(WalkAligned, VerticesOnPixelCentres) {
+  for (int v = 0; v < 4; ++v) {
+    Camera camera = random_camera(1100 + v, 96, 96, 96, 96);
+    camera.zoom = 1;
+    check_aligned_view(snap_to_pixel_centres(unit_cube_grid(6), camera), camera,
+                       "snapped cube, view " + std::to_string(v));
+  }
+}
+
+// ---- The reference itself: its coverage is the analytic chord length ----
+
+Bounds box(double x0, double y0, double z0, double x1, double y1, double z1) {
+  Bounds b;
+  b.lo[0] = x0, b.lo[1] = y0, b.lo[2] = z0;
+  b.hi[0] = x1, b.hi[1] = y1, b.hi[2] = z1;
+  return b;
+}
+
+// Length of the line p + t d (d a unit vector) inside a box, by slabs.
+double box_chord(const Bounds& b, glm::dvec3 p, glm::dvec3 d) {
+  double lo = -INFINITY, hi = INFINITY;
+  for (int k = 0; k < 3; ++k) {
+    if (d[k] == 0) {
+      if (p[k] < b.lo[k] || p[k] > b.hi[k]) return 0;
+      continue;
+    }
+    double t1 = (b.lo[k] - p[k]) / d[k], t2 = (b.hi[k] - p[k]) / d[k];
+    lo = std::max(lo, std::min(t1, t2));
+    hi = std::min(hi, std::max(t1, t2));
+  }
+  return std::max(0.0, hi - lo);
+}
+
+// A mesh that fills the boxes `solid` minus the boxes `holes` (each hole
+// inside one solid box): its chord is the sum of differences.
+struct BoxShape {
+  std::vector<Bounds> solid, holes;
+};
+
+void check_reference_coverage(const std::string& name, TetMesh mesh, const BoxShape& shape,
+                              const std::vector<Camera>& cameras) {
+  auto pm = prepare(std::move(mesh));
+  const double tol = 1e-6 * diagonal(pm->bounds);
+  double max_err = 0;
+  for (const Camera& camera : cameras) {
+    RenderOptions o = options_for(settings().front(), camera, *pm);
+    ReferenceImage ref = reference_render(*pm, o);
+    ViewFrame f = make_view_frame(camera, pm->bounds);
+    uint64_t bad = 0;
+    for (int j = 0; j < f.height; ++j)
+      for (int i = 0; i < f.width; ++i) {
+        glm::dvec3 p = f.centre + (i + 0.5 - 0.5 * f.width) * f.pixel_size * f.right -
+                       (j + 0.5 - 0.5 * f.height) * f.pixel_size * f.up;
+        double expected = 0;
+        for (const Bounds& b : shape.solid) expected += box_chord(b, p, f.view);
+        for (const Bounds& b : shape.holes) expected -= box_chord(b, p, f.view);
+        double err = std::abs(ref.coverage[size_t(j) * f.width + i] - expected);
+        max_err = std::max(max_err, err);
+        if (err > tol && bad++ < 4)
+          ADD_FAILURE() << name << " dir (" << camera.view_dir.x << "," << camera.view_dir.y << ","
+                        << camera.view_dir.z << ") pixel (" << i << "," << j << "): coverage "
+                        << ref.coverage[size_t(j) * f.width + i] << ", chord " << expected;
+      }
+  }
+  std::cout << "[reference] " << name << ": max coverage error " << max_err << "\n";
+}
+
+std::vector<Camera> random_cameras(uint64_t seed, int n) {
+  std::vector<Camera> c;
+  for (int v = 0; v < n; ++v) c.push_back(random_camera(seed + v, 48, 64, 40, 64));
+  return c;
+}
+
+TEST(ReferenceSelfCheck, AlignedViews) {
+  BoxShape axis{{box(0, 0, 0, 4, 4, 7)}, {}};
+  check_reference_coverage("axis grid", axis_aligned_grid(), axis,
+                           {axis_camera({1, 0, 0}), axis_camera({0, -1, 0}), axis_camera({0, 0, 1}),
+                            axis_camera({1, 0, 0}, glm::dvec3(0, 1, 0))});
+  TetMesh m = diagonal_grid();
+  Bounds b = mesh_bounds(m);
+  check_reference_coverage("diagonal grid", m, {{b}, {}},
+                           {diagonal_camera({1, 1, 0}, b), diagonal_camera({1, 1, 1}, b)});
+}
+
+TEST(ReferenceSelfCheck, RandomViews) {
+  check_reference_coverage("cube", unit_cube_grid(6), {{box(0, 0, 0, 1, 1, 1)}, {}}, random_cameras(700, 3));
+  check_reference_coverage("cavity", cavity_grid(), {{box(0, 0, 0, 1, 1, 1)}, {box(0.2, 0.2, 0.2, 0.8, 0.8, 0.8)}},
+                           random_cameras(800, 3));
+  check_reference_coverage("U shape", u_shaped_grid(),
+                           {{box(0, 0, 0, 1.25, 0.75, 1)}, {box(0.25, 0, 0.5, 1, 0.75, 1)}},
+                           random_cameras(900, 3));
+  check_reference_coverage("two cubes", two_cubes(),
+                           {{box(0, 0, 0, 1, 1, 1), box(1.5, 0.2, 0, 2.5, 1.2, 1)}, {}},
+                           random_cameras(1000, 3));
 }
 
 }  // namespace
