@@ -170,6 +170,7 @@ TEST(EmbreeVisibility, NonConvexU) { check_random_views("U shape", u_shaped_grid
 TEST(EmbreeVisibility, Disconnected) { check_random_views("two cubes", two_cubes(), 3000); }
 TEST(EmbreeVisibility, Cavity) { check_random_views("cavity", cavity_grid(), 4000); }
 TEST(EmbreeVisibility, Jittered) { check_random_views("jittered", jittered_grid(), 5000); }
+TEST(EmbreeVisibility, DroppedFlatTet) { check_random_views("flat tet", octahedron_with_flat_tet(), 6500); }
 TEST(EmbreeVisibility, Demo) { check_random_views("demo", demo_mesh(), 6000); }
 
 TEST(EmbreeVisibility, Spx) {

@@ -165,6 +165,11 @@ TEST(WalkBruteForce, Disconnected) { check_random_views("two cubes", two_cubes()
 TEST(WalkBruteForce, Cavity) { check_random_views("cavity", cavity_grid(), 400, 4, 48, 96, 40, 96); }
 TEST(WalkBruteForce, Jittered) { check_random_views("jittered", jittered_grid(), 500, 4, 48, 96, 40, 96); }
 
+TEST(WalkBruteForce, DroppedFlatTet) {
+  ASSERT_EQ(mesh_info(*prepare(octahedron_with_flat_tet())).dropped_degenerate, 1u);
+  check_random_views("flat tet", octahedron_with_flat_tet(), 650, 4, 48, 96, 40, 96);
+}
+
 TEST(WalkBruteForce, Spx) {
   TETCAST_REQUIRE_DATA("spx/spx.vtk");
   check_random_views("spx", *spx_mesh(), 600, 2, 48, 48, 40, 40);

@@ -136,6 +136,22 @@ inline TetMesh cavity_grid() {
                           "cavity grid");
 }
 
+// An octahedron whose upper half is split along one diagonal of its
+// square and the lower half along the other, glued by the flat tet of the
+// square's four corners. prepare() drops the flat tet, so the square
+// becomes two coincident boundary sheets: rays leave the mesh there and
+// re-enter it at the same depth.
+inline TetMesh octahedron_with_flat_tet() {
+  TetMesh m;
+  m.source = "octahedron with a flat tet";
+  m.x = {0, 1, 1, 0, 0.5, 0.45};
+  m.y = {0, 0, 1, 1, 0.55, 0.5};
+  m.z = {0, 0, 0, 0, 0.8, -0.7};
+  m.tets = {0, 1, 2, 4, 0, 2, 3, 4, 0, 1, 3, 5, 1, 2, 3, 5, 0, 1, 2, 3};
+  set_smooth_scalar(m);
+  return m;
+}
+
 // A deterministic value in [-1, 1) from an integer (a 64-bit mix), so the
 // jitter is the same on every platform and standard library.
 inline double hash_unit(uint64_t n) {
