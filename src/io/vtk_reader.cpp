@@ -322,7 +322,8 @@ class VtkReader {
         fail(b.what + ": expected " + std::to_string(b.items) + " " + b.unit + " (" +
              std::to_string(b.per_item * t.bytes) + " bytes each), file ends after " +
              std::to_string(room / t.bytes / std::max<size_t>(b.per_item, 1)) + " (truncated)");
-    } else if (total > room / 2 + 1) {  // every ASCII value takes a digit and a separator
+    } else if (t.kind == Kind::text ? total > room + 1    // a string takes its length byte or newline
+                                    : total > room / 2 + 1) {  // a number, a digit and a separator
       fail(b.what + ": expected " + std::to_string(b.items) + " " + b.unit + ", but only " +
            std::to_string(room) + " bytes are left in the file (truncated)");
     }
