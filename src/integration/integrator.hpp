@@ -34,4 +34,11 @@ void integrate_linear_piece(const ColorAttenuation& front, const ColorAttenuatio
 // with a = length*tau_f, b = length*(tau_b - tau_f)/2 (a >= 0, a + 2b >= 0).
 double mean_transmittance(double a, double b);
 
+namespace detail {
+// The special functions behind mean_transmittance, exposed for the tests:
+// erfcx(x) = e^{x^2} erfc(x) and Dawson's D(x) = e^{-x^2} \int_0^x e^{t^2} dt.
+double erfcx(double x);
+double dawson(double x);
+}  // namespace detail
+
 }  // namespace tetcast
