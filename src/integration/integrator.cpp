@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <bit>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 
 namespace tetcast {
 namespace {
@@ -208,15 +208,19 @@ static_assert(kSeries.rows < kSeriesK, "kSeriesK too small");
 // of b, then in -b.
 inline double psi_minus_one_series(double a, double b) {
   const double na = -a, nb = -b;
+  // Unrolled, the rows' chains run side by side.
   double sum = 0;
+#pragma GCC unroll 16
   for (int k = kSeries.rows - 1; k >= 1; --k) {
     const auto& c = kSeries.c[k];
     double p = c[kSeries.degree[k]];
+#pragma GCC unroll 16
     for (int j = kSeries.degree[k] - 1; j >= 0; --j) p = p * na + c[j];
     sum = (sum + p) * nb;
   }
   const auto& c0 = kSeries.c[0];
   double p0 = c0[kSeries.degree[0]];
+#pragma GCC unroll 16
   for (int j = kSeries.degree[0] - 1; j >= 1; --j) p0 = p0 * na + c0[j];
   return sum + p0 * na;
 }
@@ -276,16 +280,24 @@ inline Transmittance transmittance(double a, double b) {
 // constant extensions beyond the ends.
 // ---------------------------------------------------------------------------
 
-ColorAttenuation value_in(const std::vector<TransferPoint>& p, size_t k, double s,
-                          double inv_unit) {
+// The linear function of s on interval k.
+struct Interval {
+  const TransferPoint &lo, &hi;
+  double inv_width;  // 0 beyond the ends, where lo == hi
+
+  ColorAttenuation at(double s, double inv_unit) const {
+    const double t = (s - lo.s) * inv_width, u = 1 - t;
+    return {u * lo.r + t * hi.r, u * lo.g + t * hi.g, u * lo.b + t * hi.b,
+            (u * lo.a + t * hi.a) * inv_unit};
+  }
+};
+
+// A piece always lies inside its interval, and the walks below never pick an
+// interval of zero width (the middle of a step).
+Interval interval(const std::vector<TransferPoint>& p, size_t k) {
   const TransferPoint& lo = p[k == 0 ? 0 : k - 1];
   const TransferPoint& hi = p[k == p.size() ? k - 1 : k];
-  // A piece always lies inside its interval, which is never a step (zero width)
-  // and beyond the ends lo == hi; t = 0 avoids 0/0 there.
-  const double t = hi.s > lo.s ? (s - lo.s) / (hi.s - lo.s) : 0.0;
-  const double u = 1 - t;
-  return {u * lo.r + t * hi.r, u * lo.g + t * hi.g, u * lo.b + t * hi.b,
-          (u * lo.a + t * hi.a) * inv_unit};
+  return {lo, hi, hi.s > lo.s ? 1 / (hi.s - lo.s) : 0.0};
 }
 
 // First point with s above v: the interval just above v.
@@ -304,8 +316,8 @@ void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double s
   for (;;) {
     const bool last = k == p.size() || p[k].s >= s1;
     const double e = last ? s1 : p[k].s;
-    integrate_linear_piece(value_in(p, k, s, inv_unit), value_in(p, k, e, inv_unit),
-                           (e - s) * scale, acc);
+    const Interval in = interval(p, k);
+    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), (e - s) * scale, acc);
     if (last) return;
     s = e;
     k = interval_above(p, k, s);  // skips the second point of a step
@@ -323,8 +335,8 @@ void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double
   for (;;) {
     const bool last = k == 0 || p[k - 1].s <= s1;
     const double e = last ? s1 : p[k - 1].s;
-    integrate_linear_piece(value_in(p, k, s, inv_unit), value_in(p, k, e, inv_unit),
-                           (s - e) * scale, acc);
+    const Interval in = interval(p, k);
+    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), (s - e) * scale, acc);
     if (last) return;
     s = e;
     while (k > 0 && p[k - 1].s >= s) --k;  // skips the first point of a step
