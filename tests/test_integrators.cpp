@@ -419,6 +419,13 @@ TransferFunction test_function() {
                           "test");
 }
 
+void expect_same(const RayColor& x, const RayColor& y, double tol) {
+  EXPECT_NEAR(x.r, y.r, tol);
+  EXPECT_NEAR(x.g, y.g, tol);
+  EXPECT_NEAR(x.b, y.b, tol);
+  EXPECT_NEAR(x.a, y.a, tol);
+}
+
 void expect_exact_matches(const TransferFunction& tf, double s_front, double s_back, double length,
                           double inv_unit) {
   SCOPED_TRACE("s " + std::to_string(s_front) + " -> " + std::to_string(s_back) + ", length " +
@@ -457,6 +464,22 @@ TEST(ExactIntegrator, MatchesBruteForce) {
   expect_exact_matches(tf, 120, 120, 0.5, 1.0);  // on the step: the upper side
 }
 
+// s barely changing: the pieces' lengths must stay finite and add up.
+TEST(ExactIntegrator, TinyScalarChange) {
+  const TransferFunction tf = test_function();
+  RayColor tiny, flat;
+  integrate_exact(tf, 1e-310, 3e-310, 1.0, 1.0, tiny);
+  integrate_exact(tf, 0, 0, 1.0, 1.0, flat);
+  expect_same(tiny, flat, 1e-15);
+
+  RayColor across;  // across the step at 120: half of each side
+  integrate_exact(tf, 120 - 1e-12, 120 + 1e-12, 1.0, 1.0, across);
+  RayColor halves;
+  integrate_exact(tf, 119.9999, 119.9999, 0.5, 1.0, halves);
+  integrate_exact(tf, 120, 120, 0.5, 1.0, halves);
+  expect_same(across, halves, 1e-5);
+}
+
 TEST(ExactIntegrator, SeesTheNarrowPeakThePaperMisses) {
   const TransferFunction tf = test_function();
   RayColor exact, paper;
@@ -474,12 +497,6 @@ ColorAttenuation mix(const ColorAttenuation& x, const ColorAttenuation& y, doubl
           x.a + (y.a - x.a) * u};
 }
 
-void expect_same(const RayColor& x, const RayColor& y, double tol) {
-  EXPECT_NEAR(x.r, y.r, tol);
-  EXPECT_NEAR(x.g, y.g, tol);
-  EXPECT_NEAR(x.b, y.b, tol);
-  EXPECT_NEAR(x.a, y.a, tol);
-}
 
 TEST(Compositing, SplitSegmentEqualsWhole) {
   const ColorAttenuation f{0.2, 0.5, 0.9, 0.3}, k{0.8, 0.3, 0.1, 2.1};

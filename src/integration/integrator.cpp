@@ -306,8 +306,10 @@ size_t interval_above(const std::vector<TransferPoint>& p, size_t from, double v
   return from;
 }
 
-// Segment with s rising from s0 to s1 (s0 < s1), scale = length per unit of s.
-void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double scale,
+// Segment of `length` with s rising from s0 to s1 (s0 < s1). s is linear
+// along the ray, so a piece's length is its share of s1 - s0 (a ratio, which
+// stays finite however close s0 and s1 are).
+void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double length,
              double inv_unit, RayColor& acc) {
   auto first = std::upper_bound(p.begin(), p.end(), s0,
                                 [](double v, const TransferPoint& q) { return v < q.s; });
@@ -317,7 +319,8 @@ void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double s
     const bool last = k == p.size() || p[k].s >= s1;
     const double e = last ? s1 : p[k].s;
     const Interval in = interval(p, k);
-    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), (e - s) * scale, acc);
+    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), length * ((e - s) / (s1 - s0)),
+                           acc);
     if (last) return;
     s = e;
     k = interval_above(p, k, s);  // skips the second point of a step
@@ -325,7 +328,7 @@ void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double s
 }
 
 // Segment with s falling from s0 to s1 (s0 > s1).
-void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double scale,
+void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double length,
                double inv_unit, RayColor& acc) {
   // Interval k holds (s - eps, s]: the first point with s >= s0 closes it.
   auto first = std::lower_bound(p.begin(), p.end(), s0,
@@ -336,7 +339,8 @@ void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double
     const bool last = k == 0 || p[k - 1].s <= s1;
     const double e = last ? s1 : p[k - 1].s;
     const Interval in = interval(p, k);
-    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), (s - e) * scale, acc);
+    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), length * ((s - e) / (s0 - s1)),
+                           acc);
     if (last) return;
     s = e;
     while (k > 0 && p[k - 1].s >= s) --k;  // skips the first point of a step
@@ -389,12 +393,10 @@ void integrate_exact(const TransferFunction& tf, double s_front, double s_back, 
     integrate_linear_piece(v, v, length, acc);
     return;
   }
-  // s is linear along the ray, so each piece's length is its share of |ds|.
-  const double scale = length / std::abs(s_back - s_front);
   if (s_front < s_back)
-    walk_up(tf.points(), s_front, s_back, scale, inv_unit, acc);
+    walk_up(tf.points(), s_front, s_back, length, inv_unit, acc);
   else
-    walk_down(tf.points(), s_front, s_back, scale, inv_unit, acc);
+    walk_down(tf.points(), s_front, s_back, length, inv_unit, acc);
 }
 
 }  // namespace tetcast
