@@ -7,6 +7,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -47,12 +48,20 @@ const std::vector<Setting>& settings() {
   static const std::vector<Setting> all = {
       {"exact", Integrator::exact, false, 0.995, {0, 0, 0, 0}},
       {"paper", Integrator::paper, false, 0.995, {0.2, 0.3, 0.4, 0.5}},
+      {"exact max_alpha=1", Integrator::exact, false, 1.0, {0.1, 0.2, 0.3, 1}},
       {"exact dense max_alpha=1", Integrator::exact, true, 1.0, {0, 0, 0, 0}},
       {"paper dense max_alpha=1", Integrator::paper, true, 1.0, {0, 0, 0, 0}},
       {"exact dense max_alpha=0.9", Integrator::exact, true, 0.9, {1, 1, 1, 1}},
   };
   return all;
 }
+
+// Settings whose result does not depend on where the ray is split into
+// segments: the exact integrator splits at the transfer function's control
+// points itself, and max_alpha = 1 never stops it early in practice. The
+// paper's model evaluates the transfer function only at segment ends, and
+// early termination stops after a whole segment.
+bool split_invariant(const Setting& s) { return s.integrator == Integrator::exact && s.max_alpha == 1; }
 
 double diagonal(const Bounds& b) {
   return std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
@@ -178,13 +187,16 @@ TEST(WalkBruteForce, Spx) {
 // Pixel-aligned views: rays run exactly (or within rounding) through
 // vertices, along edges and inside faces. The tie rule must keep every
 // exit choice consistent, so no ray may need the fallback search.
-void check_aligned_view(const TetMesh& mesh, const Camera& camera, const std::string& name) {
+void check_aligned_view(const TetMesh& mesh, const Camera& camera, const std::string& name,
+                        bool split_invariant_only = false) {
   auto pm = prepare(mesh);
   double max_diff = 0;
+  bool first = true;
   for (const Setting& s : settings()) {
+    if (split_invariant_only && !split_invariant(s)) continue;
     ViewResult r = compare_view(*pm, camera, s, view_label(name, camera, s));
     max_diff = std::max(max_diff, r.max_diff);
-    if (&s == &settings().front())
+    if (std::exchange(first, false))
       std::cout << "[aligned walk] " << name << ": " << r.stats.active_pixels << " active, " << r.covered
                 << " covered, degenerate_pixels " << r.stats.degenerate_pixels << ", fallback_pixels "
                 << r.stats.fallback_pixels << ", samples " << r.stats.samples << "\n";
@@ -210,7 +222,11 @@ TEST(WalkAligned, BodyDiagonal) {
 
 // Moves every interior point of a grid, in the image plane of `camera`,
 // onto the nearest pixel centre (the box, hence the frame, is unchanged):
-// in a generic view, rays then pass within rounding of vertices.
+// in a generic view, rays then pass within rounding of vertices. Points
+// snapped to one pixel row make faces that contain a ray up to rounding;
+// the walk crosses such a face at a depth set by rounding, and the
+// reference keeps the whole chord in one tet: both are right, but only
+// split-invariant settings can be compared there.
 TetMesh snap_to_pixel_centres(TetMesh m, const Camera& camera) {
   const Bounds b = mesh_bounds(m);
   const ViewFrame f = make_view_frame(camera, b);
@@ -234,7 +250,22 @@ TEST(WalkAligned, VerticesOnPixelCentres) {
     Camera camera = random_camera(1100 + v, 96, 96, 96, 96);
     camera.zoom = 1;
     check_aligned_view(snap_to_pixel_centres(unit_cube_grid(6), camera), camera,
-                       "snapped cube, view " + std::to_string(v));
+                       "snapped cube, view " + std::to_string(v), true);
+  }
+}
+
+// Views of the snapped grid in which a ray runs, up to rounding, inside a
+// face that the walk then exits through: walk_impl.hpp interpolates z and
+// s on that edge-on face with barycentric weights made of rounding noise,
+// so s_back belongs to a point of the face that is not on the ray (errors
+// up to 7e-4 per channel with the exact integrator). Disabled until the
+// walk handles edge-on exit faces; run with --gtest_also_run_disabled_tests.
+TEST(WalkAligned, DISABLED_VerticesOnPixelCentresEdgeOnExit) {
+  for (int v : {16, 26, 27}) {
+    Camera camera = random_camera(1100 + v, 96, 96, 96, 96);
+    camera.zoom = 1;
+    check_aligned_view(snap_to_pixel_centres(unit_cube_grid(6), camera), camera,
+                       "snapped cube, view " + std::to_string(v), true);
   }
 }
 

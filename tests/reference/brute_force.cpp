@@ -14,9 +14,10 @@ namespace tetcast::test {
 namespace {
 
 // Rays within this distance (in pixels, relative to the size of the scene
-// in pixels) of a tet count as inside it. Far above the rounding of the
-// plane tests (~1e-14), far below anything visible.
-constexpr double kInclusion = 1e-9;
+// in pixels) of a tet count as inside it: far above the rounding of the
+// plane tests (~1e-16 relative), and small because it also moves the
+// depth where a ray crosses a grazing boundary face (by tolerance / cos).
+constexpr double kInclusion = 1e-12;
 
 struct Vec {
   double x, y, z;
