@@ -44,12 +44,12 @@ BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, do
     z_[p] = glm::dot(d, f.view) / f.pixel_size;
     s_[p] = (m.scalar[p] - lo) * scale;
   }
+  double depth = 0;
   if (n) {
     auto [zl, zh] = std::minmax_element(z_.begin(), z_.end());
-    z_lo_ = *zl;
-    z_hi_ = *zh;
+    depth = *zh - *zl;
   }
-  tolerance_ = kInclusion * (f.width + f.height + (z_hi_ - z_lo_));
+  tolerance_ = kInclusion * (f.width + f.height + depth);
   tets_.reserve(m.tet_count());
   for (size_t t = 0; t < m.tet_count(); ++t) tets_.push_back(make_tet(&m.tets[4 * t]));
 }

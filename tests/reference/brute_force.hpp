@@ -33,12 +33,10 @@ class BruteForce {
   // they cover the union of the ray's intersections with all tets once.
   std::vector<RaySegment> segments(double px, double py) const;
 
-  double depth_extent() const { return (z_hi_ - z_lo_) * pixel_size_; }
-
  private:
   // A face plane, computed from its vertices in ascending global order so
-  // the two tets sharing the face get bit-identical planes, and the ray
-  // meets them at the same depth. `outward` orients it for this tet.
+  // the two tets sharing the face decide from bit-identical numbers (no
+  // gap can open between them). `outward` orients it for this tet.
   struct Plane {
     double nx, ny, nz;
     double slack;   // the inclusion tolerance times |n|
@@ -59,7 +57,7 @@ class BruteForce {
   // tolerance are true distances); depths are scaled back on output.
   std::vector<double> x_, y_, z_, s_;
   std::vector<Tet> tets_;
-  double z_lo_ = 0, z_hi_ = 0, pixel_size_ = 1, tolerance_ = 0;
+  double pixel_size_ = 1, tolerance_ = 0;
 };
 
 struct ReferenceImage {
