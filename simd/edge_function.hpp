@@ -14,6 +14,8 @@
 //     antisymmetric, so p is claimed by exactly one side (a top-left rule).
 // An edge whose endpoints project to the same point gets sign 0: faces
 // containing it are seen edge-on and are never crossed.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 namespace tetcast::simd {
@@ -60,6 +62,21 @@ struct TriangleTest {
     return (e[1].value * fu + e[2].value * fv + e[0].value * fw) / sum;
   }
 };
+
+// True when the triangle's projected area is at rounding level for its
+// size: the ray then lies in its plane and the edge values are noise, so
+// they must not be used to interpolate. `x, y` are the screen arrays.
+inline bool seen_edge_on(const TriangleTest& t, const double* x, const double* y, uint32_t u,
+                         uint32_t v, uint32_t w) {
+  double sum = t.e[0].value + t.e[1].value + t.e[2].value;
+  if (!(std::abs(sum) < 1e-3)) return false;  // cheap: far from edge-on (pixel units)
+  auto len2 = [&](uint32_t a, uint32_t b) {
+    double dx = x[b] - x[a], dy = y[b] - y[a];
+    return dx * dx + dy * dy;
+  };
+  double longest2 = std::max({len2(u, v), len2(v, w), len2(w, u)});
+  return std::abs(sum) <= 1e-12 * longest2;
+}
 
 inline TriangleTest triangle_test(const double* x, const double* y, uint32_t u, uint32_t v,
                                   uint32_t w, double px, double py) {

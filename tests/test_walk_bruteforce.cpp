@@ -260,7 +260,7 @@ TEST(WalkAligned, VerticesOnPixelCentres) {
 // so s_back belongs to a point of the face that is not on the ray (errors
 // up to 7e-4 per channel with the exact integrator). Disabled until the
 // walk handles edge-on exit faces; run with --gtest_also_run_disabled_tests.
-TEST(WalkAligned, DISABLED_VerticesOnPixelCentresEdgeOnExit) {
+TEST(WalkAligned, VerticesOnPixelCentresEdgeOnExit) {
   for (int v : {16, 26, 27}) {
     Camera camera = random_camera(1100 + v, 96, 96, 96, 96);
     camera.zoom = 1;

@@ -104,8 +104,14 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
       }
       simd::TriangleTest ex = edges.face(exit);
       out.degenerate |= ex.on_edge();
-      double z_back = std::max(z, face_interpolate(ex, sp.z, v, exit));
-      double s_back = face_interpolate(ex, sp.s, v, exit);
+      double z_back = z, s_back = s;
+      const int* fv = kFaceVertices[exit];
+      // A face seen edge-on contains the ray: the exit is where we are (the
+      // linear fields of both tets agree on the shared face's plane).
+      if (!simd::seen_edge_on(ex, sp.x.data(), sp.y.data(), v[fv[0]], v[fv[1]], v[fv[2]])) {
+        z_back = std::max(z, face_interpolate(ex, sp.z, v, exit));
+        s_back = face_interpolate(ex, sp.s, v, exit);
+      }
       ++out.samples;
       if (!visit(Segment{tet, z, z_back, s, s_back})) return out;
       uint32_t next = pm.connectivity.neighbor[face_handle(tet, exit)];
