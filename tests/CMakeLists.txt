@@ -10,7 +10,7 @@ foreach(source ${TETCAST_TEST_SOURCES})
   add_executable(${name} ${source} reference/brute_force.cpp reference/embree_scene.cpp)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
                                              ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE tetcast GTest::gtest_main embree TBB::tbb)
+  target_link_libraries(${name} PRIVATE tetcast GTest::gtest_main embree TBB::tbb OpenImageIO::OpenImageIO)
   target_compile_definitions(${name} PRIVATE
     TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>"
     TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
