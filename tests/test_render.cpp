@@ -256,3 +256,27 @@ TEST(CommandLine, OrbitReportsEveryFrame) {
 
 }  // namespace
 }  // namespace tetcast
+
+namespace tetcast {
+namespace {
+
+TEST(Render, LostPixelsTakeTheirNeighboursMean) {
+  Image image;
+  image.width = 3;
+  image.height = 3;
+  image.rgba.assign(36, 0.0f);
+  for (int p = 0; p < 9; ++p)
+    for (int k = 0; k < 4; ++k) image.rgba[4 * p + k] = float(p) / 10;
+  std::vector<uint8_t> lost(9, 0);
+  lost[4] = 1;  // the centre
+  lost[0] = 1;  // a corner, whose neighbours include the lost centre
+  fill_lost_pixels(image, lost);
+  // Centre: mean of 1, 2, 3, 5, 6, 7, 8 (pixel 0 is lost too).
+  EXPECT_NEAR(image.rgba[16], (1 + 2 + 3 + 5 + 6 + 7 + 8) / 70.0, 1e-6);
+  // Corner: mean of pixels 1 and 3.
+  EXPECT_NEAR(image.rgba[0], 0.2, 1e-6);
+  EXPECT_FLOAT_EQ(image.rgba[4], 0.1f);  // others unchanged
+}
+
+}  // namespace
+}  // namespace tetcast

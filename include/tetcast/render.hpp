@@ -52,6 +52,8 @@ struct RenderStats {
   uint64_t samples = 0;            // ray-tet segments integrated
   uint64_t degenerate_pixels = 0;  // rays through an edge or vertex (tie rule used)
   uint64_t fallback_pixels = 0;    // rays that needed the last-resort search
+  uint64_t lost_pixels = 0;        // of them, rays that still could not be
+                                   // followed: filled with their neighbours' mean
   double prep1_s = 0, prep2_s = 0, visibility_s = 0, raycast_s = 0, total_s = 0;
   uint64_t frame_bytes = 0;        // per-frame data: screen points + pixel lists
 };
@@ -89,5 +91,9 @@ RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
 // Writes PNG (straight 8-bit RGBA) or EXR (premultiplied float RGBA), by the
 // extension, through a temporary file, so the image is whole or absent.
 void write_image(const Image& image, const std::string& path);
+
+// Replaces each pixel marked in `lost` (one byte per pixel) by the mean of
+// its unmarked 8 neighbours. render() applies it to rays it lost.
+void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost);
 
 }  // namespace tetcast

@@ -202,6 +202,7 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, const std::st
     << indent << "  \"samples\": " << s.samples << ",\n"
     << indent << "  \"degenerate_pixels\": " << s.degenerate_pixels << ",\n"
     << indent << "  \"fallback_pixels\": " << s.fallback_pixels << ",\n"
+    << indent << "  \"lost_pixels\": " << s.lost_pixels << ",\n"
     << indent << "  \"prep1_s\": " << json_number(s.prep1_s) << ",\n"
     << indent << "  \"prep2_s\": " << json_number(s.prep2_s) << ",\n"
     << indent << "  \"visibility_s\": " << json_number(s.visibility_s) << ",\n"

@@ -35,14 +35,45 @@ uint64_t vector_bytes(const std::vector<T>& v) {
 
 // Per-tile counters, summed in tile order after the parallel loop.
 struct TileCounts {
-  uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0;
+  uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0, lost = 0;
 };
+
+}  // namespace
+
+// The paper's last resort: a pixel whose ray could not be followed takes
+// the mean of its 8 neighbours that could (premultiplied, so colour and
+// opacity average consistently). Lost pixels are rare enough that this
+// runs serially after the parallel loop.
+void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
+  const int w = image.width, h = image.height;
+  std::vector<float> filled = image.rgba;
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      if (!lost[size_t(j) * w + i]) continue;
+      double sum[4] = {0, 0, 0, 0};
+      int n = 0;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          int x = i + di, y = j + dj;
+          if ((di == 0 && dj == 0) || x < 0 || y < 0 || x >= w || y >= h || lost[size_t(y) * w + x])
+            continue;
+          for (int k = 0; k < 4; ++k) sum[k] += image.pixel(x, y)[k];
+          ++n;
+        }
+      if (n == 0) continue;
+      for (int k = 0; k < 4; ++k) filled[4 * (size_t(j) * w + i) + k] = float(sum[k] / n);
+    }
+  image.rgba.swap(filled);
+}
+
+namespace {
 
 void cast_tiles(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists& lists,
                 const RenderOptions& opt, Image& image, RenderStats& stats) {
   const int w = lists.width, h = lists.height;
   const int tiles_x = (w + kTileSize - 1) / kTileSize, tiles_y = (h + kTileSize - 1) / kTileSize;
   std::vector<TileCounts> counts(size_t(tiles_x) * tiles_y);
+  std::vector<uint8_t> lost(size_t(w) * h, 0);
   RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const glm::dvec4 bg = opt.background;
   const double bg_pre[4] = {bg.r * bg.a, bg.g * bg.a, bg.b * bg.a, bg.a};
@@ -61,6 +92,8 @@ void cast_tiles(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists
             c.samples += r.samples;
             c.degenerate += r.degenerate;
             c.fallback += r.fallback;
+            lost[size_t(j) * w + i] = r.lost;
+            c.lost += r.lost;
           }
           double a = std::clamp(col.a, 0.0, 1.0);
           double rgb[3] = {std::clamp(col.r, 0.0, 1.0), std::clamp(col.g, 0.0, 1.0),
@@ -71,12 +104,16 @@ void cast_tiles(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists
         }
     }
   });
+  uint64_t lost_pixels = 0;
   for (const TileCounts& c : counts) {
     stats.active_pixels += c.active;
     stats.samples += c.samples;
     stats.degenerate_pixels += c.degenerate;
     stats.fallback_pixels += c.fallback;
+    lost_pixels += c.lost;
   }
+  stats.lost_pixels = lost_pixels;
+  if (lost_pixels) fill_lost_pixels(image, lost);
 }
 
 void check_options(const RenderOptions& o) {

@@ -26,6 +26,7 @@ struct RayOutcome {
   uint64_t samples = 0;    // segments integrated
   bool degenerate = false; // crossed an edge or vertex exactly
   bool fallback = false;   // needed the last-resort exit search
+  bool lost = false;       // even that failed: part of the ray is missing
 };
 
 // One ray, through pixel centre (px, py), entering at `entries` in order.

@@ -87,7 +87,7 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
     double s = face_interpolate(in_test, sp.s, v, in_face);
     for (uint64_t step = 0;; ++step) {
       if (step == step_limit) {  // a cycle: cannot happen with consistent tests
-        out.fallback = true;
+        out.fallback = out.lost = true;
         break;
       }
       int exit = -1;
@@ -100,7 +100,10 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
       if (exit < 0) {
         out.fallback = true;
         exit = fallback_exit(edges, sp, v, in_face, z);
-        if (exit < 0) break;
+        if (exit < 0) {
+          out.lost = true;
+          break;
+        }
       }
       simd::TriangleTest ex = edges.face(exit);
       out.degenerate |= ex.on_edge();
