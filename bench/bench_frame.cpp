@@ -25,6 +25,7 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads) {
   state.counters["raycast_ms"] = Counter(raycast * 1e3, Counter::kAvgIterations);
   state.counters["active_px"] = double(last.active_pixels);
   state.counters["samples"] = double(last.samples);
+  state.counters["lost"] = double(last.lost_pixels);
   state.counters["frame_MB"] = double(last.frame_bytes) / (1 << 20);
 }
 

@@ -18,11 +18,11 @@ void BM_walk(benchmark::State& state, const std::string& name, Mode mode) {
   RayParams params{&opt.transfer, mode == Mode::paper ? Integrator::paper : Integrator::exact,
                    1 / opt.unit_distance, opt.max_alpha};
   CostCounter cost;
-  uint64_t degenerate = 0, fallback = 0;
+  uint64_t degenerate = 0, fallback = 0, lost = 0;
   for (auto _ : state) {
     cost.start();
     uint64_t samples = 0;
-    degenerate = fallback = 0;
+    degenerate = fallback = lost = 0;
     for (auto [i, j] : v.active) {
       auto entries = v.lists.at(i, j);
       RayOutcome r;
@@ -38,6 +38,7 @@ void BM_walk(benchmark::State& state, const std::string& name, Mode mode) {
       samples += r.samples;
       degenerate += r.degenerate;
       fallback += r.fallback;
+      lost += r.lost;
     }
     cost.stop(samples);
   }
@@ -45,6 +46,7 @@ void BM_walk(benchmark::State& state, const std::string& name, Mode mode) {
   state.counters["rays"] = double(v.active.size());
   state.counters["degenerate"] = double(degenerate);
   state.counters["fallback"] = double(fallback);
+  state.counters["lost"] = double(lost);
 }
 
 BENCHMARK_CAPTURE(BM_walk, bluntfin_exact, "bluntfin", Mode::exact)->Unit(benchmark::kMillisecond);
