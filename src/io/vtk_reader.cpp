@@ -697,21 +697,9 @@ class VtkReader {
       if (offsets_[c + 1] - offsets_[c] != 4)
         fail_file("cell " + std::to_string(c) + " is a tetrahedron with " +
                   std::to_string(offsets_[c + 1] - offsets_[c]) + " points instead of 4");
-    TetMesh mesh;
-    mesh.source = path_;
+    // All cells have 4 points, in order, so the connectivity is the tet array.
+    TetMesh mesh = TetMesh::from_arrays(xyz_, connectivity_, scalar_, path_);
     mesh.scalar_name = scalar_name_;
-    mesh.tets = std::move(connectivity_);  // all cells have 4 points, in order
-    const size_t n = *points_;
-    mesh.x.resize(n);
-    mesh.y.resize(n);
-    mesh.z.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      mesh.x[i] = xyz_[3 * i];
-      mesh.y[i] = xyz_[3 * i + 1];
-      mesh.z[i] = xyz_[3 * i + 2];
-    }
-    mesh.scalar = std::move(scalar_);
-    validate_mesh(mesh);
     return mesh;
   }
 
