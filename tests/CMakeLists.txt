@@ -2,18 +2,21 @@ find_package(GTest REQUIRED)
 find_package(embree 3 REQUIRED)
 include(GoogleTest)
 
+# The independent references (brute-force renderer, Embree scene), built once.
+add_library(tetcast_test_reference STATIC reference/brute_force.cpp reference/embree_scene.cpp)
+target_include_directories(tetcast_test_reference PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
+                                                         ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tetcast_test_reference PUBLIC tetcast GTest::gtest embree TBB::tbb)
+target_compile_definitions(tetcast_test_reference PUBLIC TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>")
+
 # One executable per tests/test_*.cpp; each sees the library's internals
 # (src/, simd/) because the tests check the stages one by one.
 file(GLOB TETCAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source ${TETCAST_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source} reference/brute_force.cpp reference/embree_scene.cpp)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
-                                             ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE tetcast GTest::gtest_main embree TBB::tbb OpenImageIO::OpenImageIO)
-  target_compile_definitions(${name} PRIVATE
-    TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>"
-    TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE tetcast_test_reference GTest::gtest_main OpenImageIO::OpenImageIO)
   add_dependencies(${name} tetcast_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
