@@ -35,7 +35,17 @@ add_library(tetcast
   src/integration/integrator.cpp
   src/render/render.cpp
   src/image/image_output.cpp
+  simd/dispatch.cpp
+  simd/kernels_sse4.cpp
+  simd/kernels_avx2.cpp
+  simd/kernels_avx512.cpp
 )
+# One copy of the packet kernels per instruction set; simd/dispatch.cpp
+# picks one at run time, so the rest of the library stays baseline x86-64.
+set_source_files_properties(simd/kernels_sse4.cpp PROPERTIES COMPILE_OPTIONS "-msse4.2")
+set_source_files_properties(simd/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+set_source_files_properties(simd/kernels_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mavx2;-mfma")
 add_library(tetcast::tetcast ALIAS tetcast)
 target_include_directories(tetcast
   PUBLIC

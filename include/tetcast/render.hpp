@@ -28,6 +28,15 @@ struct Camera {
 
 enum class Integrator { paper, exact };
 
+// The instruction set of the packet kernels: `automatic` takes the widest
+// this CPU has (avx512: 16 float lanes, avx2: 8, sse4: 4); `scalar` is the
+// double-precision reference path, one ray at a time.
+enum class Isa { automatic, scalar, sse4, avx2, avx512 };
+
+bool isa_supported(Isa isa);  // by this CPU (automatic and scalar always are)
+Isa best_isa();               // what automatic resolves to
+const char* isa_name(Isa isa);  // "auto", "scalar", "sse4", "avx2", "avx512"
+
 struct RenderOptions {
   Camera camera;
   TransferFunction transfer = TransferFunction::default_function();
@@ -37,6 +46,7 @@ struct RenderOptions {
   double max_alpha = 0.995;     // early ray termination; 1 disables it
   glm::dvec4 background{0, 0, 0, 0};  // straight RGBA behind the volume
   int threads = 0;              // 0 = all cores
+  Isa isa = Isa::automatic;     // an unsupported one makes render() throw
 };
 
 // Premultiplied float RGBA, rows from the top, background composited.
@@ -52,10 +62,14 @@ struct RenderStats {
   uint64_t samples = 0;            // ray-tet segments integrated
   uint64_t degenerate_pixels = 0;  // rays through an edge or vertex (tie rule used)
   uint64_t fallback_pixels = 0;    // rays that needed the last-resort search
+  uint64_t redone_pixels = 0;      // rays the packet walk handed to the scalar path
   uint64_t lost_pixels = 0;        // of them, rays that still could not be
                                    // followed: filled with their neighbours' mean
   double prep1_s = 0, prep2_s = 0, visibility_s = 0, raycast_s = 0, total_s = 0;
   uint64_t frame_bytes = 0;        // per-frame data: screen points + pixel lists
+  std::string isa;                 // the kernels that ran ("scalar", "avx512", ...)
+  int lanes = 1;                   // rays per packet
+  double lane_use = 1;             // samples / (packet steps x lanes)
 };
 
 struct MeshInfo {

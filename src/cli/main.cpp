@@ -38,6 +38,7 @@ struct ViewArgs {
   double max_alpha = 0.995;
   std::string background = "0,0,0,0";
   int threads = 0;
+  std::string isa = "auto";
 };
 
 void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
@@ -62,6 +63,10 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--max-alpha", v.max_alpha, "Early ray termination opacity; 1 disables")->capture_default_str();
   cmd->add_option("--background", v.background, "Background R,G,B,A in [0,1]")->capture_default_str();
   cmd->add_option("--threads", v.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--isa", v.isa,
+                  "Kernels: scalar (double-precision reference), sse4, avx2, avx512, or auto "
+                  "(the widest this CPU has)")
+      ->check(CLI::IsMember({"auto", "scalar", "sse4", "avx2", "avx512"}))->capture_default_str();
 }
 
 std::vector<double> parse_numbers(const std::string& text, size_t count, const std::string& what) {
@@ -123,6 +128,11 @@ RenderOptions make_render_options(const ViewArgs& v) {
   auto bg = parse_numbers(v.background, 4, "--background");
   o.background = {bg[0], bg[1], bg[2], bg[3]};
   o.threads = v.threads;
+  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
+    if (v.isa == isa_name(isa)) o.isa = isa;
+  if (!isa_supported(o.isa))
+    throw Error("--isa " + v.isa + ": this CPU does not support it (best here: " +
+                isa_name(best_isa()) + ")");
   return o;
 }
 
@@ -203,6 +213,10 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, const std::st
     << indent << "  \"degenerate_pixels\": " << s.degenerate_pixels << ",\n"
     << indent << "  \"fallback_pixels\": " << s.fallback_pixels << ",\n"
     << indent << "  \"lost_pixels\": " << s.lost_pixels << ",\n"
+    << indent << "  \"redone_pixels\": " << s.redone_pixels << ",\n"
+    << indent << "  \"isa\": \"" << s.isa << "\",\n"
+    << indent << "  \"lanes\": " << s.lanes << ",\n"
+    << indent << "  \"lane_use\": " << json_number(s.lane_use) << ",\n"
     << indent << "  \"prep1_s\": " << json_number(s.prep1_s) << ",\n"
     << indent << "  \"prep2_s\": " << json_number(s.prep2_s) << ",\n"
     << indent << "  \"visibility_s\": " << json_number(s.visibility_s) << ",\n"

@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include "render/prepared_mesh.hpp"
+#include "simd/packet_kernels.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"
 #include "traversal/walk.hpp"
@@ -37,6 +38,16 @@ uint64_t vector_bytes(const std::vector<T>& v) {
 struct TileCounts {
   uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0, lost = 0;
 };
+
+void add_counts(const std::vector<TileCounts>& counts, RenderStats& stats) {
+  for (const TileCounts& c : counts) {
+    stats.active_pixels += c.active;
+    stats.samples += c.samples;
+    stats.degenerate_pixels += c.degenerate;
+    stats.fallback_pixels += c.fallback;
+    stats.lost_pixels += c.lost;
+  }
+}
 
 }  // namespace
 
@@ -68,52 +79,190 @@ void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
 
 namespace {
 
-void cast_tiles(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists& lists,
-                const RenderOptions& opt, Image& image, RenderStats& stats) {
-  const int w = lists.width, h = lists.height;
-  const int tiles_x = (w + kTileSize - 1) / kTileSize, tiles_y = (h + kTileSize - 1) / kTileSize;
-  std::vector<TileCounts> counts(size_t(tiles_x) * tiles_y);
-  std::vector<uint8_t> lost(size_t(w) * h, 0);
-  RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
-  const glm::dvec4 bg = opt.background;
-  const double bg_pre[4] = {bg.r * bg.a, bg.g * bg.a, bg.b * bg.a, bg.a};
-  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](auto range) {
+// Premultiplied colour over the background, clamped, into the image.
+struct Compositor {
+  double background[4];  // premultiplied
+  explicit Compositor(const glm::dvec4& bg)
+      : background{bg.r * bg.a, bg.g * bg.a, bg.b * bg.a, bg.a} {}
+  void store(Image& image, int i, int j, double r, double g, double b, double a) const {
+    a = std::clamp(a, 0.0, 1.0);
+    const double rgb[3] = {std::clamp(r, 0.0, 1.0), std::clamp(g, 0.0, 1.0), std::clamp(b, 0.0, 1.0)};
+    float* px = &image.rgba[4 * (size_t(j) * image.width + i)];
+    for (int k = 0; k < 3; ++k) px[k] = float(rgb[k] + (1 - a) * background[k]);
+    px[3] = float(a + (1 - a) * background[3]);
+  }
+};
+
+struct TileGrid {
+  int width, height, tiles_x, tiles_y;
+  TileGrid(int w, int h)
+      : width(w), height(h), tiles_x((w + kTileSize - 1) / kTileSize),
+        tiles_y((h + kTileSize - 1) / kTileSize) {}
+  int count() const { return tiles_x * tiles_y; }
+  simd::TileRect rect(int t) const {
+    const int x0 = (t % tiles_x) * kTileSize, y0 = (t / tiles_x) * kTileSize;
+    return {x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)};
+  }
+};
+
+// The scalar reference: one ray at a time, in double precision. Casts the
+// pixels for which `wanted(i, j)` holds, in parallel over tiles.
+template <class Wanted>
+void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists& lists,
+                 const RenderOptions& opt, Wanted&& wanted, Image& image,
+                 std::vector<uint8_t>& lost, std::vector<TileCounts>& counts) {
+  const TileGrid grid(lists.width, lists.height);
+  const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
+  const Compositor compositor(opt.background);
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
     for (int t = range.begin(); t != range.end(); ++t) {
       TileCounts& c = counts[t];
-      int x0 = (t % tiles_x) * kTileSize, y0 = (t / tiles_x) * kTileSize;
-      for (int j = y0; j < std::min(h, y0 + kTileSize); ++j)
-        for (int i = x0; i < std::min(w, x0 + kTileSize); ++i) {
+      const simd::TileRect r = grid.rect(t);
+      for (int j = r.y0; j < r.y1; ++j)
+        for (int i = r.x0; i < r.x1; ++i) {
+          if (!wanted(i, j)) continue;
           auto entries = lists.at(i, j);
           RayColor col;
           if (!entries.empty()) {
-            RayOutcome r = cast_ray(pm, sp, i + 0.5, j + 0.5, entries, params);
-            col = r.color;
+            RayOutcome o = cast_ray(pm, sp, i + 0.5, j + 0.5, entries, params);
+            col = o.color;
             ++c.active;
-            c.samples += r.samples;
-            c.degenerate += r.degenerate;
-            c.fallback += r.fallback;
-            lost[size_t(j) * w + i] = r.lost;
-            c.lost += r.lost;
+            c.samples += o.samples;
+            c.degenerate += o.degenerate;
+            c.fallback += o.fallback;
+            lost[size_t(j) * lists.width + i] = o.lost;
+            c.lost += o.lost;
           }
-          double a = std::clamp(col.a, 0.0, 1.0);
-          double rgb[3] = {std::clamp(col.r, 0.0, 1.0), std::clamp(col.g, 0.0, 1.0),
-                           std::clamp(col.b, 0.0, 1.0)};
-          float* px = &image.rgba[4 * (size_t(j) * w + i)];
-          for (int k = 0; k < 3; ++k) px[k] = float(rgb[k] + (1 - a) * bg_pre[k]);
-          px[3] = float(a + (1 - a) * bg_pre[3]);
+          compositor.store(image, i, j, col.r, col.g, col.b, col.a);
         }
     }
   });
-  uint64_t lost_pixels = 0;
-  for (const TileCounts& c : counts) {
-    stats.active_pixels += c.active;
-    stats.samples += c.samples;
-    stats.degenerate_pixels += c.degenerate;
-    stats.fallback_pixels += c.fallback;
-    lost_pixels += c.lost;
+}
+
+// The transfer function as segments for the packet `paper` integrator.
+struct TransferSegments {
+  std::vector<float> lo, value[4], slope[4];
+  TransferSegments(const TransferFunction& tf, double inv_unit) {
+    const auto& p = tf.points();
+    for (const TransferPoint& q : p) lo.push_back(float(q.s));
+    for (size_t k = 0; k + 1 < p.size(); ++k) {
+      const double f[4] = {p[k].r, p[k].g, p[k].b, p[k].a * inv_unit};
+      const double b[4] = {p[k + 1].r, p[k + 1].g, p[k + 1].b, p[k + 1].a * inv_unit};
+      const double ds = p[k + 1].s - p[k].s;
+      for (int c = 0; c < 4; ++c) {
+        value[c].push_back(float(f[c]));
+        slope[c].push_back(ds > 0 ? float((b[c] - f[c]) / ds) : 0.0f);
+      }
+    }
   }
-  stats.lost_pixels = lost_pixels;
-  if (lost_pixels) fill_lost_pixels(image, lost);
+  simd::TransferTable table() const {
+    return {int(lo.size()), lo.data(), value[0].data(), value[1].data(), value[2].data(),
+            value[3].data(), slope[0].data(), slope[1].data(), slope[2].data(), slope[3].data()};
+  }
+};
+
+// The `exact` model, called by the packet walk for each segment.
+struct ExactIntegration {
+  const TransferFunction* transfer;
+  double inv_unit;
+  static void segment(const void* context, float s_front, float s_back, float length, float rgba[4]) {
+    const auto* self = static_cast<const ExactIntegration*>(context);
+    RayColor c{rgba[0], rgba[1], rgba[2], rgba[3]};
+    integrate_exact(*self->transfer, s_front, s_back, length, self->inv_unit, c);
+    rgba[0] = float(c.r);
+    rgba[1] = float(c.g);
+    rgba[2] = float(c.b);
+    rgba[3] = float(c.a);
+  }
+};
+
+// The packet path: tiles walked by the kernels, lanes refilled within the
+// tile. Rays a kernel flags are redone afterwards on the scalar path (in
+// double precision, with its fallback), which is also what they count as.
+void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
+                  const simd::PacketKernels& kernels, const RenderOptions& opt,
+                  const ViewFrame& frame, double lo, double hi, Image& image, RenderStats& stats) {
+  const TileGrid grid(lists.width, lists.height);
+  std::vector<TileCounts> counts(grid.count());
+  std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
+  const TransferSegments segments(opt.transfer, 1 / opt.unit_distance);
+  const ExactIntegration exact{&opt.transfer, 1 / opt.unit_distance};
+  const bool paper = opt.integrator == Integrator::paper;
+  const simd::WalkInputs in{{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()},
+                            pm.mesh.tets.data(),
+                            pm.connectivity.neighbor.data(),
+                            lists.offset.data(),
+                            lists.entries.data(),
+                            grid.width,
+                            segments.table(),
+                            paper ? nullptr : &ExactIntegration::segment,
+                            &exact,
+                            float(opt.max_alpha),
+                            uint32_t(pm.mesh.tet_count() + 16)};
+  const Compositor compositor(opt.background);
+  std::vector<uint64_t> lane_steps(grid.count(), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
+    float rgba[4 * simd::kTilePixels];
+    uint8_t flags[simd::kTilePixels];
+    for (int t = range.begin(); t != range.end(); ++t) {
+      const simd::TileRect r = grid.rect(t);
+      simd::WalkTileOutput out{rgba, flags, 0, 0};
+      kernels.walk_tile(in, r, out);
+      TileCounts& c = counts[t];
+      c.samples = out.samples;
+      lane_steps[t] = out.lane_steps;
+      for (int j = r.y0; j < r.y1; ++j)
+        for (int i = r.x0; i < r.x1; ++i) {
+          const int local = (j - r.y0) * kTileSize + (i - r.x0);
+          const uint8_t f = flags[local];
+          if (f & simd::kPixelRedo) {
+            redo[size_t(j) * grid.width + i] = 1;
+            continue;
+          }
+          c.active += (f & simd::kPixelActive) != 0;
+          c.degenerate += (f & simd::kPixelDegenerate) != 0;
+          const float* p = &rgba[4 * local];
+          compositor.store(image, i, j, p[0], p[1], p[2], p[3]);
+        }
+    }
+  });
+  uint64_t redone = 0, steps = 0, samples = 0;
+  for (int t = 0; t < grid.count(); ++t) {
+    steps += lane_steps[t];
+    samples += counts[t].samples;
+  }
+  for (uint8_t r : redo) redone += r;
+  std::vector<uint8_t> lost(redo.size(), 0);
+  if (redone) {
+    ScreenPoints dsp;
+    transform_points(pm.mesh, frame, lo, hi, dsp);
+    auto wanted = [&](int i, int j) { return redo[size_t(j) * grid.width + i] != 0; };
+    cast_scalar(pm, dsp, lists, opt, wanted, image, lost, counts);
+  }
+  add_counts(counts, stats);
+  stats.redone_pixels = redone;
+  stats.lane_use = steps ? double(samples) / double(steps) : 1;
+  if (stats.lost_pixels) fill_lost_pixels(image, lost);
+}
+
+simd::Isa kernel_isa(Isa isa) {
+  switch (isa) {
+    case Isa::sse4: return simd::Isa::sse4;
+    case Isa::avx2: return simd::Isa::avx2;
+    case Isa::avx512: return simd::Isa::avx512;
+    case Isa::automatic: return simd::best_isa();
+    default: return simd::Isa::scalar;
+  }
+}
+
+// The kernels to use, or null for the scalar path. The packet walk's
+// gathers take 32-bit signed indices, so larger meshes use the scalar path.
+const simd::PacketKernels* packet_kernels_for(Isa isa, const PreparedMesh& pm) {
+  if (!isa_supported(isa))
+    throw Error(std::string("instruction set ") + isa_name(isa) + " is not supported by this CPU");
+  if (pm.mesh.tet_count() >= (uint64_t(1) << 29) || pm.mesh.point_count() >= (uint64_t(1) << 31))
+    return nullptr;
+  return simd::packet_kernels(kernel_isa(isa));
 }
 
 void check_options(const RenderOptions& o) {
@@ -128,6 +277,23 @@ void check_options(const RenderOptions& o) {
 }
 
 }  // namespace
+
+bool isa_supported(Isa isa) {
+  return isa == Isa::automatic || isa == Isa::scalar || simd::cpu_supports(kernel_isa(isa));
+}
+
+Isa best_isa() {
+  switch (simd::best_isa()) {
+    case simd::Isa::avx512: return Isa::avx512;
+    case simd::Isa::avx2: return Isa::avx2;
+    case simd::Isa::sse4: return Isa::sse4;
+    default: return Isa::scalar;
+  }
+}
+
+const char* isa_name(Isa isa) {
+  return isa == Isa::automatic ? "auto" : simd::isa_name(kernel_isa(isa));
+}
 
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   auto t0 = Clock::now();
@@ -186,20 +352,41 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   double lo = pm.scalar_min, hi = pm.scalar_max;
   if (opt.scalar_range) std::tie(lo, hi) = *opt.scalar_range;
 
-  ScreenPoints screen;
+  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  st.isa = kernels ? kernels->name : "scalar";
+  st.lanes = kernels ? kernels->lanes : 1;
   PixelLists lists;
   make_arena(opt.threads).execute([&] {
-    auto t = Clock::now();
-    transform_points(pm.mesh, frame, lo, hi, screen);
-    st.prep2_s = seconds_since(t);
-    t = Clock::now();
-    build_pixel_lists(pm, screen, frame.width, frame.height, lists);
-    st.visibility_s = seconds_since(t);
-    t = Clock::now();
-    cast_tiles(pm, screen, lists, opt, image, st);
-    st.raycast_s = seconds_since(t);
+    auto timed = [](double& seconds, auto&& stage) {
+      auto t = Clock::now();
+      stage();
+      seconds = seconds_since(t);
+    };
+    if (kernels) {
+      ScreenPointsF screen;
+      timed(st.prep2_s, [&] { transform_points(pm.mesh, frame, lo, hi, screen); });
+      timed(st.visibility_s, [&] {
+        build_pixel_lists(pm, screen, *kernels, frame.width, frame.height, lists);
+      });
+      timed(st.raycast_s, [&] {
+        cast_packets(pm, screen, lists, *kernels, opt, frame, lo, hi, image, st);
+      });
+      st.frame_bytes = vector_bytes(screen.x) * 4 + lists.bytes();
+    } else {
+      ScreenPoints screen;
+      timed(st.prep2_s, [&] { transform_points(pm.mesh, frame, lo, hi, screen); });
+      timed(st.visibility_s, [&] { build_pixel_lists(pm, screen, frame.width, frame.height, lists); });
+      timed(st.raycast_s, [&] {
+        const TileGrid grid(frame.width, frame.height);
+        std::vector<TileCounts> counts(grid.count());
+        std::vector<uint8_t> lost(size_t(frame.width) * frame.height, 0);
+        cast_scalar(pm, screen, lists, opt, [](int, int) { return true; }, image, lost, counts);
+        add_counts(counts, st);
+        if (st.lost_pixels) fill_lost_pixels(image, lost);
+      });
+      st.frame_bytes = vector_bytes(screen.x) * 4 + lists.bytes();
+    }
   });
-  st.frame_bytes = vector_bytes(screen.x) * 4 + lists.bytes();
   st.total_s = seconds_since(t_total);
   return result;
 }

@@ -40,8 +40,11 @@ ViewFrame make_view_frame(const Camera& camera, const Bounds& b) {
   return f;
 }
 
-void transform_points(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
-                      ScreenPoints& out) {
+namespace {
+
+template <class T>
+void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
+                         ScreenArrays<T>& out) {
   const size_t n = mesh.point_count();
   out.x.resize(n);
   out.y.resize(n);
@@ -53,12 +56,24 @@ void transform_points(const TetMesh& mesh, const ViewFrame& f, double lo, double
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       glm::dvec3 d(mesh.x[i] - f.centre.x, mesh.y[i] - f.centre.y, mesh.z[i] - f.centre.z);
-      out.x[i] = glm::dot(d, f.right) * inv + half_w;
-      out.y[i] = half_h - glm::dot(d, f.up) * inv;
-      out.z[i] = glm::dot(d, f.view);
-      out.s[i] = (mesh.scalar[i] - lo) * scale;
+      out.x[i] = T(glm::dot(d, f.right) * inv + half_w);
+      out.y[i] = T(half_h - glm::dot(d, f.up) * inv);
+      out.z[i] = T(glm::dot(d, f.view));
+      out.s[i] = T((mesh.scalar[i] - lo) * scale);
     }
   });
+}
+
+}  // namespace
+
+void transform_points(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
+                      ScreenPoints& out) {
+  transform_points_to(mesh, f, lo, hi, out);
+}
+
+void transform_points(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
+                      ScreenPointsF& out) {
+  transform_points_to(mesh, f, lo, hi, out);
 }
 
 }  // namespace tetcast

@@ -25,13 +25,20 @@ struct ViewFrame {
 // zero view direction, an up vector parallel to it, or a bad size/zoom.
 ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
 
-// Screen coordinates of every point and the scalar normalised to [0,255].
-struct ScreenPoints {
-  std::vector<double> x, y, z, s;
+// Screen coordinates of every point and the scalar normalised to [0,255]:
+// double for the scalar reference path, float for the packet kernels.
+template <class T>
+struct ScreenArrays {
+  std::vector<T> x, y, z, s;
 };
+using ScreenPoints = ScreenArrays<double>;
+using ScreenPointsF = ScreenArrays<float>;
 
-// Normalises s to [0,255] over [lo, hi] (a constant field maps to 0).
+// Normalises s to [0,255] over [lo, hi] (a constant field maps to 0). The
+// float version rounds the double result, in parallel like the other.
 void transform_points(const TetMesh& mesh, const ViewFrame& frame, double lo, double hi,
                       ScreenPoints& out);
+void transform_points(const TetMesh& mesh, const ViewFrame& frame, double lo, double hi,
+                      ScreenPointsF& out);
 
 }  // namespace tetcast

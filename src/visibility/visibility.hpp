@@ -10,16 +10,14 @@
 #include <span>
 #include <vector>
 
+#include "simd/packet_kernels.hpp"
 #include "view/view_transform.hpp"
 
 namespace tetcast {
 
 class PreparedMesh;
 
-struct PixelEntry {
-  double depth;     // Z where the ray crosses the triangle
-  uint32_t face;    // face handle (4 * tet + face) of the boundary triangle
-};
+using simd::PixelEntry;
 
 struct PixelLists {
   int width = 0, height = 0;
@@ -36,9 +34,14 @@ struct PixelLists {
 };
 
 // Square screen tiles: the unit of parallel work in visibility and ray casting.
-inline constexpr int kTileSize = 16;
+using simd::kTileSize;
 
+// The scalar reference, on double screen points.
 void build_pixel_lists(const PreparedMesh& mesh, const ScreenPoints& screen, int width,
                        int height, PixelLists& lists);
+// The packet kernels' version, on float screen points.
+void build_pixel_lists(const PreparedMesh& mesh, const ScreenPointsF& screen,
+                       const simd::PacketKernels& kernels, int width, int height,
+                       PixelLists& lists);
 
 }  // namespace tetcast

@@ -1,0 +1,489 @@
+// The packet kernels, written once for W lanes and compiled once per
+// instruction set by kernels_<isa>.cpp (which defines TETCAST_ISA_NAMESPACE
+// and TETCAST_LANES). Interface and rules: simd/packet_kernels.hpp.
+#include "simd/packet_kernels.hpp"
+#include "simd/vec.hpp"
+
+namespace tetcast::simd::TETCAST_ISA_NAMESPACE {
+namespace {
+
+constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
+
+// Local vertices of face f of a tet in outward order; f is the opposite
+// vertex (the same table as connectivity's kFaceVertices).
+constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+
+// ---------------------------------------------------------------------------
+// The edge test, W pixels at a time.
+//
+// The same canonical evaluation as the scalar reference: from the lower
+// point index to the higher one, negated for the other direction, exact
+// zeros decided by the symbolic tie rule. Every caller (visibility, walk,
+// the test kernel) goes through this one function, so two triangles that
+// share an edge always see bitwise-opposite values and signs.
+template <int W>
+struct Edge {
+  typename Pack<W>::F value;  // twice the signed area of (a, b, p), direction a -> b
+  typename Pack<W>::F len2;   // squared projected length of the edge
+  typename Pack<W>::I pos, neg;  // sign masks (both 0 for a zero-length edge)
+};
+
+template <int W>
+inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typename Pack<W>::F ay,
+                             typename Pack<W>::I ib, typename Pack<W>::F bx, typename Pack<W>::F by,
+                             typename Pack<W>::F px, typename Pack<W>::F py) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const I flip = ia > ib;
+  const F lx = flip ? bx : ax, ly = flip ? by : ay;
+  const F hx = flip ? ax : bx, hy = flip ? ay : by;
+  const F dx = hx - lx, dy = hy - ly;
+  const F e = dx * (py - ly) - dy * (px - lx);
+  I pos = e > 0, neg = e < 0;
+  const I zero = e == 0;
+  if (mask_bits<W>(zero)) [[unlikely]] {
+    // p as if moved by (eps, eps^2): sign(ly - hy), else sign(hx - lx).
+    const I same_y = ly == hy;
+    pos |= zero & ((ly > hy) | (same_y & (hx > lx)));
+    neg |= zero & ((ly < hy) | (same_y & (hx < lx)));
+  }
+  return {flip ? -e : e, dx * dx + dy * dy, flip ? neg : pos, flip ? pos : neg};
+}
+
+// The scalar form for one lane's bookkeeping (interpolation at an entry
+// face): values only, so it needs no tie rule.
+inline float edge_value(uint32_t ia, float ax, float ay, uint32_t ib, float bx, float by, float px,
+                        float py) {
+  const bool flip = ia > ib;
+  const float lx = flip ? bx : ax, ly = flip ? by : ay, hx = flip ? ax : bx, hy = flip ? ay : by;
+  const float e = (hx - lx) * (py - ly) - (hy - ly) * (px - lx);
+  return flip ? -e : e;
+}
+
+// A triangle's three points, broadcast to all lanes.
+template <int W>
+struct TrianglePack {
+  typename Pack<W>::I id[3];
+  typename Pack<W>::F x[3], y[3];
+};
+
+template <int W>
+inline TrianglePack<W> triangle_pack(const ScreenF& sp, uint32_t u, uint32_t v, uint32_t w) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const uint32_t ids[3] = {u, v, w};
+  TrianglePack<W> t;
+  for (int k = 0; k < 3; ++k) {
+    t.id[k] = splat<I>(int32_t(ids[k]));
+    t.x[k] = splat<F>(sp.x[ids[k]]);
+    t.y[k] = splat<F>(sp.y[ids[k]]);
+  }
+  return t;
+}
+
+// Lanes whose pixel centre a front-facing triangle covers: all three edge
+// tests negative (the visibility rule). e[k] is the edge k -> k+1.
+template <int W>
+inline typename Pack<W>::I front_inside(const TrianglePack<W>& t, typename Pack<W>::F px,
+                                        typename Pack<W>::F py, Edge<W> e[3]) {
+  for (int k = 0; k < 3; ++k) {
+    const int n = k == 2 ? 0 : k + 1;
+    e[k] = directed_edge<W>(t.id[k], t.x[k], t.y[k], t.id[n], t.x[n], t.y[n], px, py);
+  }
+  return e[0].neg & e[1].neg & e[2].neg;
+}
+
+// ---------------------------------------------------------------------------
+// Visibility: each candidate triangle of a tile is tested on blocks of
+// pixel centres (4x4 for 16 lanes, 4x2 for 8, 2x2 for 4), so the lanes
+// follow the shape of small triangles.
+template <int W>
+struct BlockShape {
+  static constexpr int width = W == 4 ? 2 : 4;
+  static constexpr int shift = W == 4 ? 1 : 2;  // log2(width)
+  static constexpr int height = W / width;
+};
+
+template <int W>
+void tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits, PixelEntry* entries,
+               uint32_t* cursor) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  using Shape = BlockShape<W>;
+  const I lane = lane_index<I>();
+  const I ox = lane & (Shape::width - 1), oy = lane >> Shape::shift;
+  const TileRect& r = tile.rect;
+  for (uint32_t n = 0; n < tile.count; ++n) {
+    const TriangleCandidate& c = tile.candidates[tile.items[n]];
+    const int i0 = c.i0 > r.x0 ? c.i0 : r.x0, i1 = c.i1 < r.x1 - 1 ? c.i1 : r.x1 - 1;
+    const int j0 = c.j0 > r.y0 ? c.j0 : r.y0, j1 = c.j1 < r.y1 - 1 ? c.j1 : r.y1 - 1;
+    const TrianglePack<W> t = triangle_pack<W>(sp, c.u, c.v, c.w);
+    const float zu = sp.z[c.u], zv = sp.z[c.v], zw = sp.z[c.w];
+    for (int j = j0; j <= j1; j += Shape::height)
+      for (int i = i0; i <= i1; i += Shape::width) {
+        const I pi = ox + i, pj = oy + j;
+        const F px = __builtin_convertvector(pi, F) + 0.5f;
+        const F py = __builtin_convertvector(pj, F) + 0.5f;
+        Edge<W> e[3];
+        const I inside = front_inside<W>(t, px, py, e) & (pi <= i1) & (pj <= j1);
+        uint32_t bits = mask_bits<W>(inside);
+        if (!bits) continue;
+        F depth{};
+        if (entries) {
+          // Barycentric weights from the edge values, as the scalar path.
+          const F sum = e[0].value + e[1].value + e[2].value;
+          const F interpolated = (e[1].value * zu + e[2].value * zv + e[0].value * zw) /
+                                 (sum == 0 ? splat<F>(1.0f) : sum);
+          depth = sum == 0 ? splat<F>((zu + zv + zw) / 3) : interpolated;
+        }
+        while (bits) {
+          const int k = __builtin_ctz(bits);
+          bits &= bits - 1;
+          const int local = (pj[k] - r.y0) * kTileSize + (pi[k] - r.x0);
+          ++hits[local];
+          if (entries) entries[cursor[local]++] = {double(depth[k]), c.face};
+        }
+      }
+  }
+}
+
+template <int W>
+void points_in_triangle(const ScreenF& sp, uint32_t u, uint32_t v, uint32_t w, const float* px,
+                        const float* py, uint32_t n, uint8_t* inside) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const TrianglePack<W> t = triangle_pack<W>(sp, u, v, w);
+  for (uint32_t first = 0; first < n; first += W) {
+    F x{}, y{};
+    const uint32_t count = n - first < W ? n - first : W;
+    for (uint32_t k = 0; k < count; ++k) {
+      x[k] = px[first + k];
+      y[k] = py[first + k];
+    }
+    Edge<W> e[3];
+    const I in = front_inside<W>(t, x, y, e);
+    for (uint32_t k = 0; k < count; ++k) inside[first + k] = in[k] != 0;
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Ray casting: one ray per lane, every lane in its own tet.
+//
+// A lane enters tet T through face (a, b, c) (outward order, all edge
+// tests negative) and d is the opposite point. The exit is one of the
+// three faces through d, decided by the signs of the edges d->a, d->b,
+// d->c alone: the face opposite a, (d, c, b), when d->c is positive and
+// d->b negative; cyclically for b and c. Exactly one holds for consistent
+// signs; a lane where none holds is redone on the double-precision path.
+
+// kFace[f][k] for a vector of faces f.
+template <int W>
+inline typename Pack<W>::I face_vertex(typename Pack<W>::I f, int k) {
+  using I = typename Pack<W>::I;
+  I r = splat<I>(kFace[0][k]);
+  r = f == 1 ? splat<I>(kFace[1][k]) : r;
+  r = f == 2 ? splat<I>(kFace[2][k]) : r;
+  return f == 3 ? splat<I>(kFace[3][k]) : r;
+}
+
+// The transfer function per lane (the packet `paper` integrator).
+template <int W>
+struct TransferPack {
+  SmallTable<W> lo, r, g, b, a, dr, dg, db, da;
+  int points = 0;
+  float first = 0, last = 0;
+
+  // Unused (and left empty) when the walk integrates outside the kernel.
+  explicit TransferPack(const TransferTable& t) {
+    if (t.points < 2) return;
+    lo = {t.lo, t.points};
+    const float* values[8] = {t.r, t.g, t.b, t.a, t.dr, t.dg, t.db, t.da};
+    SmallTable<W>* tables[8] = {&r, &g, &b, &a, &dr, &dg, &db, &da};
+    for (int c = 0; c < 8; ++c) *tables[c] = {values[c], t.points - 1};
+    points = t.points;
+    first = t.lo[0];
+    last = t.lo[t.points - 1];
+  }
+
+  // The segment k with lo[k] <= s (the last such, as TransferFunction::at).
+  typename Pack<W>::I segment(typename Pack<W>::F s) const {
+    using I = typename Pack<W>::I;
+    I k{};
+    if (points <= 17) {
+      for (int p = 1; p < points - 1; ++p) k -= s >= lo.data[p];  // a true mask is -1
+      return k;
+    }
+    int step = 1;
+    while (2 * step < points - 1) step *= 2;
+    for (; step >= 1; step /= 2) {
+      const I cand = k + step;
+      const I safe = cand <= points - 2 ? cand : splat<I>(points - 2);
+      k = (cand <= points - 2) & (lo[safe] <= s) ? cand : k;
+    }
+    return k;
+  }
+  void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
+    s = vmin(vmax(s, splat<typename Pack<W>::F>(first)), splat<typename Pack<W>::F>(last));
+    const typename Pack<W>::I k = segment(s);
+    const typename Pack<W>::F t = s - lo[k];
+    out[0] = r[k] + t * dr[k];
+    out[1] = g[k] + t * dg[k];
+    out[2] = b[k] + t * db[k];
+    out[3] = a[k] + t * da[k];
+  }
+};
+
+inline void transfer_at(const TransferTable& t, float s, float out[4]) {
+  s = s < t.lo[0] ? t.lo[0] : s > t.lo[t.points - 1] ? t.lo[t.points - 1] : s;
+  int k = 0;
+  while (k + 1 < t.points - 1 && t.lo[k + 1] <= s) ++k;
+  const float d = s - t.lo[k];
+  out[0] = t.r[k] + d * t.dr[k];
+  out[1] = t.g[k] + d * t.dg[k];
+  out[2] = t.b[k] + d * t.db[k];
+  out[3] = t.a[k] + d * t.da[k];
+}
+
+template <int W>
+struct Lanes {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  I live{}, tet{}, face{}, steps{};
+  F px{}, py{}, z{}, s{};
+  F color[4]{};  // premultiplied, front to back
+  F front[4]{};  // transfer function at s (paper integrator)
+  uint32_t cursor[W], end[W];
+  int pixel[W];
+  uint8_t flags[W];
+};
+
+template <int W>
+class TileWalker {
+ public:
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+
+  TileWalker(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out)
+      : in_(in), rect_(rect), out_(out), transfer_(in.transfer) {}
+
+  void run() {
+    queue_pixels();
+    for (int k = 0; k < W; ++k) start_pixel(k);
+    while (mask_bits<W>(lanes_.live)) step();
+  }
+
+ private:
+  const WalkInputs& in_;
+  const TileRect& rect_;
+  WalkTileOutput& out_;
+  TransferPack<W> transfer_;
+  Lanes<W> lanes_;
+  uint16_t queue_[kTilePixels];
+  int queued_ = 0, next_ = 0;
+
+  size_t image_index(int local) const {
+    return size_t(rect_.y0 + local / kTileSize) * in_.image_width + rect_.x0 + local % kTileSize;
+  }
+
+  // The tile's pixels whose lists are not empty, in row order.
+  void queue_pixels() {
+    for (int j = rect_.y0; j < rect_.y1; ++j)
+      for (int i = rect_.x0; i < rect_.x1; ++i) {
+        const int local = (j - rect_.y0) * kTileSize + (i - rect_.x0);
+        const size_t p = size_t(j) * in_.image_width + i;
+        out_.flags[local] = 0;
+        for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = 0;
+        if (in_.list_offset[p + 1] > in_.list_offset[p]) queue_[queued_++] = uint16_t(local);
+      }
+  }
+
+  // Gives lane k the tile's next ray, or retires it.
+  void start_pixel(int k) {
+    Lanes<W>& L = lanes_;
+    if (next_ == queued_) {
+      L.live[k] = 0;
+      L.tet[k] = 0;  // keeps the retired lane's gathers in bounds
+      L.face[k] = 0;
+      return;
+    }
+    const int local = queue_[next_++];
+    const size_t p = image_index(local);
+    L.live[k] = -1;
+    L.pixel[k] = local;
+    L.flags[k] = kPixelActive;
+    L.cursor[k] = in_.list_offset[p];
+    L.end[k] = in_.list_offset[p + 1];
+    L.px[k] = float(rect_.x0 + local % kTileSize) + 0.5f;
+    L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
+    for (int c = 0; c < 4; ++c) L.color[c][k] = 0;
+    enter(k);
+  }
+
+  // Lane k enters the mesh at its list entry `cursor`.
+  void enter(int k) {
+    Lanes<W>& L = lanes_;
+    const PixelEntry& e = in_.entries[L.cursor[k]];
+    const uint32_t tet = e.face >> 2, f = e.face & 3;
+    L.tet[k] = int32_t(tet);
+    L.face[k] = int32_t(f);
+    L.z[k] = float(e.depth);
+    L.steps[k] = 0;
+    // The scalar at the entry point, interpolated on the entry face.
+    const ScreenF& sp = in_.screen;
+    const float px = L.px[k], py = L.py[k];
+    uint32_t v[3];
+    for (int n = 0; n < 3; ++n) v[n] = in_.tets[4 * tet + kFace[f][n]];
+    float w[3];  // weight of v[n]: the edge v[n+1] -> v[n+2]
+    for (int n = 0; n < 3; ++n) {
+      const uint32_t a = v[(n + 1) % 3], b = v[(n + 2) % 3];
+      w[n] = edge_value(a, sp.x[a], sp.y[a], b, sp.x[b], sp.y[b], px, py);
+      if (w[n] == 0) L.flags[k] |= kPixelDegenerate;
+    }
+    const float sum = w[0] + w[1] + w[2];
+    const float s = sum == 0 ? (sp.s[v[0]] + sp.s[v[1]] + sp.s[v[2]]) / 3
+                             : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
+    L.s[k] = s;
+    if (!in_.integrate_segment) {
+      float tf[4];
+      transfer_at(in_.transfer, s, tf);
+      for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
+    }
+  }
+
+  void finish_pixel(int k) {
+    Lanes<W>& L = lanes_;
+    const int local = L.pixel[k];
+    for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
+    out_.flags[local] = L.flags[k];
+  }
+
+  void step();
+  void integrate(I ok, F s_back, F length);
+  void attend(uint32_t bits, I ok, I leave, I stop, I overrun);
+};
+
+template <int W>
+void TileWalker<W>::step() {
+  Lanes<W>& L = lanes_;
+  const ScreenF& sp = in_.screen;
+  const I base = L.tet << 2;
+  const I la = face_vertex<W>(L.face, 0), lb = face_vertex<W>(L.face, 1), lc = face_vertex<W>(L.face, 2);
+  const I ia = gather<W>(in_.tets, base + la), ib = gather<W>(in_.tets, base + lb);
+  const I ic = gather<W>(in_.tets, base + lc), id = gather<W>(in_.tets, base + L.face);
+  const F xa = gather<W>(sp.x, ia), ya = gather<W>(sp.y, ia);
+  const F xb = gather<W>(sp.x, ib), yb = gather<W>(sp.y, ib);
+  const F xc = gather<W>(sp.x, ic), yc = gather<W>(sp.y, ic);
+  const F xd = gather<W>(sp.x, id), yd = gather<W>(sp.y, id);
+  const Edge<W> da = directed_edge<W>(id, xd, yd, ia, xa, ya, L.px, L.py);
+  const Edge<W> db = directed_edge<W>(id, xd, yd, ib, xb, yb, L.px, L.py);
+  const Edge<W> dc = directed_edge<W>(id, xd, yd, ic, xc, yc, L.px, L.py);
+  const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg;  // else the face opposite c
+  const I exit_c = db.pos & da.neg;
+  const I ok = L.live & (exit_a | exit_b | exit_c);
+
+  // The exit face is (d, P, Q): opposite a, P = c and Q = b; opposite b,
+  // P = a, Q = c; opposite c, P = b, Q = a. Its barycentric weights are
+  // the edge values P->Q (for d), -(d->Q) (for P) and d->P (for Q), all
+  // of one sign by the tests above, so the interpolation is convex.
+  const I ip = exit_a ? ic : exit_b ? ia : ib, iq = exit_a ? ib : exit_b ? ic : ia;
+  const F xp = exit_a ? xc : exit_b ? xa : xb, yp = exit_a ? yc : exit_b ? ya : yb;
+  const F xq = exit_a ? xb : exit_b ? xc : xa, yq = exit_a ? yb : exit_b ? yc : ya;
+  const F e_dp = exit_a ? dc.value : exit_b ? da.value : db.value;
+  const F e_dq = exit_a ? db.value : exit_b ? dc.value : da.value;
+  const F len2 = vmax(exit_a ? dc.len2 : exit_b ? da.len2 : db.len2,
+                      exit_a ? db.len2 : exit_b ? dc.len2 : da.len2);
+  const Edge<W> pq = directed_edge<W>(ip, xp, yp, iq, xq, yq, L.px, L.py);
+  const F wd = pq.value, wp = -e_dq, wq = e_dp;
+  const F sum = wd + wp + wq;
+  // Seen edge-on (projected area at rounding level): the ray lies in the
+  // face's plane, so it leaves where it is.
+  const I edge_on = ~(sum > 4e-6f * len2);
+  const F inv = 1.0f / (edge_on ? splat<F>(1.0f) : sum);
+  const F zd = gather<W>(sp.z, id), zp = gather<W>(sp.z, ip), zq = gather<W>(sp.z, iq);
+  const F sd = gather<W>(sp.s, id), s_p = gather<W>(sp.s, ip), s_q = gather<W>(sp.s, iq);
+  const F z_exit = edge_on ? L.z : vmax(L.z, (wd * zd + wp * zp + wq * zq) * inv);
+  const F s_exit = edge_on ? L.s : (wd * sd + wp * s_p + wq * s_q) * inv;
+  const I exit_local = exit_a ? la : exit_b ? lb : lc;
+  const I next = gather<W>(in_.neighbor, base + exit_local);
+
+  integrate(ok, s_exit, ok ? z_exit - L.z : F{});
+  const uint32_t ok_bits = mask_bits<W>(ok);
+  out_.samples += __builtin_popcount(ok_bits);
+  out_.lane_steps += W;
+  uint32_t degenerate = mask_bits<W>(ok & ((wd == 0) | (wp == 0) | (wq == 0)));
+  while (degenerate) {
+    L.flags[__builtin_ctz(degenerate)] |= kPixelDegenerate;
+    degenerate &= degenerate - 1;
+  }
+
+  L.z = ok ? z_exit : L.z;
+  L.s = ok ? s_exit : L.s;
+  L.tet = ok ? (next >> 2) & 0x3FFFFFFF : L.tet;
+  L.face = ok ? next & 3 : L.face;
+  L.steps += 1;
+  const I leave = ok & (next == -1);
+  const I stop = ok & (L.color[3] >= in_.max_alpha);
+  const I overrun = L.live & (L.steps > int32_t(in_.step_limit));
+  const uint32_t attention = mask_bits<W>((L.live & ~ok) | leave | stop | overrun);
+  if (attention) attend(attention, ok, leave, stop, overrun);
+}
+
+template <int W>
+void TileWalker<W>::integrate(I ok, F s_back, F length) {
+  Lanes<W>& L = lanes_;
+  if (in_.integrate_segment) {
+    uint32_t bits = mask_bits<W>(ok);
+    while (bits) {
+      const int k = __builtin_ctz(bits);
+      bits &= bits - 1;
+      float rgba[4] = {L.color[0][k], L.color[1][k], L.color[2][k], L.color[3][k]};
+      in_.integrate_segment(in_.integrator_context, L.s[k], s_back[k], length[k], rgba);
+      for (int c = 0; c < 4; ++c) L.color[c][k] = rgba[c];
+    }
+    return;
+  }
+  // The paper's formulas (bunyk97.md), colour and attenuation linear in z.
+  F back[4];
+  transfer_.at(s_back, back);
+  const F* front = L.front;
+  const F k1 = 0.5f * (1.0f - L.color[3]) * length, k2 = length * length * (1.0f / 24);
+  for (int c = 0; c < 3; ++c)
+    L.color[c] += k1 * (front[c] + back[c]) -
+                  k2 * (3.0f * front[c] * front[3] + 5.0f * back[c] * front[3] +
+                        front[c] * back[3] + 3.0f * back[c] * back[3]);
+  L.color[3] = vmin(splat<F>(1.0f), L.color[3] + 0.5f * (front[3] + back[3]) * length);
+  for (int c = 0; c < 4; ++c) L.front[c] = ok ? back[c] : L.front[c];
+}
+
+// Lanes that finished a ray, left a part of the mesh, or could not go on.
+template <int W>
+void TileWalker<W>::attend(uint32_t bits, I ok, I leave, I stop, I overrun) {
+  Lanes<W>& L = lanes_;
+  while (bits) {
+    const int k = __builtin_ctz(bits);
+    bits &= bits - 1;
+    if (!ok[k] || overrun[k]) {
+      L.flags[k] |= kPixelRedo;
+      finish_pixel(k);
+      start_pixel(k);
+    } else if (stop[k] || ++L.cursor[k] == L.end[k]) {
+      finish_pixel(k);
+      start_pixel(k);
+    } else if (leave[k]) {
+      enter(k);  // the next entry of the pixel's list
+    }
+  }
+}
+
+template <int W>
+void walk_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
+  TileWalker<W>(in, rect, out).run();
+}
+
+}  // namespace
+
+extern constinit const PacketKernels kKernels = {
+    Isa(TETCAST_ISA_ID), TETCAST_LANES, TETCAST_ISA_NAME, &tile_hits<TETCAST_LANES>,
+    &walk_tile<TETCAST_LANES>, &points_in_triangle<TETCAST_LANES>};
+
+}  // namespace tetcast::simd::TETCAST_ISA_NAMESPACE

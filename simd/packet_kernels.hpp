@@ -1,0 +1,123 @@
+#pragma once
+// The one interface between tetcast and its packet kernels.
+//
+// The kernels are compiled once per instruction set (kernels_sse4.cpp,
+// kernels_avx2.cpp, kernels_avx512.cpp, each with its own compiler flags)
+// from the same width-templated code, and chosen at run time by
+// packet_kernels(isa). Everything that crosses this interface is plain
+// data (pointers, counts, PODs), so no inline function or template
+// compiled for a wider instruction set can leak into the generic code.
+//
+// The packet path works on float screen coordinates. Its edge tests use
+// the same canonical evaluation and tie rule as the scalar reference
+// (simd/edge_function.hpp), so shared edges stay consistent and rays are
+// not lost; a ray the packet walk cannot follow is flagged and redone on
+// the double-precision scalar path.
+#include <cstdint>
+
+namespace tetcast::simd {
+
+enum class Isa : int { scalar = 0, sse4 = 1, avx2 = 2, avx512 = 3 };
+
+// Screen space in float (see view/view_transform.hpp for the frame).
+struct ScreenF {
+  const float *x, *y, *z, *s;
+};
+
+// An entry of a pixel's list: where its ray enters the mesh.
+struct PixelEntry {
+  double depth;   // Z where the ray crosses the boundary triangle
+  uint32_t face;  // face handle (4 * tet + face) of that triangle
+};
+
+// Square screen tiles: the unit of parallel work and of lane refill.
+inline constexpr int kTileSize = 16;
+inline constexpr int kTilePixels = kTileSize * kTileSize;
+
+struct TileRect {
+  int x0, y0, x1, y1;  // pixels [x0, x1) x [y0, y1)
+};
+
+// A front-facing boundary triangle (outward order u, v, w) and the
+// inclusive pixel range whose centres may lie inside it.
+struct TriangleCandidate {
+  uint32_t face, u, v, w;
+  int32_t i0, i1, j0, j1;
+};
+
+struct VisibilityTile {
+  TileRect rect;
+  const TriangleCandidate* candidates;
+  const uint32_t* items;  // indices into candidates
+  uint32_t count;
+};
+
+// Transfer function as segments, for the packet `paper` integrator:
+// value(s) = base[k] + (clamp(s, lo[0], lo[n]) - lo[k]) * slope[k] on the
+// segment k with lo[k] <= s, attenuation already divided by the unit
+// distance. `lo` has points entries, the others points - 1.
+struct TransferTable {
+  int points;
+  const float* lo;
+  const float *r, *g, *b, *a;
+  const float *dr, *dg, *db, *da;
+};
+
+// One ray-tet segment for an integrator outside the kernel (the `exact`
+// model); rgba is the lane's premultiplied colour, updated in place.
+using SegmentIntegrator = void (*)(const void* context, float s_front, float s_back,
+                                   float length, float rgba[4]);
+
+struct WalkInputs {
+  ScreenF screen;
+  const uint32_t* tets;        // 4 point indices per tet, positively oriented
+  const uint32_t* neighbor;    // 4 face handles per tet, or 0xFFFFFFFF
+  const uint32_t* list_offset; // pixel lists: prefix sums, one per pixel + 1
+  const PixelEntry* entries;
+  int image_width;
+  TransferTable transfer;      // used when integrate_segment is null
+  SegmentIntegrator integrate_segment;
+  const void* integrator_context;
+  float max_alpha;
+  uint32_t step_limit;         // more steps than tets means a cycle
+};
+
+enum PixelFlag : uint8_t {
+  kPixelActive = 1,      // the ray entered the mesh
+  kPixelDegenerate = 2,  // it crossed an edge or vertex exactly (tie rule used)
+  kPixelRedo = 4,        // the packet walk could not follow it: redo it in double
+};
+
+struct WalkTileOutput {
+  float* rgba;       // kTilePixels x 4, premultiplied, before the background
+  uint8_t* flags;    // kTilePixels PixelFlag bits
+  uint64_t samples;  // ray-tet segments integrated in the tile
+  uint64_t lane_steps;  // packet steps x lanes: samples / lane_steps is lane use
+};
+
+struct PacketKernels {
+  Isa isa;
+  int lanes;
+  const char* name;
+  // Visibility of one tile. Counts the hits of every tile pixel into
+  // hits[] (tile-local, row-major); when entries is not null, also writes
+  // {depth, face} to entries[cursor[p]++].
+  void (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, uint32_t* hits,
+                    PixelEntry* entries, uint32_t* cursor);
+  // Ray casting of one tile, lanes refilled from the tile's pixels.
+  void (*walk_tile)(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out);
+  // The packet point-in-triangle test alone (tests and benchmarks):
+  // inside[k] = 1 when (px[k], py[k]) is inside triangle (u, v, w) with
+  // all edge tests negative (front-facing), the visibility rule.
+  void (*points_in_triangle)(const ScreenF& screen, uint32_t u, uint32_t v, uint32_t w,
+                             const float* px, const float* py, uint32_t n, uint8_t* inside);
+};
+
+// The kernels for `isa`, or null when this CPU cannot run them (or isa
+// is scalar, which is the generic reference path).
+const PacketKernels* packet_kernels(Isa isa);
+bool cpu_supports(Isa isa);
+Isa best_isa();
+const char* isa_name(Isa isa);
+
+}  // namespace tetcast::simd
