@@ -31,6 +31,7 @@ add_library(tetcast
   src/view/view_transform.cpp
   src/visibility/visibility.cpp
   src/traversal/walk.cpp
+  src/traversal/packet_walk.cpp
   src/integration/transfer_function.cpp
   src/integration/integrator.cpp
   src/render/render.cpp

@@ -87,6 +87,22 @@ const View& view(const std::string& name) {
   return *v;
 }
 
+const PacketView& packet_view(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<PacketView>> cache;
+  std::unique_ptr<PacketView>& v = cache[name];
+  if (v) return *v;
+  auto pm = mesh(name);
+  v = std::make_unique<PacketView>();
+  if (!pm) return *v;
+  const View& scalar = view(name);
+  v->width = scalar.frame.width;
+  v->height = scalar.frame.height;
+  transform_points(pm->mesh, scalar.frame, pm->scalar_min, pm->scalar_max, v->screen);
+  build_pixel_lists(*pm, v->screen, *simd::packet_kernels(simd::best_isa()), v->width, v->height, v->lists);
+  for (size_t p = 0; p + 1 < v->lists.offset.size(); ++p) v->active += v->lists.offset[p + 1] > v->lists.offset[p];
+  return *v;
+}
+
 std::shared_ptr<const PreparedMesh> mesh_or_skip(benchmark::State& state, const std::string& name) {
   std::string why;
   auto pm = mesh(name, &why);

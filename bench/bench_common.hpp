@@ -48,6 +48,20 @@ struct View {
 };
 const View& view(const std::string& name);
 
+// The same view for the packet kernels: float screen points and the
+// pixel lists the widest kernels build.
+struct PacketView {
+  int width = 0, height = 0;
+  ScreenPointsF screen;
+  PixelLists lists;
+  uint64_t active = 0;  // pixels whose list is not empty
+  simd::ScreenF screen_f() const { return {screen.x.data(), screen.y.data(), screen.z.data(), screen.s.data()}; }
+};
+const PacketView& packet_view(const std::string& name);
+
+// Registers the benchmarks of every packet kernel set this CPU can run.
+void register_packet_benchmarks();
+
 // Time-stamp counter: reference cycles at the constant TSC rate (not
 // core clock cycles when the core runs faster or slower than that rate).
 inline uint64_t cycles() {

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("command", command);
   benchmark::AddCustomContext("data_dir", tetcast::bench::data_dir().string());
 
+  tetcast::bench::register_packet_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

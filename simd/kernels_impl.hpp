@@ -4,10 +4,17 @@
 #include "simd/packet_kernels.hpp"
 #include "simd/vec.hpp"
 
+
 namespace tetcast::simd::TETCAST_ISA_NAMESPACE {
 namespace {
 
 constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
+
+// Packets walked together per tile (measured on Blunt Fin, paper
+// integrator, AVX-512: 29 cycles per sample with 1, 21 with 2, 29 with 3,
+// 26 with 4; more packets spill registers and leave lanes idle at the end
+// of a tile).
+constexpr int kGroups = 2;
 
 // Local vertices of face f of a tet in outward order; f is the opposite
 // vertex (the same table as connectivity's kFaceVertices).
@@ -266,10 +273,21 @@ class TileWalker {
   TileWalker(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out)
       : in_(in), rect_(rect), out_(out), transfer_(in.transfer) {}
 
+  // kGroups packets in flight, stepped in turn: the walk is a chain of
+  // dependent gathers (neighbour -> points -> coordinates), and the other
+  // packets' chains fill each one's wait.
   void run() {
     queue_pixels();
-    for (int k = 0; k < W; ++k) start_pixel(k);
-    while (mask_bits<W>(lanes_.live)) step();
+    for (Lanes<W>& L : groups_)
+      for (int k = 0; k < W; ++k) start_pixel(L, k);
+    for (bool any = true; any;) {
+      any = false;
+      for (Lanes<W>& L : groups_)
+        if (mask_bits<W>(L.live)) {
+          step(L);
+          any = true;
+        }
+    }
   }
 
  private:
@@ -277,7 +295,7 @@ class TileWalker {
   const TileRect& rect_;
   WalkTileOutput& out_;
   TransferPack<W> transfer_;
-  Lanes<W> lanes_;
+  Lanes<W> groups_[kGroups];
   uint16_t queue_[kTilePixels];
   int queued_ = 0, next_ = 0;
 
@@ -298,8 +316,7 @@ class TileWalker {
   }
 
   // Gives lane k the tile's next ray, or retires it.
-  void start_pixel(int k) {
-    Lanes<W>& L = lanes_;
+  void start_pixel(Lanes<W>& L, int k) {
     if (next_ == queued_) {
       L.live[k] = 0;
       L.tet[k] = 0;  // keeps the retired lane's gathers in bounds
@@ -316,12 +333,11 @@ class TileWalker {
     L.px[k] = float(rect_.x0 + local % kTileSize) + 0.5f;
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
     for (int c = 0; c < 4; ++c) L.color[c][k] = 0;
-    enter(k);
+    enter(L, k);
   }
 
   // Lane k enters the mesh at its list entry `cursor`.
-  void enter(int k) {
-    Lanes<W>& L = lanes_;
+  void enter(Lanes<W>& L, int k) {
     const PixelEntry& e = in_.entries[L.cursor[k]];
     const uint32_t tet = e.face >> 2, f = e.face & 3;
     L.tet[k] = int32_t(tet);
@@ -350,21 +366,19 @@ class TileWalker {
     }
   }
 
-  void finish_pixel(int k) {
-    Lanes<W>& L = lanes_;
+  void finish_pixel(const Lanes<W>& L, int k) {
     const int local = L.pixel[k];
     for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
     out_.flags[local] = L.flags[k];
   }
 
-  void step();
-  void integrate(I ok, F s_back, F length);
-  void attend(uint32_t bits, I ok, I leave, I stop, I overrun);
+  void step(Lanes<W>& L);
+  void integrate(Lanes<W>& L, I ok, F s_back, F length);
+  void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
 template <int W>
-void TileWalker<W>::step() {
-  Lanes<W>& L = lanes_;
+void TileWalker<W>::step(Lanes<W>& L) {
   const ScreenF& sp = in_.screen;
   const I base = L.tet << 2;
   const I la = face_vertex<W>(L.face, 0), lb = face_vertex<W>(L.face, 1), lc = face_vertex<W>(L.face, 2);
@@ -406,7 +420,7 @@ void TileWalker<W>::step() {
   const I exit_local = exit_a ? la : exit_b ? lb : lc;
   const I next = gather<W>(in_.neighbor, base + exit_local);
 
-  integrate(ok, s_exit, ok ? z_exit - L.z : F{});
+  integrate(L, ok, s_exit, ok ? z_exit - L.z : F{});
   const uint32_t ok_bits = mask_bits<W>(ok);
   out_.samples += __builtin_popcount(ok_bits);
   out_.lane_steps += W;
@@ -425,12 +439,11 @@ void TileWalker<W>::step() {
   const I stop = ok & (L.color[3] >= in_.max_alpha);
   const I overrun = L.live & (L.steps > int32_t(in_.step_limit));
   const uint32_t attention = mask_bits<W>((L.live & ~ok) | leave | stop | overrun);
-  if (attention) attend(attention, ok, leave, stop, overrun);
+  if (attention) attend(L, attention, ok, leave, stop, overrun);
 }
 
 template <int W>
-void TileWalker<W>::integrate(I ok, F s_back, F length) {
-  Lanes<W>& L = lanes_;
+void TileWalker<W>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   if (in_.integrate_segment) {
     uint32_t bits = mask_bits<W>(ok);
     while (bits) {
@@ -457,20 +470,19 @@ void TileWalker<W>::integrate(I ok, F s_back, F length) {
 
 // Lanes that finished a ray, left a part of the mesh, or could not go on.
 template <int W>
-void TileWalker<W>::attend(uint32_t bits, I ok, I leave, I stop, I overrun) {
-  Lanes<W>& L = lanes_;
+void TileWalker<W>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun) {
   while (bits) {
     const int k = __builtin_ctz(bits);
     bits &= bits - 1;
     if (!ok[k] || overrun[k]) {
       L.flags[k] |= kPixelRedo;
-      finish_pixel(k);
-      start_pixel(k);
+      finish_pixel(L, k);
+      start_pixel(L, k);
     } else if (stop[k] || ++L.cursor[k] == L.end[k]) {
-      finish_pixel(k);
-      start_pixel(k);
+      finish_pixel(L, k);
+      start_pixel(L, k);
     } else if (leave[k]) {
-      enter(k);  // the next entry of the pixel's list
+      enter(L, k);  // the next entry of the pixel's list
     }
   }
 }

@@ -12,6 +12,7 @@
 #include "simd/packet_kernels.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"
+#include "traversal/packet_walk.hpp"
 #include "traversal/walk.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"
@@ -139,43 +140,6 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
   });
 }
 
-// The transfer function as segments for the packet `paper` integrator.
-struct TransferSegments {
-  std::vector<float> lo, value[4], slope[4];
-  TransferSegments(const TransferFunction& tf, double inv_unit) {
-    const auto& p = tf.points();
-    for (const TransferPoint& q : p) lo.push_back(float(q.s));
-    for (size_t k = 0; k + 1 < p.size(); ++k) {
-      const double f[4] = {p[k].r, p[k].g, p[k].b, p[k].a * inv_unit};
-      const double b[4] = {p[k + 1].r, p[k + 1].g, p[k + 1].b, p[k + 1].a * inv_unit};
-      const double ds = p[k + 1].s - p[k].s;
-      for (int c = 0; c < 4; ++c) {
-        value[c].push_back(float(f[c]));
-        slope[c].push_back(ds > 0 ? float((b[c] - f[c]) / ds) : 0.0f);
-      }
-    }
-  }
-  simd::TransferTable table() const {
-    return {int(lo.size()), lo.data(), value[0].data(), value[1].data(), value[2].data(),
-            value[3].data(), slope[0].data(), slope[1].data(), slope[2].data(), slope[3].data()};
-  }
-};
-
-// The `exact` model, called by the packet walk for each segment.
-struct ExactIntegration {
-  const TransferFunction* transfer;
-  double inv_unit;
-  static void segment(const void* context, float s_front, float s_back, float length, float rgba[4]) {
-    const auto* self = static_cast<const ExactIntegration*>(context);
-    RayColor c{rgba[0], rgba[1], rgba[2], rgba[3]};
-    integrate_exact(*self->transfer, s_front, s_back, length, self->inv_unit, c);
-    rgba[0] = float(c.r);
-    rgba[1] = float(c.g);
-    rgba[2] = float(c.b);
-    rgba[3] = float(c.a);
-  }
-};
-
 // The packet path: tiles walked by the kernels, lanes refilled within the
 // tile. Rays a kernel flags are redone afterwards on the scalar path (in
 // double precision, with its fallback), which is also what they count as.
@@ -185,20 +149,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
-  const TransferSegments segments(opt.transfer, 1 / opt.unit_distance);
-  const ExactIntegration exact{&opt.transfer, 1 / opt.unit_distance};
-  const bool paper = opt.integrator == Integrator::paper;
-  const simd::WalkInputs in{{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()},
-                            pm.mesh.tets.data(),
-                            pm.connectivity.neighbor.data(),
-                            lists.offset.data(),
-                            lists.entries.data(),
-                            grid.width,
-                            segments.table(),
-                            paper ? nullptr : &ExactIntegration::segment,
-                            &exact,
-                            float(opt.max_alpha),
-                            uint32_t(pm.mesh.tet_count() + 16)};
+  const PacketWalk walk(pm, sp, lists, opt);
   const Compositor compositor(opt.background);
   std::vector<uint64_t> lane_steps(grid.count(), 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
@@ -207,7 +158,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
     for (int t = range.begin(); t != range.end(); ++t) {
       const simd::TileRect r = grid.rect(t);
       simd::WalkTileOutput out{rgba, flags, 0, 0};
-      kernels.walk_tile(in, r, out);
+      kernels.walk_tile(walk.inputs(), r, out);
       TileCounts& c = counts[t];
       c.samples = out.samples;
       lane_steps[t] = out.lane_steps;

@@ -1,0 +1,154 @@
+// The packet kernels, one set of benchmarks per instruction set this CPU
+// has (registered at start-up): the point-in-triangle test, the
+// visibility stage, and the walk with each integrator, all on one thread
+// at the fixed 512^2 view, in cycles per test, per active pixel and per
+// sample. Compare with BM_point_in_triangle, BM_pixel_lists and BM_walk
+// (the scalar reference path).
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/task_arena.h>
+
+#include "bench_common.hpp"
+#include "traversal/packet_walk.hpp"
+
+namespace tetcast::bench {
+namespace {
+
+const simd::Isa kIsas[] = {simd::Isa::sse4, simd::Isa::avx2, simd::Isa::avx512};
+
+// Every pixel centre in the bounding box of every front-facing boundary
+// triangle, grouped by triangle: the work of the visibility stage.
+struct TriangleTests {
+  std::vector<uint32_t> u, v, w, first;  // first: prefix sums into px, py
+  std::vector<float> px, py;
+};
+
+TriangleTests triangle_tests(const PreparedMesh& pm, const PacketView& view) {
+  const ScreenPointsF& sp = view.screen;
+  TriangleTests t;
+  t.first.push_back(0);
+  for (uint32_t h : pm.connectivity.boundary_faces) {
+    const uint32_t* tet = &pm.mesh.tets[4 * handle_tet(h)];
+    const int* fv = kFaceVertices[handle_face(h)];
+    const uint32_t a = tet[fv[0]], b = tet[fv[1]], c = tet[fv[2]];
+    const double area = (double(sp.x[b]) - sp.x[a]) * (double(sp.y[c]) - sp.y[a]) -
+                        (double(sp.y[b]) - sp.y[a]) * (double(sp.x[c]) - sp.x[a]);
+    if (area >= 0) continue;
+    auto [x0, x1] = std::minmax({sp.x[a], sp.x[b], sp.x[c]});
+    auto [y0, y1] = std::minmax({sp.y[a], sp.y[b], sp.y[c]});
+    const int i0 = std::max(0, int(std::ceil(x0 - 0.5f))), i1 = std::min(view.width - 1, int(std::floor(x1 - 0.5f)));
+    const int j0 = std::max(0, int(std::ceil(y0 - 0.5f))), j1 = std::min(view.height - 1, int(std::floor(y1 - 0.5f)));
+    if (i0 > i1 || j0 > j1) continue;
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        t.px.push_back(i + 0.5f);
+        t.py.push_back(j + 0.5f);
+      }
+    t.u.push_back(a);
+    t.v.push_back(b);
+    t.w.push_back(c);
+    t.first.push_back(uint32_t(t.px.size()));
+  }
+  return t;
+}
+
+void BM_packet_point_in_triangle(benchmark::State& state, const simd::PacketKernels* k) {
+  const std::string name = mesh("bluntfin") ? "bluntfin" : "demo";
+  auto pm = mesh(name);
+  const PacketView& view = packet_view(name);
+  const TriangleTests t = triangle_tests(*pm, view);
+  const simd::ScreenF sp = view.screen_f();
+  std::vector<uint8_t> inside(t.px.size());
+  CostCounter cost;
+  for (auto _ : state) {
+    cost.start();
+    for (size_t n = 0; n + 1 < t.first.size(); ++n)
+      k->points_in_triangle(sp, t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]],
+                            t.first[n + 1] - t.first[n], &inside[t.first[n]]);
+    benchmark::DoNotOptimize(inside.data());
+    cost.stop(t.px.size());
+  }
+  cost.report(state, "test");
+  state.counters["inside_frac"] =
+      double(std::count(inside.begin(), inside.end(), 1)) / double(std::max<size_t>(1, inside.size()));
+  state.SetLabel(name);
+}
+
+void BM_packet_visibility(benchmark::State& state, const std::string& name,
+                          const simd::PacketKernels* k) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  const PacketView& v = packet_view(name);
+  tbb::task_arena arena(1);
+  CostCounter cost;
+  size_t entries = 0;
+  for (auto _ : state) {
+    PixelLists lists;
+    cost.start();
+    arena.execute([&] { build_pixel_lists(*pm, v.screen, *k, v.width, v.height, lists); });
+    cost.stop(v.active);
+    entries = lists.entries.size();
+    benchmark::DoNotOptimize(lists.entries.data());
+  }
+  cost.report(state, "active_px");
+  state.counters["entries"] = double(entries);
+}
+
+void BM_packet_walk(benchmark::State& state, const std::string& name, const simd::PacketKernels* k,
+                    Integrator integrator) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  const PacketView& v = packet_view(name);
+  RenderOptions opt = view_options();
+  opt.integrator = integrator;
+  const PacketWalk walk(*pm, v.screen, v.lists, opt);
+  std::vector<float> rgba(4 * simd::kTilePixels);
+  std::vector<uint8_t> flags(simd::kTilePixels);
+  CostCounter cost;
+  uint64_t samples = 0, steps = 0, redo = 0;
+  for (auto _ : state) {
+    samples = steps = redo = 0;
+    cost.start();
+    for (int y = 0; y < v.height; y += simd::kTileSize)
+      for (int x = 0; x < v.width; x += simd::kTileSize) {
+        simd::WalkTileOutput out{rgba.data(), flags.data(), 0, 0};
+        k->walk_tile(walk.inputs(), {x, y, std::min(v.width, x + simd::kTileSize), std::min(v.height, y + simd::kTileSize)}, out);
+        samples += out.samples;
+        steps += out.lane_steps;
+        for (uint8_t f : flags) redo += (f & simd::kPixelRedo) != 0;
+      }
+    cost.stop(samples);
+  }
+  cost.report(state, "sample");
+  state.counters["lane_use"] = steps ? double(samples) / double(steps) : 0;
+  state.counters["redone"] = double(redo);
+}
+
+}  // namespace
+
+void register_packet_benchmarks() {
+  const char* meshes[] = {"bluntfin", "combustion", "demo"};
+  for (simd::Isa isa : kIsas) {
+    const simd::PacketKernels* k = simd::packet_kernels(isa);
+    if (!k) continue;
+    const std::string tag = k->name;
+    benchmark::RegisterBenchmark(("BM_packet_point_in_triangle/" + tag).c_str(),
+                                 BM_packet_point_in_triangle, k)
+        ->Unit(benchmark::kMillisecond);
+    for (const char* m : meshes) {
+      const std::string mesh_name = m;
+      benchmark::RegisterBenchmark(("BM_packet_visibility/" + mesh_name + "_" + tag).c_str(),
+                                   BM_packet_visibility, mesh_name, k)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+      for (Integrator integ : {Integrator::paper, Integrator::exact})
+        benchmark::RegisterBenchmark(
+            ("BM_packet_walk/" + mesh_name + "_" + tag + (integ == Integrator::paper ? "_paper" : "_exact")).c_str(),
+            BM_packet_walk, mesh_name, k, integ)
+            ->Unit(benchmark::kMillisecond);
+    }
+  }
+}
+
+}  // namespace tetcast::bench

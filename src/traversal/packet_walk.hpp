@@ -1,0 +1,37 @@
+#pragma once
+// Ray casting with the packet kernels (simd/packet_kernels.hpp): what a
+// kernel's walk needs for one frame, gathered in one place for the
+// renderer and the benchmarks.
+#include <vector>
+
+#include "render/prepared_mesh.hpp"
+#include "simd/packet_kernels.hpp"
+#include "tetcast/render.hpp"
+#include "view/view_transform.hpp"
+#include "visibility/visibility.hpp"
+
+namespace tetcast {
+
+class PacketWalk {
+ public:
+  // Keeps pointers to all four arguments: they must outlive the walk.
+  PacketWalk(const PreparedMesh& mesh, const ScreenPointsF& screen, const PixelLists& lists,
+             const RenderOptions& options);
+  PacketWalk(const PacketWalk&) = delete;
+  PacketWalk& operator=(const PacketWalk&) = delete;
+
+  const simd::WalkInputs& inputs() const { return inputs_; }
+
+ private:
+  // The transfer function as segments, for the kernel's `paper` integrator.
+  std::vector<float> lo_, value_[4], slope_[4];
+  // The `exact` model is integrated outside the kernel, per segment.
+  const TransferFunction* transfer_;
+  double inv_unit_;
+  simd::WalkInputs inputs_;
+
+  static void integrate_exact_segment(const void* self, float s_front, float s_back, float length,
+                                      float rgba[4]);
+};
+
+}  // namespace tetcast
