@@ -75,6 +75,7 @@ RenderOptions options_for(const Setting& s, const Camera& camera, const Prepared
   o.unit_distance = diagonal(pm.bounds) / (s.dense ? 30 : 1);
   o.max_alpha = s.max_alpha;
   o.background = s.background;
+  o.isa = Isa::scalar;  // the double-precision reference path (test_packets.cpp: the kernels)
   return o;
 }
 

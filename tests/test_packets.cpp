@@ -1,0 +1,308 @@
+// The packet kernels (simd/), for every instruction set this CPU has:
+// the packet point-in-triangle test lane for lane against the scalar test,
+// and whole images against the scalar path and the brute-force reference
+// within 1/1000 per channel, no pixel lost, on the meshes and views of the
+// walk tests (non-convex, disconnected, axis-aligned and snapped views).
+#include <algorithm>
+#include <array>
+#include <fstream>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "reference/brute_force.hpp"
+#include "reference/meshes.hpp"
+#include "render/prepared_mesh.hpp"
+#include "simd/edge_function.hpp"
+#include "simd/packet_kernels.hpp"
+#include "tetcast/render.hpp"
+#include "test_util.hpp"
+
+namespace tetcast::test {
+namespace {
+
+constexpr double kPacketTolerance = 1e-3;
+
+class PacketTest : public ::testing::TestWithParam<Isa> {
+ protected:
+  void SetUp() override {
+    if (!isa_supported(GetParam())) GTEST_SKIP() << isa_name(GetParam()) << " not on this CPU";
+  }
+  const simd::PacketKernels& kernels() const {
+    simd::Isa k = GetParam() == Isa::sse4 ? simd::Isa::sse4
+                  : GetParam() == Isa::avx2 ? simd::Isa::avx2 : simd::Isa::avx512;
+    return *simd::packet_kernels(k);
+  }
+};
+
+std::string param_name(const ::testing::TestParamInfo<Isa>& info) { return isa_name(info.param); }
+
+// ---- The point-in-triangle test -------------------------------------------
+
+// Points on a grid of step 1/2, numbered in a shuffled order (so the
+// canonical edge direction varies), and both triangles of every cell with
+// front-facing (negative) orientation: the cells tile the square, so every
+// query point in it belongs to exactly one triangle. All coordinates are
+// small dyadic numbers, so float and double edge values are both exact and
+// the packet test must agree with the scalar one bit for bit.
+struct GridTriangles {
+  std::vector<double> x, y;
+  std::vector<float> xf, yf;
+  std::vector<std::array<uint32_t, 3>> tris;
+};
+
+GridTriangles grid_triangles(int n, uint32_t seed) {
+  GridTriangles g;
+  std::vector<uint32_t> id((n + 1) * (n + 1));
+  for (uint32_t k = 0; k < id.size(); ++k) id[k] = k;
+  std::shuffle(id.begin(), id.end(), std::mt19937(seed));
+  g.x.resize(id.size());
+  g.y.resize(id.size());
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      g.x[id[j * (n + 1) + i]] = 1 + 0.5 * i;
+      g.y[id[j * (n + 1) + i]] = 1 + 0.5 * j;
+    }
+  g.xf.assign(g.x.begin(), g.x.end());
+  g.yf.assign(g.y.begin(), g.y.end());
+  auto at = [&](int i, int j) { return id[j * (n + 1) + i]; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      // Screen Y grows downwards: (a, c, b) below has negative edge values inside.
+      uint32_t a = at(i, j), b = at(i + 1, j), c = at(i, j + 1), d = at(i + 1, j + 1);
+      if ((i + j) % 2) {
+        g.tris.push_back({a, c, b});
+        g.tris.push_back({b, c, d});
+      } else {
+        g.tris.push_back({a, d, b});
+        g.tris.push_back({a, c, d});
+      }
+    }
+  return g;
+}
+
+TEST_P(PacketTest, PointInTriangleAgreesLaneForLane) {
+  const int n = 8;
+  GridTriangles g = grid_triangles(n, 7);
+  // Query points every 1/8 (vertices, edges, diagonals, interiors), and
+  // random ones on a 1/64 lattice.
+  std::vector<float> px, py;
+  for (int j = 0; j <= 8 * n / 2; ++j)
+    for (int i = 0; i <= 8 * n / 2; ++i) {
+      px.push_back(1 + 0.125f * i);
+      py.push_back(1 + 0.125f * j);
+    }
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> lattice(0, 64 * n / 2);
+  for (int k = 0; k < 4000; ++k) {
+    px.push_back(1 + lattice(rng) / 64.0f);
+    py.push_back(1 + lattice(rng) / 64.0f);
+  }
+  const std::vector<float> zeros(g.x.size(), 0.0f);
+  const simd::ScreenF sp{g.xf.data(), g.yf.data(), zeros.data(), zeros.data()};
+  std::vector<int> claims(px.size(), 0);
+  uint64_t on_edges = 0;
+  for (const auto& t : g.tris) {
+    std::vector<uint8_t> inside(px.size());
+    kernels().points_in_triangle(sp, t[0], t[1], t[2], px.data(), py.data(), uint32_t(px.size()), inside.data());
+    for (size_t k = 0; k < px.size(); ++k) {
+      simd::TriangleTest ref = simd::triangle_test(g.x.data(), g.y.data(), t[0], t[1], t[2], px[k], py[k]);
+      ASSERT_EQ(inside[k] != 0, ref.side() == -1)
+          << "point (" << px[k] << "," << py[k] << ") triangle " << t[0] << "," << t[1] << "," << t[2];
+      claims[k] += inside[k];
+      on_edges += ref.on_edge();
+    }
+  }
+  // Inside the square [1, 1 + n/2)^2 every point has exactly one owner (the
+  // far sides belong to nobody: they are the edges of the tiling's outside).
+  const float hi = 1 + 0.5f * n;
+  for (size_t k = 0; k < px.size(); ++k)
+    if (px[k] < hi && py[k] < hi) ASSERT_EQ(claims[k], 1) << "point (" << px[k] << "," << py[k] << ")";
+  EXPECT_GT(on_edges, 1000u);  // the test really exercised the tie rule
+}
+
+// Random float triangles and points: where the double edge values are
+// not within rounding of zero, the float and double tests must agree.
+TEST_P(PacketTest, PointInTriangleAgreesAwayFromEdges) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> coord(0, 64);
+  std::vector<float> xf(3), yf(3);
+  std::vector<float> px(200), py(200), zeros(3, 0.0f);
+  uint64_t compared = 0;
+  for (int t = 0; t < 300; ++t) {
+    for (int k = 0; k < 3; ++k) xf[k] = coord(rng), yf[k] = coord(rng);
+    for (size_t k = 0; k < px.size(); ++k) px[k] = coord(rng), py[k] = coord(rng);
+    std::vector<double> x(xf.begin(), xf.end()), y(yf.begin(), yf.end());
+    std::vector<uint8_t> inside(px.size());
+    const simd::ScreenF sp{xf.data(), yf.data(), zeros.data(), zeros.data()};
+    kernels().points_in_triangle(sp, 0, 1, 2, px.data(), py.data(), uint32_t(px.size()), inside.data());
+    for (size_t k = 0; k < px.size(); ++k) {
+      simd::TriangleTest ref = simd::triangle_test(x.data(), y.data(), 0, 1, 2, px[k], py[k]);
+      bool clear = true;
+      for (const auto& e : ref.e) clear &= std::abs(e.value) > 1e-3;
+      if (!clear) continue;
+      ++compared;
+      ASSERT_EQ(inside[k] != 0, ref.side() == -1) << "triangle " << t << " point " << k;
+    }
+  }
+  EXPECT_GT(compared, 50000u);
+}
+
+// ---- Whole images -----------------------------------------------------------
+
+struct PacketSetting {
+  const char* name;
+  Integrator integrator;
+  double max_alpha;
+};
+const PacketSetting kSettings[] = {{"exact", Integrator::exact, 0.995},
+                                   {"paper", Integrator::paper, 0.995},
+                                   {"exact max_alpha=1", Integrator::exact, 1.0}};
+
+RenderOptions options(const Camera& camera, const PreparedMesh& pm, const PacketSetting& s, Isa isa) {
+  RenderOptions o;
+  o.camera = camera;
+  o.integrator = s.integrator;
+  o.max_alpha = s.max_alpha;
+  o.transfer = TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
+                                 {70, 0.1, 0.9, 0.7, 0.8},
+                                 {128, 0.9, 0.9, 0.1, 0.1},
+                                 {190, 0.9, 0.3, 0.1, 1.2},
+                                 {255, 1.0, 1.0, 1.0, 0.4}});
+  const Bounds& b = pm.bounds;
+  o.unit_distance = std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
+  o.isa = isa;
+  o.threads = 2;
+  return o;
+}
+
+double max_difference(const Image& a, const Image& b) {
+  double d = 0;
+  for (size_t k = 0; k < a.rgba.size(); ++k) d = std::max(d, double(std::abs(a.rgba[k] - b.rgba[k])));
+  return d;
+}
+
+// The packet image against the scalar path and, when `reference` is set,
+// against the brute-force renderer; no pixel may be lost.
+void check_view(Isa isa, const PreparedMesh& pm, const Camera& camera, const std::string& label,
+                bool reference = true) {
+  for (const PacketSetting& s : kSettings) {
+    const RenderOptions packet = options(camera, pm, s, isa);
+    const RenderResult p = render(pm, packet);
+    const RenderResult q = render(pm, options(camera, pm, s, Isa::scalar));
+    ASSERT_EQ(p.stats.isa, isa_name(isa));
+    const double vs_scalar = max_difference(p.image, q.image);
+    EXPECT_LE(vs_scalar, kPacketTolerance) << label << " [" << s.name << "] against the scalar path";
+    EXPECT_EQ(p.stats.lost_pixels, 0u) << label << " [" << s.name << "]";
+    EXPECT_EQ(p.stats.fallback_pixels, 0u) << label << " [" << s.name << "]";
+    double vs_reference = 0;
+    if (reference) {
+      ReferenceImage ref = reference_render(pm, packet);
+      vs_reference = max_difference(p.image, ref.image);
+      EXPECT_LE(vs_reference, kPacketTolerance) << label << " [" << s.name << "] against brute force";
+    }
+    if (s.integrator == Integrator::exact && s.max_alpha < 1)
+      std::cout << "[packets " << isa_name(isa) << "] " << label << ": " << p.stats.active_pixels
+                << " active, degenerate " << p.stats.degenerate_pixels << ", redone "
+                << p.stats.redone_pixels << ", max difference vs scalar " << vs_scalar;
+    if (s.integrator == Integrator::exact && s.max_alpha < 1 && reference)
+      std::cout << ", vs brute force " << vs_reference;
+    if (s.integrator == Integrator::exact && s.max_alpha < 1) std::cout << "\n";
+  }
+}
+
+void check_random_views(Isa isa, const std::string& name, TetMesh mesh, uint64_t seed, int views) {
+  auto pm = prepare(std::move(mesh));
+  for (int v = 0; v < views; ++v)
+    check_view(isa, *pm, random_camera(seed + v, 48, 96, 40, 96), name + " view " + std::to_string(v));
+}
+
+TEST_P(PacketTest, ConvexCube) { check_random_views(GetParam(), "cube", unit_cube_grid(6), 100, 3); }
+TEST_P(PacketTest, NonConvexU) { check_random_views(GetParam(), "U shape", u_shaped_grid(), 200, 3); }
+TEST_P(PacketTest, Disconnected) { check_random_views(GetParam(), "two cubes", two_cubes(), 300, 3); }
+TEST_P(PacketTest, Cavity) { check_random_views(GetParam(), "cavity", cavity_grid(), 400, 3); }
+TEST_P(PacketTest, Jittered) { check_random_views(GetParam(), "jittered", jittered_grid(), 500, 3); }
+TEST_P(PacketTest, DroppedFlatTet) {
+  check_random_views(GetParam(), "flat tet", octahedron_with_flat_tet(), 650, 3);
+}
+
+TEST_P(PacketTest, AxisAlignedViews) {
+  auto grid = prepare(axis_aligned_grid());
+  check_view(GetParam(), *grid, axis_camera({1, 0, 0}), "+x");
+  check_view(GetParam(), *grid, axis_camera({0, -1, 0}), "-y");
+  check_view(GetParam(), *grid, axis_camera({0, 0, 1}), "+z");
+  check_view(GetParam(), *grid, axis_camera({1, 0, 0}, glm::dvec3(0, 1, 0)), "(1,0,0) up +y");
+  TetMesh d = diagonal_grid();
+  auto diag = prepare(d);
+  check_view(GetParam(), *diag, diagonal_camera({1, 1, 0}, mesh_bounds(d)), "(1,1,0)");
+  check_view(GetParam(), *diag, diagonal_camera({1, 1, 1}, mesh_bounds(d)), "(1,1,1)");
+}
+
+TEST_P(PacketTest, DemoMesh) {
+  auto pm = prepare(demo_mesh());
+  Camera c;
+  c.width = c.height = 128;
+  check_view(GetParam(), *pm, c, "demo 128^2", false);
+  c.view_dir = {0, 0, 1};
+  check_view(GetParam(), *pm, c, "demo 128^2 along +z", false);
+}
+
+TEST_P(PacketTest, BluntFin) {
+  TETCAST_REQUIRE_DATA("bluntfin/bluntfinq.bin");
+  auto pm = prepare(*bluntfin_mesh());
+  Camera c;
+  c.width = c.height = 256;
+  check_view(GetParam(), *pm, c, "Blunt Fin 256^2", false);
+  c.view_dir = {1, 0, 0};
+  check_view(GetParam(), *pm, c, "Blunt Fin 256^2 along +x", false);
+}
+
+TEST_P(PacketTest, SameImageForAnyThreadCount) {
+  auto pm = prepare(demo_mesh());
+  Camera c;
+  c.width = 160, c.height = 120;
+  RenderOptions o = options(c, *pm, kSettings[0], GetParam());
+  o.threads = 1;
+  const RenderResult one = render(*pm, o);
+  for (int threads : {2, 7}) {
+    o.threads = threads;
+    const RenderResult r = render(*pm, o);
+    EXPECT_EQ(r.image.rgba, one.image.rgba) << threads << " threads";
+    EXPECT_EQ(r.stats.samples, one.stats.samples) << threads << " threads";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa, PacketTest, ::testing::Values(Isa::sse4, Isa::avx2, Isa::avx512), param_name);
+
+TEST(PacketDispatch, AutomaticIsTheWidestSupported) {
+  Isa best = best_isa();
+  EXPECT_TRUE(isa_supported(best));
+  auto pm = prepare(unit_cube_grid(3));
+  Camera c;
+  c.width = c.height = 32;
+  RenderOptions o;
+  o.camera = c;
+  EXPECT_EQ(render(*pm, o).stats.isa, isa_name(best));
+  o.isa = Isa::scalar;
+  EXPECT_EQ(render(*pm, o).stats.isa, std::string("scalar"));
+}
+
+TEST(PacketDispatch, CommandLineNamesTheInstructionSet) {
+  CommandResult bad = run_cli("render --demo --size 16 -o /tmp/tetcast_isa_bad.png --isa avx1024");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--isa"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists("/tmp/tetcast_isa_bad.png"));
+  const std::string stats = ::testing::TempDir() + "tetcast_isa_stats.json";
+  CommandResult ok = run_cli("render --demo --size 32 -o " + ::testing::TempDir() +
+                             "tetcast_isa.png --isa scalar --stats-json " + stats);
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  std::ifstream in(stats);
+  std::string json((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(json.find("\"isa\": \"scalar\""), std::string::npos) << json;
+}
+
+}  // namespace
+}  // namespace tetcast::test
