@@ -1,5 +1,6 @@
 // What the visibility stage would cost with a ray tracer instead: Embree's
-// first hit (rtcIntersect1) on the boundary triangles, placed in screen
+// first hit (rtcIntersect1, and rtcIntersect4/8/16 on pixel blocks) on the
+// boundary triangles, placed in screen
 // space, with rays along +Z through every pixel centre of the fixed 512^2
 // view; beside it, build_pixel_lists, which finds all entries of every
 // pixel (not only the first) and sorts them.
@@ -93,6 +94,60 @@ void BM_embree_first_hit(benchmark::State& state, const std::string& name) {
   state.counters["active_px"] = double(v.active.size());
 }
 
+// Embree's packet first hit, rtcIntersect4/8/16, on blocks of pixel
+// centres (2x2, 4x2, 4x4: the shapes of the visibility kernels' packets).
+template <int N, class RayHitN>
+void intersect_n(const int* valid, RTCScene scene, RTCIntersectContext* context, RayHitN* rh) {
+  if constexpr (N == 4) rtcIntersect4(valid, scene, context, rh);
+  else if constexpr (N == 8) rtcIntersect8(valid, scene, context, rh);
+  else rtcIntersect16(valid, scene, context, rh);
+}
+
+template <int N, class RayHitN>
+void BM_embree_first_hit_packet(benchmark::State& state, const std::string& name) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  const View& v = view(name);
+  BoundaryScene bs(*pm, v.screen);
+  bs.commit();
+  const float zmin = float(*std::min_element(v.screen.z.begin(), v.screen.z.end()) - 1);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  constexpr int bw = N == 4 ? 2 : 4, bh = N / bw;
+  CostCounter cost;
+  uint64_t hits = 0;
+  alignas(64) int valid[N];
+  for (auto _ : state) {
+    cost.start();
+    hits = 0;
+    for (int j = 0; j < v.frame.height; j += bh)
+      for (int i = 0; i < v.frame.width; i += bw) {
+        alignas(64) RayHitN rh{};
+        for (int k = 0; k < N; ++k) {
+          const int x = i + k % bw, y = j + k / bw;
+          valid[k] = x < v.frame.width && y < v.frame.height ? -1 : 0;
+          rh.ray.org_x[k] = x + 0.5f;
+          rh.ray.org_y[k] = y + 0.5f;
+          rh.ray.org_z[k] = zmin;
+          rh.ray.dir_z[k] = 1;
+          rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
+          rh.ray.mask[k] = ~0u;
+          rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        intersect_n<N>(valid, bs.scene(), &context, &rh);
+        for (int k = 0; k < N; ++k) hits += valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      }
+    cost.stop(uint64_t(v.frame.width) * v.frame.height);
+  }
+  cost.report(state, "ray");
+  state.counters["hits"] = double(hits);
+  state.counters["active_px"] = double(v.active.size());
+}
+
+void BM_embree_first_hit4(benchmark::State& s, const std::string& n) { BM_embree_first_hit_packet<4, RTCRayHit4>(s, n); }
+void BM_embree_first_hit8(benchmark::State& s, const std::string& n) { BM_embree_first_hit_packet<8, RTCRayHit8>(s, n); }
+void BM_embree_first_hit16(benchmark::State& s, const std::string& n) { BM_embree_first_hit_packet<16, RTCRayHit16>(s, n); }
+
 void BM_embree_build(benchmark::State& state, const std::string& name) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
@@ -127,6 +182,12 @@ void BM_pixel_lists(benchmark::State& state, const std::string& name, int thread
 
 #define TETCAST_VISIBILITY_BENCH(dataset)                                         \
   BENCHMARK_CAPTURE(BM_embree_first_hit, dataset, #dataset)                       \
+      ->Unit(benchmark::kMillisecond);                                            \
+  BENCHMARK_CAPTURE(BM_embree_first_hit4, dataset, #dataset) \
+      ->Unit(benchmark::kMillisecond);                                            \
+  BENCHMARK_CAPTURE(BM_embree_first_hit8, dataset, #dataset) \
+      ->Unit(benchmark::kMillisecond);                                            \
+  BENCHMARK_CAPTURE(BM_embree_first_hit16, dataset, #dataset) \
       ->Unit(benchmark::kMillisecond);                                            \
   BENCHMARK_CAPTURE(BM_embree_build, dataset, #dataset)                           \
       ->Unit(benchmark::kMillisecond)                                             \
