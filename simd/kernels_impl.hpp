@@ -200,9 +200,7 @@ struct TransferPack {
   int points = 0;
   float first = 0, last = 0;
 
-  // Unused (and left empty) when the walk integrates outside the kernel.
   explicit TransferPack(const TransferTable& t) {
-    if (t.points < 2) return;
     lo = {t.lo, t.points};
     const float* values[8] = {t.r, t.g, t.b, t.a, t.dr, t.dg, t.db, t.da};
     SmallTable<W>* tables[8] = {&r, &g, &b, &a, &dr, &dg, &db, &da};
@@ -212,33 +210,76 @@ struct TransferPack {
     last = t.lo[t.points - 1];
   }
 
-  // The segment k with lo[k] <= s (the last such, as TransferFunction::at).
-  typename Pack<W>::I segment(typename Pack<W>::F s) const {
+  // How many control points are <= s (or < s when `strict`).
+  typename Pack<W>::I count_below(typename Pack<W>::F s, bool strict) const {
     using I = typename Pack<W>::I;
-    I k{};
-    if (points <= 17) {
-      for (int p = 1; p < points - 1; ++p) k -= s >= lo.data[p];  // a true mask is -1
-      return k;
+    I c{};
+    if (points <= 32) {
+      for (int p = 0; p < points; ++p) c -= strict ? s > lo.data[p] : s >= lo.data[p];  // true is -1
+      return c;
     }
     int step = 1;
-    while (2 * step < points - 1) step *= 2;
+    while (2 * step <= points) step *= 2;
     for (; step >= 1; step /= 2) {
-      const I cand = k + step;
-      const I safe = cand <= points - 2 ? cand : splat<I>(points - 2);
-      k = (cand <= points - 2) & (lo[safe] <= s) ? cand : k;
+      const I cand = c + step;
+      const I safe = (cand <= points ? cand : splat<I>(points)) - 1;
+      const typename Pack<W>::F v = lo[safe];
+      c = (cand <= points) & (strict ? v < s : v <= s) ? cand : c;
     }
-    return k;
+    return c;
   }
-  void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
+  typename Pack<W>::I clamp_segment(typename Pack<W>::I k) const {
+    using I = typename Pack<W>::I;
+    return vmin(vmax(k, I{}), splat<I>(points - 2));
+  }
+  // The values of segment k (linear, clamped to the ends) at s.
+  void value(typename Pack<W>::I k, typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
     s = vmin(vmax(s, splat<typename Pack<W>::F>(first)), splat<typename Pack<W>::F>(last));
-    const typename Pack<W>::I k = segment(s);
     const typename Pack<W>::F t = s - lo[k];
     out[0] = r[k] + t * dr[k];
     out[1] = g[k] + t * dg[k];
     out[2] = b[k] + t * db[k];
     out[3] = a[k] + t * da[k];
   }
+  // TransferFunction::at: at a control point, the segment above it.
+  void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
+    value(clamp_segment(count_below(s, false) - 1), s, out);
+  }
 };
+
+#include "simd/exact_integration.hpp"
+
+// The `exact` model over one segment per lane, s0 -> s1 over `length`:
+// piece by piece between the control points that s crosses (the lanes
+// loop together until the one with the most pieces is done).
+template <int W>
+void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
+                     typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
+                     typename Pack<W>::F color[4]) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const I up = s1 > s0, flat = s1 == s0;
+  const F scale = length / (flat ? splat<F>(1.0f) : s1 - s0);
+  const float inf = __builtin_inff();
+  F s = s0;
+  while (mask_bits<W>(todo)) {
+    const I le = tf.count_below(s, false), lt = tf.count_below(s, true);
+    const I k = tf.clamp_segment(up | flat ? le - 1 : lt - 1);
+    // The next control point in the direction of travel.
+    const I next = up ? le : lt - 1;
+    const I has_next = up ? le < tf.points : lt > 0;
+    const F point = tf.lo[vmin(vmax(next, I{}), splat<I>(tf.points - 1))];
+    const F bound = has_next ? point : (up ? splat<F>(inf) : splat<F>(-inf));
+    const F e = flat ? s1 : up ? vmin(s1, bound) : vmax(s1, bound);
+    F front[4], back[4];
+    tf.value(k, s, front);
+    tf.value(k, e, back);
+    const F piece = flat ? length : (e - s) * scale;
+    integrate_piece<W>(in, todo, front, back, piece, color);
+    s = e;
+    todo &= ~(flat | (e == s1));
+  }
+}
 
 inline void transfer_at(const TransferTable& t, float s, float out[4]) {
   s = s < t.lo[0] ? t.lo[0] : s > t.lo[t.points - 1] ? t.lo[t.points - 1] : s;
@@ -359,7 +400,7 @@ class TileWalker {
     const float s = sum == 0 ? (sp.s[v[0]] + sp.s[v[1]] + sp.s[v[2]]) / 3
                              : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
     L.s[k] = s;
-    if (!in_.integrate_segment) {
+    if (!in_.exact) {  // the paper integrator carries the front values
       float tf[4];
       transfer_at(in_.transfer, s, tf);
       for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
@@ -444,15 +485,8 @@ void TileWalker<W>::step(Lanes<W>& L) {
 
 template <int W>
 void TileWalker<W>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
-  if (in_.integrate_segment) {
-    uint32_t bits = mask_bits<W>(ok);
-    while (bits) {
-      const int k = __builtin_ctz(bits);
-      bits &= bits - 1;
-      float rgba[4] = {L.color[0][k], L.color[1][k], L.color[2][k], L.color[3][k]};
-      in_.integrate_segment(in_.integrator_context, L.s[k], s_back[k], length[k], rgba);
-      for (int c = 0; c < 4; ++c) L.color[c][k] = rgba[c];
-    }
+  if (in_.exact) {
+    integrate_exact<W>(in_, transfer_, ok, L.s, s_back, length, L.color);
     return;
   }
   // The paper's formulas (bunyk97.md), colour and attenuation linear in z.

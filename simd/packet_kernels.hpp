@@ -52,7 +52,7 @@ struct VisibilityTile {
   uint32_t count;
 };
 
-// Transfer function as segments, for the packet `paper` integrator:
+// Transfer function as segments, for the packet integrators:
 // value(s) = base[k] + (clamp(s, lo[0], lo[n]) - lo[k]) * slope[k] on the
 // segment k with lo[k] <= s, attenuation already divided by the unit
 // distance. `lo` has points entries, the others points - 1.
@@ -63,11 +63,6 @@ struct TransferTable {
   const float *dr, *dg, *db, *da;
 };
 
-// One ray-tet segment for an integrator outside the kernel (the `exact`
-// model); rgba is the lane's premultiplied colour, updated in place.
-using SegmentIntegrator = void (*)(const void* context, float s_front, float s_back,
-                                   float length, float rgba[4]);
-
 struct WalkInputs {
   ScreenF screen;
   const uint32_t* tets;        // 4 point indices per tet, positively oriented
@@ -75,9 +70,12 @@ struct WalkInputs {
   const uint32_t* list_offset; // pixel lists: prefix sums, one per pixel + 1
   const PixelEntry* entries;
   int image_width;
-  TransferTable transfer;      // used when integrate_segment is null
-  SegmentIntegrator integrate_segment;
-  const void* integrator_context;
+  TransferTable transfer;
+  bool exact;                  // the `exact` integrator, else the paper's
+  // erfcx (intervals 0 .. n-1) and Dawson's D (n .. 2n-1) on [0, n / per_unit]
+  // as cubics in the offset t in [0, 1) within each interval: c0 + c1 t + ...
+  const float* special[4];
+  int special_intervals, special_per_unit;
   float max_alpha;
   uint32_t step_limit;         // more steps than tets means a cycle
 };

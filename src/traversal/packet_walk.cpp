@@ -4,9 +4,30 @@
 
 namespace tetcast {
 
+namespace {
+
+constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
+
+// Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
+// functions and their derivatives (erfcx' = 2x erfcx - 2/sqrt(pi),
+// D' = 1 - 2x D): accurate to about 1e-7 relative, float rounding.
+void append_cubics(double (*f)(double), double (*df)(double, double), std::vector<float> c[4]) {
+  const double h = 1.0 / kSpecialPerUnit;
+  for (int i = 0; i < kSpecialIntervals; ++i) {
+    const double x0 = i * h, x1 = x0 + h, f0 = f(x0), f1 = f(x1);
+    const double d0 = h * df(x0, f0), d1 = h * df(x1, f1);
+    c[0].push_back(float(f0));
+    c[1].push_back(float(d0));
+    c[2].push_back(float(3 * (f1 - f0) - 2 * d0 - d1));
+    c[3].push_back(float(2 * (f0 - f1) + d0 + d1));
+  }
+}
+
+}  // namespace
+
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
-                       const RenderOptions& opt)
-    : transfer_(&opt.transfer), inv_unit_(1 / opt.unit_distance) {
+                       const RenderOptions& opt) {
+  const double inv_unit_ = 1 / opt.unit_distance;
   const auto& p = opt.transfer.points();
   for (const TransferPoint& q : p) lo_.push_back(float(q.s));
   for (size_t k = 0; k + 1 < p.size(); ++k) {
@@ -18,7 +39,9 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
       slope_[c].push_back(ds > 0 ? float((b[c] - f[c]) / ds) : 0.0f);
     }
   }
-  const bool paper = opt.integrator == Integrator::paper;
+  append_cubics(detail::erfcx, [](double x, double f) { return 2 * x * f - 1.1283791670955126; },
+                special_);
+  append_cubics(detail::dawson, [](double x, double f) { return 1 - 2 * x * f; }, special_);
   inputs_ = {{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()},
              pm.mesh.tets.data(),
              pm.connectivity.neighbor.data(),
@@ -27,21 +50,12 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
              lists.width,
              {int(lo_.size()), lo_.data(), value_[0].data(), value_[1].data(), value_[2].data(),
               value_[3].data(), slope_[0].data(), slope_[1].data(), slope_[2].data(), slope_[3].data()},
-             paper ? nullptr : &PacketWalk::integrate_exact_segment,
-             this,
+             opt.integrator == Integrator::exact,
+             {special_[0].data(), special_[1].data(), special_[2].data(), special_[3].data()},
+             kSpecialIntervals,
+             kSpecialPerUnit,
              float(opt.max_alpha),
              uint32_t(pm.mesh.tet_count() + 16)};
-}
-
-void PacketWalk::integrate_exact_segment(const void* context, float s_front, float s_back,
-                                         float length, float rgba[4]) {
-  const auto* self = static_cast<const PacketWalk*>(context);
-  RayColor c{rgba[0], rgba[1], rgba[2], rgba[3]};
-  integrate_exact(*self->transfer_, s_front, s_back, length, self->inv_unit_, c);
-  rgba[0] = float(c.r);
-  rgba[1] = float(c.g);
-  rgba[2] = float(c.b);
-  rgba[3] = float(c.a);
 }
 
 }  // namespace tetcast

@@ -25,13 +25,9 @@ class PacketWalk {
  private:
   // The transfer function as segments, for the kernel's `paper` integrator.
   std::vector<float> lo_, value_[4], slope_[4];
-  // The `exact` model is integrated outside the kernel, per segment.
-  const TransferFunction* transfer_;
-  double inv_unit_;
+  // erfcx and Dawson's D as cubic pieces, for the kernel's `exact` integrator.
+  std::vector<float> special_[4];
   simd::WalkInputs inputs_;
-
-  static void integrate_exact_segment(const void* self, float s_front, float s_back, float length,
-                                      float rgba[4]);
 };
 
 }  // namespace tetcast

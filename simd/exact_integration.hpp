@@ -1,0 +1,125 @@
+// The `exact` integrator on packets (included by kernels_impl.hpp, inside
+// its per-ISA namespace): emission-absorption with colour and attenuation
+// linear within a piece, each segment split where s crosses a transfer
+// function control point, in closed form. The scalar reference is
+// integration/integrator.cpp; this is its float transcription:
+//  - mean transmittance Psi by a double series near a = b = 0 (where the
+//    closed form cancels), else by erfcx (b > 0) or Dawson's D (b < 0),
+//    read from cubic tables on [0, 12] (WalkInputs::special) and an
+//    asymptotic series beyond;
+//  - exp by range reduction and a polynomial.
+
+// exp(x) for x <= 0 (0 below -87).
+template <int W>
+inline typename Pack<W>::F exp_nonpositive(typename Pack<W>::F x) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  x = vmax(x, splat<F>(-87.0f));
+  const I k = __builtin_convertvector(x * 1.44269504f, I);  // toward zero: r in (-ln 2, 0]
+  const F kf = __builtin_convertvector(k, F);
+  const F r = (x - kf * 0.693145752f) - kf * 1.42860677e-6f;  // ln 2 in two parts
+  F p = splat<F>(1.0f / 40320);
+  const float inv_fact[8] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 0.5f, 1, 1};
+  for (float c : inv_fact) p = p * r + c;
+  return p * F((k + 127) << 23);  // times 2^k, built in the exponent bits
+}
+
+// Psi = \int_0^1 exp(-(a u + b u^2)) du near a = b = 0:
+// sum over j, k of (-a)^j (-b)^k / (j! k! (j + 2k + 1)), exact to float
+// rounding for a <= 0.5, |b| <= 0.25.
+inline constexpr float kSeriesMaxA = 0.5f, kSeriesMaxB = 0.25f;
+inline constexpr int kSeriesJ = 11, kSeriesK = 7;
+
+struct SeriesCoefficients {
+  float c[kSeriesK][kSeriesJ];
+};
+constexpr SeriesCoefficients series_coefficients() {
+  SeriesCoefficients s{};
+  double k_fact = 1;
+  for (int k = 0; k < kSeriesK; ++k) {
+    if (k > 0) k_fact *= k;
+    double j_fact = 1;
+    for (int j = 0; j < kSeriesJ; ++j) {
+      if (j > 0) j_fact *= j;
+      s.c[k][j] = float(1 / (j_fact * k_fact * (j + 2 * k + 1)));
+    }
+  }
+  return s;
+}
+inline constexpr SeriesCoefficients kSeries = series_coefficients();
+
+template <int W>
+inline typename Pack<W>::F psi_series(typename Pack<W>::F a, typename Pack<W>::F b) {
+  using F = typename Pack<W>::F;
+  const F na = -a, nb = -b;
+  F sum{};
+  for (int k = kSeriesK - 1; k >= 0; --k) {
+    F p = splat<F>(kSeries.c[k][kSeriesJ - 1]);
+    for (int j = kSeriesJ - 2; j >= 0; --j) p = p * na + kSeries.c[k][j];
+    sum = sum * nb + p;
+  }
+  return sum;
+}
+
+// erfcx(x) (which = 0) or D(x) (which = 1) for x >= 0.
+template <int W>
+inline typename Pack<W>::F special_function(const WalkInputs& in, typename Pack<W>::I which,
+                                            typename Pack<W>::F x) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const float end = float(in.special_intervals) / in.special_per_unit;  // 12
+  const F u = vmin(x, splat<F>(end)) * float(in.special_per_unit);
+  const I cell = vmin(__builtin_convertvector(u, I), splat<I>(in.special_intervals - 1));
+  const F t = u - __builtin_convertvector(cell, F);
+  const I at = cell + which * in.special_intervals;
+  F p = gather<W>(in.special[3], at);
+  p = p * t + gather<W>(in.special[2], at);
+  p = p * t + gather<W>(in.special[1], at);
+  p = p * t + gather<W>(in.special[0], at);
+  // Beyond the table: erfcx ~ (1 - w + 3w^2 - 15w^3) / (x sqrt(pi)),
+  // D ~ (1 + w + 3w^2 + 15w^3) / (2x), w = 1 / (2x^2).
+  const I far = x >= end;
+  if (mask_bits<W>(far)) {
+    const F safe = vmax(x, splat<F>(end));
+    const F w = 0.5f / (safe * safe);
+    const F sw = which == 1 ? w : -w;
+    const F series = 1.0f + sw * (1.0f + sw * (3.0f + sw * 15.0f));
+    const F asym = (which == 1 ? 0.5f / safe : 0.564189584f / safe) * series;
+    p = far ? asym : p;
+  }
+  return p;
+}
+
+// One linear piece behind what is in front: colour c_f -> c_b,
+// attenuation tau_f -> tau_b (front[3], back[3]) over `length`.
+template <int W>
+inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
+                            const typename Pack<W>::F front[4], const typename Pack<W>::F back[4],
+                            typename Pack<W>::F length, typename Pack<W>::F color[4]) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const F a = length * front[3], b = 0.5f * length * (back[3] - front[3]);
+  const F zeta = exp_nonpositive<W>(-(a + b));
+  const F one_minus_zeta = 1.0f - zeta;
+  // Psi by the series, by (1 - zeta) / a for b = 0, or in closed form.
+  const I series = (a <= kSeriesMaxA) & (b <= kSeriesMaxB) & (b >= -kSeriesMaxB);
+  const I linear = ~series & (b * b <= 1e-12f * (a * a) * (a * a));
+  F psi = psi_series<W>(a, b);
+  const I closed = mask & ~series & ~linear;
+  if (mask_bits<W>(closed)) {
+    const F r = vsqrt<W>(b > 0 ? b : -b);
+    const F safe_r = closed ? r : splat<F>(1.0f);
+    const I use_dawson = b < 0;
+    const F x1 = a * (0.5f / safe_r), x2 = vmax(x1 + (use_dawson ? -safe_r : safe_r), F{});
+    const I which = use_dawson & 1;
+    const F k = use_dawson ? splat<F>(1.0f) : splat<F>(0.886226925f);  // sqrt(pi) / 2
+    const F closed_psi =
+        k / safe_r * (special_function<W>(in, which, x1) - zeta * special_function<W>(in, which, x2));
+    psi = closed ? closed_psi : psi;
+  }
+  psi = linear ? one_minus_zeta / (a == 0 ? splat<F>(1.0f) : a) : psi;
+  const F visible = mask ? 1.0f - color[3] : F{};
+  const F wf = visible * (1.0f - psi), wb = visible * (psi - zeta);
+  for (int c = 0; c < 3; ++c) color[c] += wf * front[c] + wb * back[c];
+  color[3] += visible * one_minus_zeta;
+}
