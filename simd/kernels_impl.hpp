@@ -249,6 +249,20 @@ struct TransferPack {
 
 #include "simd/exact_integration.hpp"
 
+// The paper's formulas (bunyk97.md): colour and attenuation linear in z,
+// opacity additive and clamped at 1.
+template <int W>
+inline void integrate_paper(const typename Pack<W>::F front[4], const typename Pack<W>::F back[4],
+                            typename Pack<W>::F length, typename Pack<W>::F color[4]) {
+  using F = typename Pack<W>::F;
+  const F k1 = 0.5f * (1.0f - color[3]) * length, k2 = length * length * (1.0f / 24);
+  for (int c = 0; c < 3; ++c)
+    color[c] += k1 * (front[c] + back[c]) -
+                k2 * (3.0f * front[c] * front[3] + 5.0f * back[c] * front[3] + front[c] * back[3] +
+                      3.0f * back[c] * back[3]);
+  color[3] = vmin(splat<F>(1.0f), color[3] + 0.5f * (front[3] + back[3]) * length);
+}
+
 // The `exact` model over one segment per lane, s0 -> s1 over `length`:
 // piece by piece between the control points that s crosses (the lanes
 // loop together until the one with the most pieces is done).
@@ -489,16 +503,10 @@ void TileWalker<W>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
     integrate_exact<W>(in_, transfer_, ok, L.s, s_back, length, L.color);
     return;
   }
-  // The paper's formulas (bunyk97.md), colour and attenuation linear in z.
   F back[4];
   transfer_.at(s_back, back);
   const F* front = L.front;
-  const F k1 = 0.5f * (1.0f - L.color[3]) * length, k2 = length * length * (1.0f / 24);
-  for (int c = 0; c < 3; ++c)
-    L.color[c] += k1 * (front[c] + back[c]) -
-                  k2 * (3.0f * front[c] * front[3] + 5.0f * back[c] * front[3] +
-                        front[c] * back[3] + 3.0f * back[c] * back[3]);
-  L.color[3] = vmin(splat<F>(1.0f), L.color[3] + 0.5f * (front[3] + back[3]) * length);
+  integrate_paper<W>(front, back, length, L.color);
   for (int c = 0; c < 4; ++c) L.front[c] = ok ? back[c] : L.front[c];
 }
 
@@ -522,6 +530,36 @@ void TileWalker<W>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I 
 }
 
 template <int W>
+void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, const float* length,
+                        uint32_t n, float* rgba) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const TransferPack<W> tf(in.transfer);
+  for (uint32_t first = 0; first < n; first += W) {
+    F front{}, back{}, len{}, color[4]{};
+    I todo{};
+    const uint32_t count = n - first < W ? n - first : W;
+    for (uint32_t k = 0; k < count; ++k) {
+      front[k] = s0[first + k];
+      back[k] = s1[first + k];
+      len[k] = length[first + k];
+      todo[k] = -1;
+      for (int c = 0; c < 4; ++c) color[c][k] = rgba[4 * (first + k) + c];
+    }
+    if (in.exact) {
+      integrate_exact<W>(in, tf, todo, front, back, len, color);
+    } else {
+      F f[4], b[4];
+      tf.at(front, f);
+      tf.at(back, b);
+      integrate_paper<W>(f, b, len, color);
+    }
+    for (uint32_t k = 0; k < count; ++k)
+      for (int c = 0; c < 4; ++c) rgba[4 * (first + k) + c] = color[c][k];
+  }
+}
+
+template <int W>
 void walk_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
   TileWalker<W>(in, rect, out).run();
 }
@@ -530,6 +568,7 @@ void walk_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) 
 
 extern constinit const PacketKernels kKernels = {
     Isa(TETCAST_ISA_ID), TETCAST_LANES, TETCAST_ISA_NAME, &tile_hits<TETCAST_LANES>,
-    &walk_tile<TETCAST_LANES>, &points_in_triangle<TETCAST_LANES>};
+    &walk_tile<TETCAST_LANES>, &points_in_triangle<TETCAST_LANES>,
+    &integrate_segments<TETCAST_LANES>};
 
 }  // namespace tetcast::simd::TETCAST_ISA_NAMESPACE

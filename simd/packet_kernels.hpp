@@ -109,6 +109,10 @@ struct PacketKernels {
   // all edge tests negative (front-facing), the visibility rule.
   void (*points_in_triangle)(const ScreenF& screen, uint32_t u, uint32_t v, uint32_t w,
                              const float* px, const float* py, uint32_t n, uint8_t* inside);
+  // The walk's integrator alone (tests and benchmarks): n segments, s0 ->
+  // s1 over length, each composited behind rgba[4k .. 4k+3] in place.
+  void (*integrate_segments)(const WalkInputs& in, const float* s0, const float* s1,
+                             const float* length, uint32_t n, float* rgba);
 };
 
 // The kernels for `isa`, or null when this CPU cannot run them (or isa

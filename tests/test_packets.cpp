@@ -18,6 +18,8 @@
 #include "render/prepared_mesh.hpp"
 #include "simd/edge_function.hpp"
 #include "simd/packet_kernels.hpp"
+#include "integration/integrator.hpp"
+#include "traversal/packet_walk.hpp"
 #include "tetcast/render.hpp"
 #include "test_util.hpp"
 
@@ -157,10 +159,12 @@ struct PacketSetting {
   const char* name;
   Integrator integrator;
   double max_alpha;
+  bool dense;  // the default transfer function, 30x shorter unit distance
 };
-const PacketSetting kSettings[] = {{"exact", Integrator::exact, 0.995},
-                                   {"paper", Integrator::paper, 0.995},
-                                   {"exact max_alpha=1", Integrator::exact, 1.0}};
+const PacketSetting kSettings[] = {{"exact", Integrator::exact, 0.995, false},
+                                   {"paper", Integrator::paper, 0.995, false},
+                                   {"exact max_alpha=1", Integrator::exact, 1.0, false},
+                                   {"exact dense max_alpha=1", Integrator::exact, 1.0, true}};
 
 RenderOptions options(const Camera& camera, const PreparedMesh& pm, const PacketSetting& s, Isa isa) {
   RenderOptions o;
@@ -174,6 +178,10 @@ RenderOptions options(const Camera& camera, const PreparedMesh& pm, const Packet
                                  {255, 1.0, 1.0, 1.0, 0.4}});
   const Bounds& b = pm.bounds;
   o.unit_distance = std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
+  if (s.dense) {
+    o.transfer = TransferFunction::default_function();
+    o.unit_distance /= 30;
+  }
   o.isa = isa;
   o.threads = 2;
   return o;
@@ -302,6 +310,81 @@ TEST(PacketDispatch, CommandLineNamesTheInstructionSet) {
   std::ifstream in(stats);
   std::string json((std::istreambuf_iterator<char>(in)), {});
   EXPECT_NE(json.find("\"isa\": \"scalar\""), std::string::npos) << json;
+}
+
+}  // namespace
+}  // namespace tetcast::test
+
+namespace tetcast::test {
+namespace {
+
+// The packet integrators segment by segment against the double-precision
+// scalar ones (themselves checked against quadrature in
+// test_integrators.cpp): optical depths from 1e-4 to 100, constant,
+// rising and falling attenuation, segments that cross many control
+// points, step transfer functions, and colour already in front.
+TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
+  const TransferFunction functions[] = {
+      TransferFunction::default_function(),
+      TransferFunction({{0, 0.1, 0.2, 0.9, 0.0}, {40, 0.1, 0.9, 0.7, 3.0}, {40, 0.9, 0.1, 0.1, 0.5},
+                        {128, 0.9, 0.9, 0.1, 0.5}, {200, 0.2, 0.3, 0.1, 8.0}, {255, 1, 1, 1, 0.0}})};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> scalar(-10, 265), unit(0, 1);
+  for (const TransferFunction& tf : functions)
+    for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
+      RenderOptions o;
+      o.transfer = tf;
+      o.integrator = integrator;
+      o.unit_distance = 1;
+      PreparedMesh none;
+      ScreenPointsF sp;
+      PixelLists lists;
+      const PacketWalk walk(none, sp, lists, o);
+      const size_t n = 3000;
+      std::vector<float> s0(n), s1(n), len(n), rgba(4 * n);
+      std::vector<RayColor> expected(n);
+      for (size_t k = 0; k < n; ++k) {
+        s0[k] = float(scalar(rng));
+        s1[k] = k % 7 == 0 ? s0[k] : float(scalar(rng));
+        // Optical depths (times attenuation up to 8) to 800 for the exact
+        // model, to 2 for the paper's, whose formulas only hold for thin
+        // segments (beyond, colour grows without bound and cancels).
+        const double top = integrator == Integrator::exact ? 2 : std::log10(0.25);
+        len[k] = float(std::pow(10.0, -4 + (top + 4) * unit(rng)));
+        const float a = k % 3 == 0 ? 0.0f : float(unit(rng));
+        rgba[4 * k + 0] = 0.3f * a, rgba[4 * k + 1] = 0.2f * a, rgba[4 * k + 2] = 0.1f * a;
+        rgba[4 * k + 3] = a;
+        RayColor c{rgba[4 * k], rgba[4 * k + 1], rgba[4 * k + 2], rgba[4 * k + 3]};
+        const double lo = 0, hi = 255;
+        auto norm = [&](double s) { return std::clamp(s, lo - 10, hi + 10); };
+        if (integrator == Integrator::exact) {
+          integrate_exact(tf, norm(s0[k]), norm(s1[k]), len[k], 1, c);
+        } else {
+          integrate_paper(tf.at(s0[k]), tf.at(s1[k]), len[k], c);
+        }
+        expected[k] = c;
+      }
+      kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(n), rgba.data());
+      double worst = 0;
+      for (size_t k = 0; k < n; ++k) {
+        const double got[4] = {rgba[4 * k], rgba[4 * k + 1], rgba[4 * k + 2], rgba[4 * k + 3]};
+        const double want[4] = {expected[k].r, expected[k].g, expected[k].b, expected[k].a};
+        for (int c = 0; c < 4; ++c) {
+          // Relative to the size of the result (the paper's formulas are
+          // not bounded for long segments); float rounding of the transfer
+          // function (about 1e-6 per unit attenuation) times lengths up to
+          // 100 is the limit.
+          const double err = std::abs(got[c] - want[c]) / std::max(1.0, std::abs(want[c]));
+          worst = std::max(worst, err);
+          ASSERT_LE(err, 1e-4) << (integrator == Integrator::exact ? "exact" : "paper") << " segment " << k
+                               << " s " << s0[k] << " -> " << s1[k] << " length " << len[k] << " channel " << c
+                               << ": " << got[c] << " vs " << want[c];
+        }
+      }
+      std::cout << "[packets " << isa_name(GetParam()) << "] "
+                << (integrator == Integrator::exact ? "exact" : "paper") << " integrator: worst error " << worst
+                << " over " << n << " segments\n";
+    }
 }
 
 }  // namespace
