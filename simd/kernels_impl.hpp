@@ -314,6 +314,10 @@ struct Lanes {
   F px{}, py{}, z{}, s{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at s (paper integrator)
+  // The entry face's points, in the tet's outward order up to rotation:
+  // the previous exit face, or the list entry's face (see step()).
+  I entry_id[3]{};
+  F entry_x[3]{}, entry_y[3]{}, entry_z[3]{}, entry_s[3]{};
   uint32_t cursor[W], end[W];
   int pixel[W];
   uint8_t flags[W];
@@ -403,7 +407,14 @@ class TileWalker {
     const ScreenF& sp = in_.screen;
     const float px = L.px[k], py = L.py[k];
     uint32_t v[3];
-    for (int n = 0; n < 3; ++n) v[n] = in_.tets[4 * tet + kFace[f][n]];
+    for (int n = 0; n < 3; ++n) {
+      v[n] = in_.tets[4 * tet + kFace[f][n]];
+      L.entry_id[n][k] = int32_t(v[n]);
+      L.entry_x[n][k] = sp.x[v[n]];
+      L.entry_y[n][k] = sp.y[v[n]];
+      L.entry_z[n][k] = sp.z[v[n]];
+      L.entry_s[n][k] = sp.s[v[n]];
+    }
     float w[3];  // weight of v[n]: the edge v[n+1] -> v[n+2]
     for (int n = 0; n < 3; ++n) {
       const uint32_t a = v[(n + 1) % 3], b = v[(n + 2) % 3];
@@ -437,18 +448,27 @@ void TileWalker<W>::step(Lanes<W>& L) {
   const ScreenF& sp = in_.screen;
   const I base = L.tet << 2;
   const I la = face_vertex<W>(L.face, 0), lb = face_vertex<W>(L.face, 1), lc = face_vertex<W>(L.face, 2);
-  const I ia = gather<W>(in_.tets, base + la), ib = gather<W>(in_.tets, base + lb);
-  const I ic = gather<W>(in_.tets, base + lc), id = gather<W>(in_.tets, base + L.face);
-  const F xa = gather<W>(sp.x, ia), ya = gather<W>(sp.y, ia);
-  const F xb = gather<W>(sp.x, ib), yb = gather<W>(sp.y, ib);
-  const F xc = gather<W>(sp.x, ic), yc = gather<W>(sp.y, ic);
+  // The entry face's points are carried from the previous step (a face
+  // shared by two tets has the same points in opposite orders), so only
+  // the new point d and the entry face's first point a are read: a says
+  // which rotation of the carried face is (a, b, c).
+  const I first = gather<W>(in_.tets, base + la), id = gather<W>(in_.tets, base + L.face);
+  const I rot0 = first == L.entry_id[0], rot1 = first == L.entry_id[1];
+  const I consistent = rot0 | rot1 | (first == L.entry_id[2]);
+  auto rotated = [&](const auto* v, int k) {
+    return rot0 ? v[k] : rot1 ? v[(k + 1) % 3] : v[(k + 2) % 3];
+  };
+  const I ia = rotated(L.entry_id, 0), ib = rotated(L.entry_id, 1), ic = rotated(L.entry_id, 2);
+  const F xa = rotated(L.entry_x, 0), ya = rotated(L.entry_y, 0);
+  const F xb = rotated(L.entry_x, 1), yb = rotated(L.entry_y, 1);
+  const F xc = rotated(L.entry_x, 2), yc = rotated(L.entry_y, 2);
   const F xd = gather<W>(sp.x, id), yd = gather<W>(sp.y, id);
   const Edge<W> da = directed_edge<W>(id, xd, yd, ia, xa, ya, L.px, L.py);
   const Edge<W> db = directed_edge<W>(id, xd, yd, ib, xb, yb, L.px, L.py);
   const Edge<W> dc = directed_edge<W>(id, xd, yd, ic, xc, yc, L.px, L.py);
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg;  // else the face opposite c
   const I exit_c = db.pos & da.neg;
-  const I ok = L.live & (exit_a | exit_b | exit_c);
+  const I ok = L.live & consistent & (exit_a | exit_b | exit_c);
 
   // The exit face is (d, P, Q): opposite a, P = c and Q = b; opposite b,
   // P = a, Q = c; opposite c, P = b, Q = a. Its barycentric weights are
@@ -468,8 +488,11 @@ void TileWalker<W>::step(Lanes<W>& L) {
   // face's plane, so it leaves where it is.
   const I edge_on = ~(sum > 4e-6f * len2);
   const F inv = 1.0f / (edge_on ? splat<F>(1.0f) : sum);
-  const F zd = gather<W>(sp.z, id), zp = gather<W>(sp.z, ip), zq = gather<W>(sp.z, iq);
-  const F sd = gather<W>(sp.s, id), s_p = gather<W>(sp.s, ip), s_q = gather<W>(sp.s, iq);
+  const F za = rotated(L.entry_z, 0), zb = rotated(L.entry_z, 1), zc = rotated(L.entry_z, 2);
+  const F sa = rotated(L.entry_s, 0), sb = rotated(L.entry_s, 1), sc = rotated(L.entry_s, 2);
+  const F zd = gather<W>(sp.z, id), sd = gather<W>(sp.s, id);
+  const F zp = exit_a ? zc : exit_b ? za : zb, zq = exit_a ? zb : exit_b ? zc : za;
+  const F s_p = exit_a ? sc : exit_b ? sa : sb, s_q = exit_a ? sb : exit_b ? sc : sa;
   const F z_exit = edge_on ? L.z : vmax(L.z, (wd * zd + wp * zp + wq * zq) * inv);
   const F s_exit = edge_on ? L.s : (wd * sd + wp * s_p + wq * s_q) * inv;
   const I exit_local = exit_a ? la : exit_b ? lb : lc;
@@ -487,6 +510,17 @@ void TileWalker<W>::step(Lanes<W>& L) {
 
   L.z = ok ? z_exit : L.z;
   L.s = ok ? s_exit : L.s;
+  // The exit face (d, P, Q) is the next tet's entry face as (d, Q, P).
+  const I next_id[3] = {id, iq, ip};
+  const F next_x[3] = {xd, xq, xp}, next_y[3] = {yd, yq, yp};
+  const F next_z[3] = {zd, zq, zp}, next_s[3] = {sd, s_q, s_p};
+  for (int n = 0; n < 3; ++n) {
+    L.entry_id[n] = ok ? next_id[n] : L.entry_id[n];
+    L.entry_x[n] = ok ? next_x[n] : L.entry_x[n];
+    L.entry_y[n] = ok ? next_y[n] : L.entry_y[n];
+    L.entry_z[n] = ok ? next_z[n] : L.entry_z[n];
+    L.entry_s[n] = ok ? next_s[n] : L.entry_s[n];
+  }
   L.tet = ok ? (next >> 2) & 0x3FFFFFFF : L.tet;
   L.face = ok ? next & 3 : L.face;
   L.steps += 1;
