@@ -12,3 +12,16 @@ target_link_libraries(tetcast_bench PRIVATE tetcast benchmark::benchmark embree 
 # Same rounding as the library: the inlined edge tests must not be fused.
 target_compile_options(tetcast_bench PRIVATE -ffp-contract=off -Wall -Wextra)
 target_compile_definitions(tetcast_bench PRIVATE TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The side-by-side with VTK's implementation of the same algorithm, only
+# when VTK is installed (Debian: libvtk9-dev; run under xvfb-run, see
+# scripts/vtk_compare.sh). Not needed for anything else.
+find_package(VTK 9 QUIET COMPONENTS CommonCore IOLegacy RenderingCore RenderingVolume
+             RenderingOpenGL2 RenderingVolumeOpenGL2)
+if(VTK_FOUND)
+  add_executable(tetcast_vtk_compare vtk_compare.cpp)
+  target_include_directories(tetcast_vtk_compare PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+  target_link_libraries(tetcast_vtk_compare PRIVATE tetcast ${VTK_LIBRARIES})
+  vtk_module_autoinit(TARGETS tetcast_vtk_compare MODULES ${VTK_LIBRARIES})
+  message(STATUS "VTK ${VTK_VERSION} found: building tetcast_vtk_compare")
+endif()

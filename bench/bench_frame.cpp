@@ -1,14 +1,16 @@
 // A whole frame, render() at the fixed 512^2 view, on one thread and on
-// all, with the time of each stage as counters (milliseconds per frame).
+// all, with the packet kernels and with the scalar path; the time of each
+// stage as counters (milliseconds per frame).
 #include "bench_common.hpp"
 
 namespace tetcast::bench {
 namespace {
 
-void BM_frame(benchmark::State& state, const std::string& name, int threads) {
+void BM_frame(benchmark::State& state, const std::string& name, int threads, Isa isa) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
-  const RenderOptions opt = view_options(kImageSize, threads);
+  RenderOptions opt = view_options(kImageSize, threads);
+  opt.isa = isa;
   double prep2 = 0, visibility = 0, raycast = 0;
   RenderStats last;
   for (auto _ : state) {
@@ -27,13 +29,21 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads) {
   state.counters["samples"] = double(last.samples);
   state.counters["lost"] = double(last.lost_pixels);
   state.counters["frame_MB"] = double(last.frame_bytes) / (1 << 20);
+  state.SetLabel(last.isa);
 }
 
+// The packet kernels (the widest this CPU has) and the scalar reference.
 #define TETCAST_FRAME_BENCH(dataset)                                              \
-  BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1)                    \
+  BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1, Isa::automatic)    \
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime();                                                            \
-  BENCHMARK_CAPTURE(BM_frame, dataset##_all_threads, #dataset, 0)                 \
+  BENCHMARK_CAPTURE(BM_frame, dataset##_all_threads, #dataset, 0, Isa::automatic) \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime();                                                            \
+  BENCHMARK_CAPTURE(BM_frame, dataset##_scalar_1_thread, #dataset, 1, Isa::scalar) \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime();                                                            \
+  BENCHMARK_CAPTURE(BM_frame, dataset##_scalar_all_threads, #dataset, 0, Isa::scalar) \
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime()
 

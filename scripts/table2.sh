@@ -31,10 +31,10 @@ echo "Command: bash scripts/table2.sh${*:+ $*}"
 echo
 echo "Each row: \`$cli render MESH --q Q --size N --view-dir $view_dir${*:+ $*}\`. Times in seconds:"
 echo "Prep.I once per mesh; total = Prep.II + visibility + ray casting of one frame."
-echo "MB = prepared mesh + per-frame data (MiB); RSS = peak resident size of the process (MiB)."
+echo "MB = prepared mesh + per-frame data (MiB), B/tet the same per tet; RSS = peak resident size of the process (MiB)."
 echo
-echo "| dataset | image | active px | Prep.I | Prep.II | visibility | ray casting | total | MB | RSS | samples | degenerate | fallback | lost |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| dataset | image | kernels | active px | Prep.I | Prep.II | visibility | ray casting | total | MB | B/tet | RSS | samples | degenerate | fallback | lost |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for dataset in "Blunt Fin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin" \
                "Combustion:combustion/combxyz.bin:combustion/combq.bin"; do
   IFS=: read -r label xyz q <<<"$dataset"
@@ -49,14 +49,15 @@ for dataset in "Blunt Fin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin" \
         --view-dir "$view_dir" --stats-json "$json" "$@" 2>"$work/log"; then
       # One row saying so, the reason on stderr, and on to the next dataset.
       grep -v 'warning' "$work/log" >&2 || true
-      echo "| $label | ${n}² | failed (see stderr) ||||||||||||"
+      echo "| $label | ${n}² | failed (see stderr) ||||||||||||||"
       failed=1
       continue 2
     fi
-    printf '| %s | %d² | %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.1f | %.1f | %s | %s | %s | %s |\n' \
-      "$label" "$n" "$(field active_pixels "$json")" "$(field prep1_s "$json")" \
+    printf '| %s | %d² | %s | %s | %.4f | %.4f | %.4f | %.4f | %.4f | %.1f | %.1f | %.1f | %s | %s | %s | %s |\n' \
+      "$label" "$n" "$(field isa "$json" | tr -d '"')" "$(field active_pixels "$json")" "$(field prep1_s "$json")" \
       "$(field prep2_s "$json")" "$(field visibility_s "$json")" "$(field raycast_s "$json")" \
       "$(field total_s "$json")" "$(awk "BEGIN { print $(field render_bytes "$json") / 1048576 }")" \
+      "$(field bytes_per_tet "$json")" \
       "$(awk "BEGIN { print $(field peak_rss_bytes "$json") / 1048576 }")" \
       "$(field samples "$json")" "$(field degenerate_pixels "$json")" "$(field fallback_pixels "$json")" \
       "$(field lost_pixels "$json")"

@@ -1,0 +1,205 @@
+// tetcast_vtk_compare: the same frame rendered by VTK's implementation of
+// the algorithm (vtkUnstructuredGridVolumeRayCastMapper with
+// vtkUnstructuredGridBunykRayCastFunction and the linear ray integrator)
+// and by tetcast, one thread each, on the same legacy VTK file (write one
+// with `tetcast convert`), view, size and transfer function. Prints the
+// frame times and their ratio. Built only when VTK is found; VTK needs a
+// display, so run it under xvfb-run (scripts/vtk_compare.sh does).
+//
+//   tetcast_vtk_compare MESH.vtk [--size N] [--view-dir X,Y,Z] [--frames K]
+//                       [--unit-distance U] [--vtk-image OUT.png]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <vtkCamera.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkDataArray.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkUnstructuredGridBunykRayCastFunction.h>
+#include <vtkUnstructuredGridLinearRayIntegrator.h>
+#include <vtkUnstructuredGridReader.h>
+#include <vtkUnstructuredGridVolumeRayCastMapper.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+
+#include "tetcast/tetcast.hpp"
+#include "view/view_transform.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct Args {
+  std::string mesh, vtk_image;
+  int size = 512, frames = 5;
+  double view[3] = {-1, -1, -1};
+  double unit_distance = 1;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int k = 1; k < argc; ++k) {
+    std::string s = argv[k];
+    auto next = [&]() -> std::string {
+      if (k + 1 >= argc) throw tetcast::Error(s + " needs a value");
+      return argv[++k];
+    };
+    if (s == "--size") a.size = std::stoi(next());
+    else if (s == "--frames") a.frames = std::stoi(next());
+    else if (s == "--unit-distance") a.unit_distance = std::stod(next());
+    else if (s == "--vtk-image") a.vtk_image = next();
+    else if (s == "--view-dir") {
+      std::string v = next();
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.view[0], &a.view[1], &a.view[2]) != 3)
+        throw tetcast::Error("--view-dir: '" + v + "' is not X,Y,Z");
+    } else if (a.mesh.empty()) a.mesh = s;
+    else throw tetcast::Error("unknown argument " + s);
+  }
+  if (a.mesh.empty()) throw tetcast::Error("usage: tetcast_vtk_compare MESH.vtk [options]");
+  return a;
+}
+
+// VTK's frame: the image of the last render and the time of each render.
+struct VtkRun {
+  std::vector<double> seconds;
+  tetcast::Image image;
+};
+
+VtkRun render_vtk(const Args& a, const tetcast::ViewFrame& f, const tetcast::TransferFunction& tf,
+                  double lo, double hi) {
+  auto reader = vtkSmartPointer<vtkUnstructuredGridReader>::New();
+  reader->SetFileName(a.mesh.c_str());
+  reader->Update();
+  vtkUnstructuredGrid* grid = reader->GetOutput();
+  if (!grid || grid->GetNumberOfCells() == 0 || !grid->GetPointData()->GetScalars())
+    throw tetcast::Error(a.mesh + ": VTK read no cells or no point scalars");
+
+  // The same transfer function: control points at the same scalar values,
+  // attenuation per unit distance.
+  auto color = vtkSmartPointer<vtkColorTransferFunction>::New();
+  auto opacity = vtkSmartPointer<vtkPiecewiseFunction>::New();
+  for (const tetcast::TransferPoint& p : tf.points()) {
+    const double value = lo + p.s / 255 * (hi - lo);
+    color->AddRGBPoint(value, p.r, p.g, p.b);
+    opacity->AddPoint(value, p.a);
+  }
+  auto property = vtkSmartPointer<vtkVolumeProperty>::New();
+  property->SetColor(color);
+  property->SetScalarOpacity(opacity);
+  property->SetScalarOpacityUnitDistance(a.unit_distance);
+  property->SetInterpolationTypeToLinear();
+
+  auto mapper = vtkSmartPointer<vtkUnstructuredGridVolumeRayCastMapper>::New();
+  mapper->SetInputData(grid);
+  mapper->SetRayCastFunction(vtkSmartPointer<vtkUnstructuredGridBunykRayCastFunction>::New());
+  mapper->SetRayIntegrator(vtkSmartPointer<vtkUnstructuredGridLinearRayIntegrator>::New());
+  mapper->SetNumberOfThreads(1);
+  mapper->SetAutoAdjustSampleDistances(0);
+  mapper->SetImageSampleDistance(1.0);
+
+  auto volume = vtkSmartPointer<vtkVolume>::New();
+  volume->SetMapper(mapper);
+  volume->SetProperty(property);
+  auto renderer = vtkSmartPointer<vtkRenderer>::New();
+  renderer->AddVolume(volume);
+  renderer->SetBackground(0, 0, 0);
+  auto window = vtkSmartPointer<vtkRenderWindow>::New();
+  window->SetOffScreenRendering(1);
+  window->SetSize(f.width, f.height);
+  window->AddRenderer(renderer);
+
+  // tetcast's camera (docs/formats.md): orthographic, centred on the
+  // bounding box, image height 2r / zoom.
+  vtkCamera* camera = renderer->GetActiveCamera();
+  camera->ParallelProjectionOn();
+  const double r = 0.5 * f.height * f.pixel_size;
+  camera->SetFocalPoint(f.centre.x, f.centre.y, f.centre.z);
+  camera->SetPosition(f.centre.x - 4 * r * f.view.x, f.centre.y - 4 * r * f.view.y,
+                      f.centre.z - 4 * r * f.view.z);
+  camera->SetViewUp(f.up.x, f.up.y, f.up.z);
+  camera->SetParallelScale(r);
+  renderer->ResetCameraClippingRange();
+
+  VtkRun run;
+  for (int k = 0; k < a.frames; ++k) {
+    // Move the camera a hair so that VTK redoes its per-frame set-up.
+    camera->Azimuth(k % 2 ? 1e-6 : -1e-6);
+    auto t0 = Clock::now();
+    window->Render();
+    run.seconds.push_back(seconds_since(t0));
+  }
+  auto* rgba = window->GetRGBACharPixelData(0, 0, f.width - 1, f.height - 1, 0);
+  run.image.width = f.width;
+  run.image.height = f.height;
+  run.image.rgba.resize(size_t(f.width) * f.height * 4);
+  for (int j = 0; j < f.height; ++j)  // VTK's rows start at the bottom
+    for (int i = 0; i < f.width; ++i)
+      for (int c = 0; c < 4; ++c)
+        run.image.rgba[4 * (size_t(j) * f.width + i) + c] =
+            rgba[4 * (size_t(f.height - 1 - j) * f.width + i) + c] / 255.0f;
+  delete[] rgba;
+  return run;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const Args a = parse(argc, argv);
+    tetcast::TetMesh mesh = tetcast::load_mesh(a.mesh);
+    auto pm = tetcast::prepare(std::move(mesh), 1);
+    const tetcast::MeshInfo info = tetcast::mesh_info(*pm);
+    tetcast::RenderOptions opt;
+    opt.camera.view_dir = {a.view[0], a.view[1], a.view[2]};
+    opt.camera.width = opt.camera.height = a.size;
+    opt.unit_distance = a.unit_distance;
+    opt.max_alpha = 1;  // VTK's ray caster has no early termination
+    opt.threads = 1;
+    const tetcast::ViewFrame frame = tetcast::make_view_frame(opt.camera, info.bounds);
+
+    VtkRun vtk = render_vtk(a, frame, opt.transfer, info.scalar_min, info.scalar_max);
+    if (!a.vtk_image.empty()) tetcast::write_image(vtk.image, a.vtk_image);
+
+    std::printf("mesh %s: %llu tets, %dx%d, view %g,%g,%g, one thread each\n", a.mesh.c_str(),
+                (unsigned long long)info.tets, a.size, a.size, a.view[0], a.view[1], a.view[2]);
+    std::printf("%-34s %12s %12s\n", "renderer", "median s", "first s");
+    const double vtk_s = median(vtk.seconds);
+    std::printf("%-34s %12.4f %12.4f\n", "VTK Bunyk ray cast (linear)", vtk_s, vtk.seconds.front());
+    for (tetcast::Isa isa : {tetcast::Isa::scalar, tetcast::Isa::automatic}) {
+      opt.isa = isa;
+      std::vector<double> seconds;
+      std::string name;
+      for (int k = 0; k < a.frames; ++k) {
+        tetcast::RenderResult r = tetcast::render(*pm, opt);
+        seconds.push_back(r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s);
+        name = r.stats.isa;
+      }
+      const double s = median(seconds);
+      std::printf("%-34s %12.4f %12.4f   VTK / tetcast = %.1f\n", ("tetcast " + name).c_str(), s,
+                  seconds.front(), vtk_s / s);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tetcast_vtk_compare: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# tetcast beside VTK's implementation of the same algorithm
+# (vtkUnstructuredGridBunykRayCastFunction, linear integrator), one thread
+# each, Blunt Fin and Combustion at 512^2 and 1024^2, the same mesh (via
+# tetcast convert), view, size and transfer function. Optional: needs VTK,
+# which the project's set-up does not install:
+#   apt-get install libvtk9-dev xvfb xauth && bash scripts/setup.sh
+#   bash scripts/vtk_compare.sh
+set -euo pipefail
+[[ -n ${TETCAST_DATA:-} ]] && TETCAST_DATA=$(realpath -m "$TETCAST_DATA")
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+data=${TETCAST_DATA:-../shared/data}
+compare=build/bench/tetcast_vtk_compare
+if [[ ! -x $compare ]]; then
+  echo "vtk_compare.sh: no $compare (VTK was not found when building; see the comment at the top)" >&2
+  exit 1
+fi
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -n 1)
+echo "Machine: ${cpu:-unknown CPU}, $(nproc) hardware threads; command: bash scripts/vtk_compare.sh"
+for dataset in bluntfin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin \
+               combustion:combustion/combxyz.bin:combustion/combq.bin; do
+  IFS=: read -r name xyz q <<<"$dataset"
+  build/tetcast convert "$data/$xyz" --q "$data/$q" -o "$work/$name.vtk" 2>/dev/null
+  for size in 512 1024; do
+    echo
+    xvfb-run -a "$compare" "$work/$name.vtk" --size "$size" --frames 3
+  done
+done
