@@ -92,7 +92,22 @@ void BM_packet_visibility(benchmark::State& state, const std::string& name,
     benchmark::DoNotOptimize(lists.entries.data());
   }
   cost.report(state, "active_px");
-  state.counters["entries"] = double(entries);
+  state.counters["entries"] = double(entries);  // covered pixels, one per entry
+}
+
+// A whole frame with these kernels (render(), as the command line runs it).
+void BM_packet_frame(benchmark::State& state, const std::string& name, Isa isa, int threads) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  RenderOptions opt = view_options(kImageSize, threads);
+  opt.isa = isa;
+  double frame = 0;
+  for (auto _ : state) {
+    RenderResult r = render(*pm, opt);
+    benchmark::DoNotOptimize(r.image.rgba.data());
+    frame += r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s;
+  }
+  state.counters["frame_ms"] = benchmark::Counter(frame * 1e3, benchmark::Counter::kAvgIterations);
 }
 
 void BM_packet_walk(benchmark::State& state, const std::string& name, const simd::PacketKernels* k,
@@ -142,6 +157,13 @@ void register_packet_benchmarks() {
                                    BM_packet_visibility, mesh_name, k)
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
+      const Isa public_isa = isa == simd::Isa::sse4 ? Isa::sse4 : isa == simd::Isa::avx2 ? Isa::avx2 : Isa::avx512;
+      for (int threads : {1, 0})
+        benchmark::RegisterBenchmark(
+            ("BM_packet_frame/" + mesh_name + "_" + tag + (threads ? "_1_thread" : "_all_threads")).c_str(),
+            BM_packet_frame, mesh_name, public_isa, threads)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
       for (Integrator integ : {Integrator::paper, Integrator::exact})
         benchmark::RegisterBenchmark(
             ("BM_packet_walk/" + mesh_name + "_" + tag + (integ == Integrator::paper ? "_paper" : "_exact")).c_str(),
