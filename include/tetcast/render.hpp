@@ -102,6 +102,11 @@ struct RenderResult {
 
 RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
 
+// The per-frame data render() would hold for these options (screen points
+// and pixel lists, as RenderStats::frame_bytes), found by running only
+// Prep.II and visibility.
+uint64_t frame_bytes(const PreparedMesh& mesh, const RenderOptions& options);
+
 // Writes PNG (straight 8-bit RGBA) or EXR (premultiplied float RGBA), by the
 // extension, through a temporary file, so the image is whole or absent.
 void write_image(const Image& image, const std::string& path);

@@ -178,7 +178,7 @@ uint64_t peak_rss_bytes() {
   return uint64_t(usage.ru_maxrss) * 1024;
 }
 
-std::string info_json(const MeshInfo& i) {
+std::string info_json(const MeshInfo& i, uint64_t default_frame_bytes) {
   std::ostringstream o;
   auto arr = [](const double* v) {
     return "[" + json_number(v[0]) + ", " + json_number(v[1]) + ", " + json_number(v[2]) + "]";
@@ -197,7 +197,10 @@ std::string info_json(const MeshInfo& i) {
     << "  \"bbox\": {\"min\": " << arr(i.bounds.lo) << ", \"max\": " << arr(i.bounds.hi) << "},\n"
     << "  \"scalar_range\": [" << json_number(i.scalar_min) << ", " << json_number(i.scalar_max) << "],\n"
     << "  \"memory_bytes\": " << i.memory_bytes << ",\n"
-    << "  \"bytes_per_tet\": " << json_number(i.render_tets ? double(i.memory_bytes) / i.render_tets : 0) << "\n"
+    << "  \"bytes_per_tet\": " << json_number(i.render_tets ? double(i.memory_bytes) / i.render_tets : 0) << ",\n"
+    << "  \"default_view_frame_bytes\": " << default_frame_bytes << ",\n"
+    << "  \"render_bytes_per_tet\": "
+    << json_number(i.render_tets ? double(i.memory_bytes + default_frame_bytes) / i.render_tets : 0) << "\n"
     << "}\n";
   return o.str();
 }
@@ -252,7 +255,8 @@ void write_text_file(const std::string& path, const std::string& text) {
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
   auto pm = load_and_prepare(m, 0);
-  std::cout << info_json(mesh_info(*pm));
+  // Memory at render time for the default view and size (512^2).
+  std::cout << info_json(mesh_info(*pm), frame_bytes(*pm, RenderOptions{}));
   return 0;
 }
 

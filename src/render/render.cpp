@@ -287,6 +287,30 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   return info;
 }
 
+uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
+  check_options(opt);
+  const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
+  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  double lo = pm.scalar_min, hi = pm.scalar_max;
+  if (opt.scalar_range) std::tie(lo, hi) = *opt.scalar_range;
+  uint64_t bytes = 0;
+  make_arena(opt.threads).execute([&] {
+    PixelLists lists;
+    if (kernels) {
+      ScreenPointsF screen;
+      transform_points(pm.mesh, frame, lo, hi, screen);
+      build_pixel_lists(pm, screen, *kernels, frame.width, frame.height, lists);
+      bytes = vector_bytes(screen.x) * 4 + lists.bytes();
+    } else {
+      ScreenPoints screen;
+      transform_points(pm.mesh, frame, lo, hi, screen);
+      build_pixel_lists(pm, screen, frame.width, frame.height, lists);
+      bytes = vector_bytes(screen.x) * 4 + lists.bytes();
+    }
+  });
+  return bytes;
+}
+
 RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   check_options(opt);
   auto t_total = Clock::now();
