@@ -87,6 +87,9 @@ struct FaceBuckets {
   std::vector<BucketFace> faces;
 };
 
+// Counting sort of the 4n faces by smallest vertex, in parallel: the
+// slots within a bucket are taken in any order (atomic counters), and
+// match_bucket sorts each bucket, so the result does not depend on it.
 FaceBuckets bucket_faces(const TetMesh& mesh) {
   const size_t n = mesh.tet_count();
   FaceBuckets b;
@@ -98,21 +101,26 @@ FaceBuckets bucket_faces(const TetMesh& mesh) {
     out[2] = v[kFaceVertices[f][2]];
     std::sort(out, out + 3);
   };
-  for (size_t t = 0; t < n; ++t)
-    for (int f = 0; f < 4; ++f) {
-      uint32_t s[3];
-      sorted_face(t, f, s);
-      ++b.offset[s[0] + 1];
-    }
+  auto for_faces = [&](auto&& fn) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](auto range) {
+      for (size_t t = range.begin(); t != range.end(); ++t)
+        for (int f = 0; f < 4; ++f) {
+          uint32_t s[3];
+          sorted_face(t, f, s);
+          fn(t, f, s);
+        }
+    });
+  };
+  for_faces([&](size_t, int, const uint32_t* s) {
+    std::atomic_ref<uint32_t>(b.offset[s[0] + 1]).fetch_add(1, std::memory_order_relaxed);
+  });
   std::partial_sum(b.offset.begin(), b.offset.end(), b.offset.begin());
   std::vector<uint32_t> cursor(b.offset.begin(), b.offset.end() - 1);
   b.faces.resize(4 * n);
-  for (size_t t = 0; t < n; ++t)
-    for (int f = 0; f < 4; ++f) {
-      uint32_t s[3];
-      sorted_face(t, f, s);
-      b.faces[cursor[s[0]]++] = {s[1], s[2], face_handle(uint32_t(t), f)};
-    }
+  for_faces([&](size_t t, int f, const uint32_t* s) {
+    const uint32_t at = std::atomic_ref<uint32_t>(cursor[s[0]]).fetch_add(1, std::memory_order_relaxed);
+    b.faces[at] = {s[1], s[2], face_handle(uint32_t(t), f)};
+  });
   return b;
 }
 
