@@ -9,7 +9,9 @@ namespace avx512 { extern const PacketKernels kKernels; }
 
 bool cpu_supports(Isa isa) {
   // __builtin_cpu_supports also checks that the OS saves the wider
-  // registers (XCR0), not only the CPUID bits.
+  // registers (XCR0), not only the CPUID bits. The init makes it safe to
+  // call from a static initialiser too.
+  __builtin_cpu_init();
   switch (isa) {
     case Isa::scalar: return true;
     case Isa::sse4: return __builtin_cpu_supports("sse4.2");

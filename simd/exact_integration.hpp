@@ -9,19 +9,31 @@
 //    asymptotic series beyond;
 //  - exp by range reduction and a polynomial.
 
-// exp(x) for x <= 0 (0 below -87).
+// exp(x) for x <= 0; 0 below -87 (and for NaN).
 template <int W>
 inline typename Pack<W>::F exp_nonpositive(typename Pack<W>::F x) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
-  x = vmax(x, splat<F>(-87.0f));
+  const I in_range = x >= -87.0f;
+  x = in_range ? vmin(x, F{}) : splat<F>(-87.0f);
   const I k = __builtin_convertvector(x * 1.44269504f, I);  // toward zero: r in (-ln 2, 0]
   const F kf = __builtin_convertvector(k, F);
   const F r = (x - kf * 0.693145752f) - kf * 1.42860677e-6f;  // ln 2 in two parts
   F p = splat<F>(1.0f / 40320);
   const float inv_fact[8] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 0.5f, 1, 1};
   for (float c : inv_fact) p = p * r + c;
-  return p * F((k + 127) << 23);  // times 2^k, built in the exponent bits
+  return in_range ? p * F((k + 127) << 23) : F{};  // times 2^k, built in the exponent bits
+}
+
+// 1 - exp(-d) for d >= 0, without the cancellation of 1 - exp for thin
+// pieces: its series below d = 1/4 (relative error under 1e-9).
+template <int W>
+inline typename Pack<W>::F one_minus_exp(typename Pack<W>::F d) {
+  using F = typename Pack<W>::F;
+  F p = splat<F>(1.0f);
+  for (int n = 8; n >= 2; --n) p = 1.0f - d * (1.0f / float(n)) * p;
+  const F series = d * p;  // d - d^2/2 + d^3/6 - ...
+  return d < 0.25f ? series : 1.0f - exp_nonpositive<W>(-d);
 }
 
 // Psi = \int_0^1 exp(-(a u + b u^2)) du near a = b = 0:
@@ -33,6 +45,8 @@ inline constexpr int kSeriesJ = 11, kSeriesK = 7;
 struct SeriesCoefficients {
   float c[kSeriesK][kSeriesJ];
 };
+// Without the constant term: the series gives Psi - 1, so 1 - Psi and
+// Psi - zeta keep their relative precision for thin pieces.
 constexpr SeriesCoefficients series_coefficients() {
   SeriesCoefficients s{};
   double k_fact = 1;
@@ -41,7 +55,7 @@ constexpr SeriesCoefficients series_coefficients() {
     double j_fact = 1;
     for (int j = 0; j < kSeriesJ; ++j) {
       if (j > 0) j_fact *= j;
-      s.c[k][j] = float(1 / (j_fact * k_fact * (j + 2 * k + 1)));
+      s.c[k][j] = j + k == 0 ? 0.0f : float(1 / (j_fact * k_fact * (j + 2 * k + 1)));
     }
   }
   return s;
@@ -49,7 +63,7 @@ constexpr SeriesCoefficients series_coefficients() {
 inline constexpr SeriesCoefficients kSeries = series_coefficients();
 
 template <int W>
-inline typename Pack<W>::F psi_series(typename Pack<W>::F a, typename Pack<W>::F b) {
+inline typename Pack<W>::F psi_minus_one_series(typename Pack<W>::F a, typename Pack<W>::F b) {
   using F = typename Pack<W>::F;
   const F na = -a, nb = -b;
   F sum{};
@@ -67,6 +81,7 @@ inline typename Pack<W>::F special_function(const WalkInputs& in, typename Pack<
                                             typename Pack<W>::F x) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
+  x = vmax(x, F{});  // also NaN -> 0: keeps the table index in bounds
   const float end = float(in.special_intervals) / in.special_per_unit;  // 12
   const F u = vmin(x, splat<F>(end)) * float(in.special_per_unit);
   const I cell = vmin(__builtin_convertvector(u, I), splat<I>(in.special_intervals - 1));
@@ -100,11 +115,12 @@ inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
   using I = typename Pack<W>::I;
   const F a = length * front[3], b = 0.5f * length * (back[3] - front[3]);
   const F zeta = exp_nonpositive<W>(-(a + b));
-  const F one_minus_zeta = 1.0f - zeta;
+  const F one_minus_zeta = one_minus_exp<W>(a + b);
   // Psi by the series, by (1 - zeta) / a for b = 0, or in closed form.
   const I series = (a <= kSeriesMaxA) & (b <= kSeriesMaxB) & (b >= -kSeriesMaxB);
-  const I linear = ~series & (b * b <= 1e-12f * (a * a) * (a * a));
-  F psi = psi_series<W>(a, b);
+  const I linear = ~series & (b * b <= 1e-15f * (a * a) * (a * a));
+  const F psi_m1 = psi_minus_one_series<W>(a, b);
+  F psi = 1.0f + psi_m1;
   const I closed = mask & ~series & ~linear;
   if (mask_bits<W>(closed)) {
     const F r = vsqrt<W>(b > 0 ? b : -b);
@@ -118,8 +134,11 @@ inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
     psi = closed ? closed_psi : psi;
   }
   psi = linear ? one_minus_zeta / (a == 0 ? splat<F>(1.0f) : a) : psi;
-  const F visible = mask ? 1.0f - color[3] : F{};
-  const F wf = visible * (1.0f - psi), wb = visible * (psi - zeta);
-  for (int c = 0; c < 3; ++c) color[c] += wf * front[c] + wb * back[c];
-  color[3] += visible * one_minus_zeta;
+  const F one_minus_psi = series ? -psi_m1 : 1.0f - psi;
+  const F psi_minus_zeta = series ? one_minus_zeta + psi_m1 : psi - zeta;
+  // Only the lanes in `mask` change (the others may hold inf or NaN).
+  const F visible = 1.0f - color[3];
+  const F wf = visible * one_minus_psi, wb = visible * psi_minus_zeta;
+  for (int c = 0; c < 3; ++c) color[c] = mask ? color[c] + (wf * front[c] + wb * back[c]) : color[c];
+  color[3] = mask ? color[3] + visible * one_minus_zeta : color[3];
 }

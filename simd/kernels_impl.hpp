@@ -204,7 +204,7 @@ struct TransferPack {
     lo = {t.lo, t.points};
     const float* values[8] = {t.r, t.g, t.b, t.a, t.dr, t.dg, t.db, t.da};
     SmallTable<W>* tables[8] = {&r, &g, &b, &a, &dr, &dg, &db, &da};
-    for (int c = 0; c < 8; ++c) *tables[c] = {values[c], t.points - 1};
+    for (int c = 0; c < 8; ++c) *tables[c] = {values[c], t.points};
     points = t.points;
     first = t.lo[0];
     last = t.lo[t.points - 1];
@@ -230,7 +230,7 @@ struct TransferPack {
   }
   typename Pack<W>::I clamp_segment(typename Pack<W>::I k) const {
     using I = typename Pack<W>::I;
-    return vmin(vmax(k, I{}), splat<I>(points - 2));
+    return vmin(vmax(k, I{}), splat<I>(points - 1));
   }
   // The values of segment k (linear, clamped to the ends) at s.
   void value(typename Pack<W>::I k, typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
@@ -291,14 +291,16 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
     const F piece = flat ? length : (e - s) * scale;
     integrate_piece<W>(in, todo, front, back, piece, color);
     s = e;
-    todo &= ~(flat | (e == s1));
+    // Done at s1, or with no control point left in the direction of
+    // travel (then this piece ended at s1; also ends NaN lanes).
+    todo &= ~(flat | (e == s1) | ~has_next);
   }
 }
 
 inline void transfer_at(const TransferTable& t, float s, float out[4]) {
   s = s < t.lo[0] ? t.lo[0] : s > t.lo[t.points - 1] ? t.lo[t.points - 1] : s;
   int k = 0;
-  while (k + 1 < t.points - 1 && t.lo[k + 1] <= s) ++k;
+  while (k + 1 < t.points && t.lo[k + 1] <= s) ++k;
   const float d = s - t.lo[k];
   out[0] = t.r[k] + d * t.dr[k];
   out[1] = t.g[k] + d * t.dg[k];
@@ -310,7 +312,7 @@ template <int W>
 struct Lanes {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
-  I live{}, tet{}, face{}, steps{};
+  I live{}, tet{}, face{}, steps{}, samples{};
   F px{}, py{}, z{}, s{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at s (paper integrator)
@@ -392,6 +394,7 @@ class TileWalker {
     L.px[k] = float(rect_.x0 + local % kTileSize) + 0.5f;
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
     for (int c = 0; c < 4; ++c) L.color[c][k] = 0;
+    L.samples[k] = 0;
     enter(L, k);
   }
 
@@ -432,8 +435,10 @@ class TileWalker {
     }
   }
 
+  // Samples of rays redone on the scalar path are counted there.
   void finish_pixel(const Lanes<W>& L, int k) {
     const int local = L.pixel[k];
+    if (!(L.flags[k] & kPixelRedo)) out_.samples += uint32_t(L.samples[k]);
     for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
     out_.flags[local] = L.flags[k];
   }
@@ -499,8 +504,7 @@ void TileWalker<W>::step(Lanes<W>& L) {
   const I next = gather<W>(in_.neighbor, base + exit_local);
 
   integrate(L, ok, s_exit, ok ? z_exit - L.z : F{});
-  const uint32_t ok_bits = mask_bits<W>(ok);
-  out_.samples += __builtin_popcount(ok_bits);
+  L.samples -= ok;  // a true mask is -1
   out_.lane_steps += W;
   uint32_t degenerate = mask_bits<W>(ok & ((wd == 0) | (wp == 0) | (wq == 0)));
   while (degenerate) {

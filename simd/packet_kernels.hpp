@@ -53,9 +53,10 @@ struct VisibilityTile {
 };
 
 // Transfer function as segments, for the packet integrators:
-// value(s) = base[k] + (clamp(s, lo[0], lo[n]) - lo[k]) * slope[k] on the
-// segment k with lo[k] <= s, attenuation already divided by the unit
-// distance. `lo` has points entries, the others points - 1.
+// value(s) = base[k] + (clamp(s, lo[0], lo[n-1]) - lo[k]) * slope[k] on the
+// segment k, the last with lo[k] <= s (as TransferFunction::at); attenuation
+// already divided by the unit distance. All arrays have `points` entries;
+// the last segment is the constant last point.
 struct TransferTable {
   int points;
   const float* lo;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <fstream>
+#include <limits>
 #include <cmath>
 #include <random>
 #include <string>
@@ -268,6 +269,79 @@ TEST_P(PacketTest, BluntFin) {
   check_view(GetParam(), *pm, c, "Blunt Fin 256^2 along +x", false);
 }
 
+// Thin pieces (optical depths 1e-9 to 1e-3, the most common in fine
+// meshes): opacity and colour must keep their relative precision, not
+// only be small.
+TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
+  RenderOptions o;
+  o.integrator = Integrator::exact;
+  PreparedMesh none;
+  ScreenPointsF sp;
+  PixelLists lists;
+  const PacketWalk walk(none, sp, lists, o);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> scalar(0, 255), unit(0, 1);
+  const size_t n = 2000;
+  std::vector<float> s0(n), s1(n), len(n), rgba(4 * n, 0.0f);
+  for (size_t k = 0; k < n; ++k) {
+    s0[k] = float(100 + 155 * unit(rng));  // attenuation 0.3 to 1 there
+    s1[k] = k % 2 ? s0[k] : float(scalar(rng));
+    len[k] = float(std::pow(10.0, -9 + 6 * unit(rng)));
+  }
+  kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(n), rgba.data());
+  for (size_t k = 0; k < n; ++k) {
+    RayColor c;
+    integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
+    const double want[4] = {c.r, c.g, c.b, c.a};
+    for (int ch = 0; ch < 4; ++ch) {
+      if (want[ch] < 1e-30) continue;
+      ASSERT_LE(std::abs(rgba[4 * k + ch] - want[ch]) / want[ch], 1e-4)
+          << "segment " << k << " s " << s0[k] << " -> " << s1[k] << " length " << len[k] << " channel " << ch
+          << ": " << rgba[4 * k + ch] << " vs " << want[ch];
+    }
+  }
+}
+
+// Non-finite scalars must end the piece loop (a hang here would be the
+// failure), whatever they do to the colour.
+TEST_P(PacketTest, NonFiniteScalarsEndTheIntegration) {
+  RenderOptions o;
+  PreparedMesh none;
+  ScreenPointsF sp;
+  PixelLists lists;
+  const PacketWalk walk(none, sp, lists, o);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  std::vector<float> s0 = {nan, 10, inf, -inf, 10, nan}, s1 = {10, nan, 10, 10, -inf, nan};
+  std::vector<float> len(s0.size(), 1.0f), rgba(4 * s0.size(), 0.0f);
+  kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(s0.size()), rgba.data());
+  SUCCEED();
+}
+
+// A scalar far outside --scalar-range (a fill value) stays finite in the
+// float screen points (clamped at 1e30 after normalising): the frame ends,
+// with no NaN and no lost pixel. (Not compared with the double path: where
+// 1e37 meets 0 inside a tet, the interpolated scalar at a point depends on
+// where the clamp sits, and neither image means much.)
+TEST_P(PacketTest, FarScalarsStayFinite) {
+  TetMesh m = unit_cube_grid(4);
+  for (size_t p = 0; p < m.scalar.size(); p += 7) m.scalar[p] = 9.97e36;
+  auto pm = prepare(std::move(m));
+  Camera c;
+  c.width = c.height = 48;
+  c.view_dir = {1, 0, 0};  // axis-aligned: zero edge weights meet the huge values
+  for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
+    RenderOptions o;
+    o.camera = c;
+    o.integrator = integrator;
+    o.scalar_range = std::make_pair(0.0, 1.0);
+    o.isa = GetParam();
+    const RenderResult p = render(*pm, o);
+    for (float v : p.image.rgba) ASSERT_TRUE(std::isfinite(v) && v >= 0 && v <= 1);
+    EXPECT_EQ(p.stats.lost_pixels, 0u);
+    EXPECT_GT(p.stats.samples, 0u);
+  }
+}
+
 TEST_P(PacketTest, SameImageForAnyThreadCount) {
   auto pm = prepare(demo_mesh());
   Camera c;
@@ -327,7 +401,10 @@ TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
   const TransferFunction functions[] = {
       TransferFunction::default_function(),
       TransferFunction({{0, 0.1, 0.2, 0.9, 0.0}, {40, 0.1, 0.9, 0.7, 3.0}, {40, 0.9, 0.1, 0.1, 0.5},
-                        {128, 0.9, 0.9, 0.1, 0.5}, {200, 0.2, 0.3, 0.1, 8.0}, {255, 1, 1, 1, 0.0}})};
+                        {128, 0.9, 0.9, 0.1, 0.5}, {200, 0.2, 0.3, 0.1, 8.0}, {255, 1, 1, 1, 0.0}}),
+      // Steps at both ends.
+      TransferFunction({{10, 0.1, 0.2, 0.9, 0.0}, {10, 0.7, 0.2, 0.1, 2.0}, {128, 0.9, 0.9, 0.1, 0.5},
+                        {240, 0.2, 0.3, 0.1, 4.0}, {240, 1, 1, 1, 0.2}})};
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> scalar(-10, 265), unit(0, 1);
   for (const TransferFunction& tf : functions)

@@ -185,10 +185,15 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   for (uint8_t r : redo) redone += r;
   std::vector<uint8_t> lost(redo.size(), 0);
   if (redone) {
+    // The reference path from the start: double screen points and their
+    // own pixel lists (the float lists can disagree exactly where the
+    // packet walk gave up).
     ScreenPoints dsp;
     transform_points(pm.mesh, frame, lo, hi, dsp);
+    PixelLists dlists;
+    build_pixel_lists(pm, dsp, grid.width, grid.height, dlists);
     auto wanted = [&](int i, int j) { return redo[size_t(j) * grid.width + i] != 0; };
-    cast_scalar(pm, dsp, lists, opt, wanted, image, lost, counts);
+    cast_scalar(pm, dsp, dlists, opt, wanted, image, lost, counts);
   }
   add_counts(counts, stats);
   stats.redone_pixels = redone;
@@ -211,8 +216,11 @@ simd::Isa kernel_isa(Isa isa) {
 const simd::PacketKernels* packet_kernels_for(Isa isa, const PreparedMesh& pm) {
   if (!isa_supported(isa))
     throw Error(std::string("instruction set ") + isa_name(isa) + " is not supported by this CPU");
-  if (pm.mesh.tet_count() >= (uint64_t(1) << 29) || pm.mesh.point_count() >= (uint64_t(1) << 31))
-    return nullptr;
+  if (pm.mesh.tet_count() >= (uint64_t(1) << 29) || pm.mesh.point_count() >= (uint64_t(1) << 31)) {
+    if (isa == Isa::automatic || isa == Isa::scalar) return nullptr;
+    throw Error(std::string("instruction set ") + isa_name(isa) +
+                ": the packet kernels take at most 2^29 tets; use scalar or auto");
+  }
   return simd::packet_kernels(kernel_isa(isa));
 }
 

@@ -10,7 +10,7 @@ constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 
 // Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
 // functions and their derivatives (erfcx' = 2x erfcx - 2/sqrt(pi),
-// D' = 1 - 2x D): accurate to about 1e-7 relative, float rounding.
+// D' = 1 - 2x D): error below about 5e-7 (h^4/384 |f''''|, largest at x = 0).
 void append_cubics(double (*f)(double), double (*df)(double, double), std::vector<float> c[4]) {
   const double h = 1.0 / kSpecialPerUnit;
   for (int i = 0; i < kSpecialIntervals; ++i) {
@@ -38,6 +38,12 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
       value_[c].push_back(float(f[c]));
       slope_[c].push_back(ds > 0 ? float((b[c] - f[c]) / ds) : 0.0f);
     }
+  }
+  const TransferPoint& last = p.back();
+  const double end[4] = {last.r, last.g, last.b, last.a * inv_unit_};
+  for (int c = 0; c < 4; ++c) {
+    value_[c].push_back(float(end[c]));
+    slope_[c].push_back(0.0f);
   }
   append_cubics(detail::erfcx, [](double x, double f) { return 2 * x * f - 1.1283791670955126; },
                 special_);

@@ -1,6 +1,8 @@
 #include "view/view_transform.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
@@ -42,6 +44,15 @@ ViewFrame make_view_frame(const Camera& camera, const Bounds& b) {
 
 namespace {
 
+// Float screen values are clamped to +-1e30, so that a far point or a
+// scalar far outside --scalar-range stays finite in float (products of
+// such values with edge weights stay below float's 3.4e38).
+template <class T>
+T to_screen(double v) {
+  if constexpr (std::is_same_v<T, float>) return float(std::clamp(v, -1e30, 1e30));
+  else return v;
+}
+
 template <class T>
 void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
                          ScreenArrays<T>& out) {
@@ -56,10 +67,10 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       glm::dvec3 d(mesh.x[i] - f.centre.x, mesh.y[i] - f.centre.y, mesh.z[i] - f.centre.z);
-      out.x[i] = T(glm::dot(d, f.right) * inv + half_w);
-      out.y[i] = T(half_h - glm::dot(d, f.up) * inv);
-      out.z[i] = T(glm::dot(d, f.view));
-      out.s[i] = T((mesh.scalar[i] - lo) * scale);
+      out.x[i] = to_screen<T>(glm::dot(d, f.right) * inv + half_w);
+      out.y[i] = to_screen<T>(half_h - glm::dot(d, f.up) * inv);
+      out.z[i] = to_screen<T>(glm::dot(d, f.view));
+      out.s[i] = to_screen<T>((mesh.scalar[i] - lo) * scale);
     }
   });
 }

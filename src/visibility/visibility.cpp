@@ -17,7 +17,8 @@ using simd::TriangleCandidate;
 // (outward normal towards the viewer). Faces that are clearly back-facing
 // are culled; near edge-on ones are kept and decided per pixel, so the
 // cull never disagrees with the walk. The pixel range is widened by a
-// hair so that a centre the edge tests accept is never outside it.
+// hair (more for far coordinates) so that a centre the edge tests accept
+// is never outside it.
 template <class T>
 std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp,
                                                 int width, int height) {
@@ -33,7 +34,9 @@ std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const Sc
     double extent = std::max(maxx - minx, maxy - miny);
     if (area2 > 1e-5 * extent * extent) continue;
     if (minx > width || maxx < 0 || miny > height || maxy < 0) continue;
-    constexpr double hair = 1e-3;  // pixels
+    // Float edge tests round in proportion to the coordinates' size.
+    const double far = std::max({std::abs(minx), std::abs(maxx), std::abs(miny), std::abs(maxy)});
+    const double hair = 1e-3 + 1e-6 * far;  // pixels
     // Pixel centres c = i + 1/2 inside [min, max].
     int i0 = std::max(0, int(std::ceil(minx - 0.5 - hair)));
     int i1 = std::min(width - 1, int(std::floor(maxx - 0.5 + hair)));
