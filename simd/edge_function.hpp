@@ -14,6 +14,13 @@
 //     antisymmetric, so p is claimed by exactly one side (a top-left rule).
 // An edge whose endpoints project to the same point gets sign 0: faces
 // containing it are seen edge-on and are never crossed.
+//  3. Signs are exact for the given coordinates, not those of the rounded
+//     expression: where the rounding error bound cannot rule out the other
+//     sign, the sign is computed exactly. Rounded signs can form patterns
+//     that no real point has (near a vertex, or where two projected points
+//     almost coincide, as along a diagonal of a grid), and then no exit
+//     face passes; exact signs always describe a real configuration, in
+//     which the walk finds exactly one exit.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -29,6 +36,43 @@ inline double edge_value(double ax, double ay, double bx, double by, double px, 
   return (bx - ax) * (py - ay) - (by - ay) * (px - ax);
 }
 
+// Sign of the exact sum of n doubles (n <= 16), by growing a
+// non-overlapping expansion with error-free additions (Shewchuk's
+// Grow-Expansion with zero elimination): the sign of the largest
+// component is the sign of the sum.
+inline int exact_sum_sign(const double* terms, int n) {
+  double h[16];
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    double q = terms[i];
+    int k = 0;
+    for (int j = 0; j < m; ++j) {
+      const double sum = q + h[j], bv = sum - q, av = sum - bv;
+      const double err = (q - av) + (h[j] - bv);
+      q = sum;
+      if (err != 0) h[k++] = err;
+    }
+    h[k++] = q;
+    m = k;
+  }
+  for (int j = m - 1; j >= 0; --j)
+    if (h[j] != 0) return h[j] > 0 ? 1 : -1;
+  return 0;
+}
+
+// Exact sign of (bx - ax)(py - ay) - (by - ay)(px - ax): six products,
+// each split into its rounded value and its exact error (fma).
+inline int exact_edge_sign(double ax, double ay, double bx, double by, double px, double py) {
+  const double f[6][2] = {{bx, py}, {-bx, ay}, {-ax, py}, {-by, px}, {by, ax}, {ay, px}};
+  double terms[12];
+  for (int k = 0; k < 6; ++k) {
+    const double prod = f[k][0] * f[k][1];
+    terms[2 * k] = prod;
+    terms[2 * k + 1] = std::fma(f[k][0], f[k][1], -prod);
+  }
+  return exact_sum_sign(terms, 12);
+}
+
 inline int tie_sign(double ax, double ay, double bx, double by) {
   if (ay != by) return ay > by ? 1 : -1;
   if (ax != bx) return bx > ax ? 1 : -1;
@@ -40,8 +84,13 @@ inline EdgeTest directed_edge(const double* x, const double* y, uint32_t ia, uin
                               double px, double py) {
   const bool flip = ia > ib;
   const uint32_t lo = flip ? ib : ia, hi = flip ? ia : ib;
-  double v = edge_value(x[lo], y[lo], x[hi], y[hi], px, py);
-  int s = v > 0 ? 1 : v < 0 ? -1 : tie_sign(x[lo], y[lo], x[hi], y[hi]);
+  const double ax = x[lo], ay = y[lo], bx = x[hi], by = y[hi];
+  const double left = (bx - ax) * (py - ay), right = (by - ay) * (px - ax);
+  const double v = left - right;
+  // Shewchuk's bound for this expression (3 + 16u)u (|left| + |right|).
+  const double bound = 3.3306690738754716e-16 * (std::abs(left) + std::abs(right));
+  int s = v > bound ? 1 : v < -bound ? -1 : exact_edge_sign(ax, ay, bx, by, px, py);
+  if (s == 0) s = tie_sign(ax, ay, bx, by);
   return flip ? EdgeTest{-v, -s} : EdgeTest{v, s};
 }
 

@@ -35,6 +35,37 @@ struct Edge {
   typename Pack<W>::I pos, neg;  // sign masks (both 0 for a zero-length edge)
 };
 
+// Sign of the exact sum of n doubles (n <= 8): a non-overlapping
+// expansion grown by error-free additions (as simd/edge_function.hpp,
+// repeated here so that this file includes nothing shared).
+inline int exact_sum_sign(const double* terms, int n) {
+  double h[8];
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    double q = terms[i];
+    int k = 0;
+    for (int j = 0; j < m; ++j) {
+      const double sum = q + h[j], bv = sum - q, av = sum - bv;
+      const double err = (q - av) + (h[j] - bv);
+      q = sum;
+      if (err != 0) h[k++] = err;
+    }
+    h[k++] = q;
+    m = k;
+  }
+  for (int j = m - 1; j >= 0; --j)
+    if (h[j] != 0) return h[j] > 0 ? 1 : -1;
+  return 0;
+}
+
+// Exact sign of the edge expression for float inputs: the six products
+// of floats are exact in double, so only their sum needs care.
+inline int exact_edge_sign(float ax, float ay, float bx, float by, float px, float py) {
+  const double terms[6] = {double(bx) * py, -double(bx) * ay, -double(ax) * py,
+                           -double(by) * px, double(by) * ax, double(ay) * px};
+  return exact_sum_sign(terms, 6);
+}
+
 template <int W>
 inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typename Pack<W>::F ay,
                              typename Pack<W>::I ib, typename Pack<W>::F bx, typename Pack<W>::F by,
@@ -45,14 +76,22 @@ inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typ
   const F lx = flip ? bx : ax, ly = flip ? by : ay;
   const F hx = flip ? ax : bx, hy = flip ? ay : by;
   const F dx = hx - lx, dy = hy - ly;
-  const F e = dx * (py - ly) - dy * (px - lx);
-  I pos = e > 0, neg = e < 0;
-  const I zero = e == 0;
-  if (mask_bits<W>(zero)) [[unlikely]] {
-    // p as if moved by (eps, eps^2): sign(ly - hy), else sign(hx - lx).
-    const I same_y = ly == hy;
-    pos |= zero & ((ly > hy) | (same_y & (hx > lx)));
-    neg |= zero & ((ly < hy) | (same_y & (hx < lx)));
+  const F left = dx * (py - ly), right = dy * (px - lx);
+  const F e = left - right;
+  // Signs the rounding cannot have flipped (Shewchuk's bound for this
+  // expression in float); the rest are computed exactly, lane by lane.
+  const F bound = 1.8e-7f * (F(I(left) & 0x7FFFFFFF) + F(I(right) & 0x7FFFFFFF));
+  I pos = e > bound, neg = e < -bound;
+  uint32_t unsure = mask_bits<W>(~(pos | neg));
+  while (unsure) [[unlikely]] {
+    const int k = __builtin_ctz(unsure);
+    unsure &= unsure - 1;
+    int sign = exact_edge_sign(lx[k], ly[k], hx[k], hy[k], px[k], py[k]);
+    // An exact zero: p as if moved by (eps, eps^2): sign(ly - hy), else
+    // sign(hx - lx); 0 for an edge of zero length.
+    if (sign == 0) sign = ly[k] != hy[k] ? (ly[k] > hy[k] ? 1 : -1) : hx[k] != lx[k] ? (hx[k] > lx[k] ? 1 : -1) : 0;
+    pos[k] = sign > 0 ? -1 : 0;
+    neg[k] = sign < 0 ? -1 : 0;
   }
   return {flip ? -e : e, dx * dx + dy * dy, flip ? neg : pos, flip ? pos : neg};
 }

@@ -207,6 +207,7 @@ void check_view(Isa isa, const PreparedMesh& pm, const Camera& camera, const std
     EXPECT_LE(vs_scalar, kPacketTolerance) << label << " [" << s.name << "] against the scalar path";
     EXPECT_EQ(p.stats.lost_pixels, 0u) << label << " [" << s.name << "]";
     EXPECT_EQ(p.stats.fallback_pixels, 0u) << label << " [" << s.name << "]";
+    EXPECT_EQ(p.stats.redone_pixels, 0u) << label << " [" << s.name << "]";
     double vs_reference = 0;
     if (reference) {
       ReferenceImage ref = reference_render(pm, packet);
@@ -248,6 +249,20 @@ TEST_P(PacketTest, AxisAlignedViews) {
   auto diag = prepare(d);
   check_view(GetParam(), *diag, diagonal_camera({1, 1, 0}, mesh_bounds(d)), "(1,1,0)");
   check_view(GetParam(), *diag, diagonal_camera({1, 1, 1}, mesh_bounds(d)), "(1,1,1)");
+}
+
+// As WalkAligned.AnyPointNumbering: renumbered points round differently;
+// exact signs must leave no ray to redo.
+TEST_P(PacketTest, AxisAlignedViewsAnyPointNumbering) {
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    const std::string tag = " points shuffled " + std::to_string(seed);
+    TetMesh d = shuffled_points(diagonal_grid(), seed);
+    auto diag = prepare(d);
+    check_view(GetParam(), *diag, diagonal_camera({1, 1, 0}, mesh_bounds(d)), "(1,1,0)" + tag);
+    check_view(GetParam(), *diag, diagonal_camera({1, 1, 1}, mesh_bounds(d)), "(1,1,1)" + tag);
+    auto grid = prepare(shuffled_points(axis_aligned_grid(), seed));
+    check_view(GetParam(), *grid, axis_camera({0, 0, 1}), "+z" + tag);
+  }
 }
 
 TEST_P(PacketTest, DemoMesh) {

@@ -3,6 +3,7 @@
 // and without early termination: every pixel must agree within 1e-5 per
 // channel, and no pixel the reference sees as covered may be inactive.
 #include <algorithm>
+#include <random>
 #include <cmath>
 #include <iostream>
 #include <sstream>
@@ -267,6 +268,21 @@ TEST(WalkAligned, VerticesOnPixelCentresEdgeOnExit) {
     camera.zoom = 1;
     check_aligned_view(snap_to_pixel_centres(unit_cube_grid(6), camera), camera,
                        "snapped cube, view " + std::to_string(v), true);
+  }
+}
+
+// The canonical direction of every edge test follows the point numbers,
+// so the same grid with its points renumbered rounds differently. With
+// signs taken from the rounded expression, the (1,1,0) view needed the
+// fallback (and erred by up to 0.11) for almost every random numbering;
+// exact signs must leave no fallback for any.
+TEST(WalkAligned, AnyPointNumbering) {
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    const std::string tag = " points shuffled " + std::to_string(seed);
+    TetMesh d = shuffled_points(diagonal_grid(), seed);
+    check_aligned_view(d, diagonal_camera({1, 1, 0}, mesh_bounds(d)), "(1,1,0)" + tag);
+    check_aligned_view(d, diagonal_camera({1, 1, 1}, mesh_bounds(d)), "(1,1,1)" + tag);
+    check_aligned_view(shuffled_points(axis_aligned_grid(), seed), axis_camera({1, 0, 0}), "+x" + tag);
   }
 }
 

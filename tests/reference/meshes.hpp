@@ -214,6 +214,24 @@ inline std::vector<double> offset_lines(double extent, double offset) {
   return v;
 }
 
+// The same mesh with its points renumbered at random (tets keep their
+// order and orientation).
+inline TetMesh shuffled_points(const TetMesh& m, uint64_t seed) {
+  std::vector<uint32_t> new_index(m.point_count());
+  for (uint32_t i = 0; i < new_index.size(); ++i) new_index[i] = i;
+  for (size_t i = new_index.size(); i > 1; --i)  // Fisher-Yates with hash_unit
+    std::swap(new_index[i - 1], new_index[size_t(hash_unit(seed * 1000003 + i) * i) % i]);
+  TetMesh out = m;
+  for (size_t p = 0; p < new_index.size(); ++p) {
+    out.x[new_index[p]] = m.x[p];
+    out.y[new_index[p]] = m.y[p];
+    out.z[new_index[p]] = m.z[p];
+    out.scalar[new_index[p]] = m.scalar[p];
+  }
+  for (uint32_t& v : out.tets) v = new_index[v];
+  return out;
+}
+
 inline TetMesh axis_aligned_grid() {
   return rectilinear_mesh(offset_lines(4, 0.5625), offset_lines(4, 0.5625), offset_lines(7, 0.5625),
                           {}, "axis-aligned grid");
