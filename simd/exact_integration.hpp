@@ -25,51 +25,66 @@ inline typename Pack<W>::F exp_nonpositive(typename Pack<W>::F x) {
   return in_range ? p * F((k + 127) << 23) : F{};  // times 2^k, built in the exponent bits
 }
 
-// 1 - exp(-d) for d >= 0, without the cancellation of 1 - exp for thin
-// pieces: its series below d = 1/4 (relative error under 1e-9).
+// 1 - exp(-d) for d >= 0 (given exp_d = exp(-d)), without the
+// cancellation of 1 - exp for thin pieces: its series below d = 1/4
+// (relative error under 1e-9).
 template <int W>
-inline typename Pack<W>::F one_minus_exp(typename Pack<W>::F d) {
+inline typename Pack<W>::F one_minus_exp(typename Pack<W>::F d, typename Pack<W>::F exp_d) {
   using F = typename Pack<W>::F;
   F p = splat<F>(1.0f);
   for (int n = 8; n >= 2; --n) p = 1.0f - d * (1.0f / float(n)) * p;
   const F series = d * p;  // d - d^2/2 + d^3/6 - ...
-  return d < 0.25f ? series : 1.0f - exp_nonpositive<W>(-d);
+  return d < 0.25f ? series : 1.0f - exp_d;
 }
 
 // Psi = \int_0^1 exp(-(a u + b u^2)) du near a = b = 0:
-// sum over j, k of (-a)^j (-b)^k / (j! k! (j + 2k + 1)), exact to float
-// rounding for a <= 0.5, |b| <= 0.25.
-inline constexpr float kSeriesMaxA = 0.5f, kSeriesMaxB = 0.25f;
-inline constexpr int kSeriesJ = 11, kSeriesK = 7;
+// sum over j, k of (-a)^j (-b)^k / (j! k! (j + 2k + 1)), kept to the terms
+// that can exceed 1e-9 for a <= max_a, |b| <= max_b (float rounding is
+// 6e-8). Two regions: the small one covers most pieces of fine meshes
+// with a quarter of the terms; the large one keeps the closed form away
+// from its cancellation near a = b = 0.
+inline constexpr int kSeriesJ = 13, kSeriesK = 9;
 
 struct SeriesCoefficients {
+  float max_a, max_b;
   float c[kSeriesK][kSeriesJ];
+  int degree[kSeriesK];  // highest power of a kept with b^k, -1: none
+  int rows;              // powers of b kept: b^0 .. b^{rows-1}
 };
 // Without the constant term: the series gives Psi - 1, so 1 - Psi and
 // Psi - zeta keep their relative precision for thin pieces.
-constexpr SeriesCoefficients series_coefficients() {
+constexpr SeriesCoefficients series_coefficients(double max_a, double max_b) {
   SeriesCoefficients s{};
-  double k_fact = 1;
-  for (int k = 0; k < kSeriesK; ++k) {
+  s.max_a = float(max_a);
+  s.max_b = float(max_b);
+  double k_fact = 1, b_pow = 1;
+  for (int k = 0; k < kSeriesK; ++k, b_pow *= max_b) {
     if (k > 0) k_fact *= k;
-    double j_fact = 1;
-    for (int j = 0; j < kSeriesJ; ++j) {
+    double j_fact = 1, a_pow = 1;
+    s.degree[k] = -1;
+    for (int j = 0; j < kSeriesJ; ++j, a_pow *= max_a) {
       if (j > 0) j_fact *= j;
-      s.c[k][j] = j + k == 0 ? 0.0f : float(1 / (j_fact * k_fact * (j + 2 * k + 1)));
+      const double coef = 1 / (j_fact * k_fact * (j + 2 * k + 1));
+      s.c[k][j] = j + k == 0 ? 0.0f : float(coef);
+      if (coef * a_pow * b_pow > 1e-9) s.degree[k] = j;
     }
+    if (s.degree[k] >= 0) s.rows = k + 1;
   }
   return s;
 }
-inline constexpr SeriesCoefficients kSeries = series_coefficients();
+inline constexpr SeriesCoefficients kSmallSeries = series_coefficients(0.05, 0.025);
+inline constexpr SeriesCoefficients kLargeSeries = series_coefficients(0.5, 0.25);
+static_assert(kLargeSeries.degree[0] < kSeriesJ - 1 && kLargeSeries.rows < kSeriesK,
+              "the series tables are too small for their region");
 
-template <int W>
+template <int W, const SeriesCoefficients& S>
 inline typename Pack<W>::F psi_minus_one_series(typename Pack<W>::F a, typename Pack<W>::F b) {
   using F = typename Pack<W>::F;
   const F na = -a, nb = -b;
   F sum{};
-  for (int k = kSeriesK - 1; k >= 0; --k) {
-    F p = splat<F>(kSeries.c[k][kSeriesJ - 1]);
-    for (int j = kSeriesJ - 2; j >= 0; --j) p = p * na + kSeries.c[k][j];
+  for (int k = S.rows - 1; k >= 0; --k) {
+    F p = splat<F>(S.c[k][S.degree[k]]);
+    for (int j = S.degree[k] - 1; j >= 0; --j) p = p * na + S.c[k][j];
     sum = sum * nb + p;
   }
   return sum;
@@ -114,12 +129,16 @@ inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   const F a = length * front[3], b = 0.5f * length * (back[3] - front[3]);
-  const F zeta = exp_nonpositive<W>(-(a + b));
-  const F one_minus_zeta = one_minus_exp<W>(a + b);
+  const F depth = a + b;
+  const F zeta = exp_nonpositive<W>(-depth);
+  const F one_minus_zeta = one_minus_exp<W>(depth, zeta);
   // Psi by the series, by (1 - zeta) / a for b = 0, or in closed form.
-  const I series = (a <= kSeriesMaxA) & (b <= kSeriesMaxB) & (b >= -kSeriesMaxB);
+  auto inside = [&](const SeriesCoefficients& c) { return (a <= c.max_a) & (b <= c.max_b) & (b >= -c.max_b); };
+  const I series = inside(kLargeSeries);
   const I linear = ~series & (b * b <= 1e-15f * (a * a) * (a * a));
-  const F psi_m1 = psi_minus_one_series<W>(a, b);
+  const F psi_m1 = mask_bits<W>(mask & ~inside(kSmallSeries)) == 0
+                       ? psi_minus_one_series<W, kSmallSeries>(a, b)
+                       : psi_minus_one_series<W, kLargeSeries>(a, b);
   F psi = 1.0f + psi_m1;
   const I closed = mask & ~series & ~linear;
   if (mask_bits<W>(closed)) {
