@@ -39,7 +39,7 @@ inline typename Pack<W>::F one_minus_exp(typename Pack<W>::F d, typename Pack<W>
 
 // Psi = \int_0^1 exp(-(a u + b u^2)) du near a = b = 0:
 // sum over j, k of (-a)^j (-b)^k / (j! k! (j + 2k + 1)), kept to the terms
-// that can exceed 1e-9 for a <= max_a, |b| <= max_b (float rounding is
+// that can exceed 3e-10 for a <= max_a, |b| <= max_b (float rounding is
 // 6e-8). Two regions: the small one covers most pieces of fine meshes
 // with a quarter of the terms; the large one keeps the closed form away
 // from its cancellation near a = b = 0.
@@ -66,7 +66,7 @@ constexpr SeriesCoefficients series_coefficients(double max_a, double max_b) {
       if (j > 0) j_fact *= j;
       const double coef = 1 / (j_fact * k_fact * (j + 2 * k + 1));
       s.c[k][j] = j + k == 0 ? 0.0f : float(coef);
-      if (coef * a_pow * b_pow > 1e-9) s.degree[k] = j;
+      if (coef * a_pow * b_pow > 3e-10) s.degree[k] = j;
     }
     if (s.degree[k] >= 0) s.rows = k + 1;
   }
@@ -136,7 +136,7 @@ inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
   auto inside = [&](const SeriesCoefficients& c) { return (a <= c.max_a) & (b <= c.max_b) & (b >= -c.max_b); };
   const I series = inside(kLargeSeries);
   const I linear = ~series & (b * b <= 1e-15f * (a * a) * (a * a));
-  const F psi_m1 = mask_bits<W>(mask & ~inside(kSmallSeries)) == 0
+  const F psi_m1 = mask_bits<W>(mask & series & ~inside(kSmallSeries)) == 0
                        ? psi_minus_one_series<W, kSmallSeries>(a, b)
                        : psi_minus_one_series<W, kLargeSeries>(a, b);
   F psi = 1.0f + psi_m1;

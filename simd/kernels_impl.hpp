@@ -512,12 +512,13 @@ void TileWalker<W>::step(Lanes<W>& L) {
   const Edge<W> dc = directed_edge<W>(id, xd, yd, ic, xc, yc, L.px, L.py);
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg;  // else the face opposite c
   const I exit_c = db.pos & da.neg;
-  const I ok = L.live & consistent & (exit_a | exit_b | exit_c);
+  const I found = L.live & consistent & (exit_a | exit_b | exit_c);
 
   // The exit face is (d, P, Q): opposite a, P = c and Q = b; opposite b,
   // P = a, Q = c; opposite c, P = b, Q = a. Its barycentric weights are
-  // the edge values P->Q (for d), -(d->Q) (for P) and d->P (for Q), all
-  // of one sign by the tests above, so the interpolation is convex.
+  // the edge values P->Q (for d), -(d->Q) (for P) and d->P (for Q), of
+  // one sign by the tests above (up to rounding where a sign came from
+  // the exact test), so the interpolation is convex.
   const I ip = exit_a ? ic : exit_b ? ia : ib, iq = exit_a ? ib : exit_b ? ic : ia;
   const F xp = exit_a ? xc : exit_b ? xa : xb, yp = exit_a ? yc : exit_b ? ya : yb;
   const F xq = exit_a ? xb : exit_b ? xc : xa, yq = exit_a ? yb : exit_b ? yc : ya;
@@ -530,6 +531,8 @@ void TileWalker<W>::step(Lanes<W>& L) {
   const F sum = wd + wp + wq;
   // Seen edge-on (projected area at rounding level): the ray lies in the
   // face's plane, so it leaves where it is.
+  // A lane whose weights overflowed (absurd coordinates) is redone in double.
+  const I ok = found & ((sum - sum) == 0);
   const I edge_on = ~(sum > 4e-6f * len2);
   const F inv = 1.0f / (edge_on ? splat<F>(1.0f) : sum);
   const F za = rotated(L.entry_z, 0), zb = rotated(L.entry_z, 1), zc = rotated(L.entry_z, 2);

@@ -87,7 +87,7 @@ struct SmallTable {
 
 template <int W>
 inline typename Pack<W>::F vsqrt(typename Pack<W>::F x) {
-  if constexpr (W == 16) return typename Pack<W>::F(_mm512_sqrt_ps(__m512(x)));
+  if constexpr (W == 16) return typename Pack<W>::F(_mm512_maskz_sqrt_ps(0xFFFF, __m512(x)));
   else if constexpr (W == 8) return typename Pack<W>::F(_mm256_sqrt_ps(__m256(x)));
   else return typename Pack<W>::F(_mm_sqrt_ps(__m128(x)));
 }

@@ -7,6 +7,8 @@ add_library(tetcast_test_reference STATIC reference/brute_force.cpp reference/em
 target_include_directories(tetcast_test_reference PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
                                                          ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tetcast_test_reference PUBLIC tetcast GTest::gtest embree TBB::tbb)
+# Same rounding as the library where the tests inline its edge tests.
+target_compile_options(tetcast_test_reference PUBLIC -ffp-contract=off)
 target_compile_definitions(tetcast_test_reference PUBLIC TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>")
 
