@@ -13,6 +13,17 @@ target_link_libraries(tetcast_bench PRIVATE tetcast benchmark::benchmark embree 
 target_compile_options(tetcast_bench PRIVATE -ffp-contract=off -Wall -Wextra)
 target_compile_definitions(tetcast_bench PRIVATE TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Google Highway, only to compare its vectors with tetcast's own wrappers
+# on the point-in-triangle kernel (BM_highway_point_in_triangle), when
+# installed (Debian: libhwy-dev); the project does not otherwise use it.
+find_package(hwy QUIET)
+if(hwy_FOUND)
+  target_sources(tetcast_bench PRIVATE highway_edge_test.cpp)
+  target_link_libraries(tetcast_bench PRIVATE hwy::hwy)
+  target_compile_definitions(tetcast_bench PRIVATE TETCAST_HAVE_HIGHWAY=1)
+  message(STATUS "Highway found: benchmarking it beside tetcast's vector wrappers")
+endif()
+
 # The side-by-side with VTK's implementation of the same algorithm, only
 # when VTK is installed (Debian: libvtk9-dev; run under xvfb-run, see
 # scripts/vtk_compare.sh). Not needed for anything else.

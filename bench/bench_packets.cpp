@@ -12,6 +12,10 @@
 #include "bench_common.hpp"
 #include "traversal/packet_walk.hpp"
 
+#ifdef TETCAST_HAVE_HIGHWAY
+#include "highway_edge_test.hpp"
+#endif
+
 namespace tetcast::bench {
 namespace {
 
@@ -74,6 +78,40 @@ void BM_packet_point_in_triangle(benchmark::State& state, const simd::PacketKern
       double(std::count(inside.begin(), inside.end(), 1)) / double(std::max<size_t>(1, inside.size()));
   state.SetLabel(name);
 }
+
+#ifdef TETCAST_HAVE_HIGHWAY
+// The same test and data written with Highway; `disagree` counts points
+// where it answers differently from tetcast's kernel of the same width.
+void BM_highway_point_in_triangle(benchmark::State& state, const simd::PacketKernels* k) {
+  const std::string name = mesh("bluntfin") ? "bluntfin" : "demo";
+  auto pm = mesh(name);
+  const PacketView& view = packet_view(name);
+  const TriangleTests t = triangle_tests(*pm, view);
+  const simd::ScreenF sp = view.screen_f();
+  if (!highway_select(k->name)) {
+    state.SkipWithError("Highway lacks this target here");
+    return;
+  }
+  std::vector<uint8_t> inside(t.px.size()), ours(t.px.size());
+  CostCounter cost;
+  for (auto _ : state) {
+    cost.start();
+    for (size_t n = 0; n + 1 < t.first.size(); ++n)
+      highway_points_in_triangle(sp.x, sp.y, t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]],
+                                 t.first[n + 1] - t.first[n], &inside[t.first[n]]);
+    benchmark::DoNotOptimize(inside.data());
+    cost.stop(t.px.size());
+  }
+  for (size_t n = 0; n + 1 < t.first.size(); ++n)
+    k->points_in_triangle(sp, t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]],
+                          t.first[n + 1] - t.first[n], &ours[t.first[n]]);
+  size_t disagree = 0;
+  for (size_t i = 0; i < inside.size(); ++i) disagree += inside[i] != ours[i];
+  cost.report(state, "test");
+  state.counters["disagree"] = double(disagree);
+  state.SetLabel(name);
+}
+#endif
 
 void BM_packet_visibility(benchmark::State& state, const std::string& name,
                           const simd::PacketKernels* k) {
@@ -151,6 +189,11 @@ void register_packet_benchmarks() {
     benchmark::RegisterBenchmark(("BM_packet_point_in_triangle/" + tag).c_str(),
                                  BM_packet_point_in_triangle, k)
         ->Unit(benchmark::kMillisecond);
+#ifdef TETCAST_HAVE_HIGHWAY
+    benchmark::RegisterBenchmark(("BM_highway_point_in_triangle/" + tag).c_str(),
+                                 BM_highway_point_in_triangle, k)
+        ->Unit(benchmark::kMillisecond);
+#endif
     for (const char* m : meshes) {
       const std::string mesh_name = m;
       benchmark::RegisterBenchmark(("BM_packet_visibility/" + mesh_name + "_" + tag).c_str(),

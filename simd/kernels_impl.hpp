@@ -66,22 +66,22 @@ inline int exact_edge_sign(float ax, float ay, float bx, float by, float px, flo
   return exact_sum_sign(terms, 6);
 }
 
+// The signs of the edge lo -> hi (lower point index first) at p, and its
+// value e. Signs the rounding cannot have flipped come from e (Shewchuk's
+// bound for this expression in float); the rest are computed exactly,
+// lane by lane, with the tie rule for exact zeros.
 template <int W>
-inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typename Pack<W>::F ay,
-                             typename Pack<W>::I ib, typename Pack<W>::F bx, typename Pack<W>::F by,
-                             typename Pack<W>::F px, typename Pack<W>::F py) {
+inline void canonical_edge(typename Pack<W>::F lx, typename Pack<W>::F ly, typename Pack<W>::F hx,
+                           typename Pack<W>::F hy, typename Pack<W>::F dx, typename Pack<W>::F dy,
+                           typename Pack<W>::F px, typename Pack<W>::F py, typename Pack<W>::F& e,
+                           typename Pack<W>::I& pos, typename Pack<W>::I& neg) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
-  const I flip = ia > ib;
-  const F lx = flip ? bx : ax, ly = flip ? by : ay;
-  const F hx = flip ? ax : bx, hy = flip ? ay : by;
-  const F dx = hx - lx, dy = hy - ly;
   const F left = dx * (py - ly), right = dy * (px - lx);
-  const F e = left - right;
-  // Signs the rounding cannot have flipped (Shewchuk's bound for this
-  // expression in float); the rest are computed exactly, lane by lane.
+  e = left - right;
   const F bound = 1.8e-7f * (F(I(left) & 0x7FFFFFFF) + F(I(right) & 0x7FFFFFFF));
-  I pos = e > bound, neg = e < -bound;
+  pos = e > bound;
+  neg = e < -bound;
   uint32_t unsure = mask_bits<W>(~(pos | neg));
   while (unsure) [[unlikely]] {
     const int k = __builtin_ctz(unsure);
@@ -93,6 +93,22 @@ inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typ
     pos[k] = sign > 0 ? -1 : 0;
     neg[k] = sign < 0 ? -1 : 0;
   }
+}
+
+// The edge a -> b, each lane with its own points (the walk).
+template <int W>
+inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typename Pack<W>::F ay,
+                             typename Pack<W>::I ib, typename Pack<W>::F bx, typename Pack<W>::F by,
+                             typename Pack<W>::F px, typename Pack<W>::F py) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const I flip = ia > ib;
+  const F lx = flip ? bx : ax, ly = flip ? by : ay;
+  const F hx = flip ? ax : bx, hy = flip ? ay : by;
+  const F dx = hx - lx, dy = hy - ly;
+  F e;
+  I pos, neg;
+  canonical_edge<W>(lx, ly, hx, hy, dx, dy, px, py, e, pos, neg);
   return {flip ? -e : e, dx * dx + dy * dy, flip ? neg : pos, flip ? pos : neg};
 }
 
@@ -106,37 +122,48 @@ inline float edge_value(uint32_t ia, float ax, float ay, uint32_t ib, float bx, 
   return flip ? -e : e;
 }
 
-// A triangle's three points, broadcast to all lanes.
+// A triangle's three edges, ordered canonically once (lower point index
+// first) and broadcast to all lanes: the same values as directed_edge
+// computes per lane, without its per-lane selects.
 template <int W>
 struct TrianglePack {
-  typename Pack<W>::I id[3];
-  typename Pack<W>::F x[3], y[3];
+  typename Pack<W>::F lx[3], ly[3], hx[3], hy[3], dx[3], dy[3];
+  bool flip[3];
 };
 
 template <int W>
 inline TrianglePack<W> triangle_pack(const ScreenF& sp, uint32_t u, uint32_t v, uint32_t w) {
   using F = typename Pack<W>::F;
-  using I = typename Pack<W>::I;
   const uint32_t ids[3] = {u, v, w};
   TrianglePack<W> t;
   for (int k = 0; k < 3; ++k) {
-    t.id[k] = splat<I>(int32_t(ids[k]));
-    t.x[k] = splat<F>(sp.x[ids[k]]);
-    t.y[k] = splat<F>(sp.y[ids[k]]);
+    const uint32_t a = ids[k], b = ids[k == 2 ? 0 : k + 1];
+    t.flip[k] = a > b;
+    const uint32_t lo = t.flip[k] ? b : a, hi = t.flip[k] ? a : b;
+    t.lx[k] = splat<F>(sp.x[lo]);
+    t.ly[k] = splat<F>(sp.y[lo]);
+    t.hx[k] = splat<F>(sp.x[hi]);
+    t.hy[k] = splat<F>(sp.y[hi]);
+    t.dx[k] = t.hx[k] - t.lx[k];
+    t.dy[k] = t.hy[k] - t.ly[k];
   }
   return t;
 }
 
 // Lanes whose pixel centre a front-facing triangle covers: all three edge
-// tests negative (the visibility rule). e[k] is the edge k -> k+1.
+// tests negative (the visibility rule); value[k] is the edge k -> k+1.
 template <int W>
 inline typename Pack<W>::I front_inside(const TrianglePack<W>& t, typename Pack<W>::F px,
-                                        typename Pack<W>::F py, Edge<W> e[3]) {
+                                        typename Pack<W>::F py, typename Pack<W>::F value[3]) {
+  typename Pack<W>::I inside = ~typename Pack<W>::I{};
   for (int k = 0; k < 3; ++k) {
-    const int n = k == 2 ? 0 : k + 1;
-    e[k] = directed_edge<W>(t.id[k], t.x[k], t.y[k], t.id[n], t.x[n], t.y[n], px, py);
+    typename Pack<W>::F e;
+    typename Pack<W>::I pos, neg;
+    canonical_edge<W>(t.lx[k], t.ly[k], t.hx[k], t.hy[k], t.dx[k], t.dy[k], px, py, e, pos, neg);
+    value[k] = t.flip[k] ? -e : e;
+    inside &= t.flip[k] ? pos : neg;
   }
-  return e[0].neg & e[1].neg & e[2].neg;
+  return inside;
 }
 
 // ---------------------------------------------------------------------------
@@ -170,15 +197,15 @@ void tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits, Pi
         const I pi = ox + i, pj = oy + j;
         const F px = __builtin_convertvector(pi, F) + 0.5f;
         const F py = __builtin_convertvector(pj, F) + 0.5f;
-        Edge<W> e[3];
+        F e[3];
         const I inside = front_inside<W>(t, px, py, e) & (pi <= i1) & (pj <= j1);
         uint32_t bits = mask_bits<W>(inside);
         if (!bits) continue;
         F depth{};
         if (entries) {
           // Barycentric weights from the edge values, as the scalar path.
-          const F sum = e[0].value + e[1].value + e[2].value;
-          const F interpolated = (e[1].value * zu + e[2].value * zv + e[0].value * zw) /
+          const F sum = e[0] + e[1] + e[2];
+          const F interpolated = (e[1] * zu + e[2] * zv + e[0] * zw) /
                                  (sum == 0 ? splat<F>(1.0f) : sum);
           depth = sum == 0 ? splat<F>((zu + zv + zw) / 3) : interpolated;
         }
@@ -202,13 +229,18 @@ void points_in_triangle(const ScreenF& sp, uint32_t u, uint32_t v, uint32_t w, c
   for (uint32_t first = 0; first < n; first += W) {
     F x{}, y{};
     const uint32_t count = n - first < W ? n - first : W;
-    for (uint32_t k = 0; k < count; ++k) {
-      x[k] = px[first + k];
-      y[k] = py[first + k];
+    if (count == W) {
+      __builtin_memcpy(&x, px + first, sizeof x);
+      __builtin_memcpy(&y, py + first, sizeof y);
+    } else {
+      for (uint32_t k = 0; k < count; ++k) {
+        x[k] = px[first + k];
+        y[k] = py[first + k];
+      }
     }
-    Edge<W> e[3];
-    const I in = front_inside<W>(t, x, y, e);
-    for (uint32_t k = 0; k < count; ++k) inside[first + k] = in[k] != 0;
+    F e[3];
+    const uint32_t bits = mask_bits<W>(front_inside<W>(t, x, y, e));
+    for (uint32_t k = 0; k < count; ++k) inside[first + k] = (bits >> k) & 1;
   }
 }
 
