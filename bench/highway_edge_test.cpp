@@ -11,37 +11,15 @@
 #include <hwy/highway.h>
 
 #include "highway_edge_test.hpp"
+#include "simd/exact_sum.hpp"
 
 HWY_BEFORE_NAMESPACE();
 namespace tetcast::bench::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-inline int exact_sum_sign6(const double* t) {
-  double h[8];
-  int m = 0;
-  for (int i = 0; i < 6; ++i) {
-    double q = t[i];
-    int k = 0;
-    for (int j = 0; j < m; ++j) {
-      const double sum = q + h[j], bv = sum - q, av = sum - bv;
-      const double err = (q - av) + (h[j] - bv);
-      q = sum;
-      if (err != 0) h[k++] = err;
-    }
-    h[k++] = q;
-    m = k;
-  }
-  for (int j = m - 1; j >= 0; --j)
-    if (h[j] != 0) return h[j] > 0 ? 1 : -1;
-  return 0;
-}
-
 inline int exact_sign(float ax, float ay, float bx, float by, float px, float py) {
-  const double t[6] = {double(bx) * py, -double(bx) * ay, -double(ax) * py,
-                       -double(by) * px, double(by) * ax, double(ay) * px};
-  int s = exact_sum_sign6(t);
-  if (s == 0) s = ay != by ? (ay > by ? 1 : -1) : bx != ax ? (bx > ax ? 1 : -1) : 0;
-  return s;
+  const int s = simd::exact::float_edge_sign(ax, ay, bx, by, px, py);
+  return s != 0 ? s : simd::exact::tie_sign(ax, ay, bx, by);
 }
 
 void PointsInTriangle(const float* HWY_RESTRICT sx, const float* HWY_RESTRICT sy, uint32_t u,

@@ -25,6 +25,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "simd/exact_sum.hpp"
+
 namespace tetcast::simd {
 
 struct EdgeTest {
@@ -34,30 +36,6 @@ struct EdgeTest {
 
 inline double edge_value(double ax, double ay, double bx, double by, double px, double py) {
   return (bx - ax) * (py - ay) - (by - ay) * (px - ax);
-}
-
-// Sign of the exact sum of n doubles (n <= 16), by growing a
-// non-overlapping expansion with error-free additions (Shewchuk's
-// Grow-Expansion with zero elimination): the sign of the largest
-// component is the sign of the sum.
-inline int exact_sum_sign(const double* terms, int n) {
-  double h[16];
-  int m = 0;
-  for (int i = 0; i < n; ++i) {
-    double q = terms[i];
-    int k = 0;
-    for (int j = 0; j < m; ++j) {
-      const double sum = q + h[j], bv = sum - q, av = sum - bv;
-      const double err = (q - av) + (h[j] - bv);
-      q = sum;
-      if (err != 0) h[k++] = err;
-    }
-    h[k++] = q;
-    m = k;
-  }
-  for (int j = m - 1; j >= 0; --j)
-    if (h[j] != 0) return h[j] > 0 ? 1 : -1;
-  return 0;
 }
 
 // Exact sign of (bx - ax)(py - ay) - (by - ay)(px - ax): six products,
@@ -70,14 +48,10 @@ inline int exact_edge_sign(double ax, double ay, double bx, double by, double px
     terms[2 * k] = prod;
     terms[2 * k + 1] = std::fma(f[k][0], f[k][1], -prod);
   }
-  return exact_sum_sign(terms, 12);
+  return exact::sum_sign(terms, 12);
 }
 
-inline int tie_sign(double ax, double ay, double bx, double by) {
-  if (ay != by) return ay > by ? 1 : -1;
-  if (ax != bx) return bx > ax ? 1 : -1;
-  return 0;
-}
+inline int tie_sign(double ax, double ay, double bx, double by) { return exact::tie_sign(ax, ay, bx, by); }
 
 // Edge a->b of points ia, ib (indices into the screen arrays x, y).
 inline EdgeTest directed_edge(const double* x, const double* y, uint32_t ia, uint32_t ib,

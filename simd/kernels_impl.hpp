@@ -1,6 +1,7 @@
 // The packet kernels, written once for W lanes and compiled once per
 // instruction set by kernels_<isa>.cpp (which defines TETCAST_ISA_NAMESPACE
 // and TETCAST_LANES). Interface and rules: simd/packet_kernels.hpp.
+#include "simd/exact_sum.hpp"
 #include "simd/packet_kernels.hpp"
 #include "simd/vec.hpp"
 
@@ -35,37 +36,6 @@ struct Edge {
   typename Pack<W>::I pos, neg;  // sign masks (both 0 for a zero-length edge)
 };
 
-// Sign of the exact sum of n doubles (n <= 8): a non-overlapping
-// expansion grown by error-free additions (as simd/edge_function.hpp,
-// repeated here so that this file includes nothing shared).
-inline int exact_sum_sign(const double* terms, int n) {
-  double h[8];
-  int m = 0;
-  for (int i = 0; i < n; ++i) {
-    double q = terms[i];
-    int k = 0;
-    for (int j = 0; j < m; ++j) {
-      const double sum = q + h[j], bv = sum - q, av = sum - bv;
-      const double err = (q - av) + (h[j] - bv);
-      q = sum;
-      if (err != 0) h[k++] = err;
-    }
-    h[k++] = q;
-    m = k;
-  }
-  for (int j = m - 1; j >= 0; --j)
-    if (h[j] != 0) return h[j] > 0 ? 1 : -1;
-  return 0;
-}
-
-// Exact sign of the edge expression for float inputs: the six products
-// of floats are exact in double, so only their sum needs care.
-inline int exact_edge_sign(float ax, float ay, float bx, float by, float px, float py) {
-  const double terms[6] = {double(bx) * py, -double(bx) * ay, -double(ax) * py,
-                           -double(by) * px, double(by) * ax, double(ay) * px};
-  return exact_sum_sign(terms, 6);
-}
-
 // The signs of the edge lo -> hi (lower point index first) at p, and its
 // value e. Signs the rounding cannot have flipped come from e (Shewchuk's
 // bound for this expression in float); the rest are computed exactly,
@@ -86,10 +56,8 @@ inline void canonical_edge(typename Pack<W>::F lx, typename Pack<W>::F ly, typen
   while (unsure) [[unlikely]] {
     const int k = __builtin_ctz(unsure);
     unsure &= unsure - 1;
-    int sign = exact_edge_sign(lx[k], ly[k], hx[k], hy[k], px[k], py[k]);
-    // An exact zero: p as if moved by (eps, eps^2): sign(ly - hy), else
-    // sign(hx - lx); 0 for an edge of zero length.
-    if (sign == 0) sign = ly[k] != hy[k] ? (ly[k] > hy[k] ? 1 : -1) : hx[k] != lx[k] ? (hx[k] > lx[k] ? 1 : -1) : 0;
+    int sign = exact::float_edge_sign(lx[k], ly[k], hx[k], hy[k], px[k], py[k]);
+    if (sign == 0) sign = exact::tie_sign(float(lx[k]), float(ly[k]), float(hx[k]), float(hy[k]));
     pos[k] = sign > 0 ? -1 : 0;
     neg[k] = sign < 0 ? -1 : 0;
   }
