@@ -3,7 +3,6 @@
 // and without early termination: every pixel must agree within 1e-5 per
 // channel, and no pixel the reference sees as covered may be inactive.
 #include <algorithm>
-#include <random>
 #include <cmath>
 #include <iostream>
 #include <sstream>
