@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <type_traits>
 
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -38,6 +39,7 @@ uint64_t vector_bytes(const std::vector<T>& v) {
 // Per-tile counters, summed in tile order after the parallel loop.
 struct TileCounts {
   uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0, lost = 0;
+  uint64_t lane_steps = 0;  // packet path: steps x lanes
 };
 
 void add_counts(const std::vector<TileCounts>& counts, RenderStats& stats) {
@@ -106,13 +108,48 @@ struct TileGrid {
   }
 };
 
+// The scalar range mapped to [0,255]: the data's, or the options'.
+struct ScalarRange {
+  double lo, hi;
+};
+ScalarRange scalar_range(const PreparedMesh& pm, const RenderOptions& opt) {
+  if (opt.scalar_range) return {opt.scalar_range->first, opt.scalar_range->second};
+  return {pm.scalar_min, pm.scalar_max};
+}
+
+// Prep.II and visibility of one frame: float screen points for the packet
+// kernels, double for the scalar path (kernels null).
+template <class T>
+struct FrameData {
+  ScreenArrays<T> screen;
+  PixelLists lists;
+  uint64_t bytes() const { return vector_bytes(screen.x) * 4 + lists.bytes(); }
+};
+
+template <class T>
+void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarRange& range,
+                   const simd::PacketKernels* kernels, FrameData<T>& out,
+                   RenderStats* timing = nullptr) {
+  auto t = Clock::now();
+  transform_points(pm.mesh, frame, range.lo, range.hi, out.screen);
+  if (timing) timing->prep2_s = seconds_since(t);
+  t = Clock::now();
+  if constexpr (std::is_same_v<T, float>)
+    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists);
+  else
+    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists);
+  if (timing) timing->visibility_s = seconds_since(t);
+}
+
 // The scalar reference: one ray at a time, in double precision. Casts the
-// pixels for which `wanted(i, j)` holds, in parallel over tiles.
+// pixels for which `wanted(i, j)` holds, in parallel over tiles, adds their
+// counts to the statistics and fills the rays it lost.
 template <class Wanted>
 void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists& lists,
-                 const RenderOptions& opt, Wanted&& wanted, Image& image,
-                 std::vector<uint8_t>& lost, std::vector<TileCounts>& counts) {
+                 const RenderOptions& opt, Wanted&& wanted, Image& image, RenderStats& stats) {
   const TileGrid grid(lists.width, lists.height);
+  std::vector<TileCounts> counts(grid.count());
+  std::vector<uint8_t> lost(size_t(lists.width) * lists.height, 0);
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
@@ -138,6 +175,9 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
         }
     }
   });
+  const uint64_t lost_before = stats.lost_pixels;
+  add_counts(counts, stats);
+  if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
 }
 
 // The packet path: tiles walked by the kernels, lanes refilled within the
@@ -145,13 +185,13 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
 // double precision, with its fallback), which is also what they count as.
 void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
                   const simd::PacketKernels& kernels, const RenderOptions& opt,
-                  const ViewFrame& frame, double lo, double hi, Image& image, RenderStats& stats) {
+                  const ViewFrame& frame, const ScalarRange& range, Image& image,
+                  RenderStats& stats) {
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
   const PacketWalk walk(pm, sp, lists, opt);
   const Compositor compositor(opt.background);
-  std::vector<uint64_t> lane_steps(grid.count(), 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
     float rgba[4 * simd::kTilePixels];
     uint8_t flags[simd::kTilePixels];
@@ -161,7 +201,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
       kernels.walk_tile(walk.inputs(), r, out);
       TileCounts& c = counts[t];
       c.samples = out.samples;
-      lane_steps[t] = out.lane_steps;
+      c.lane_steps = out.lane_steps;
       for (int j = r.y0; j < r.y1; ++j)
         for (int i = r.x0; i < r.x1; ++i) {
           const int local = (j - r.y0) * kTileSize + (i - r.x0);
@@ -177,28 +217,20 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
         }
     }
   });
-  uint64_t redone = 0, steps = 0, samples = 0;
-  for (int t = 0; t < grid.count(); ++t) {
-    steps += lane_steps[t];
-    samples += counts[t].samples;
-  }
-  for (uint8_t r : redo) redone += r;
-  std::vector<uint8_t> lost(redo.size(), 0);
-  if (redone) {
+  uint64_t steps = 0;
+  for (const TileCounts& c : counts) steps += c.lane_steps;
+  add_counts(counts, stats);
+  stats.lane_use = steps ? double(stats.samples) / double(steps) : 1;
+  stats.redone_pixels = uint64_t(std::count(redo.begin(), redo.end(), 1));
+  if (stats.redone_pixels) {
     // The reference path from the start: double screen points and their
     // own pixel lists (the float lists can disagree exactly where the
     // packet walk gave up).
-    ScreenPoints dsp;
-    transform_points(pm.mesh, frame, lo, hi, dsp);
-    PixelLists dlists;
-    build_pixel_lists(pm, dsp, grid.width, grid.height, dlists);
+    FrameData<double> redo_frame;
+    prepare_frame(pm, frame, range, nullptr, redo_frame);
     auto wanted = [&](int i, int j) { return redo[size_t(j) * grid.width + i] != 0; };
-    cast_scalar(pm, dsp, dlists, opt, wanted, image, lost, counts);
+    cast_scalar(pm, redo_frame.screen, redo_frame.lists, opt, wanted, image, stats);
   }
-  add_counts(counts, stats);
-  stats.redone_pixels = redone;
-  stats.lane_use = steps ? double(samples) / double(steps) : 1;
-  if (stats.lost_pixels) fill_lost_pixels(image, lost);
 }
 
 simd::Isa kernel_isa(Isa isa) {
@@ -299,21 +331,18 @@ uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
   check_options(opt);
   const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  double lo = pm.scalar_min, hi = pm.scalar_max;
-  if (opt.scalar_range) std::tie(lo, hi) = *opt.scalar_range;
   uint64_t bytes = 0;
   make_arena(opt.threads).execute([&] {
-    PixelLists lists;
+    auto measure = [&](auto& data) {
+      prepare_frame(pm, frame, scalar_range(pm, opt), kernels, data);
+      bytes = data.bytes();
+    };
     if (kernels) {
-      ScreenPointsF screen;
-      transform_points(pm.mesh, frame, lo, hi, screen);
-      build_pixel_lists(pm, screen, *kernels, frame.width, frame.height, lists);
-      bytes = vector_bytes(screen.x) * 4 + lists.bytes();
+      FrameData<float> data;
+      measure(data);
     } else {
-      ScreenPoints screen;
-      transform_points(pm.mesh, frame, lo, hi, screen);
-      build_pixel_lists(pm, screen, frame.width, frame.height, lists);
-      bytes = vector_bytes(screen.x) * 4 + lists.bytes();
+      FrameData<double> data;
+      measure(data);
     }
   });
   return bytes;
@@ -332,42 +361,29 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   image.width = frame.width;
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
-  double lo = pm.scalar_min, hi = pm.scalar_max;
-  if (opt.scalar_range) std::tie(lo, hi) = *opt.scalar_range;
-
+  const ScalarRange range = scalar_range(pm, opt);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
-  PixelLists lists;
   make_arena(opt.threads).execute([&] {
-    auto timed = [](double& seconds, auto&& stage) {
-      auto t = Clock::now();
-      stage();
-      seconds = seconds_since(t);
+    // Prep.II and visibility (timed inside), then ray casting.
+    auto run = [&](auto& data, auto&& cast) {
+      prepare_frame(pm, frame, range, kernels, data, &st);
+      const auto t = Clock::now();
+      cast(data);
+      st.raycast_s = seconds_since(t);
+      st.frame_bytes = data.bytes();
     };
     if (kernels) {
-      ScreenPointsF screen;
-      timed(st.prep2_s, [&] { transform_points(pm.mesh, frame, lo, hi, screen); });
-      timed(st.visibility_s, [&] {
-        build_pixel_lists(pm, screen, *kernels, frame.width, frame.height, lists);
+      FrameData<float> data;
+      run(data, [&](const FrameData<float>& d) {
+        cast_packets(pm, d.screen, d.lists, *kernels, opt, frame, range, image, st);
       });
-      timed(st.raycast_s, [&] {
-        cast_packets(pm, screen, lists, *kernels, opt, frame, lo, hi, image, st);
-      });
-      st.frame_bytes = vector_bytes(screen.x) * 4 + lists.bytes();
     } else {
-      ScreenPoints screen;
-      timed(st.prep2_s, [&] { transform_points(pm.mesh, frame, lo, hi, screen); });
-      timed(st.visibility_s, [&] { build_pixel_lists(pm, screen, frame.width, frame.height, lists); });
-      timed(st.raycast_s, [&] {
-        const TileGrid grid(frame.width, frame.height);
-        std::vector<TileCounts> counts(grid.count());
-        std::vector<uint8_t> lost(size_t(frame.width) * frame.height, 0);
-        cast_scalar(pm, screen, lists, opt, [](int, int) { return true; }, image, lost, counts);
-        add_counts(counts, st);
-        if (st.lost_pixels) fill_lost_pixels(image, lost);
+      FrameData<double> data;
+      run(data, [&](const FrameData<double>& d) {
+        cast_scalar(pm, d.screen, d.lists, opt, [](int, int) { return true; }, image, st);
       });
-      st.frame_bytes = vector_bytes(screen.x) * 4 + lists.bytes();
     }
   });
   st.total_s = seconds_since(t_total);
