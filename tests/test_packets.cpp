@@ -284,16 +284,24 @@ TEST_P(PacketTest, BluntFin) {
   check_view(GetParam(), *pm, c, "Blunt Fin 256^2 along +x", false);
 }
 
+// The packet walk's inputs with no mesh and no frame, for the integrators
+// alone (PacketKernels::integrate_segments).
+struct IntegratorOnly {
+  PreparedMesh none;
+  ScreenPointsF screen;
+  PixelLists lists;
+  PacketWalk walk;
+  explicit IntegratorOnly(const RenderOptions& o) : walk(none, screen, lists, o) {}
+  const simd::WalkInputs& inputs() const { return walk.inputs(); }
+};
+
 // Thin pieces (optical depths 1e-9 to 1e-3, the most common in fine
 // meshes): opacity and colour must keep their relative precision, not
 // only be small.
 TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
   RenderOptions o;
   o.integrator = Integrator::exact;
-  PreparedMesh none;
-  ScreenPointsF sp;
-  PixelLists lists;
-  const PacketWalk walk(none, sp, lists, o);
+  const IntegratorOnly walk(o);
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> scalar(0, 255), unit(0, 1);
   const size_t n = 2000;
@@ -321,10 +329,7 @@ TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
 // failure), whatever they do to the colour.
 TEST_P(PacketTest, NonFiniteScalarsEndTheIntegration) {
   RenderOptions o;
-  PreparedMesh none;
-  ScreenPointsF sp;
-  PixelLists lists;
-  const PacketWalk walk(none, sp, lists, o);
+  const IntegratorOnly walk(o);
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   std::vector<float> s0 = {nan, 10, inf, -inf, 10, nan}, s1 = {10, nan, 10, 10, -inf, nan};
   std::vector<float> len(s0.size(), 1.0f), rgba(4 * s0.size(), 0.0f);
@@ -428,10 +433,7 @@ TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
       o.transfer = tf;
       o.integrator = integrator;
       o.unit_distance = 1;
-      PreparedMesh none;
-      ScreenPointsF sp;
-      PixelLists lists;
-      const PacketWalk walk(none, sp, lists, o);
+      const IntegratorOnly walk(o);
       const size_t n = 3000;
       std::vector<float> s0(n), s1(n), len(n), rgba(4 * n);
       std::vector<RayColor> expected(n);
