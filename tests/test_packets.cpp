@@ -326,15 +326,29 @@ TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
 }
 
 // Non-finite scalars must end the piece loop (a hang here would be the
-// failure), whatever they do to the colour.
+// failure) and must not touch the other lanes of their packet: finite
+// segments interleaved with them give the scalar integrator's colour.
 TEST_P(PacketTest, NonFiniteScalarsEndTheIntegration) {
   RenderOptions o;
   const IntegratorOnly walk(o);
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
-  std::vector<float> s0 = {nan, 10, inf, -inf, 10, nan}, s1 = {10, nan, 10, 10, -inf, nan};
-  std::vector<float> len(s0.size(), 1.0f), rgba(4 * s0.size(), 0.0f);
+  const float bad[6][2] = {{nan, 10}, {10, nan}, {inf, 10}, {-inf, 10}, {10, -inf}, {nan, nan}};
+  std::vector<float> s0, s1, len;
+  for (int k = 0; k < 24; ++k) {
+    const bool finite = k % 2 == 1;
+    s0.push_back(finite ? 20.0f + 9 * k : bad[k / 2 % 6][0]);
+    s1.push_back(finite ? 200.0f - 7 * k : bad[k / 2 % 6][1]);
+    len.push_back(finite ? 0.05f * k : 1.0f);
+  }
+  std::vector<float> rgba(4 * s0.size(), 0.0f);
   kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(s0.size()), rgba.data());
-  SUCCEED();
+  for (size_t k = 1; k < s0.size(); k += 2) {
+    RayColor c;
+    integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
+    const double want[4] = {c.r, c.g, c.b, c.a};
+    for (int ch = 0; ch < 4; ++ch)
+      EXPECT_NEAR(rgba[4 * k + ch], want[ch], 1e-5) << "finite segment " << k << " channel " << ch;
+  }
 }
 
 // A scalar far outside --scalar-range (a fill value) stays finite in the
