@@ -57,59 +57,76 @@ TriangleTests triangle_tests(const PreparedMesh& pm, const PacketView& view) {
   return t;
 }
 
-void BM_packet_point_in_triangle(benchmark::State& state, const simd::PacketKernels* k) {
-  const std::string name = mesh("bluntfin") ? "bluntfin" : "demo";
-  auto pm = mesh(name);
-  const PacketView& view = packet_view(name);
-  const TriangleTests t = triangle_tests(*pm, view);
-  const simd::ScreenF sp = view.screen_f();
-  std::vector<uint8_t> inside(t.px.size());
+// The tests of Blunt Fin's view (the demo's when the data is missing).
+struct TriangleCase {
+  std::string name;
+  TriangleTests tests;
+  simd::ScreenF screen;
+};
+
+const TriangleCase& triangle_case() {
+  static const TriangleCase c = [] {
+    const std::string name = mesh("bluntfin") ? "bluntfin" : "demo";
+    const PacketView& view = packet_view(name);
+    return TriangleCase{name, triangle_tests(*mesh(name), view), view.screen_f()};
+  }();
+  return c;
+}
+
+// Runs test(u, v, w, px, py, n, inside) on every triangle's points.
+template <class Test>
+void test_all(const TriangleTests& t, std::vector<uint8_t>& inside, Test&& test) {
+  for (size_t n = 0; n + 1 < t.first.size(); ++n)
+    test(t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]], t.first[n + 1] - t.first[n],
+         &inside[t.first[n]]);
+}
+
+// Times `test` over the case, cycles per test.
+template <class Test>
+std::vector<uint8_t> time_tests(benchmark::State& state, const TriangleCase& c, Test&& test) {
+  std::vector<uint8_t> inside(c.tests.px.size());
   CostCounter cost;
   for (auto _ : state) {
     cost.start();
-    for (size_t n = 0; n + 1 < t.first.size(); ++n)
-      k->points_in_triangle(sp, t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]],
-                            t.first[n + 1] - t.first[n], &inside[t.first[n]]);
+    test_all(c.tests, inside, test);
     benchmark::DoNotOptimize(inside.data());
-    cost.stop(t.px.size());
+    cost.stop(c.tests.px.size());
   }
   cost.report(state, "test");
+  state.SetLabel(c.name);
+  return inside;
+}
+
+auto kernel_test(const simd::PacketKernels* k, const simd::ScreenF& sp) {
+  return [k, &sp](uint32_t u, uint32_t v, uint32_t w, const float* px, const float* py, uint32_t n,
+                  uint8_t* inside) { k->points_in_triangle(sp, u, v, w, px, py, n, inside); };
+}
+
+void BM_packet_point_in_triangle(benchmark::State& state, const simd::PacketKernels* k) {
+  const TriangleCase& c = triangle_case();
+  const std::vector<uint8_t> inside = time_tests(state, c, kernel_test(k, c.screen));
   state.counters["inside_frac"] =
       double(std::count(inside.begin(), inside.end(), 1)) / double(std::max<size_t>(1, inside.size()));
-  state.SetLabel(name);
 }
 
 #ifdef TETCAST_HAVE_HIGHWAY
 // The same test and data written with Highway; `disagree` counts points
 // where it answers differently from tetcast's kernel of the same width.
 void BM_highway_point_in_triangle(benchmark::State& state, const simd::PacketKernels* k) {
-  const std::string name = mesh("bluntfin") ? "bluntfin" : "demo";
-  auto pm = mesh(name);
-  const PacketView& view = packet_view(name);
-  const TriangleTests t = triangle_tests(*pm, view);
-  const simd::ScreenF sp = view.screen_f();
+  const TriangleCase& c = triangle_case();
   if (!highway_select(k->name)) {
     state.SkipWithError("Highway lacks this target here");
     return;
   }
-  std::vector<uint8_t> inside(t.px.size()), ours(t.px.size());
-  CostCounter cost;
-  for (auto _ : state) {
-    cost.start();
-    for (size_t n = 0; n + 1 < t.first.size(); ++n)
-      highway_points_in_triangle(sp.x, sp.y, t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]],
-                                 t.first[n + 1] - t.first[n], &inside[t.first[n]]);
-    benchmark::DoNotOptimize(inside.data());
-    cost.stop(t.px.size());
-  }
-  for (size_t n = 0; n + 1 < t.first.size(); ++n)
-    k->points_in_triangle(sp, t.u[n], t.v[n], t.w[n], &t.px[t.first[n]], &t.py[t.first[n]],
-                          t.first[n + 1] - t.first[n], &ours[t.first[n]]);
+  const simd::ScreenF& sp = c.screen;
+  const std::vector<uint8_t> inside = time_tests(
+      state, c, [&](uint32_t u, uint32_t v, uint32_t w, const float* px, const float* py, uint32_t n,
+                    uint8_t* out) { highway_points_in_triangle(sp.x, sp.y, u, v, w, px, py, n, out); });
+  std::vector<uint8_t> ours(inside.size());
+  test_all(c.tests, ours, kernel_test(k, sp));
   size_t disagree = 0;
   for (size_t i = 0; i < inside.size(); ++i) disagree += inside[i] != ours[i];
-  cost.report(state, "test");
   state.counters["disagree"] = double(disagree);
-  state.SetLabel(name);
 }
 #endif
 
