@@ -336,17 +336,6 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
   }
 }
 
-inline void transfer_at(const TransferTable& t, float s, float out[4]) {
-  s = s < t.lo[0] ? t.lo[0] : s > t.lo[t.points - 1] ? t.lo[t.points - 1] : s;
-  int k = 0;
-  while (k + 1 < t.points && t.lo[k + 1] <= s) ++k;
-  const float d = s - t.lo[k];
-  out[0] = t.r[k] + d * t.dr[k];
-  out[1] = t.g[k] + d * t.dg[k];
-  out[2] = t.b[k] + d * t.db[k];
-  out[3] = t.a[k] + d * t.da[k];
-}
-
 template <int W>
 struct Lanes {
   using F = typename Pack<W>::F;
@@ -468,9 +457,9 @@ class TileWalker {
                              : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
     L.s[k] = s;
     if (!in_.exact) {  // the paper integrator carries the front values
-      float tf[4];
-      transfer_at(in_.transfer, s, tf);
-      for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
+      F tf[4];  // the packet lookup, for this one lane
+      transfer_.at(splat<F>(s), tf);
+      for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c][0];
     }
   }
 
