@@ -192,7 +192,6 @@ template <int W>
 void points_in_triangle(const ScreenF& sp, uint32_t u, uint32_t v, uint32_t w, const float* px,
                         const float* py, uint32_t n, uint8_t* inside) {
   using F = typename Pack<W>::F;
-  using I = typename Pack<W>::I;
   const TrianglePack<W> t = triangle_pack<W>(sp, u, v, w);
   for (uint32_t first = 0; first < n; first += W) {
     F x{}, y{};
