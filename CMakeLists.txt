@@ -11,6 +11,7 @@ endif()
 
 option(TETCAST_BUILD_TESTS "Build the tests" ON)
 option(TETCAST_BUILD_BENCH "Build the benchmarks" ON)
+option(TETCAST_BUILD_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
@@ -21,7 +22,11 @@ include(GNUInstallDirs)
 
 add_library(tetcast
   src/mesh/mesh.cpp
+  src/mesh/from_cells.cpp
+  src/cells/cell_mesh.cpp
+  src/tetrahedralize/tetrahedralize.cpp
   src/io/load_mesh.cpp
+  src/io/reader_registry.cpp
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
   src/io/plot3d_reader.cpp
@@ -91,4 +96,7 @@ if(TETCAST_BUILD_TESTS)
 endif()
 if(TETCAST_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(TETCAST_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -13,6 +13,14 @@ packages=(
   build-essential cmake pkg-config
   libembree-dev libglm-dev libopenimageio-dev openimageio-tools libopencv-core-dev
   libbenchmark-dev libgtest-dev libtbb-dev libcli11-dev
+  # readers: XML, the decompressors, JSON, base64, Exodus II (netCDF)
+  libpugixml-dev zlib1g-dev liblz4-dev liblzma-dev nlohmann-json3-dev libb64-dev
+  libexodusii-dev libnetcdf-dev
+  # tests: files written by other programs (VTK through ParaView's Python,
+  # meshio, Gmsh, TetGen)
+  paraview python3-paraview python3-meshio python3-numpy python3-pytest gmsh tetgen
+  # sanitizers and fuzzing
+  clang libclang-rt-dev
 )
 
 missing=()

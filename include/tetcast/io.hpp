@@ -4,17 +4,31 @@
 #include <string_view>
 #include <vector>
 
+#include "tetcast/cells.hpp"
 #include "tetcast/mesh.hpp"
 
 namespace tetcast {
 
 struct LoadOptions {
-  std::string scalar;  // array name (VTK) or PLOT3D quantity; empty = default
+  // The array to render: NAME, or NAME:x|y|z|N|magnitude for one component
+  // of a vector (the magnitude by default), or a PLOT3D quantity. Empty:
+  // the file's active scalars, else the first point array, else the first
+  // cell array.
+  std::string scalar;
   std::string q_file;  // PLOT3D solution file; empty = none
+  // Cell data is rendered constant within each cell (exact), or averaged
+  // to the points first (what ParaView's Cell Data to Point Data does).
+  CellDataMode cell_data = CellDataMode::exact;
+  int time_step = -1;  // files with time steps: which one; -1 = the last
 };
 
-// Opens a mesh by its file: legacy VTK (.vtk) or a PLOT3D grid (any other
-// name, or whenever options.q_file is set). Throws Error on bad input.
+// Reads any mesh file tetcast knows, chosen by its content (the extension
+// only breaks ties), as the file has it: points, cells, arrays. Throws
+// Error naming the file and the problem.
+CellMesh read_cells(const std::string& path, const LoadOptions& options = {});
+
+// read_cells, then the tetrahedralisation (TetMesh::from_cells) with the
+// array that options.scalar picks. Throws Error on bad input.
 TetMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 
 // The whole content of a file, for the readers: mapped read-only when
@@ -23,17 +37,22 @@ TetMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 class FileContents {
  public:
   explicit FileContents(const std::string& path);
+  // Only the first `max_bytes` bytes (for recognising a file's format).
+  FileContents(const std::string& path, size_t max_bytes);
   ~FileContents();
   FileContents(const FileContents&) = delete;
   FileContents& operator=(const FileContents&) = delete;
 
   std::string_view bytes() const { return {data_, size_}; }
+  uint64_t file_size() const { return file_size_; }  // the whole file's
 
  private:
-  void read_all(const std::string& path, int fd);
+  void open(const std::string& path, size_t max_bytes);
+  void read_all(const std::string& path, int fd, size_t max_bytes);
 
   const char* data_ = "";
   size_t size_ = 0;
+  uint64_t file_size_ = 0;
   void* mapping_ = nullptr;  // unmapped by the destructor
   std::string copy_;         // used when the file cannot be mapped (a pipe)
 };

@@ -235,6 +235,8 @@ void compact(TetMesh& mesh, const std::vector<uint8_t>& state, const Links& link
     if (state[t] != kKeep) continue;
     uint32_t nt = new_index[t];
     std::copy_n(&mesh.tets[4 * t], 4, &mesh.tets[4 * size_t(nt)]);
+    if (!mesh.cell_scalar.empty()) mesh.cell_scalar[nt] = mesh.cell_scalar[t];
+    if (!mesh.tet_cell.empty()) mesh.tet_cell[nt] = mesh.tet_cell[t];
     for (int f = 0; f < 4; ++f) {
       uint32_t other = links.neighbor[4 * t + f];
       if (other != kNoNeighbor && state[handle_tet(other)] == kKeep)
@@ -243,6 +245,8 @@ void compact(TetMesh& mesh, const std::vector<uint8_t>& state, const Links& link
   }
   mesh.tets.resize(4 * size_t(kept));
   mesh.tets.shrink_to_fit();
+  if (!mesh.cell_scalar.empty()) mesh.cell_scalar.resize(kept);
+  if (!mesh.tet_cell.empty()) mesh.tet_cell.resize(kept);
   for (uint32_t h = 0; h < conn.neighbor.size(); ++h)
     if (conn.neighbor[h] == kNoNeighbor) conn.boundary_faces.push_back(h);
 }

@@ -1,5 +1,6 @@
 // Opening a mesh file: reading it into memory and choosing the reader.
-#include <cctype>
+#include <algorithm>
+#include <cstdint>
 #include <cerrno>
 #include <cstring>
 #include <string_view>
@@ -28,35 +29,33 @@ struct FileDescriptor {
   }
 };
 
-bool has_vtk_extension(std::string_view path) {
-  if (path.size() < 4) return false;
-  std::string_view ext = path.substr(path.size() - 4);
-  const char* want = ".vtk";
-  for (int i = 0; i < 4; ++i)
-    if (std::tolower(static_cast<unsigned char>(ext[i])) != want[i]) return false;
-  return true;
-}
-
 }  // namespace
 
-FileContents::FileContents(const std::string& path) {
+FileContents::FileContents(const std::string& path) { open(path, SIZE_MAX); }
+
+FileContents::FileContents(const std::string& path, size_t max_bytes) { open(path, max_bytes); }
+
+void FileContents::open(const std::string& path, size_t max_bytes) {
   FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
   if (file.fd < 0) cannot_open(path, errno);
   struct stat info {};
   if (::fstat(file.fd, &info) != 0) cannot_open(path, errno);
   // A directory opens fine on Linux; only reading it fails, so say it now.
   if (S_ISDIR(info.st_mode)) cannot_open(path, EISDIR);
+  file_size_ = S_ISREG(info.st_mode) ? uint64_t(info.st_size) : 0;
   if (S_ISREG(info.st_mode) && info.st_size > 0) {
     // Mapping avoids copying the file and touching fresh memory for it.
-    void* p = ::mmap(nullptr, static_cast<size_t>(info.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd, 0);
+    const size_t size = std::min<uint64_t>(uint64_t(info.st_size), max_bytes);
+    void* p = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd, 0);
     if (p != MAP_FAILED) {
       mapping_ = p;
       data_ = static_cast<const char*>(p);
-      size_ = static_cast<size_t>(info.st_size);
+      size_ = size;
       return;
     }
   }
-  read_all(path, file.fd);
+  read_all(path, file.fd, max_bytes);
+  if (!S_ISREG(info.st_mode)) file_size_ = size_;
 }
 
 FileContents::~FileContents() {
@@ -64,11 +63,11 @@ FileContents::~FileContents() {
 }
 
 // The fallback for files that cannot be mapped: pipes, special files.
-void FileContents::read_all(const std::string& path, int fd) {
-  copy_.resize(1 << 16);
+void FileContents::read_all(const std::string& path, int fd, size_t max_bytes) {
+  copy_.resize(std::min<size_t>(1 << 16, max_bytes));
   size_t used = 0;
-  for (;;) {
-    if (used == copy_.size()) copy_.resize(2 * copy_.size());
+  while (used < max_bytes) {
+    if (used == copy_.size()) copy_.resize(std::min(2 * copy_.size(), max_bytes));
     const ssize_t n = ::read(fd, copy_.data() + used, copy_.size() - used);
     if (n == 0) break;
     if (n < 0) {
@@ -83,8 +82,7 @@ void FileContents::read_all(const std::string& path, int fd) {
 }
 
 TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
-  if (options.q_file.empty() && has_vtk_extension(path)) return read_vtk(path, options.scalar);
-  return read_plot3d(path, options.q_file, options.scalar);
+  return TetMesh::from_cells(read_cells(path, options), {options.scalar, options.cell_data});
 }
 
 }  // namespace tetcast

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tetcast/error.hpp"
+#include "io/reader_registry.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -308,5 +309,31 @@ TetMesh read_plot3d(const std::string& xyz_path, const std::string& q_path, cons
   validate_mesh(mesh);
   return mesh;
 }
+
+namespace {
+
+io::Match match_plot3d(const io::FileProbe& probe) {
+  const bool ext = probe.extension == ".xyz" || probe.extension == ".bin" || probe.extension == ".x" ||
+                   probe.extension == ".p3d";
+  return ext ? io::kExtensionMatch : io::kNoMatch;
+}
+
+CellMesh read_plot3d_cells(const std::string& path, const LoadOptions& options) {
+  TetMesh t = read_plot3d(path, options.q_file, options.scalar);
+  CellMesh m;
+  m.source = path;
+  m.x = std::move(t.x);
+  m.y = std::move(t.y);
+  m.z = std::move(t.z);
+  (void)t.tets;
+  const Grid g = read_grid(path);
+  m.structured_dims = {g.layout.dims[0], g.layout.dims[1], g.layout.dims[2]};
+  m.point_data.push_back({t.scalar_name, 1, std::move(t.scalar)});
+  return m;
+}
+
+}  // namespace
+
+const io::ReaderEntry io::kPlot3dReader = {"PLOT3D", &match_plot3d, &read_plot3d_cells};
 
 }  // namespace tetcast

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "tetcast/error.hpp"
+#include "io/reader_registry.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -729,5 +730,32 @@ TetMesh read_vtk(const std::string& path, const std::string& scalar) {
   const FileContents file(path);
   return VtkReader(path, file.bytes(), scalar).read();
 }
+
+namespace {
+
+io::Match match_legacy_vtk(const io::FileProbe& probe) {
+  const bool content = probe.head.substr(0, 22).starts_with("# vtk DataFile Version");
+  const bool ext = probe.extension == ".vtk";
+  return content ? (ext ? io::kContentAndExtensionMatch : io::kContentMatch) : ext ? io::kExtensionMatch : io::kNoMatch;
+}
+
+CellMesh read_legacy_vtk_cells(const std::string& path, const LoadOptions& options) {
+  TetMesh t = read_vtk(path, options.scalar);
+  CellMesh m;
+  m.source = path;
+  m.x = std::move(t.x);
+  m.y = std::move(t.y);
+  m.z = std::move(t.z);
+  m.types.assign(t.tet_count(), kTetra);
+  m.connectivity = std::move(t.tets);
+  m.offsets.resize(m.types.size() + 1);
+  for (size_t c = 0; c <= m.types.size(); ++c) m.offsets[c] = 4 * c;
+  m.point_data.push_back({t.scalar_name, 1, std::move(t.scalar)});
+  return m;
+}
+
+}  // namespace
+
+const io::ReaderEntry io::kLegacyVtkReader = {"legacy VTK", &match_legacy_vtk, &read_legacy_vtk_cells};
 
 }  // namespace tetcast

@@ -26,6 +26,12 @@ void check_sizes(const TetMesh& mesh) {
   if (mesh.tets.size() % 4 != 0)
     fail(mesh, "the tet index array has " + std::to_string(mesh.tets.size()) +
                    " entries, not a multiple of 4");
+  if (!mesh.cell_scalar.empty() && mesh.cell_scalar.size() != mesh.tet_count())
+    fail(mesh, "there are " + std::to_string(mesh.tet_count()) + " tets but " +
+                   std::to_string(mesh.cell_scalar.size()) + " cell scalar values");
+  if (!mesh.tet_cell.empty() && mesh.tet_cell.size() != mesh.tet_count())
+    fail(mesh, "there are " + std::to_string(mesh.tet_count()) + " tets but " +
+                   std::to_string(mesh.tet_cell.size()) + " source cells");
   // Point indices are uint32, so the last one must be representable.
   if (n > std::numeric_limits<uint32_t>::max())
     fail(mesh, "too many points (" + std::to_string(n) + "), the limit is 2^32-1");
@@ -46,6 +52,10 @@ void check_finite(const TetMesh& mesh) {
       fail(mesh, "point " + std::to_string(i) + ": the scalar (" + mesh.scalar_name + ") is " +
                      non_finite_name(mesh.scalar[i]));
   }
+  for (size_t t = 0; t < mesh.cell_scalar.size(); ++t)
+    if (!std::isfinite(mesh.cell_scalar[t]))
+      fail(mesh, "cell " + std::to_string(mesh.tet_cell.empty() ? t : mesh.tet_cell[t]) + ": the scalar (" +
+                     mesh.scalar_name + ") is " + non_finite_name(mesh.cell_scalar[t]));
 }
 
 void check_indices(const TetMesh& mesh) {

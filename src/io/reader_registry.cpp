@@ -1,0 +1,69 @@
+// The table of readers, and choosing one for a file.
+#include "io/reader_registry.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+
+#include "tetcast/error.hpp"
+
+namespace tetcast::io {
+
+std::span<const ReaderEntry* const> reader_registry() {
+  static constexpr std::array<const ReaderEntry*, 2> kReaders = {
+      &kLegacyVtkReader,
+      &kPlot3dReader,
+  };
+  return kReaders;
+}
+
+namespace {
+
+std::string lower_extension(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return {};
+  std::string ext = path.substr(dot);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+}  // namespace
+
+const ReaderEntry& choose_reader(const std::string& path, const LoadOptions& options) {
+  const FileContents file(path, 64 * 1024);
+  const std::string ext = lower_extension(path);
+  const FileProbe probe{path, ext, file.bytes(), file.file_size()};
+  const ReaderEntry* best = nullptr;
+  Match best_match = kNoMatch;
+  for (const ReaderEntry* r : reader_registry()) {
+    const Match m = r->match(probe);
+    if (m > best_match) {
+      best_match = m;
+      best = r;
+    }
+  }
+  // A PLOT3D solution file given with --q makes the grid a PLOT3D grid.
+  if (!options.q_file.empty() && best_match < kContentMatch) best = &kPlot3dReader;
+  if (!best) {
+    std::string known;
+    for (const ReaderEntry* r : reader_registry()) known += std::string(known.empty() ? "" : ", ") + r->format;
+    throw Error(path + ": not a mesh file tetcast can read (the formats it reads: " + known + ")");
+  }
+  return *best;
+}
+
+}  // namespace tetcast::io
+
+namespace tetcast {
+
+CellMesh read_cells(const std::string& path, const LoadOptions& options) {
+  const io::ReaderEntry& reader = io::choose_reader(path, options);
+  CellMesh mesh = reader.read(path, options);
+  if (mesh.format.empty()) mesh.format = reader.format;
+  mesh.source = path;
+  validate_cells(mesh);
+  return mesh;
+}
+
+}  // namespace tetcast

@@ -1,0 +1,247 @@
+// TetMesh::from_cells: the rendered scalar chosen from the file's arrays,
+// and the tetrahedralisation stage applied.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "tetcast/cells.hpp"
+#include "tetcast/error.hpp"
+#include "tetcast/mesh.hpp"
+#include "tetrahedralize/tetrahedralize.hpp"
+
+namespace tetcast {
+namespace {
+
+// -1 = magnitude, else the component.
+struct ArrayPick {
+  const DataArray* array = nullptr;
+  bool cell = false;
+  int component = -1;
+  std::string component_name;  // as given: "", "magnitude", "x", ... or a number
+};
+
+double tuple_value(const DataArray& a, size_t i, int component) {
+  if (a.components == 1) return a.values[i];
+  if (component >= 0) return a.values[i * size_t(a.components) + size_t(component)];
+  double s = 0;
+  for (int c = 0; c < a.components; ++c) {
+    const double v = a.values[i * size_t(a.components) + size_t(c)];
+    s += v * v;
+  }
+  return std::sqrt(s);
+}
+
+std::string list_arrays(const CellMesh& m) {
+  std::string s;
+  auto add = [&](const std::vector<DataArray>& arrays, const char* kind) {
+    for (const DataArray& a : arrays) {
+      s += (s.empty() ? "" : ", ") + a.name + " (" + kind;
+      if (a.components > 1) s += ", " + std::to_string(a.components) + " components";
+      s += ")";
+    }
+  };
+  add(m.point_data, "point");
+  add(m.cell_data, "cell");
+  return s.empty() ? "the file has no arrays" : "the arrays are: " + s;
+}
+
+const DataArray* find_array(const std::vector<DataArray>& arrays, const std::string& name) {
+  for (const DataArray& a : arrays)
+    if (a.name == name) return &a;
+  return nullptr;
+}
+
+int parse_component(const CellMesh& m, const DataArray& a, const std::string& spec) {
+  if (spec.empty() || spec == "magnitude") return -1;
+  int c = -1;
+  if (spec == "x" || spec == "X") c = 0;
+  else if (spec == "y" || spec == "Y") c = 1;
+  else if (spec == "z" || spec == "Z") c = 2;
+  else {
+    auto [p, ec] = std::from_chars(spec.data(), spec.data() + spec.size(), c);
+    if (ec != std::errc() || p != spec.data() + spec.size()) c = -2;
+  }
+  if (c < 0 || c >= a.components)
+    throw Error(m.source + ": array \"" + a.name + "\" has " + std::to_string(a.components) +
+                " component" + (a.components == 1 ? "" : "s") + "; \"" + spec +
+                "\" is not one of them (use x, y, z, a number from 0, or magnitude)");
+  return c;
+}
+
+ArrayPick pick_array(const CellMesh& m, const std::string& spec) {
+  ArrayPick pick;
+  std::string name = spec, component;
+  auto find = [&](const std::string& n) {
+    if (const DataArray* a = find_array(m.point_data, n)) return std::pair{a, false};
+    if (const DataArray* a = find_array(m.cell_data, n)) return std::pair{a, true};
+    return std::pair<const DataArray*, bool>{nullptr, false};
+  };
+  if (name.empty()) {
+    if (!m.active_scalars.empty()) std::tie(pick.array, pick.cell) = find(m.active_scalars);
+    if (!pick.array && !m.point_data.empty()) pick.array = &m.point_data.front();
+    if (!pick.array && !m.cell_data.empty()) pick = {&m.cell_data.front(), true};
+    return pick;
+  }
+  std::tie(pick.array, pick.cell) = find(name);
+  const size_t colon = name.rfind(':');
+  if (!pick.array && colon != std::string::npos) {
+    component = name.substr(colon + 1);
+    name.resize(colon);
+    std::tie(pick.array, pick.cell) = find(name);
+  }
+  if (!pick.array) throw Error(m.source + ": no array named \"" + name + "\"; " + list_arrays(m));
+  pick.component = parse_component(m, *pick.array, component);
+  pick.component_name = pick.array->components > 1 && component.empty() ? "magnitude" : component;
+  return pick;
+}
+
+std::vector<ArraySummary> summarise(const CellMesh& m) {
+  std::vector<ArraySummary> out;
+  auto add = [&](const std::vector<DataArray>& arrays, bool cell) {
+    for (const DataArray& a : arrays) {
+      ArraySummary s{a.name, cell, a.components, 0, 0};
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (size_t i = 0; i < a.tuples(); ++i) {
+        const double v = tuple_value(a, i, -1);
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      if (a.tuples()) s.lo = lo, s.hi = hi;
+      out.push_back(s);
+    }
+  };
+  add(m.point_data, false);
+  add(m.cell_data, true);
+  return out;
+}
+
+// Mean of the cell values over the 3D cells around each point.
+std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s, const DataArray& a,
+                                    int component, size_t points) {
+  std::vector<double> sum(points, 0);
+  std::vector<uint32_t> n(points, 0);
+  auto add = [&](uint32_t p, double v) {
+    sum[p] += v;
+    ++n[p];
+  };
+  if (m.structured()) {
+    const auto [ni, nj, nk] = m.structured_dims;
+    size_t c = 0;
+    for (int k = 0; k + 1 < nk; ++k)
+      for (int j = 0; j + 1 < nj; ++j)
+        for (int i = 0; i + 1 < ni; ++i, ++c) {
+          const double v = tuple_value(a, c, component);
+          for (int corner = 0; corner < 8; ++corner)
+            add(uint32_t((i + (corner & 1)) + size_t(ni) * ((j + (corner >> 1 & 1)) + size_t(nj) * (k + (corner >> 2)))), v);
+        }
+  } else {
+    for (size_t c = 0; c < m.types.size(); ++c) {
+      if (cell_dimension(m.types[c]) < 3) continue;
+      const double v = tuple_value(a, c, component);
+      for (uint64_t k = m.offsets[c]; k < m.offsets[c + 1]; ++k) add(m.connectivity[k], v);
+    }
+    for (size_t q = 0; q < s.added_cell.size(); ++q) add(uint32_t(m.point_count() + q), tuple_value(a, s.added_cell[q], component));
+  }
+  for (size_t p = 0; p < points; ++p) sum[p] = n[p] ? sum[p] / n[p] : 0;
+  return sum;
+}
+
+double mean_cell_size(const TetMesh& mesh, size_t cells3d) {
+  double volume = 0;
+  for (size_t t = 0; t < mesh.tet_count(); ++t) {
+    const uint32_t* v = &mesh.tets[4 * t];
+    double e[3][3];
+    for (int r = 0; r < 3; ++r) {
+      e[r][0] = mesh.x[v[r + 1]] - mesh.x[v[0]];
+      e[r][1] = mesh.y[v[r + 1]] - mesh.y[v[0]];
+      e[r][2] = mesh.z[v[r + 1]] - mesh.z[v[0]];
+    }
+    volume += std::abs(e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+                       e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
+                       e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
+  }
+  return cells3d ? std::cbrt(volume / double(cells3d)) : 0;
+}
+
+}  // namespace
+
+TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& selection) {
+  validate_cells(cells);
+  const ArrayPick pick = pick_array(cells, selection.name);
+  split::TetSplit s = split::tetrahedralize(cells);
+
+  TetMesh mesh;
+  mesh.source = cells.source;
+  const size_t n = cells.point_count(), added = s.added_x.size();
+  mesh.x.reserve(n + added);
+  mesh.x = cells.x;
+  mesh.y = cells.y;
+  mesh.z = cells.z;
+  mesh.x.insert(mesh.x.end(), s.added_x.begin(), s.added_x.end());
+  mesh.y.insert(mesh.y.end(), s.added_y.begin(), s.added_y.end());
+  mesh.z.insert(mesh.z.end(), s.added_z.begin(), s.added_z.end());
+  mesh.tets = std::move(s.tets);
+  mesh.tet_cell = std::move(s.tet_cell);
+
+  MeshOrigin& o = mesh.origin;
+  o.format = cells.format;
+  o.cell_types = s.cell_types;
+  o.cells = cells.cell_count();
+  o.skipped_cells = s.skipped_cells;
+  o.higher_order_cells = s.higher_order_cells;
+  o.added_points = added;
+  o.dropped_tets = s.dropped_tets;
+  o.arrays = summarise(cells);
+  o.times = cells.times;
+  o.time_step = cells.time_step;
+  o.cell_data = selection.cell_data;
+  o.warnings = cells.warnings;
+  if (s.skipped_cells)
+    o.warnings.push_back(cells.source + ": skipped " + std::to_string(s.skipped_cells) +
+                         " cells of fewer than 3 dimensions (points, lines, surfaces)");
+  if (s.dropped_tets)
+    o.warnings.push_back(cells.source + ": " + std::to_string(s.dropped_tets) +
+                         " tets of collapsed cells (repeated points) were left out");
+  const size_t total = n + added;
+  if (!pick.array) {
+    mesh.scalar.assign(total, 0.0);
+    mesh.scalar_name = "";
+    o.warnings.push_back(cells.source + ": the file has no point or cell arrays; the scalar is 0 everywhere");
+  } else {
+    const DataArray& a = *pick.array;
+    mesh.scalar_name = a.name;
+    o.scalar_component = pick.component_name;
+    o.cell_scalar = pick.cell;
+    if (!pick.cell) {
+      mesh.scalar.resize(total);
+      for (size_t p = 0; p < n; ++p) mesh.scalar[p] = tuple_value(a, p, pick.component);
+      // A polyhedron's centre takes the mean of its points' values.
+      for (size_t q = 0; q < added; ++q) {
+        const uint32_t c = s.added_cell[q];
+        double sum = 0;
+        for (uint64_t k = cells.offsets[c]; k < cells.offsets[c + 1]; ++k) sum += mesh.scalar[cells.connectivity[k]];
+        mesh.scalar[n + q] = sum / double(cells.offsets[c + 1] - cells.offsets[c]);
+      }
+    } else {
+      mesh.scalar = cells_to_points(cells, s, a, pick.component, total);
+      if (selection.cell_data == CellDataMode::exact) {
+        mesh.cell_scalar.resize(mesh.tet_count());
+        for (size_t t = 0; t < mesh.tet_count(); ++t) mesh.cell_scalar[t] = tuple_value(a, mesh.tet_cell[t], pick.component);
+      }
+    }
+    const std::vector<double>& used = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
+    const auto [lo, hi] = std::minmax_element(used.begin(), used.end());
+    if (lo != used.end() && *lo == *hi)
+      o.warnings.push_back(cells.source + ": array \"" + a.name + "\" is constant (" + std::to_string(*lo) +
+                           ") on the rendered cells: the image will be one colour; " + list_arrays(cells));
+  }
+  o.mean_cell_size = mean_cell_size(mesh, cells.cell_count() - s.skipped_cells);
+  validate_mesh(mesh);
+  return mesh;
+}
+
+}  // namespace tetcast
