@@ -352,7 +352,17 @@ struct Lanes {
   uint8_t flags[W];
 };
 
-template <int W>
+// Where the walk's scalars come from: the point field, interpolated on the
+// entry and exit faces, or one constant per tet (cell data rendered
+// exactly: the homogeneous integral within each cell).
+struct PointScalars {
+  static constexpr bool kPerCell = false;
+};
+struct CellScalars {
+  static constexpr bool kPerCell = true;
+};
+
+template <int W, class Scalars>
 class TileWalker {
  public:
   using F = typename Pack<W>::F;
@@ -452,8 +462,9 @@ class TileWalker {
       if (w[n] == 0) L.flags[k] |= kPixelDegenerate;
     }
     const float sum = w[0] + w[1] + w[2];
-    const float s = sum == 0 ? (sp.s[v[0]] + sp.s[v[1]] + sp.s[v[2]]) / 3
-                             : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
+    const float s = Scalars::kPerCell ? in_.cell_s[tet]
+                    : sum == 0       ? (sp.s[v[0]] + sp.s[v[1]] + sp.s[v[2]]) / 3
+                                     : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
     L.s[k] = s;
     if (!in_.exact) {  // the paper integrator carries the front values
       F tf[4];  // the packet lookup, for this one lane
@@ -475,8 +486,8 @@ class TileWalker {
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
-template <int W>
-void TileWalker<W>::step(Lanes<W>& L) {
+template <int W, class Scalars>
+void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const ScreenF& sp = in_.screen;
   const I base = L.tet << 2;
   const I la = face_vertex<W>(L.face, 0), lb = face_vertex<W>(L.face, 1), lc = face_vertex<W>(L.face, 2);
@@ -529,7 +540,8 @@ void TileWalker<W>::step(Lanes<W>& L) {
   const F zp = exit_a ? zc : exit_b ? za : zb, zq = exit_a ? zb : exit_b ? zc : za;
   const F s_p = exit_a ? sc : exit_b ? sa : sb, s_q = exit_a ? sb : exit_b ? sc : sa;
   const F z_exit = edge_on ? L.z : vmax(L.z, (wd * zd + wp * zp + wq * zq) * inv);
-  const F s_exit = edge_on ? L.s : (wd * sd + wp * s_p + wq * s_q) * inv;
+  F s_exit = edge_on ? L.s : (wd * sd + wp * s_p + wq * s_q) * inv;
+  if constexpr (Scalars::kPerCell) s_exit = L.s = gather<W>(in_.cell_s, L.tet);
   const I exit_local = exit_a ? la : exit_b ? lb : lc;
   const I next = gather<W>(in_.neighbor, base + exit_local);
 
@@ -565,22 +577,23 @@ void TileWalker<W>::step(Lanes<W>& L) {
   if (attention) attend(L, attention, ok, leave, stop, overrun);
 }
 
-template <int W>
-void TileWalker<W>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
+template <int W, class Scalars>
+void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   if (in_.exact) {
     integrate_exact<W>(in_, transfer_, ok, L.s, s_back, length, L.color);
     return;
   }
   F back[4];
   transfer_.at(s_back, back);
-  const F* front = L.front;
+  // Per cell, the front of the segment has the cell's value too.
+  const F* front = Scalars::kPerCell ? back : L.front;
   integrate_paper<W>(front, back, length, L.color);
   for (int c = 0; c < 4; ++c) L.front[c] = ok ? back[c] : L.front[c];
 }
 
 // Lanes that finished a ray, left a part of the mesh, or could not go on.
-template <int W>
-void TileWalker<W>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun) {
+template <int W, class Scalars>
+void TileWalker<W, Scalars>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun) {
   while (bits) {
     const int k = __builtin_ctz(bits);
     bits &= bits - 1;
@@ -629,7 +642,10 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
 
 template <int W>
 void walk_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
-  TileWalker<W>(in, rect, out).run();
+  if (in.cell_s)
+    TileWalker<W, CellScalars>(in, rect, out).run();
+  else
+    TileWalker<W, PointScalars>(in, rect, out).run();
 }
 
 }  // namespace

@@ -79,6 +79,9 @@ struct WalkInputs {
   int special_intervals, special_per_unit;
   float max_alpha;
   uint32_t step_limit;         // more steps than tets means a cycle
+  // Cell data rendered exactly: the normalised scalar of every tet, constant
+  // within it (in place of screen.s); null for point data.
+  const float* cell_s = nullptr;
 };
 
 enum PixelFlag : uint8_t {

@@ -123,7 +123,7 @@ template <class T>
 struct FrameData {
   ScreenArrays<T> screen;
   PixelLists lists;
-  uint64_t bytes() const { return vector_bytes(screen.x) * 4 + lists.bytes(); }
+  uint64_t bytes() const { return vector_bytes(screen.x) * 4 + vector_bytes(screen.cell_s) + lists.bytes(); }
 };
 
 template <class T>
@@ -291,8 +291,10 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   validate_mesh(mesh);
   auto pm = std::make_shared<PreparedMesh>();
   pm->bounds = mesh_bounds(mesh);
-  if (!mesh.scalar.empty()) {
-    auto [lo, hi] = std::minmax_element(mesh.scalar.begin(), mesh.scalar.end());
+  // Cell data rendered exactly spans the range of its cells' values.
+  const std::vector<double>& scalar = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
+  if (!scalar.empty()) {
+    auto [lo, hi] = std::minmax_element(scalar.begin(), scalar.end());
     pm->scalar_min = *lo;
     pm->scalar_max = *hi;
   }
@@ -322,6 +324,7 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   info.scalar_max = pm.scalar_max;
   info.memory_bytes = vector_bytes(pm.mesh.x) + vector_bytes(pm.mesh.y) + vector_bytes(pm.mesh.z) +
                       vector_bytes(pm.mesh.scalar) + vector_bytes(pm.mesh.tets) +
+                      vector_bytes(pm.mesh.cell_scalar) + vector_bytes(pm.mesh.tet_cell) +
                       vector_bytes(c.neighbor) + vector_bytes(c.boundary_faces);
   info.warnings = c.warnings;
   return info;

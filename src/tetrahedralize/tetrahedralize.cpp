@@ -207,6 +207,7 @@ class Splitter {
 
   template <class Emit>
   void for_each_tet(size_t c, uint32_t centre, Emit&& emit) const {
+    if (cell_dimension(m_.types[c]) < 3) return;
     for_each_generated(c, centre, [&](uint32_t a, uint32_t b, uint32_t cc, uint32_t d) {
       if (distinct(a, b, cc, d)) emit(a, b, cc, d);
     });

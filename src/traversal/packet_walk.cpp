@@ -61,7 +61,8 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
              kSpecialIntervals,
              kSpecialPerUnit,
              float(opt.max_alpha),
-             uint32_t(pm.mesh.tet_count() + 16)};
+             uint32_t(pm.mesh.tet_count() + 16),
+             sp.cell_s.empty() ? nullptr : sp.cell_s.data()};
 }
 
 }  // namespace tetcast

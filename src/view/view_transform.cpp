@@ -73,6 +73,11 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
       out.s[i] = to_screen<T>((mesh.scalar[i] - lo) * scale);
     }
   });
+  out.cell_s.resize(mesh.cell_scalar.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.cell_s.size(), 8192), [&](auto range) {
+    for (size_t t = range.begin(); t != range.end(); ++t)
+      out.cell_s[t] = to_screen<T>((mesh.cell_scalar[t] - lo) * scale);
+  });
 }
 
 }  // namespace

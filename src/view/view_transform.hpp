@@ -30,6 +30,9 @@ ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
 template <class T>
 struct ScreenArrays {
   std::vector<T> x, y, z, s;
+  // Cell data rendered exactly: the normalised scalar of every tet (the
+  // walk then uses it in place of s); empty for point data.
+  std::vector<T> cell_s;
 };
 using ScreenPoints = ScreenArrays<double>;
 using ScreenPointsF = ScreenArrays<float>;

@@ -51,7 +51,15 @@ BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, do
   }
   tolerance_ = kInclusion * (f.width + f.height + depth);
   tets_.reserve(m.tet_count());
-  for (size_t t = 0; t < m.tet_count(); ++t) tets_.push_back(make_tet(&m.tets[4 * t]));
+  for (size_t t = 0; t < m.tet_count(); ++t) {
+    Tet tet = make_tet(&m.tets[4 * t]);
+    // Cell data: the scalar is the tet's constant, with no gradient.
+    if (!m.cell_scalar.empty()) {
+      tet.base = (m.cell_scalar[t] - lo) * scale;
+      tet.grad[0] = tet.grad[1] = tet.grad[2] = 0;
+    }
+    tets_.push_back(tet);
+  }
 }
 
 BruteForce::Tet BruteForce::make_tet(const uint32_t* v) const {
@@ -88,6 +96,7 @@ BruteForce::Tet BruteForce::make_tet(const uint32_t* v) const {
   t.grad[0] = (d1 * c23.x + d2 * c31.x + d3 * c12.x) / det;
   t.grad[1] = (d1 * c23.y + d2 * c31.y + d3 * c12.y) / det;
   t.grad[2] = (d1 * c23.z + d2 * c31.z + d3 * c12.z) / det;
+  t.base = s_[v[0]];
   return t;
 }
 
@@ -119,7 +128,7 @@ bool BruteForce::clip(const Tet& t, double px, double py, double& z_in, double& 
 }
 
 double BruteForce::scalar_at(const Tet& t, double px, double py, double z) const {
-  return s_[t.v0] + t.grad[0] * (px - x_[t.v0]) + t.grad[1] * (py - y_[t.v0]) +
+  return t.base + t.grad[0] * (px - x_[t.v0]) + t.grad[1] * (py - y_[t.v0]) +
          t.grad[2] * (z - z_[t.v0]);
 }
 

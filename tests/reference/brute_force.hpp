@@ -48,6 +48,7 @@ class BruteForce {
     Plane face[4];
     uint32_t v0;
     double grad[3];  // gradient of the normalised scalar
+    double base;     // the normalised scalar at v0 (the constant, for cell data)
   };
   Tet make_tet(const uint32_t* v) const;
   bool clip(const Tet& t, double px, double py, double& z_in, double& z_out) const;
