@@ -1,5 +1,6 @@
 // CellMesh: building, merging pieces, welding, validation.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -73,10 +74,19 @@ constexpr TypeFacts kTypes[] = {
     {kBezierPyramid, "Bezier pyramid", 3},
 };
 
+// The entry of every type number (-1: none), so that the per-cell
+// look-ups of the split and the validation are one load.
+constexpr std::array<int8_t, 256> make_type_index() {
+  std::array<int8_t, 256> index{};
+  index.fill(-1);
+  for (size_t k = 0; k < std::size(kTypes); ++k) index[kTypes[k].type] = int8_t(k);
+  return index;
+}
+constexpr std::array<int8_t, 256> kTypeIndex = make_type_index();
+
 const TypeFacts* find_type(int type) {
-  for (const TypeFacts& t : kTypes)
-    if (t.type == type) return &t;
-  return nullptr;
+  if (type < 0 || type > 255 || kTypeIndex[size_t(type)] < 0) return nullptr;
+  return &kTypes[size_t(kTypeIndex[size_t(type)])];
 }
 
 [[noreturn]] void fail(const CellMesh& mesh, const std::string& what) {

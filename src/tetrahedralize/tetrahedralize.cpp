@@ -4,12 +4,14 @@
 #include "tetrahedralize/tetrahedralize.hpp"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <string>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "memory/huge_pages.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 #include "tetrahedralize/cell_shapes.hpp"
@@ -118,27 +120,34 @@ class Splitter {
 
   TetSplit run() {
     const size_t cells = m_.cell_count();
-    std::vector<CellCount> count(cells);
+    std::vector<CellCount> count;
+    memory::resize_huge(count, cells);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, kGrain), [&](auto r) {
       for (size_t c = r.begin(); c != r.end(); ++c) count[c] = count_cell(c);
     });
     // Prefix sums: each cell's first tet and its centre point's number.
-    std::vector<uint64_t> first_tet(cells + 1, 0);
-    std::vector<uint32_t> centre(cells, 0);
+    std::vector<uint64_t> first_tet;
+    memory::resize_huge(first_tet, cells + 1);
+    std::vector<uint32_t> centre;
+    memory::resize_huge(centre, cells);
     uint32_t polyhedra = 0;
     uint64_t generated = 0;
     TetSplit out;
-    std::map<int, uint64_t> by_type;
+    std::array<uint64_t, 256> of_type{};
     for (size_t c = 0; c < cells; ++c) {
       first_tet[c + 1] = first_tet[c] + count[c].tets;
       generated += count[c].generated;
       if (count[c].polyhedron) centre[c] = uint32_t(m_.point_count()) + polyhedra++;
-      const int type = m_.types[c];
-      ++by_type[type];
+      ++of_type[m_.types[c]];
+    }
+    std::map<int, uint64_t> by_type;
+    for (int type = 0; type < 256; ++type) {
+      if (!of_type[type]) continue;
+      by_type[type] = of_type[type];
       const int dim = cell_dimension(type);
-      if (dim < 3) ++out.skipped_cells;
+      if (dim < 3) out.skipped_cells += of_type[type];
       bool higher_order = false;
-      if (dim == 3 && shape_of(type, &higher_order) && higher_order) ++out.higher_order_cells;
+      if (dim == 3 && shape_of(type, &higher_order) && higher_order) out.higher_order_cells += of_type[type];
     }
     if (uint64_t(m_.point_count()) + polyhedra > 0xFFFFFFFFull)
       throw Error(m_.source + ": the split needs more than 2^32-1 points");
@@ -147,8 +156,8 @@ class Splitter {
     // Face handles (4 * tet + face) are 32-bit.
     if (tets > 0x3FFFFFFFull)
       throw Error(m_.source + ": the split makes " + std::to_string(tets) + " tets, more than 2^30");
-    out.tets.resize(4 * tets);
-    out.tet_cell.resize(tets);
+    memory::resize_huge(out.tets, 4 * tets);
+    memory::resize_huge(out.tet_cell, tets);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, kGrain), [&](auto r) {
       for (size_t c = r.begin(); c != r.end(); ++c) {
         uint64_t t = first_tet[c];
