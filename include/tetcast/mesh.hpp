@@ -76,6 +76,8 @@ struct TetMesh {
   // selected array as the scalar. Throws Error for a mesh with no 3D cell,
   // an unknown array (the message lists the arrays there are) and bad cells.
   static TetMesh from_cells(const CellMesh& cells, const ScalarSelection& selection = {});
+  // The same, taking the points over instead of copying them.
+  static TetMesh from_cells(CellMesh&& cells, const ScalarSelection& selection = {});
 };
 
 // Checks sizes, finite coordinates and scalars, and index ranges.

@@ -82,7 +82,7 @@ void FileContents::read_all(const std::string& path, int fd, size_t max_bytes) {
 }
 
 TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
-  return TetMesh::from_cells(read_cells(path, options), {options.scalar, options.cell_data});
+  return TetMesh::from_cells(CellMesh(read_cells(path, options)), {options.scalar, options.cell_data});
 }
 
 }  // namespace tetcast

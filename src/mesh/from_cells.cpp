@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
@@ -121,8 +123,10 @@ std::vector<ArraySummary> summarise(const CellMesh& m) {
 }
 
 // Mean of the cell values over the 3D cells around each point.
+// `points` counts the split's added points too; they follow the file's.
 std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s, const DataArray& a,
                                     int component, size_t points) {
+  const size_t file_points = points - s.added_cell.size();
   std::vector<double> sum(points, 0);
   std::vector<uint32_t> n(points, 0);
   auto add = [&](uint32_t p, double v) {
@@ -145,15 +149,14 @@ std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s,
       const double v = tuple_value(a, c, component);
       for (uint64_t k = m.offsets[c]; k < m.offsets[c + 1]; ++k) add(m.connectivity[k], v);
     }
-    for (size_t q = 0; q < s.added_cell.size(); ++q) add(uint32_t(m.point_count() + q), tuple_value(a, s.added_cell[q], component));
+    for (size_t q = 0; q < s.added_cell.size(); ++q) add(uint32_t(file_points + q), tuple_value(a, s.added_cell[q], component));
   }
   for (size_t p = 0; p < points; ++p) sum[p] = n[p] ? sum[p] / n[p] : 0;
   return sum;
 }
 
 double mean_cell_size(const TetMesh& mesh, size_t cells3d) {
-  double volume = 0;
-  for (size_t t = 0; t < mesh.tet_count(); ++t) {
+  auto volume_of = [&](size_t t) {
     const uint32_t* v = &mesh.tets[4 * t];
     double e[3][3];
     for (int r = 0; r < 3; ++r) {
@@ -161,16 +164,25 @@ double mean_cell_size(const TetMesh& mesh, size_t cells3d) {
       e[r][1] = mesh.y[v[r + 1]] - mesh.y[v[0]];
       e[r][2] = mesh.z[v[r + 1]] - mesh.z[v[0]];
     }
-    volume += std::abs(e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
-                       e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
-                       e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
-  }
+    return std::abs(e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+                    e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
+                    e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
+  };
+  const double volume = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, mesh.tet_count(), 1 << 14), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double sum) {
+        for (size_t t = r.begin(); t != r.end(); ++t) sum += volume_of(t);
+        return sum;
+      },
+      std::plus<double>());
   return cells3d ? std::cbrt(volume / double(cells3d)) : 0;
 }
 
 }  // namespace
 
-TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& selection) {
+namespace {
+
+TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, CellMesh* points_donor) {
   validate_cells(cells);
   const ArrayPick pick = pick_array(cells, selection.name);
   split::TetSplit s = split::tetrahedralize(cells);
@@ -178,10 +190,15 @@ TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& select
   TetMesh mesh;
   mesh.source = cells.source;
   const size_t n = cells.point_count(), added = s.added_x.size();
-  mesh.x.reserve(n + added);
-  mesh.x = cells.x;
-  mesh.y = cells.y;
-  mesh.z = cells.z;
+  if (points_donor) {
+    mesh.x = std::move(points_donor->x);
+    mesh.y = std::move(points_donor->y);
+    mesh.z = std::move(points_donor->z);
+  } else {
+    mesh.x = cells.x;
+    mesh.y = cells.y;
+    mesh.z = cells.z;
+  }
   mesh.x.insert(mesh.x.end(), s.added_x.begin(), s.added_x.end());
   mesh.y.insert(mesh.y.end(), s.added_y.begin(), s.added_y.end());
   mesh.z.insert(mesh.z.end(), s.added_z.begin(), s.added_z.end());
@@ -240,9 +257,19 @@ TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& select
       o.warnings.push_back(cells.source + ": array \"" + a.name + "\" is constant (" + std::to_string(*lo) +
                            ") on the rendered cells: the image will be one colour; " + list_arrays(cells));
   }
-  o.mean_cell_size = mean_cell_size(mesh, cells.cell_count() - s.skipped_cells);
+  o.mean_cell_size = mean_cell_size(mesh, o.cells - s.skipped_cells);
   validate_mesh(mesh);
   return mesh;
+}
+
+}  // namespace
+
+TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& selection) {
+  return split_cells(cells, selection, nullptr);
+}
+
+TetMesh TetMesh::from_cells(CellMesh&& cells, const ScalarSelection& selection) {
+  return split_cells(cells, selection, &cells);
 }
 
 }  // namespace tetcast
