@@ -1,0 +1,172 @@
+// Differential soak: random valid meshes (perturbed grids of hexahedra split
+// by the tetrahedralisation stage, grids with cavities, several components,
+// grids aligned with the pixel lattice so that vertices fall on pixel centres
+// and faces are seen exactly edge-on) under random cameras (random, axis-
+// aligned and diagonal directions; zooms that put pixel centres on projected
+// vertices). Every instruction set is compared with the scalar path, and the
+// scalar path with the brute-force reference.
+//
+//   test_soak                 the short run of the suite
+//   test_soak --minutes N     runs cases for N minutes and prints the counts
+#include <chrono>
+#include <cstring>
+#include <iostream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "reference/brute_force.hpp"
+#include "reference/meshes.hpp"
+#include "render/prepared_mesh.hpp"
+#include "tetcast/cells.hpp"
+#include "tetcast/render.hpp"
+
+namespace tetcast {
+namespace {
+
+double g_minutes = 0;  // 0: the short run
+
+constexpr double kReferenceTolerance = 1e-5;  // scalar path against brute force (as test_walk_bruteforce)
+constexpr double kPacketTolerance = 1e-3;     // float packets against the double scalar path
+
+// A grid of ni x nj x nk hexahedra with random jitter and random point
+// numbering, split by the tetrahedralisation stage; some hexes left out
+// (cavities, or two components when a whole layer goes).
+TetMesh random_hex_mesh(std::mt19937& rng) {
+  std::uniform_int_distribution<int> size(2, 6);
+  const int ni = size(rng), nj = size(rng), nk = size(rng);
+  std::uniform_real_distribution<double> jitter(-0.22, 0.22), unit(0, 1);
+  CellMesh m;
+  m.source = "random hexahedra";
+  auto id = [&](int i, int j, int k) { return uint32_t(i + (ni + 1) * (j + (nj + 1) * k)); };
+  for (int k = 0; k <= nk; ++k)
+    for (int j = 0; j <= nj; ++j)
+      for (int i = 0; i <= ni; ++i) m.add_point(i + jitter(rng), j + jitter(rng), k + jitter(rng));
+  const double holes = unit(rng) < 0.5 ? 0.0 : 0.25;
+  const int cut_layer = unit(rng) < 0.3 && nk > 2 ? 1 + int(rng() % uint32_t(nk - 2)) : -1;
+  for (int k = 0; k < nk; ++k)
+    for (int j = 0; j < nj; ++j)
+      for (int i = 0; i < ni; ++i) {
+        if (k == cut_layer || unit(rng) < holes) continue;
+        const uint32_t h[8] = {id(i, j, k),     id(i + 1, j, k),     id(i + 1, j + 1, k),     id(i, j + 1, k),
+                               id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
+        m.add_cell(kHexahedron, h);
+      }
+  if (m.types.empty()) {
+    const uint32_t h[8] = {id(0, 0, 0), id(1, 0, 0), id(1, 1, 0), id(0, 1, 0),
+                           id(0, 0, 1), id(1, 0, 1), id(1, 1, 1), id(0, 1, 1)};
+    m.add_cell(kHexahedron, h);
+  }
+  DataArray field{"field", 1, {}};
+  for (size_t p = 0; p < m.point_count(); ++p) field.values.push_back(test::smooth_scalar(m.x[p], m.y[p], m.z[p]));
+  m.point_data.push_back(std::move(field));
+  return TetMesh::from_cells(m);
+}
+
+struct Case {
+  TetMesh mesh;
+  Camera camera;
+  std::string name;
+};
+
+Case random_case(uint64_t seed) {
+  std::mt19937 rng(uint32_t(seed * 2654435761u + 17));
+  Case c;
+  switch (seed % 4) {
+    case 0:
+    case 1:
+      c.mesh = random_hex_mesh(rng);
+      c.camera = test::random_camera(seed, 40, 80, 40, 80);
+      c.name = "random hexahedra";
+      break;
+    case 2: {
+      // The lattice-aligned grid, renumbered: vertices on pixel centres.
+      c.mesh = test::shuffled_points(test::axis_aligned_grid(), seed);
+      const glm::dvec3 axes[] = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {-1, 0, 0}, {0, 1, 0}, {0, 0, -1}};
+      c.camera = test::axis_camera(axes[seed / 4 % 6]);
+      c.name = "aligned grid";
+      break;
+    }
+    default: {
+      c.mesh = test::shuffled_points(test::diagonal_grid(), seed);
+      const Bounds b = mesh_bounds(c.mesh);
+      c.camera = test::diagonal_camera(seed / 4 % 2 ? glm::dvec3(1, 1, 0) : glm::dvec3(1, 1, 1), b);
+      c.name = "diagonal grid";
+      break;
+    }
+  }
+  return c;
+}
+
+struct Counts {
+  uint64_t cases = 0, images = 0, pixels = 0, mismatches = 0;
+  double worst_reference = 0, worst_packet = 0;
+};
+
+double max_diff(const Image& a, const Image& b) {
+  double d = 0;
+  for (size_t k = 0; k < a.rgba.size(); ++k) d = std::max(d, double(std::abs(a.rgba[k] - b.rgba[k])));
+  return d;
+}
+
+void run_case(uint64_t seed, Counts& counts) {
+  Case c = random_case(seed);
+  auto pm = prepare(std::move(c.mesh));
+  RenderOptions o;
+  o.camera = c.camera;
+  o.integrator = seed % 2 ? Integrator::paper : Integrator::exact;
+  o.unit_distance = 0.5 + double(seed % 5);
+  o.isa = Isa::scalar;
+  const RenderResult scalar = render(*pm, o);
+  const test::ReferenceImage ref = test::reference_render(*pm, o);
+  const double d = max_diff(scalar.image, ref.image);
+  counts.worst_reference = std::max(counts.worst_reference, d);
+  ++counts.cases;
+  ++counts.images;
+  counts.pixels += scalar.stats.active_pixels;
+  if (d > kReferenceTolerance || scalar.stats.lost_pixels) {
+    ++counts.mismatches;
+    ADD_FAILURE() << "seed " << seed << " (" << c.name << "): scalar path against brute force differs by " << d
+                  << ", lost " << scalar.stats.lost_pixels;
+  }
+  for (Isa isa : {Isa::sse4, Isa::avx2, Isa::avx512}) {
+    if (!isa_supported(isa)) continue;
+    o.isa = isa;
+    const RenderResult packet = render(*pm, o);
+    const double dp = max_diff(packet.image, scalar.image);
+    counts.worst_packet = std::max(counts.worst_packet, dp);
+    ++counts.images;
+    if (dp > kPacketTolerance || packet.stats.lost_pixels || packet.stats.active_pixels != scalar.stats.active_pixels) {
+      ++counts.mismatches;
+      ADD_FAILURE() << "seed " << seed << " (" << c.name << "): " << isa_name(isa) << " against scalar differs by "
+                    << dp << ", active " << packet.stats.active_pixels << " vs " << scalar.stats.active_pixels;
+    }
+  }
+}
+
+TEST(Soak, RandomMeshesAndCamerasAgreeWithTheReferences) {
+  Counts counts;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed_minutes = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 60;
+  };
+  for (uint64_t seed = 1;; ++seed) {
+    run_case(seed, counts);
+    if (g_minutes > 0 ? elapsed_minutes() >= g_minutes : seed >= 48) break;
+  }
+  std::cout << "[soak] " << counts.cases << " cases, " << counts.images << " images, " << counts.pixels
+            << " active pixels (scalar path), " << counts.mismatches << " mismatches; largest difference "
+            << counts.worst_reference << " (scalar vs brute force), " << counts.worst_packet
+            << " (packets vs scalar), " << elapsed_minutes() << " min\n";
+  EXPECT_EQ(counts.mismatches, 0u);
+}
+
+}  // namespace
+}  // namespace tetcast
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  for (int k = 1; k + 1 < argc; ++k)
+    if (std::strcmp(argv[k], "--minutes") == 0) tetcast::g_minutes = std::atof(argv[k + 1]);
+  return RUN_ALL_TESTS();
+}
