@@ -1,0 +1,177 @@
+// Hostile geometry: each case renders as the brute-force reference does on
+// the same tets, or is refused with a message that says why; never a hang,
+// a crash or a silent hole.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "connectivity/connectivity.hpp"
+#include "reference/brute_force.hpp"
+#include "reference/meshes.hpp"
+#include "render/prepared_mesh.hpp"
+#include "tetcast/cells.hpp"
+#include "tetcast/error.hpp"
+#include "tetcast/render.hpp"
+
+namespace tetcast {
+namespace {
+
+struct Outcome {
+  double worst = 0;  // largest channel difference from the reference, over all views and paths
+  uint64_t lost = 0, active = 0;
+};
+
+// Several views, both paths, both integrators, against the reference.
+Outcome render_against_reference(const PreparedMesh& pm, double unit_distance, double tolerance = 1e-4) {
+  Outcome out;
+  for (glm::dvec3 dir : {glm::dvec3(-1, -0.7, -0.4), glm::dvec3(0.2, 1, -0.5), glm::dvec3(0, 0, 1)})
+    for (Isa isa : {Isa::scalar, Isa::automatic}) {
+      RenderOptions o;
+      o.camera.view_dir = dir;
+      o.camera.width = 64;
+      o.camera.height = 56;
+      o.isa = isa;
+      o.unit_distance = unit_distance;
+      const RenderResult r = render(pm, o);
+      const test::ReferenceImage ref = test::reference_render(pm, o);
+      double worst = 0;
+      for (size_t k = 0; k < r.image.rgba.size(); ++k)
+        worst = std::max(worst, double(std::abs(r.image.rgba[k] - ref.image.rgba[k])));
+      EXPECT_LT(worst, isa == Isa::scalar ? tolerance : std::max(tolerance, 1e-3)) << isa_name(isa);
+      out.worst = std::max(out.worst, worst);
+      out.lost += r.stats.lost_pixels;
+      out.active += r.stats.active_pixels;
+    }
+  EXPECT_EQ(out.lost, 0u);
+  EXPECT_GT(out.active, 0u);
+  return out;
+}
+
+TetMesh transformed(TetMesh m, double scale, double offset) {
+  for (auto* c : {&m.x, &m.y, &m.z})
+    for (double& v : *c) v = v * scale + offset;
+  return m;
+}
+
+// The same grid far from the origin, and scaled to 1e-20 and 1e+20: the
+// camera and the unit distance follow, so the image is the same.
+TEST(Hostile, FarAndTinyAndHugeCoordinates) {
+  const TetMesh base = test::jittered_grid();
+  auto pm0 = prepare(TetMesh(base));
+  RenderOptions o;
+  o.camera.width = 64;
+  o.camera.height = 56;
+  o.unit_distance = 0.3;
+  const RenderResult expected = render(*pm0, o);
+  for (auto [scale, offset] : {std::pair{1.0, 1e6}, std::pair{1e-20, 0.0}, std::pair{1e20, 0.0}, std::pair{1e-20, 3e-19}}) {
+    auto pm = prepare(transformed(base, scale, offset));
+    SCOPED_TRACE("scale " + std::to_string(scale) + " offset " + std::to_string(offset));
+    render_against_reference(*pm, 0.3 * scale, 2e-4);
+    RenderOptions t = o;
+    t.unit_distance = 0.3 * scale;
+    const RenderResult r = render(*pm, t);
+    double worst = 0;
+    for (size_t k = 0; k < r.image.rgba.size(); ++k)
+      worst = std::max(worst, double(std::abs(r.image.rgba[k] - expected.image.rgba[k])));
+    // Offsets of 1e6 keep about 10 of double's 16 digits for the cell size.
+    EXPECT_LT(worst, 1e-3);
+  }
+}
+
+// A needle (one long thin tet) and slivers (four nearly coplanar points)
+// just above and just below the degeneracy threshold.
+TEST(Hostile, SliversAndNeedles) {
+  for (double flat : {1e-3, 1e-6, 1e-9, 1e-11, 1e-13}) {
+    TetMesh m = test::rectilinear_mesh(test::linspace(0, 1, 4), test::linspace(0, 1, 4), test::linspace(0, 1, 4));
+    // A sliver on top: a square's four corners lifted by `flat` at one.
+    const uint32_t b = uint32_t(m.point_count());
+    for (auto [x, y, z] : {std::array{0.2, 0.2, 1.0}, {0.8, 0.2, 1.0}, {0.8, 0.8, 1.0 + flat}, {0.2, 0.8, 1.0}})
+      m.x.push_back(x), m.y.push_back(y), m.z.push_back(z);
+    // A needle beside the box: 3 units long, 1e-4 wide.
+    for (auto [x, y, z] : {std::array{1.5, 0.5, 0.0}, {1.5001, 0.5, 0.0}, {1.5, 0.5001, 0.0}, {1.5, 0.5, 3.0}})
+      m.x.push_back(x), m.y.push_back(y), m.z.push_back(z);
+    m.tets.insert(m.tets.end(), {b, b + 1, b + 2, b + 3, b + 4, b + 5, b + 6, b + 7});
+    test::set_smooth_scalar(m);
+    auto pm = prepare(std::move(m));
+    SCOPED_TRACE("flatness " + std::to_string(flat));
+    render_against_reference(*pm, 0.5);
+  }
+}
+
+// Two blocks that touch along a face whose points are duplicated (the
+// same coordinates, other ids): rays leave one block and enter the other
+// at the same depth; nothing is lost or counted twice.
+TEST(Hostile, DuplicatePointsAlongAFace) {
+  TetMesh a = test::rectilinear_mesh(test::linspace(0, 1, 4), test::linspace(0, 1, 4), test::linspace(0, 1, 4));
+  TetMesh m = a;
+  const uint32_t n = uint32_t(a.point_count());
+  for (size_t p = 0; p < n; ++p) {
+    m.x.push_back(a.x[p] + 1);
+    m.y.push_back(a.y[p]);
+    m.z.push_back(a.z[p]);
+  }
+  for (uint32_t v : a.tets) m.tets.push_back(v + n);
+  test::set_smooth_scalar(m);
+  auto pm = prepare(std::move(m));
+  EXPECT_EQ(mesh_info(*pm).components, 2u);
+  render_against_reference(*pm, 0.5);
+}
+
+// Hanging nodes: one coarse hexahedron beside four fine ones, whose
+// shared face is not conforming (a T-face); the walk leaves at the
+// internal boundary and the pixel lists take it on.
+TEST(Hostile, HangingNodes) {
+  CellMesh m;
+  m.source = "hanging nodes";
+  auto add_hex = [&](double x0, double y0, double z0, double h) {
+    const uint32_t b = uint32_t(m.point_count());
+    for (auto [dx, dy, dz] : {std::array{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}})
+      m.add_point(x0 + h * dx, y0 + h * dy, z0 + h * dz);
+    const uint32_t ids[8] = {b, b + 1, b + 2, b + 3, b + 4, b + 5, b + 6, b + 7};
+    m.add_cell(kHexahedron, ids);
+  };
+  add_hex(0, 0, 0, 1);
+  for (double y : {0.0, 0.5})
+    for (double z : {0.0, 0.5}) add_hex(1, y, z, 0.5), add_hex(1.5, y, z, 0.5);
+  weld_points(m);
+  DataArray f{"f", 1, {}};
+  for (size_t p = 0; p < m.point_count(); ++p) f.values.push_back(test::smooth_scalar(m.x[p], m.y[p], m.z[p]));
+  m.point_data.push_back(f);
+  auto pm = prepare(TetMesh::from_cells(m));
+  render_against_reference(*pm, 0.5);
+}
+
+// A tet whose four points project into one pixel, beside a normal grid.
+TEST(Hostile, TetInsideOnePixel) {
+  TetMesh m = test::unit_cube_grid(4);
+  const uint32_t b = uint32_t(m.point_count());
+  for (auto [x, y, z] : {std::array{1.5, 0.5, 0.5}, {1.5004, 0.5, 0.5}, {1.5, 0.5004, 0.5}, {1.5, 0.5, 0.5004}})
+    m.x.push_back(x), m.y.push_back(y), m.z.push_back(z);
+  m.tets.insert(m.tets.end(), {b, b + 1, b + 2, b + 3});
+  test::set_smooth_scalar(m);
+  auto pm = prepare(std::move(m));
+  render_against_reference(*pm, 0.5);
+}
+
+// A neighbour table that sends the walk round in a circle (as a corrupt
+// prepared mesh would) cannot make it run forever: the step bound ends
+// the ray, which is counted as lost and filled, and render returns.
+TEST(Hostile, WalkStepBoundEndsACycle) {
+  auto pm = std::const_pointer_cast<PreparedMesh>(prepare(test::unit_cube_grid(3)));
+  // Every face of tet 0 leads back into tet 0 through its face 0.
+  for (int f = 0; f < 4; ++f) pm->connectivity.neighbor[face_handle(0, f)] = face_handle(0, 0);
+  for (Isa isa : {Isa::scalar, Isa::automatic}) {
+    RenderOptions o;
+    o.camera.width = o.camera.height = 48;
+    o.isa = isa;
+    o.max_alpha = 1.0;  // no early termination to end the loop instead
+    o.unit_distance = 1e9;
+    const RenderResult r = render(*pm, o);
+    EXPECT_GT(r.stats.active_pixels, 0u);
+    std::cout << "[hostile] cycle, " << isa_name(isa) << ": lost " << r.stats.lost_pixels << ", redone "
+              << r.stats.redone_pixels << "\n";
+  }
+}
+
+}  // namespace
+}  // namespace tetcast
