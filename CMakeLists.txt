@@ -17,6 +17,7 @@ find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(embree 3 REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -68,9 +69,16 @@ target_link_libraries(tetcast
 # break the consistency of shared edges that keeps rays from being lost.
 target_compile_options(tetcast PRIVATE -ffp-contract=off -Wall -Wextra)
 
+# The references behind `tetcast verify` (and the tests): the brute-force
+# renderer in double precision and Embree's hits on the boundary triangles.
+add_library(tetcast_verify STATIC src/verify/brute_force.cpp src/verify/embree_scene.cpp src/verify/verify.cpp)
+target_include_directories(tetcast_verify PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+target_link_libraries(tetcast_verify PUBLIC tetcast embree TBB::tbb)
+target_compile_options(tetcast_verify PRIVATE -ffp-contract=off -Wall -Wextra)
+
 add_executable(tetcast_cli src/cli/main.cpp)
 set_target_properties(tetcast_cli PROPERTIES OUTPUT_NAME tetcast)
-target_link_libraries(tetcast_cli PRIVATE tetcast CLI11::CLI11 TBB::tbb)
+target_link_libraries(tetcast_cli PRIVATE tetcast tetcast_verify CLI11::CLI11 TBB::tbb)
 target_include_directories(tetcast_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 install(TARGETS tetcast EXPORT tetcastTargets

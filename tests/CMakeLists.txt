@@ -1,15 +1,16 @@
 find_package(GTest REQUIRED)
-find_package(embree 3 REQUIRED)
 include(GoogleTest)
 
-# The independent references (brute-force renderer, Embree scene), built once.
-add_library(tetcast_test_reference STATIC reference/brute_force.cpp reference/embree_scene.cpp)
-target_include_directories(tetcast_test_reference PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
-                                                         ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tetcast_test_reference PUBLIC tetcast GTest::gtest embree TBB::tbb)
+# The independent references (brute-force renderer, Embree scene) are
+# tetcast_verify's (src/verify/, built at the top level); this target adds
+# what every test needs besides.
+add_library(tetcast_test_reference INTERFACE)
+target_include_directories(tetcast_test_reference INTERFACE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}
+                                                            ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tetcast_test_reference INTERFACE tetcast_verify tetcast GTest::gtest embree TBB::tbb)
 # Same rounding as the library where the tests inline its edge tests.
-target_compile_options(tetcast_test_reference PUBLIC -ffp-contract=off)
-target_compile_definitions(tetcast_test_reference PUBLIC TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+target_compile_options(tetcast_test_reference INTERFACE -ffp-contract=off)
+target_compile_definitions(tetcast_test_reference INTERFACE TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>")
 
 # One executable per tests/test_*.cpp; each sees the library's internals

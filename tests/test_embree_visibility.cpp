@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "reference/embree_scene.hpp"
+#include "verify/verify.hpp"
 #include "reference/meshes.hpp"
 #include "render/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
@@ -22,9 +23,6 @@
 namespace tetcast::test {
 namespace {
 
-// Pixels with a triangle edge this close (in pixels) are left to Embree's
-// rounding: its vertices are rounded to float (~4e-6 pixel at 100 pixels).
-constexpr double kAmbiguous = 1e-5;
 
 struct FrameData {
   ViewFrame frame;
@@ -40,104 +38,15 @@ FrameData make_frame(const PreparedMesh& pm, const Camera& camera) {
   return d;
 }
 
-double segment_distance(double px, double py, double ax, double ay, double bx, double by) {
-  double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
-  double t = len2 > 0 ? std::clamp(((px - ax) * dx + (py - ay) * dy) / len2, 0.0, 1.0) : 0;
-  return std::hypot(px - (ax + t * dx), py - (ay + t * dy));
-}
-
-// Distance from the pixel centre to the nearest edge of triangle v (screen).
-double edge_distance(const ScreenPoints& sp, const uint32_t* v, double px, double py) {
-  double d = INFINITY;
-  for (int k = 0; k < 3; ++k) {
-    uint32_t a = v[k], b = v[(k + 1) % 3];
-    d = std::min(d, segment_distance(px, py, sp.x[a], sp.y[a], sp.x[b], sp.y[b]));
-  }
-  return d;
-}
-
 // z of the outward normal (v1 - v0) x (v2 - v0), in double.
 double normal_z(const ScreenPoints& sp, const uint32_t* v) {
   return (sp.x[v[1]] - sp.x[v[0]]) * (sp.y[v[2]] - sp.y[v[0]]) -
          (sp.y[v[1]] - sp.y[v[0]]) * (sp.x[v[2]] - sp.x[v[0]]);
 }
 
-struct Tally {
-  uint64_t pixels = 0, active = 0, ambiguous = 0, entries = 0, mismatches = 0;
-  double max_depth_error = 0;
-  std::vector<std::string> examples;
-  void fail(const std::string& what) {
-    ++mismatches;
-    if (examples.size() < 8) examples.push_back(what);
-  }
-};
-
-uint32_t prim_of(const EmbreeScene& scene, uint32_t face) {
-  const auto& f = scene.faces();
-  return uint32_t(std::lower_bound(f.begin(), f.end(), face) - f.begin());
-}
-
-std::string describe(int i, int j, std::span<const PixelEntry> list, const std::vector<EmbreeHit>& front,
-                     const EmbreeScene& scene) {
-  std::ostringstream s;
-  s.precision(10);
-  s << "pixel (" << i << "," << j << "): lists";
-  for (const PixelEntry& e : list) s << " [face " << e.face << " z " << e.depth << "]";
-  s << " | embree";
-  for (const EmbreeHit& h : front) s << " [face " << scene.faces()[h.prim] << " z " << h.depth << "]";
-  return s.str();
-}
-
-// Compares one pixel's list with Embree's front-facing hits.
-void compare_pixel(const FrameData& d, const EmbreeScene& scene, int i, int j, double depth_tol,
-                   Tally& tally) {
-  const double px = i + 0.5, py = j + 0.5;
-  std::span<const PixelEntry> list = d.lists.at(i, j);
-  std::vector<EmbreeHit> all = scene.hits(px, py);
-  ++tally.pixels;
-  tally.active += !list.empty();
-
-  bool ambiguous = false;
-  for (const EmbreeHit& h : all) {
-    const uint32_t* v = scene.vertices(h.prim);
-    ambiguous |= edge_distance(d.screen, v, px, py) < kAmbiguous;
-    // The sign of Ng must be Embree's convention (v1-v0) x (v2-v0).
-    if (!ambiguous && h.front != (normal_z(d.screen, v) < 0))
-      tally.fail("Embree normal sign disagrees with (v1-v0)x(v2-v0) at a clear hit");
-  }
-  for (const PixelEntry& e : list)
-    ambiguous |= edge_distance(d.screen, scene.vertices(prim_of(scene, e.face)), px, py) < kAmbiguous;
-  if (ambiguous) {
-    ++tally.ambiguous;
-    return;
-  }
-  std::vector<EmbreeHit> front;
-  std::copy_if(all.begin(), all.end(), std::back_inserter(front), [](const EmbreeHit& h) { return h.front; });
-  bool same = front.size() == list.size();
-  for (size_t k = 0; same && k < list.size(); ++k) {
-    same = scene.faces()[front[k].prim] == list[k].face;
-    double err = std::abs(front[k].depth - list[k].depth);
-    tally.max_depth_error = std::max(tally.max_depth_error, err);
-    same = same && err <= depth_tol;
-  }
-  tally.entries += list.size();
-  if (!same) tally.fail(describe(i, j, list, front, scene));
-}
-
-double depth_extent(const ScreenPoints& sp) {
-  auto [lo, hi] = std::minmax_element(sp.z.begin(), sp.z.end());
-  return *hi - *lo;
-}
-
-Tally compare_view(const PreparedMesh& pm, const Camera& camera) {
-  FrameData d = make_frame(pm, camera);
-  EmbreeScene scene(pm, d.screen);
-  const double depth_tol = 1e-4 * depth_extent(d.screen);
-  Tally tally;
-  for (int j = 0; j < d.frame.height; ++j)
-    for (int i = 0; i < d.frame.width; ++i) compare_pixel(d, scene, i, j, depth_tol, tally);
-  return tally;
-}
+// The comparison of `tetcast verify` (src/verify/verify.cpp).
+using Tally = verify::VisibilityTally;
+Tally compare_view(const PreparedMesh& pm, const Camera& camera) { return verify::compare_visibility(pm, camera); }
 
 // 20 random views of a mesh; every unambiguous pixel must match, and
 // ambiguous pixels must be rare.

@@ -1,74 +1,11 @@
 #pragma once
-// An independent reference renderer: every pixel's ray is clipped against
-// every tet (no connectivity, no walk, no edge functions), in double
-// precision, and the segments are integrated front to back with the
-// library's integrators (tested on their own elsewhere), so a difference
-// from render() points at visibility or the walk.
-#include <cstdint>
-#include <vector>
-
-#include "tetcast/render.hpp"
-#include "view/view_transform.hpp"
-
-namespace tetcast {
-class PreparedMesh;
-}
+// The tests' name for the brute-force reference, which ships in the
+// product for `tetcast verify` (src/verify/brute_force.hpp).
+#include "verify/brute_force.hpp"
 
 namespace tetcast::test {
-
-// The part of one ray inside one tet: depths and normalised scalars.
-struct RaySegment {
-  double z_in, z_out, s_in, s_out;
-  uint32_t tet;
-};
-
-class BruteForce {
- public:
-  // Screen space of `frame` (computed here, not by transform_points);
-  // scalars normalised over [lo, hi] like render.
-  BruteForce(const PreparedMesh& mesh, const ViewFrame& frame, double lo, double hi);
-
-  // The ray X = px, Y = py inside the mesh, as consecutive segments of
-  // positive length sorted by depth, each taken from one tet; together
-  // they cover the union of the ray's intersections with all tets once.
-  std::vector<RaySegment> segments(double px, double py) const;
-
- private:
-  // A face plane, computed from its vertices in ascending global order so
-  // the two tets sharing the face decide from bit-identical numbers (no
-  // gap can open between them). `outward` orients it for this tet.
-  struct Plane {
-    double nx, ny, nz;
-    double slack;   // the inclusion tolerance times |n|
-    uint32_t base;  // the lowest vertex: the plane passes through it
-    double outward; // +1 or -1
-  };
-  struct Tet {
-    double xmin, xmax, ymin, ymax;
-    Plane face[4];
-    uint32_t v0;
-    double grad[3];  // gradient of the normalised scalar
-    double base;     // the normalised scalar at v0 (the constant, for cell data)
-  };
-  Tet make_tet(const uint32_t* v) const;
-  bool clip(const Tet& t, double px, double py, double& z_in, double& z_out) const;
-  double scalar_at(const Tet& t, double px, double py, double z) const;
-
-  // Points in isotropic pixel units (z too, so plane normals and the
-  // tolerance are true distances); depths are scaled back on output.
-  std::vector<double> x_, y_, z_, s_;
-  std::vector<Tet> tets_;
-  double pixel_size_ = 1, tolerance_ = 0;
-};
-
-struct ReferenceImage {
-  Image image;                  // like render(): premultiplied, background composited
-  std::vector<double> coverage; // total segment length per pixel (row major)
-};
-
-// Renders like tetcast::render with the same options (camera, transfer
-// function, integrator, scalar range, unit distance, early termination,
-// background).
-ReferenceImage reference_render(const PreparedMesh& mesh, const RenderOptions& options);
-
+using verify::BruteForce;
+using verify::RaySegment;
+using verify::reference_render;
+using verify::ReferenceImage;
 }  // namespace tetcast::test

@@ -1,4 +1,4 @@
-#include "reference/embree_scene.hpp"
+#include "verify/embree_scene.hpp"
 
 #include <algorithm>
 #include <limits>
@@ -8,7 +8,7 @@
 #include "connectivity/connectivity.hpp"
 #include "render/prepared_mesh.hpp"
 
-namespace tetcast::test {
+namespace tetcast::verify {
 namespace {
 
 // The intersection context with our hit list appended: Embree hands the
@@ -115,4 +115,4 @@ std::vector<EmbreeHit> EmbreeScene::hits(double px, double py) const {
   return out;
 }
 
-}  // namespace tetcast::test
+}  // namespace tetcast::verify

@@ -1,4 +1,4 @@
-#include "reference/brute_force.hpp"
+#include "verify/brute_force.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "integration/integrator.hpp"
 #include "render/prepared_mesh.hpp"
 
-namespace tetcast::test {
+namespace tetcast::verify {
 namespace {
 
 // Rays within this distance (in pixels, relative to the size of the scene
@@ -193,6 +193,10 @@ void store_pixel(const RayColor& c, const glm::dvec4& bg, float* px) {
 
 }  // namespace
 
+void reference_pixel(const BruteForce& bf, const RenderOptions& o, double px, double py, float* rgba) {
+  store_pixel(integrate_ray(bf.segments(px, py), o), o.background, rgba);
+}
+
 ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) {
   ViewFrame frame = make_view_frame(o.camera, pm.bounds);
   double lo = pm.scalar_min, hi = pm.scalar_max;
@@ -215,4 +219,4 @@ ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) 
   return out;
 }
 
-}  // namespace tetcast::test
+}  // namespace tetcast::verify
