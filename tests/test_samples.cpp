@@ -40,6 +40,8 @@ constexpr Sample kSamples[] = {
     {"ex-blow_5.vtm", nullptr, false},
 };
 
+void PrintTo(const Sample& s, std::ostream* os) { *os << s.file; }
+
 // Mean opacity over the pixels the volume covers, and how many it covers.
 struct Coverage {
   double mean_alpha = 0;
