@@ -30,6 +30,8 @@ add_library(tetcast
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
   src/io/plot3d_reader.cpp
+  src/io/gmsh_reader.cpp
+  src/io/tetgen_reader.cpp
   src/io/structured_grid.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp

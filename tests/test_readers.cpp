@@ -449,8 +449,9 @@ TEST(ReadPlot3d, BluntFin) {
 
   // The 484 trailing bytes of the q file are ignored; load_mesh goes to PLOT3D with a q file.
   EXPECT_EQ(load_mesh(xyz, LoadOptions{"", q}).scalar, m.scalar);
+  // Without a q file the grid has no arrays: no scalar name, 0 everywhere.
   m = load_mesh(xyz);
-  EXPECT_EQ(m.scalar_name, "none");
+  EXPECT_EQ(m.scalar_name, "");
   EXPECT_EQ(scalar_range(m), std::make_pair(0.0, 0.0));
 }
 

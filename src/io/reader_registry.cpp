@@ -10,9 +10,11 @@
 namespace tetcast::io {
 
 std::span<const ReaderEntry* const> reader_registry() {
-  static constexpr std::array<const ReaderEntry*, 2> kReaders = {
+  static constexpr std::array<const ReaderEntry*, 4> kReaders = {
       &kLegacyVtkReader,
       &kPlot3dReader,
+      &kGmshReader,
+      &kTetgenReader,
   };
   return kReaders;
 }
