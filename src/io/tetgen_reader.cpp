@@ -116,7 +116,8 @@ class Words {
   // Refuses a count the remaining bytes cannot hold (`min_bytes` a record).
   uint64_t count(int64_t n, uint64_t min_bytes, const char* what) const {
     if (n < 0) fail(std::string(what) + " is negative");
-    const uint64_t left = data_.size() - pos_;
+    // The last record may lack its line end.
+    const uint64_t left = data_.size() - pos_ + 1;
     if (uint64_t(n) > left / min_bytes)
       fail(std::string(what) + " is " + std::to_string(n) + " but the " + std::to_string(left) +
            " bytes left hold at most " + std::to_string(left / min_bytes) + " (wrong count or truncated)");
@@ -150,7 +151,7 @@ NodeFile read_node_file(const std::string& path, CellMesh& mesh) {
   if (dim != 3) w.fail("dimension " + std::to_string(dim) + " (only 3 is a volume mesh)");
   if (attributes < 0 || attributes > 64) w.fail("attribute count " + std::to_string(attributes) + " (0 to 64 are supported)");
   if (markers != 0 && markers != 1) w.fail("boundary marker flag " + std::to_string(markers) + " (0 or 1)");
-  w.count(int64_t(n), uint64_t(8 + 2 * (attributes + markers)), "the point count");
+  w.count(int64_t(n), uint64_t(2 * (4 + attributes + markers)), "the point count");
   if (n > std::numeric_limits<uint32_t>::max()) w.fail("more than 2^32-1 points");
   mesh.x.reserve(n);
   mesh.y.reserve(n);
