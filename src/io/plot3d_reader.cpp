@@ -233,6 +233,10 @@ Grid read_grid(const std::string& path) {
         }
         return g;
       }
+    // Record markers that frame the header are strong evidence: a file
+    // with them that does not fit is damaged, not another layout (a
+    // truncated one can read as a plain grid of other dims).
+    if (l.markers) break;
   }
   fail_grid_size(path, data, layouts);
 }
