@@ -409,7 +409,7 @@ void MshParser::read_nodes() {
 
 void MshParser::read_nodes_v2() {
   const uint64_t n = checked_count(integer("the node count"), binary_ ? 28 : 8, "the node count");
-  if (binary_) pos_ = std::min(data_.find('\n', pos_) + 1, data_.size());  // the count's line end
+  if (binary_) line();  // the rest of the count's line; binary data follow
   node_tags_.reserve(n);
   for (uint64_t i = 0; i < n; ++i) {
     const int64_t tag = binary_ ? bin_int("a node tag") : integer("a node tag");
@@ -504,7 +504,7 @@ void MshParser::read_elements_v2() {
     }
     return;
   }
-  pos_ = std::min(data_.find('\n', pos_) + 1, data_.size());  // the count's line end
+  line();  // the rest of the count's line; binary data follow
   // Blocks of elements of one type: type, count, tag count, then the elements.
   uint64_t done = 0;
   while (done < n) {
@@ -607,7 +607,7 @@ void MshParser::read_data(bool cell) {
   const uint64_t n = checked_count(count, each, "the value count of \"" + name + "\"");
   if (n > tuples)
     fail("\"" + name + "\" has " + std::to_string(n) + " values but there are " + std::to_string(tuples) + " " + kind + "s");
-  if (binary_) pos_ = std::min(data_.find('\n', pos_) + 1, data_.size());
+  if (binary_) line();  // the rest of the last tag's line; binary data follow
 
   auto it = std::find_if(series_.begin(), series_.end(),
                          [&](const DataSeries& s) { return s.name == name && s.cell == cell; });
