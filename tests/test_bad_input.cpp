@@ -117,10 +117,22 @@ TEST(BadInput, InfCoordinate) {
   expect_failure(info(path), path, {"point 3", "Inf"});
 }
 
-TEST(BadInput, NonTetCell) {
+TEST(BadInput, HexahedronIsSplit) {  // once refused: only tets were read
   const std::vector<std::string> cube = {"0 0 0", "1 0 0", "1 1 0", "0 1 0", "0 0 1", "1 0 1", "1 1 1", "0 1 1"};
   const fs::path path = write_file("hexahedron.vtk", ascii_vtk(cube, {"8 0 1 2 3 4 5 6 7"}, "12"));
-  expect_failure(info(path), path, {"cell 0", "cell type 12"});
+  const CommandResult r = info(path);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("\"tets\": 6"), std::string::npos) << r.output;
+}
+
+TEST(BadInput, UnknownCellType) {
+  const fs::path path = write_file("unknown_type.vtk", ascii_vtk(kPoints, kCells, "99"));
+  expect_failure(info(path), path, {"line 15", "cell 0", "cell type 99", "unknown"});
+}
+
+TEST(BadInput, WrongPointCountForCellType) {
+  const fs::path path = write_file("short_tet.vtk", ascii_vtk(kPoints, {"4 0 1 2 3", "3 1 2 3"}));
+  expect_failure(info(path), path, {"cell 1 is a tetra with 3 points instead of 4"});
 }
 
 TEST(BadInput, MissingFile) {
@@ -141,7 +153,7 @@ TEST(BadInput, NotAVtkFile) {
 
 TEST(BadInput, UnknownScalarName) {
   const fs::path path = write_file("scalar.vtk", ascii_vtk(kPoints, kCells));
-  expect_failure(info(path, "--scalar pressure"), path, {"pressure", "available: s"});
+  expect_failure(info(path, "--scalar pressure"), path, {"pressure", "the arrays are: s (point)"});
 }
 
 // --- PLOT3D ----------------------------------------------------------------------------

@@ -219,8 +219,11 @@ TEST(ReadVtk, Version51Ascii) {
   // A vector array gives its magnitude.
   m = read_vtk(path.string(), "velocity");
   EXPECT_EQ(m.scalar, (std::vector<double>{5, 1, 1, 2, 0}));
-  // The cell array is not a point array.
-  EXPECT_THROW(read_vtk(path.string(), "quality"), Error);
+  // The cell array is rendered as cell data, constant in each tet.
+  m = read_vtk(path.string(), "quality");
+  EXPECT_EQ(m.scalar_name, "quality");
+  EXPECT_EQ(m.cell_scalar, (std::vector<double>{0.5, 0.7}));
+  EXPECT_THROW(read_vtk(path.string(), "qualities"), Error);
 }
 
 // A legacy (4.2) or 5.1 binary file with the two tets and several arrays.
@@ -274,11 +277,17 @@ TEST(ReadVtk, BinaryLegacyAnd51) {
     EXPECT_EQ(m.scalar, (std::vector<double>{100, 101, 102, 103, 104}));
     m = read_vtk(path.string(), "ids");
     EXPECT_EQ(m.scalar, (std::vector<double>{0, -1, -2, -3, -4}));
+    // VECTORS are rendered by their magnitude.
+    m = read_vtk(path.string(), "vel");
+    for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(m.scalar[i], std::hypot(3 * i, 3 * i + 1, 3 * i + 2));
     try {
-      read_vtk(path.string(), "vel");
-      FAIL() << "vel is VECTORS, not a scalar";
+      read_vtk(path.string(), "names");
+      FAIL() << "names is a string array, skipped";
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("available: temp, pressure, ids"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("vel (point, 3 components), temp (point), pressure (point), ids (point), "
+                                           "cellval (cell)"),
+                std::string::npos)
+          << e.what();
     }
   }
 }

@@ -1,10 +1,15 @@
-// Legacy VTK UNSTRUCTURED_GRID reader (ASCII and big-endian BINARY,
-// versions 2.0 to 5.1). The file is read into memory once and parsed in
-// place: headers as whitespace-separated words, ASCII numbers with
+// Legacy VTK reader (ASCII and big-endian BINARY, versions 2.0 to 5.1):
+// UNSTRUCTURED_GRID with every cell type (the classic "CELLS n size" list
+// and the 5.1 OFFSETS/CONNECTIVITY arrays; polyhedra as VTK writes them, a
+// face stream in place of the point list), STRUCTURED_GRID,
+// RECTILINEAR_GRID and STRUCTURED_POINTS, with every POINT_DATA and
+// CELL_DATA array. The file is read into memory once and parsed in place:
+// headers as whitespace-separated words, ASCII numbers with
 // std::from_chars, binary blocks by offset. Every count is checked against
 // the bytes left before anything is allocated, so no input can make the
 // reader crash or allocate absurd amounts.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -21,8 +26,6 @@
 namespace tetcast {
 
 namespace {
-
-constexpr int kTetraType = 10;
 
 std::string lower(std::string_view s) {
   std::string out(s);
@@ -132,23 +135,6 @@ bool parse_real(std::string_view token, DataType t, double& out) {
 
 bool parse_integer(std::string_view token, int64_t& out) { return parse_number(token, out); }
 
-const char* cell_type_name(int64_t type) {
-  switch (type) {
-    case 1: return " (vertex)";
-    case 3: return " (line)";
-    case 5: return " (triangle)";
-    case 7: return " (polygon)";
-    case 8: return " (pixel)";
-    case 9: return " (quad)";
-    case 11: return " (voxel)";
-    case 12: return " (hexahedron)";
-    case 13: return " (wedge)";
-    case 14: return " (pyramid)";
-    case 24: return " (quadratic tetrahedron)";
-    default: return "";
-  }
-}
-
 // --- cursor over the file ----------------------------------------------------
 
 // Position in the file, and the primitive reads. Locations in messages are
@@ -163,10 +149,12 @@ class Cursor {
   const char* here() const { return data_.data() + pos_; }
   void advance(size_t bytes) { pos_ += bytes; }
 
-  std::string where() const {
-    if (binary_) return file_ + ": byte " + std::to_string(pos_) + ": ";
-    return file_ + ": line " + std::to_string(line_) + ": ";
+  // The line (ASCII) or byte offset (binary) here, for a message given later.
+  size_t location() const { return binary_ ? pos_ : line_; }
+  std::string where_at(size_t location) const {
+    return file_ + (binary_ ? ": byte " : ": line ") + std::to_string(location) + ": ";
   }
+  std::string where() const { return where_at(location()); }
   [[noreturn]] void fail(const std::string& what) const { throw Error(where() + what); }
 
   bool at_end() {
@@ -252,13 +240,52 @@ struct Block {
 };
 
 enum class Section { none, point, cell };
+enum class Dataset { unstructured_grid, structured_grid, rectilinear_grid, structured_points };
+
+// Point counts of the cell types that have a fixed number of points.
+int fixed_point_count(int type) {
+  switch (type) {
+    case kVertex: return 1;
+    case kLine: return 2;
+    case kTriangle: return 3;
+    case kPixel: case kQuad: case kTetra: case kCubicLine: return 4;
+    case kPyramid: return 5;
+    case kWedge: case kQuadraticTriangle: case kQuadraticLinearQuad: return 6;
+    case kBiquadraticTriangle: return 7;
+    case kVoxel: case kHexahedron: case kQuadraticQuad: return 8;
+    case kBiquadraticQuad: return 9;
+    case kPentagonalPrism: case kQuadraticTetra: return 10;
+    case kHexagonalPrism: case kQuadraticLinearWedge: return 12;
+    case kQuadraticPyramid: return 13;
+    case kQuadraticWedge: return 15;
+    case kBiquadraticQuadraticWedge: return 18;
+    case kTriquadraticPyramid: return 19;
+    case kQuadraticHexahedron: return 20;
+    case kBiquadraticQuadraticHexahedron: return 24;
+    case kTriquadraticHexahedron: return 27;
+    default: return -1;  // any number (polygons, polyhedra, Lagrange and Bezier cells, ...)
+  }
+}
+
+std::string type_label(int type) {
+  const char* name = cell_type_name(type);
+  return name ? std::string(name) : "type " + std::to_string(type);
+}
+
+// A value of a cell list beyond the points, and where it is.
+struct BadId {
+  const char* section;
+  size_t cell;
+  int64_t value;
+  size_t location;
+};
+constexpr size_t kMaxBadIds = 1 << 20;
 
 class VtkReader {
  public:
-  VtkReader(const std::string& path, std::string_view data, const std::string& scalar)
-      : path_(path), in_(path, data), requested_(scalar) {}
+  VtkReader(const std::string& path, std::string_view data) : path_(path), in_(path, data), file_size_(data.size()) {}
 
-  TetMesh read() {
+  CellMesh read() {
     read_header();
     while (!in_.at_end()) read_keyword();
     return assemble();
@@ -280,10 +307,21 @@ class VtkReader {
     if (format == "binary") in_.set_binary(true);
     else if (format != "ascii") fail("expected ASCII or BINARY, found " + quoted(format));
     in_.end_line("format");
-    if (lower(in_.word()) != "dataset") fail("expected DATASET UNSTRUCTURED_GRID");
+    if (lower(in_.word()) != "dataset") fail("expected DATASET and the kind of data set");
     const std::string_view kind = in_.word_on_line();
-    if (lower(kind) != "unstructured_grid")
-      fail("DATASET " + std::string(kind) + " is not supported; only UNSTRUCTURED_GRID is");
+    const std::string k = lower(kind);
+    if (k == "unstructured_grid") dataset_ = Dataset::unstructured_grid;
+    else if (k == "structured_grid") dataset_ = Dataset::structured_grid;
+    else if (k == "rectilinear_grid") dataset_ = Dataset::rectilinear_grid;
+    else if (k == "structured_points") dataset_ = Dataset::structured_points;
+    else if (k == "polydata") fail("legacy VTK POLYDATA has no 3D cells (points, lines and polygons only)");
+    else if (kind.empty()) fail("DATASET: expected the kind of data set on the same line");
+    else
+      fail("DATASET " + quoted(kind) +
+           " is not supported; the legacy VTK data sets read are UNSTRUCTURED_GRID, STRUCTURED_GRID, "
+           "RECTILINEAR_GRID and STRUCTURED_POINTS");
+    kind_ = std::string(kind);
+    for (char& c : kind_) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     in_.end_line("DATASET");
   }
 
@@ -294,6 +332,14 @@ class VtkReader {
     if (word.empty() || ec != std::errc() || end != word.data() + word.size())
       fail(section + ": expected " + what + ", found " + (word.empty() ? "the end of the line" : quoted(word)));
     return static_cast<size_t>(n);
+  }
+
+  double real_on_line(const std::string& section, const char* what) {
+    const std::string_view word = in_.word_on_line();
+    double v = 0;
+    if (word.empty() || !parse_real(word, v) || !std::isfinite(v))
+      fail(section + ": expected " + what + ", found " + (word.empty() ? "the end of the line" : quoted(word)));
+    return v;
   }
 
   std::string_view word_on_line(const std::string& section, const char* what) {
@@ -385,6 +431,12 @@ class VtkReader {
     }
   }
 
+  std::vector<double> read_values(const Block& b, DataType t) {
+    std::vector<double> values(checked_total(b, t));
+    read_reals(b, t, [&](size_t i, double v) { values[i] = v; });
+    return values;
+  }
+
   void skip_values(const Block& b, DataType t) {
     if (t.kind == Kind::text) return skip_strings(b);
     if (in_.binary()) {
@@ -423,6 +475,13 @@ class VtkReader {
     if (key == "points") return read_points();
     if (key == "cells") return read_cells();
     if (key == "cell_types") return read_cell_types();
+    if (key == "dimensions") return read_dimensions();
+    if (key == "origin") return read_triple("ORIGIN", Dataset::structured_points, origin_);
+    if (key == "spacing" || key == "aspect_ratio")
+      return read_triple(key == "spacing" ? "SPACING" : "ASPECT_RATIO", Dataset::structured_points, spacing_);
+    if (key == "x_coordinates") return read_coordinates("X_COORDINATES", 0);
+    if (key == "y_coordinates") return read_coordinates("Y_COORDINATES", 1);
+    if (key == "z_coordinates") return read_coordinates("Z_COORDINATES", 2);
     if (key == "point_data") return start_section(Section::point, "POINT_DATA");
     if (key == "cell_data") return start_section(Section::cell, "CELL_DATA");
     if (key == "field") return read_field();
@@ -431,10 +490,17 @@ class VtkReader {
     double number;
     if (parse_real(word, number))
       fail("expected a keyword, found the number " + quoted(word) + " (more values than a count said?)");
-    fail("unexpected keyword " + quoted(word));
+    fail("unexpected keyword " + quoted(word) + " in a " + kind_ + " data set");
+  }
+
+  // Fails unless the data set is one of `allowed`.
+  void expect_dataset(const char* section, std::initializer_list<Dataset> allowed) {
+    if (std::find(allowed.begin(), allowed.end(), dataset_) == allowed.end())
+      fail(std::string(section) + " does not belong in a " + kind_ + " data set");
   }
 
   void read_points() {
+    expect_dataset("POINTS", {Dataset::unstructured_grid, Dataset::structured_grid});
     if (points_) fail("a second POINTS section");
     const size_t n = count_on_line("POINTS", "a point count");
     const DataType t = type_on_line("POINTS");
@@ -442,13 +508,58 @@ class VtkReader {
     if (n > std::numeric_limits<uint32_t>::max()) fail("POINTS: " + std::to_string(n) + " points are more than 2^32-1");
     const Block b{"POINTS", n, 3, "points"};
     xyz_.resize(checked_total(b, t));
-    read_reals(b, t, [&](size_t i, double v) { xyz_[i] = v; });
+    read_reals(b, t, [&](size_t i, double v) {
+      if (!std::isfinite(v))
+        fail("POINTS: point " + std::to_string(i / 3) + ": coordinate " + "xyz"[i % 3] + " is " +
+             (std::isnan(v) ? "NaN" : "Inf"));
+      xyz_[i] = v;
+    });
     points_ = n;
   }
 
+  void read_dimensions() {
+    expect_dataset("DIMENSIONS", {Dataset::structured_grid, Dataset::rectilinear_grid, Dataset::structured_points});
+    if (dims_) fail("a second DIMENSIONS line");
+    std::array<size_t, 3> d{};
+    uint64_t product = 1;
+    for (size_t& n : d) {
+      n = count_on_line("DIMENSIONS", "three point counts");
+      if (n < 1 || n > size_t(std::numeric_limits<int>::max()) || __builtin_mul_overflow(product, n, &product) ||
+          product > std::numeric_limits<uint32_t>::max())
+        fail("DIMENSIONS: " + std::to_string(n) + " is not a usable point count (each must be at least 1, "
+             "and the grid at most 2^32-1 points)");
+    }
+    in_.end_line("DIMENSIONS");
+    dims_ = d;
+  }
+
+  void read_triple(const char* section, Dataset dataset, std::array<double, 3>& out) {
+    expect_dataset(section, {dataset});
+    for (double& v : out) v = real_on_line(section, "three numbers");
+    in_.end_line(section);
+  }
+
+  void read_coordinates(const char* section, int axis) {
+    expect_dataset(section, {Dataset::rectilinear_grid});
+    if (coordinates_read_[axis]) fail(std::string("a second ") + section + " section");
+    const size_t n = count_on_line(section, "a coordinate count");
+    const DataType t = type_on_line(section);
+    in_.end_line(section);
+    coordinates_[axis] = read_values(Block{section, n, 1, "coordinates"}, t);
+    for (size_t i = 0; i < n; ++i)
+      if (!std::isfinite(coordinates_[axis][i])) fail(std::string(section) + ": coordinate " + std::to_string(i) + " is not finite");
+    coordinates_read_[axis] = true;
+  }
+
+  // --- cells
+
   // Legacy: "CELLS n size" and a list of (count, indices...) per cell.
   // 5.1: "CELLS n_offsets n_connectivity", then OFFSETS and CONNECTIVITY.
+  // A polyhedron's list is its face stream (face count, then each face's
+  // point count and ids), so its values are only known to be point ids
+  // once the cell types are read.
   void read_cells() {
+    expect_dataset("CELLS", {Dataset::unstructured_grid});
     if (!offsets_.empty()) fail("a second CELLS section");
     const size_t first = count_on_line("CELLS", "the cell count");
     const size_t second = count_on_line("CELLS", "the size of the cell list");
@@ -457,16 +568,18 @@ class VtkReader {
     else read_cells_legacy(first, second);
   }
 
-  // Checks a point index of `cell` while it is read, so the message can
-  // say where it is in the file.
-  uint32_t checked_index(const char* section, size_t cell, int64_t index) {
-    const int64_t limit = points_ ? static_cast<int64_t>(*points_)
-                                  : int64_t(std::numeric_limits<uint32_t>::max()) + 1;
-    if (index < 0 || index >= limit)
-      fail(std::string(section) + ": cell " + std::to_string(cell) + " has point index " + std::to_string(index) +
-           (points_ ? " but there are " + std::to_string(*points_) + " points" : std::string()) +
-           " (out of range)");
-    return static_cast<uint32_t>(index);
+  // A value of the cell list: a point id, unless the cell turns out to be a
+  // polyhedron. Ids beyond the points are noted with where they are, and
+  // reported at the end for cells that are not polyhedra.
+  uint32_t cell_value(const char* section, size_t cell, int64_t value) {
+    const bool negative = value < 0, huge = value > int64_t(std::numeric_limits<uint32_t>::max());
+    if (negative || huge || (points_ && uint64_t(value) >= *points_)) {
+      const BadId bad{section, cell, value, in_.location()};
+      if (negative || huge) fail_bad_id(bad);
+      if (bad_ids_.size() < kMaxBadIds) bad_ids_.push_back(bad);
+      else fail_bad_id(bad);  // more than any polyhedron count could explain
+    }
+    return static_cast<uint32_t>(value);
   }
 
   void read_cells_legacy(size_t cells, size_t size) {
@@ -477,11 +590,11 @@ class VtkReader {
     offsets_.reserve(cells + 1);
     offsets_.push_back(0);
     connectivity_.reserve(size - cells);
-    size_t left = 0;  // indices still to come in the current cell
+    size_t left = 0;  // values still to come in the current cell
     read_integers(b, t, [&](size_t i, int64_t v) {
       const size_t cell = offsets_.size() - 1;
       if (left > 0) {
-        connectivity_.push_back(checked_index("CELLS", cell - 1, v));
+        connectivity_.push_back(cell_value("CELLS", cell - 1, v));
         --left;
         return;
       }
@@ -521,31 +634,38 @@ class VtkReader {
     size_t cell = 0;
     read_integers(cb, index_type, [&](size_t i, int64_t v) {
       while (offsets_[cell + 1] <= i) ++cell;
-      connectivity_[i] = checked_index("CONNECTIVITY", cell, v);
+      connectivity_[i] = cell_value("CONNECTIVITY", cell, v);
     });
   }
 
   void read_cell_types() {
+    expect_dataset("CELL_TYPES", {Dataset::unstructured_grid});
     if (types_read_) fail("a second CELL_TYPES section");
     const size_t n = count_on_line("CELL_TYPES", "the cell count");
     in_.end_line("CELL_TYPES");
     if (!offsets_.empty() && n != offsets_.size() - 1)
       fail("CELL_TYPES: " + std::to_string(n) + " types for " + std::to_string(offsets_.size() - 1) + " cells");
     const Block b{"CELL_TYPES", n, 1, "cell types"};
+    types_.resize(checked_total(b, DataType{Kind::signed_int, 4}));
     read_integers(b, DataType{Kind::signed_int, 4}, [&](size_t i, int64_t type) {
-      if (type != kTetraType)
-        fail("cell " + std::to_string(i) + " has cell type " + std::to_string(type) + cell_type_name(type) +
-             "; only tetrahedra (cell type 10) are supported");
+      if (type < 0 || type > 255 || cell_dimension(int(type)) < 0)
+        fail("CELL_TYPES: cell " + std::to_string(i) + " has cell type " + std::to_string(type) +
+             ", which is not a VTK cell type (unknown)");
+      types_[i] = static_cast<uint8_t>(type);
     });
     types_read_ = true;
-    type_count_ = n;
   }
 
+  // --- attributes
+
   void start_section(Section section, const char* keyword) {
-    section_count_ = count_on_line(keyword, "a count");
+    const size_t count = count_on_line(keyword, "a count");
     in_.end_line(keyword);
+    if ((section == Section::point ? point_section_ : cell_section_))
+      fail(std::string("a second ") + keyword + " section");
+    (section == Section::point ? point_section_ : cell_section_) = count;
     section_ = section;
-    if (section == Section::point) point_data_count_ = section_count_;
+    section_count_ = count;
   }
 
   // METADATA blocks (VTK 8+) run to the next empty line.
@@ -555,27 +675,29 @@ class VtkReader {
     }
   }
 
-  // --- attributes
-
   // Reads one attribute of POINT_DATA or CELL_DATA; false if `key` is not one.
   bool read_attribute(const std::string& key) {
     if (key == "scalars") return read_scalars(), true;
     if (key == "lookup_table") return skip_lookup_table(), true;
-    if (key == "color_scalars") return skip_color_scalars(), true;
-    int per_point = 0;
-    if (key == "vectors" || key == "normals") per_point = 3;
-    else if (key == "tensors") per_point = 9;
-    else if (key == "tensors6") per_point = 6;
-    else if (key == "global_ids" || key == "pedigree_ids" || key == "edge_flags") per_point = 1;
-    else if (key == "texture_coordinates") per_point = -1;  // dimension on the line
+    if (key == "color_scalars") return read_color_scalars(), true;
+    int per_tuple = 0;
+    if (key == "vectors" || key == "normals") per_tuple = 3;
+    else if (key == "tensors") per_tuple = 9;
+    else if (key == "tensors6") per_tuple = 6;
+    else if (key == "global_ids" || key == "pedigree_ids" || key == "edge_flags") per_tuple = 1;
+    else if (key == "texture_coordinates") per_tuple = -1;  // dimension on the line
     else return false;
     std::string section = key;
     for (char& c : section) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     const std::string name(word_on_line(section, "a name"));
-    if (per_point < 0) per_point = int(count_on_line(section, "the dimension"));
-    const DataType t = type_on_line(section);
+    if (per_tuple < 0) {
+      const size_t dimension = count_on_line(section, "the dimension");
+      if (dimension < 1 || dimension > 3) fail(section + ": the dimension must be 1, 2 or 3, not " + std::to_string(dimension));
+      per_tuple = int(dimension);
+    }
+    const std::string_view type_word = word_on_line(section, "a data type");
     in_.end_line(section);
-    skip_values(Block{section + " " + name, section_count_, size_t(per_point), "tuples"}, t);
+    read_array(section + " " + name, name, type_word, size_t(per_tuple), section_count_);
     return true;
   }
 
@@ -595,6 +717,7 @@ class VtkReader {
       word_on_line("LOOKUP_TABLE", "a table name");
       in_.end_line("LOOKUP_TABLE");
     }
+    if (section_ == Section::point && active_scalars_.empty()) active_scalars_ = name;
     read_array("SCALARS " + name, name, type_word, ncomp, section_count_);
   }
 
@@ -607,15 +730,25 @@ class VtkReader {
     skip_values(Block{"LOOKUP_TABLE " + name, size, 4, "entries"}, t);
   }
 
-  void skip_color_scalars() {
+  // Colours: bytes in binary, floats in [0, 1] in ASCII. Kept as VTK holds
+  // them, bytes 0..255, so that both encodings read the same.
+  void read_color_scalars() {
     const std::string name(word_on_line("COLOR_SCALARS", "a name"));
     const size_t ncomp = count_on_line("COLOR_SCALARS", "the number of values");
     in_.end_line("COLOR_SCALARS");
+    if (ncomp < 1 || ncomp > 4) fail("COLOR_SCALARS: " + std::to_string(ncomp) + " values per colour (1 to 4 expected)");
     const DataType t = in_.binary() ? DataType{Kind::unsigned_int, 1} : DataType{Kind::real, 4};
-    skip_values(Block{"COLOR_SCALARS " + name, section_count_, ncomp, "tuples"}, t);
+    if (section_ == Section::point && active_scalars_.empty()) active_scalars_ = name;
+    const std::string what = "COLOR_SCALARS " + name;
+    DataArray a{name, int(ncomp), read_values(Block{what, section_count_, ncomp, "tuples"}, t)};
+    if (!in_.binary())
+      for (double& v : a.values) v = std::floor(std::clamp(v, 0.0, 1.0) * 255.0 + 0.5);
+    keep_array(std::move(a));
   }
 
   // FIELD name n, then n arrays of "name ncomp ntuples type" and their data.
+  // FIELD data of the data set itself (outside POINT_DATA and CELL_DATA) is
+  // read past: it has no place on points or cells.
   void read_field() {
     const std::string field(word_on_line("FIELD", "a name"));
     const size_t arrays = count_on_line("FIELD", "the number of arrays");
@@ -630,7 +763,16 @@ class VtkReader {
       const size_t ntuples = count_on_line(what, "the tuple count");
       const std::string_view type_word = word_on_line(what, "a data type");
       in_.end_line(what);
-      read_array(what, name, type_word, ncomp, ntuples);
+      if (section_ == Section::none) {
+        const std::optional<DataType> type = parse_data_type(type_word);
+        if (!type) fail(what + ": unsupported data type " + quoted(type_word));
+        skip_values(Block{what, ntuples, ncomp, "tuples"}, *type);
+      } else {
+        if (ntuples != section_count_)
+          fail(what + ": " + std::to_string(ntuples) + " tuples, but " + section_name() + " gives " +
+               std::to_string(section_count_) + " (mismatched array length)");
+        read_array(what, name, type_word, ncomp, ntuples);
+      }
       if (in_.next_is("METADATA", false)) {
         in_.word();
         skip_metadata();
@@ -638,100 +780,239 @@ class VtkReader {
     }
   }
 
-  // A data array: kept if it is the point scalar asked for, else skipped.
+  const char* section_name() const { return section_ == Section::point ? "POINT_DATA" : "CELL_DATA"; }
+
+  // An array of the current section; string arrays are skipped with a warning.
   void read_array(const std::string& what, const std::string& name, std::string_view type_word,
                   size_t ncomp, size_t ntuples) {
     const std::optional<DataType> type = parse_data_type(type_word);
     if (!type) fail(what + ": unsupported data type " + quoted(type_word));
+    if (ncomp < 1 || ncomp > size_t(std::numeric_limits<int>::max()))
+      fail(what + ": " + std::to_string(ncomp) + " components is not a usable component count");
     const Block b{what, ntuples, ncomp, "tuples"};
-    const bool point_array = section_ == Section::point && ntuples == section_count_ && type->kind != Kind::text;
-    if (point_array) array_names_.push_back(name);
-    if (!point_array || have_scalar_ || !(requested_.empty() || requested_ == name))
-      return skip_values(b, *type);
-    std::vector<double> values(checked_total(b, *type));
-    read_reals(b, *type, [&](size_t i, double v) { values[i] = v; });
-    scalar_ = reduce_components(values, ncomp);
-    scalar_name_ = name;
-    have_scalar_ = true;
+    if (type->kind == Kind::text) {
+      skip_values(b, *type);
+      warnings_.push_back(path_ + ": " + what + ": a string array, skipped");
+      return;
+    }
+    keep_array(DataArray{name, int(ncomp), read_values(b, *type)});
   }
 
-  // One value per point: the value itself, or the magnitude of a vector.
-  static std::vector<double> reduce_components(std::vector<double>& values, size_t ncomp) {
-    if (ncomp == 1) return std::move(values);
-    std::vector<double> out(values.size() / ncomp);
-    for (size_t p = 0; p < out.size(); ++p) {
-      double sum = 0;
-      for (size_t c = 0; c < ncomp; ++c) sum += values[p * ncomp + c] * values[p * ncomp + c];
-      out[p] = std::sqrt(sum);
-    }
-    return out;
+  void keep_array(DataArray&& a) {
+    (section_ == Section::point ? point_data_ : cell_data_).push_back(std::move(a));
   }
 
   // --- the result
 
-  std::string available_arrays() const {
-    if (array_names_.empty()) return "the file has no point arrays";
-    std::string list = "available: ";
-    for (size_t i = 0; i < array_names_.size(); ++i) list += (i ? ", " : "") + array_names_[i];
-    return list;
+  [[noreturn]] void fail_bad_id(const BadId& b) const {
+    throw Error(in_.where_at(b.location) + b.section + ": cell " + std::to_string(b.cell) + " has point index " +
+                std::to_string(b.value) +
+                (points_ ? " but there are " + std::to_string(*points_) + " points" : std::string()) +
+                " (out of range)");
   }
 
-  void check_complete() const {
+  void check_sections(size_t points, size_t cells) const {
+    if (point_section_ && *point_section_ != points)
+      fail_file("POINT_DATA has " + std::to_string(*point_section_) + " values for " + std::to_string(points) + " points");
+    if (cell_section_ && *cell_section_ != cells)
+      fail_file("CELL_DATA has " + std::to_string(*cell_section_) + " values for " + std::to_string(cells) + " cells");
+  }
+
+  CellMesh assemble() {
+    CellMesh mesh;
+    mesh.source = path_;
+    mesh.format = "legacy VTK " + kind_;
+    if (dataset_ == Dataset::unstructured_grid) assemble_unstructured(mesh);
+    else assemble_structured(mesh);
+    mesh.point_data = std::move(point_data_);
+    mesh.cell_data = std::move(cell_data_);
+    mesh.active_scalars = active_scalars_;
+    mesh.warnings = std::move(warnings_);
+    return mesh;
+  }
+
+  void take_points(CellMesh& mesh) {
+    const size_t n = xyz_.size() / 3;
+    mesh.x.resize(n);
+    mesh.y.resize(n);
+    mesh.z.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      mesh.x[i] = xyz_[3 * i];
+      mesh.y[i] = xyz_[3 * i + 1];
+      mesh.z[i] = xyz_[3 * i + 2];
+    }
+    xyz_ = {};
+  }
+
+  void assemble_unstructured(CellMesh& mesh) {
     if (!points_) fail_file("no POINTS section");
     if (offsets_.empty()) fail_file("no CELLS section");
     if (!types_read_) fail_file("no CELL_TYPES section");
     const size_t cells = offsets_.size() - 1;
-    if (type_count_ != cells)
-      fail_file("CELL_TYPES gives " + std::to_string(type_count_) + " types for " + std::to_string(cells) + " cells");
-    if (!have_scalar_) {
-      if (!requested_.empty()) fail_file("no point array named \"" + requested_ + "\"; " + available_arrays());
-      fail_file("no point scalar array (POINT_DATA with SCALARS or FIELD arrays is needed)");
+    if (types_.size() != cells)
+      fail_file("CELL_TYPES gives " + std::to_string(types_.size()) + " types for " + std::to_string(cells) + " cells");
+    check_sections(*points_, cells);
+    for (const BadId& b : bad_ids_)
+      if (types_[b.cell] != kPolyhedron) fail_bad_id(b);
+    for (size_t c = 0; c < cells; ++c) {
+      const int expected = fixed_point_count(types_[c]);
+      const size_t n = offsets_[c + 1] - offsets_[c];
+      if (expected >= 0 && n != size_t(expected))
+        fail_file("cell " + std::to_string(c) + " is a " + type_label(types_[c]) + " with " + std::to_string(n) +
+                  " points instead of " + std::to_string(expected));
     }
-    if (point_data_count_ != *points_)
-      fail_file("POINT_DATA has " + std::to_string(point_data_count_) + " values for " + std::to_string(*points_) + " points");
+    take_points(mesh);
+    const bool polyhedra = std::find(types_.begin(), types_.end(), uint8_t(kPolyhedron)) != types_.end();
+    if (!polyhedra) {
+      mesh.types = std::move(types_);
+      mesh.offsets.assign(offsets_.begin(), offsets_.end());
+      mesh.connectivity = std::move(connectivity_);
+      return;
+    }
+    mesh.types.reserve(cells);
+    mesh.offsets.reserve(cells + 1);
+    mesh.connectivity.reserve(connectivity_.size());
+    for (size_t c = 0; c < cells; ++c) {
+      const std::span<const uint32_t> values(connectivity_.data() + offsets_[c], offsets_[c + 1] - offsets_[c]);
+      if (types_[c] == kPolyhedron) add_polyhedron(mesh, c, values);
+      else mesh.add_cell(types_[c], values);
+    }
   }
 
-  TetMesh assemble() {
-    check_complete();
-    const size_t cells = offsets_.size() - 1;
-    for (size_t c = 0; c < cells; ++c)
-      if (offsets_[c + 1] - offsets_[c] != 4)
-        fail_file("cell " + std::to_string(c) + " is a tetrahedron with " +
-                  std::to_string(offsets_[c + 1] - offsets_[c]) + " points instead of 4");
-    // All cells have 4 points, in order, so the connectivity is the tet array.
-    TetMesh mesh = TetMesh::from_arrays(xyz_, connectivity_, scalar_, path_);
-    mesh.scalar_name = scalar_name_;
-    return mesh;
+  // A polyhedron as VTK writes it: its face count, then per face its point
+  // count and point ids. Its points are the ids its faces use.
+  void add_polyhedron(CellMesh& mesh, size_t c, std::span<const uint32_t> stream) {
+    auto bad = [&](const std::string& what) {
+      fail_file("cell " + std::to_string(c) + " (polyhedron): " + what);
+    };
+    if (stream.empty()) bad("no face stream (a polyhedron's cell list starts with its face count)");
+    const size_t faces = stream[0];
+    if (faces > stream.size() / 2) bad(std::to_string(faces) + " faces cannot fit in its " + std::to_string(stream.size()) + " values");
+    std::vector<uint32_t> points;
+    size_t k = 1;
+    for (size_t f = 0; f < faces; ++f) {
+      if (k >= stream.size()) bad("its face stream ends before face " + std::to_string(f));
+      const size_t n = stream[k++];
+      if (n > stream.size() - k) bad("face " + std::to_string(f) + " has " + std::to_string(n) + " points, more than the stream holds");
+      for (size_t i = 0; i < n; ++i, ++k) {
+        if (stream[k] >= *points_)
+          bad("face " + std::to_string(f) + " has point index " + std::to_string(stream[k]) + " but there are " +
+              std::to_string(*points_) + " points (out of range)");
+        points.push_back(stream[k]);
+      }
+    }
+    if (k != stream.size())
+      bad(std::to_string(stream.size() - k) + " values are left after its " + std::to_string(faces) + " faces");
+    std::sort(points.begin(), points.end());
+    points.erase(std::unique(points.begin(), points.end()), points.end());
+    mesh.add_polyhedron(points, stream.subspan(1));
+  }
+
+  std::array<size_t, 3> grid_dims() const {
+    if (!dims_) fail_file("no DIMENSIONS line");
+    return *dims_;
+  }
+
+  void assemble_structured(CellMesh& mesh) {
+    const auto [ni, nj, nk] = grid_dims();
+    const size_t points = ni * nj * nk;
+    if (dataset_ == Dataset::structured_grid) {
+      if (!points_) fail_file("no POINTS section");
+      if (*points_ != points)
+        fail_file("POINTS has " + std::to_string(*points_) + " points, DIMENSIONS " + dims_text() + " needs " +
+                  std::to_string(points));
+      take_points(mesh);
+    } else {
+      // The points are implied, not stored: refuse grids far larger than
+      // anything the file could hold data for before making them.
+      constexpr uint64_t kFreePoints = 1 << 16;
+      if (points > kFreePoints + 2 * uint64_t(file_size_))
+        fail_file("DIMENSIONS " + dims_text() + " is " + std::to_string(points) + " points, more than a file of " +
+                  std::to_string(file_size_) + " bytes can have data for");
+      if (dataset_ == Dataset::rectilinear_grid) rectilinear_points(mesh);
+      else uniform_points(mesh);
+    }
+    // Cells as VTK counts them: a flat grid has quads (or lines).
+    const size_t vtk_cells = std::max<size_t>(ni - 1, 1) * std::max<size_t>(nj - 1, 1) * std::max<size_t>(nk - 1, 1);
+    check_sections(points, vtk_cells);
+    mesh.structured_dims = {int(ni), int(nj), int(nk)};
+    if (ni == 1 || nj == 1 || nk == 1) {
+      // No 3D cells: the split says so; cell data has no cells to go on.
+      if (!cell_data_.empty())
+        warnings_.push_back(path_ + ": the grid " + dims_text() + " is flat; its CELL_DATA was dropped");
+      cell_data_.clear();
+    }
+  }
+
+  std::string dims_text() const {
+    const auto d = *dims_;
+    return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
+  }
+
+  void rectilinear_points(CellMesh& mesh) {
+    static constexpr const char* kNames[3] = {"X_COORDINATES", "Y_COORDINATES", "Z_COORDINATES"};
+    const auto d = *dims_;
+    for (int a = 0; a < 3; ++a) {
+      if (!coordinates_read_[a]) fail_file(std::string("no ") + kNames[a] + " section");
+      if (coordinates_[a].size() != d[a])
+        fail_file(std::string(kNames[a]) + " has " + std::to_string(coordinates_[a].size()) + " values, DIMENSIONS " +
+                  dims_text() + " needs " + std::to_string(d[a]));
+    }
+    fill_grid(mesh, [&](int a, size_t i) { return coordinates_[a][i]; });
+  }
+
+  void uniform_points(CellMesh& mesh) {
+    fill_grid(mesh, [&](int a, size_t i) { return origin_[a] + double(i) * spacing_[a]; });
+  }
+
+  template <class Coordinate>
+  void fill_grid(CellMesh& mesh, Coordinate&& coordinate) {
+    const auto [ni, nj, nk] = *dims_;
+    const size_t n = ni * nj * nk;
+    mesh.x.resize(n);
+    mesh.y.resize(n);
+    mesh.z.resize(n);
+    size_t p = 0;
+    for (size_t k = 0; k < nk; ++k)
+      for (size_t j = 0; j < nj; ++j)
+        for (size_t i = 0; i < ni; ++i, ++p) {
+          mesh.x[p] = coordinate(0, i);
+          mesh.y[p] = coordinate(1, j);
+          mesh.z[p] = coordinate(2, k);
+        }
   }
 
   const std::string& path_;
   Cursor in_;
-  const std::string& requested_;
+  size_t file_size_;
+  Dataset dataset_ = Dataset::unstructured_grid;
+  std::string kind_;
 
   std::optional<size_t> points_;
   std::vector<double> xyz_;
-  std::vector<size_t> offsets_;        // cell c is connectivity_[offsets_[c] .. offsets_[c+1])
+  std::vector<size_t> offsets_;  // cell c is connectivity_[offsets_[c] .. offsets_[c+1])
   std::vector<uint32_t> connectivity_;
+  std::vector<BadId> bad_ids_;
+  std::vector<uint8_t> types_;
   bool types_read_ = false;
-  size_t type_count_ = 0;
+
+  std::optional<std::array<size_t, 3>> dims_;
+  std::array<double, 3> origin_{0, 0, 0}, spacing_{1, 1, 1};
+  std::array<std::vector<double>, 3> coordinates_;
+  std::array<bool, 3> coordinates_read_{false, false, false};
 
   Section section_ = Section::none;
   size_t section_count_ = 0;
-  size_t point_data_count_ = 0;
-  std::vector<std::string> array_names_;
-  bool have_scalar_ = false;
-  std::vector<double> scalar_;
-  std::string scalar_name_;
+  std::optional<size_t> point_section_, cell_section_;
+  std::vector<DataArray> point_data_, cell_data_;
+  std::string active_scalars_;
+  std::vector<std::string> warnings_;
 };
 
-}  // namespace
-
-TetMesh read_vtk(const std::string& path, const std::string& scalar) {
+CellMesh read_legacy_vtk(const std::string& path, const LoadOptions&) {
   const FileContents file(path);
-  return VtkReader(path, file.bytes(), scalar).read();
+  return VtkReader(path, file.bytes()).read();
 }
-
-namespace {
 
 io::Match match_legacy_vtk(const io::FileProbe& probe) {
   const bool content = probe.head.substr(0, 22).starts_with("# vtk DataFile Version");
@@ -739,23 +1020,13 @@ io::Match match_legacy_vtk(const io::FileProbe& probe) {
   return content ? (ext ? io::kContentAndExtensionMatch : io::kContentMatch) : ext ? io::kExtensionMatch : io::kNoMatch;
 }
 
-CellMesh read_legacy_vtk_cells(const std::string& path, const LoadOptions& options) {
-  TetMesh t = read_vtk(path, options.scalar);
-  CellMesh m;
-  m.source = path;
-  m.x = std::move(t.x);
-  m.y = std::move(t.y);
-  m.z = std::move(t.z);
-  m.types.assign(t.tet_count(), kTetra);
-  m.connectivity = std::move(t.tets);
-  m.offsets.resize(m.types.size() + 1);
-  for (size_t c = 0; c <= m.types.size(); ++c) m.offsets[c] = 4 * c;
-  m.point_data.push_back({t.scalar_name, 1, std::move(t.scalar)});
-  return m;
-}
-
 }  // namespace
 
-const io::ReaderEntry io::kLegacyVtkReader = {"legacy VTK", &match_legacy_vtk, &read_legacy_vtk_cells};
+TetMesh read_vtk(const std::string& path, const std::string& scalar) {
+  CellMesh cells = read_legacy_vtk(path, LoadOptions{});
+  return TetMesh::from_cells(cells, ScalarSelection{scalar});
+}
+
+const io::ReaderEntry io::kLegacyVtkReader = {"legacy VTK", &match_legacy_vtk, &read_legacy_vtk};
 
 }  // namespace tetcast
