@@ -57,9 +57,10 @@ class FileContents {
   std::string copy_;         // used when the file cannot be mapped (a pipe)
 };
 
-// Legacy VTK UNSTRUCTURED_GRID, ASCII or BINARY, versions 2.0 to 5.1.
-// Only tetrahedra (cell type 10) are accepted. `scalar` picks a POINT_DATA
-// array by name (SCALARS or FIELD); empty picks the first one.
+// A legacy VTK file (UNSTRUCTURED_GRID of any cells, STRUCTURED_GRID,
+// RECTILINEAR_GRID, STRUCTURED_POINTS; ASCII or BINARY, versions 2.0 to
+// 5.1) read and split into tets: the legacy reader's CellMesh through
+// TetMesh::from_cells. `scalar` picks an array as LoadOptions::scalar does.
 TetMesh read_vtk(const std::string& path, const std::string& scalar = "");
 
 // PLOT3D whole-grid files (xyz and optional q), either byte order, with or
