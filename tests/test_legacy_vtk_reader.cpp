@@ -111,6 +111,11 @@ void expect_same_cells(const CellMesh& m, const json& cells) {
   }
 }
 
+void write_file(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+}
+
 double tet_volume(const TetMesh& m) {
   double sum = 0;
   for (size_t t = 0; t < m.tet_count(); ++t) {
@@ -188,6 +193,30 @@ TEST(LegacyVtk, AsciiAndBinaryAgreeOnCells) {
     }
 }
 
+// Cut anywhere, a VTK-written file is refused with an Error or (cut after a
+// whole section) read as a valid CellMesh; never a crash.
+TEST(LegacyVtk, EveryCutOfVtkFilesIsRefusedOrValid) {
+  REQUIRE_VTK_REFERENCE();
+  for (const char* name : {"unstructured_binary_42.vtk", "unstructured_ascii_51.vtk", "points_binary_51.vtk",
+                           "rectilinear_binary_42.vtk"}) {
+    SCOPED_TRACE(name);
+    std::ifstream in(scratch() / name, std::ios::binary);
+    const std::string whole((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(whole.size(), 1000u);
+    const fs::path cut = scratch() / "cut.vtk";
+    size_t readable = 0, cuts = 0;
+    for (size_t n = 0; n < whole.size(); n += 1 + n % 7 + whole.size() / 200, ++cuts) {
+      write_file(cut, whole.substr(0, n));
+      try {
+        validate_cells(read_cells(cut.string()));
+        ++readable;
+      } catch (const Error&) {
+      }
+    }
+    EXPECT_LT(readable, cuts / 10) << "most cuts lose data a later count or section needs";
+  }
+}
+
 // --- the samples ------------------------------------------------------------------
 
 json summary(const std::string& file) {
@@ -261,11 +290,6 @@ TEST(LegacyVtk, IronProtSample) {
 }
 
 // --- files made here: cases VTK does not write -----------------------------------------
-
-void write_file(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), std::streamsize(bytes.size()));
-}
 
 std::string read_error(const std::string& name, const std::string& text) {
   const fs::path path = scratch() / name;
