@@ -17,6 +17,12 @@ find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
+# The VTK XML reader: XML, its compressors, base64.
+find_package(pugixml REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(LibLZMA REQUIRED)
+find_library(TETCAST_LZ4_LIBRARY lz4 REQUIRED)
+find_library(TETCAST_B64_LIBRARY b64 REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -30,6 +36,8 @@ add_library(tetcast
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
   src/io/plot3d_reader.cpp
+  src/io/vtk_xml_reader.cpp
+  src/io/vtk_xml_arrays.cpp
   src/io/structured_grid.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
@@ -62,7 +70,8 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb OpenImageIO::OpenImageIO)
+  PRIVATE TBB::tbb OpenImageIO::OpenImageIO pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
+          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY})
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.

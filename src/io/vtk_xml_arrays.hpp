@@ -1,0 +1,86 @@
+#pragma once
+// Decoding the <DataArray> elements of VTK XML files: ascii text, inline
+// base64 ("binary") and appended data (raw or base64), with or without
+// block compression (zlib, LZ4, LZMA), either byte order, 32- or 64-bit
+// headers. Values are handed out in chunks of native, aligned values of
+// the array's own type, so the caller converts them straight into its
+// destination vectors with one tight loop per chunk.
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "tetcast/error.hpp"
+
+namespace tetcast::io::vtkxml {
+
+enum class ScalarType : uint8_t { i8, u8, i16, u16, i32, u32, i64, u64, f32, f64 };
+
+// "Int8" .. "Float64" (and the old names "Char", "UChar", ...); nothing for
+// String, Bit and unknown names.
+std::optional<ScalarType> parse_scalar_type(std::string_view name);
+size_t scalar_size(ScalarType t);
+const char* scalar_name(ScalarType t);
+
+enum class Compressor : uint8_t { none, zlib, lz4, lzma };
+
+// What the <VTKFile> element says about every array of the file.
+struct FileEncoding {
+  bool big_endian = false;
+  bool header64 = false;  // header_type="UInt64"
+  Compressor compressor = Compressor::none;
+  bool has_appended = false;
+  bool appended_base64 = false;
+  std::string_view appended;  // the bytes after the '_' of <AppendedData>
+};
+
+enum class ArrayFormat : uint8_t { ascii, binary, appended };
+
+struct ArrayRef {
+  std::string what;  // for messages: "FILE: DataArray \"Points\" of Piece 0"
+  ScalarType type = ScalarType::f64;
+  ArrayFormat format = ArrayFormat::ascii;
+  std::string_view text;  // the element's text (ascii, binary)
+  uint64_t offset = 0;    // appended: where in the appended data
+};
+
+// A run of values: values[0 .. count) are array elements first .. first+count.
+struct Chunk {
+  ScalarType type;  // ascii text comes as i64, u64 or f64
+  const void* values;
+  uint64_t first;
+  size_t count;
+};
+
+// Thrown for ascii text that is not numbers (the caller may skip the array).
+class NonNumericText : public Error {
+ public:
+  using Error::Error;
+};
+
+// Decodes an array that must have exactly `expected` values. The counts,
+// sizes and offsets the file gives are checked against the bytes there are
+// (and against `expected`) first; then `sized()` is called once (allocate
+// the destination now) and `sink` gets the values in order.
+void decode_array(const FileEncoding& encoding, const ArrayRef& array, uint64_t expected,
+                  const std::function<void()>& sized, const std::function<void(const Chunk&)>& sink);
+
+// Calls f(const T* values, size_t n) with the chunk's values typed.
+template <class F>
+void visit_chunk(const Chunk& c, F&& f) {
+  switch (c.type) {
+    case ScalarType::i8: return f(static_cast<const int8_t*>(c.values), c.count);
+    case ScalarType::u8: return f(static_cast<const uint8_t*>(c.values), c.count);
+    case ScalarType::i16: return f(static_cast<const int16_t*>(c.values), c.count);
+    case ScalarType::u16: return f(static_cast<const uint16_t*>(c.values), c.count);
+    case ScalarType::i32: return f(static_cast<const int32_t*>(c.values), c.count);
+    case ScalarType::u32: return f(static_cast<const uint32_t*>(c.values), c.count);
+    case ScalarType::i64: return f(static_cast<const int64_t*>(c.values), c.count);
+    case ScalarType::u64: return f(static_cast<const uint64_t*>(c.values), c.count);
+    case ScalarType::f32: return f(static_cast<const float*>(c.values), c.count);
+    case ScalarType::f64: return f(static_cast<const double*>(c.values), c.count);
+  }
+}
+
+}  // namespace tetcast::io::vtkxml
