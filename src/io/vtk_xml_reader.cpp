@@ -237,13 +237,16 @@ void read_data_arrays(const XmlFile& f, pugi::xml_node data, uint64_t tuples, co
                       std::vector<DataArray>& out, CellMesh& m) {
   if (!data) return;
   int index = 0;
-  for (pugi::xml_node da : data.children("DataArray")) {
+  for (pugi::xml_node da : data.children()) {
+    // String arrays are <Array> elements; numeric ones <DataArray>.
+    const bool string_array = std::strcmp(da.name(), "Array") == 0;
+    if (!string_array && std::strcmp(da.name(), "DataArray") != 0) continue;
     const std::string name = da.attribute("Name").as_string(("array " + std::to_string(index)).c_str());
     ++index;
     const std::string what = "DataArray " + in_quotes(name) + " of " + where;
     const std::string type = da.attribute("type").as_string();
     const auto t = io::vtkxml::parse_scalar_type(type);
-    if (!t) {
+    if (!t || string_array) {
       m.warnings.push_back(f.path + ": " + what + " has type " + in_quotes(type) + " (not numbers); skipped");
       continue;
     }
