@@ -36,7 +36,11 @@ using io::vtkxml::Compressor;
 using io::vtkxml::FileEncoding;
 using io::vtkxml::ScalarType;
 
-constexpr int kMaxNesting = 8;  // parallel and multiblock files within each other
+constexpr size_t kMaxNesting = 8;  // parallel and multiblock files within each other
+
+// The files being read, outermost first: a file that names one of them
+// (itself, or a file that names it) would never end.
+using Ancestors = std::vector<std::string>;
 
 std::string str(uint64_t v) { return std::to_string(v); }
 std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
@@ -544,6 +548,19 @@ const char* kind_extension(const std::string& type) {
   return nullptr;
 }
 
+bool fs_exists(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+
+// Pieces must be plain files: a device or a pipe named by a piece could
+// block or never end.
+void check_regular_file(const std::string& path) {
+  std::error_code ec;
+  if (fs_exists(path) && !std::filesystem::is_regular_file(path, ec))
+    throw Error(path + ": not a regular file");
+}
+
 bool is_serial_grid(const std::string& t) {
   return t == "UnstructuredGrid" || t == "StructuredGrid" || t == "RectilinearGrid" || t == "ImageData";
 }
@@ -559,7 +576,7 @@ CellMesh merge_pieces(std::vector<CellMesh>&& pieces, const std::string& path) {
   return m;
 }
 
-CellMesh read_any(const std::string& path, int depth);
+CellMesh read_any(const std::string& path, Ancestors& ancestors);
 
 CellMesh read_serial(XmlFile& f) {
   const pugi::xml_node grid = f.root.child(f.type.c_str());
@@ -582,10 +599,10 @@ std::filesystem::path beside(const std::string& path, const std::string& relativ
 }
 
 // A piece file of a parallel or multiblock file; errors name both files.
-CellMesh read_piece_file(const XmlFile& f, const std::string& where, const std::string& file, int depth) {
+CellMesh read_piece_file(const XmlFile& f, const std::string& where, const std::string& file, Ancestors& ancestors) {
   const std::string piece_path = beside(f.path, file).string();
   try {
-    return read_any(piece_path, depth + 1);
+    return read_any(piece_path, ancestors);
   } catch (const Error& e) {
     throw Error(f.path + ": " + where + " (" + file + "): " + e.what());
   }
@@ -607,6 +624,7 @@ CellMesh read_parallel(XmlFile& f) {
     const std::string piece_path = beside(f.path, source).string();
     std::unique_ptr<XmlFile> pf;
     try {
+      check_regular_file(piece_path);
       pf = std::make_unique<XmlFile>(piece_path);
       parse_xml(*pf);
     } catch (const Error& e) {
@@ -655,7 +673,7 @@ void collect_datasets(pugi::xml_node node, std::vector<std::string>& files) {
   }
 }
 
-CellMesh read_multiblock(XmlFile& f, int depth) {
+CellMesh read_multiblock(XmlFile& f, Ancestors& ancestors) {
   std::vector<std::string> files;
   collect_datasets(f.root, files);
   CellMesh m;
@@ -664,7 +682,7 @@ CellMesh read_multiblock(XmlFile& f, int depth) {
     const std::string where = "DataSet " + str(i);
     CellMesh piece;
     try {
-      piece = read_piece_file(f, where, files[i], depth);
+      piece = read_piece_file(f, where, files[i], ancestors);
     } catch (const Error& e) {
       // Surface-only datasets have nothing to render; they are left out.
       if (std::string_view(e.what()).find("has no 3D cells") == std::string_view::npos) throw;
@@ -677,8 +695,20 @@ CellMesh read_multiblock(XmlFile& f, int depth) {
   return m;
 }
 
-CellMesh read_any(const std::string& path, int depth) {
-  if (depth > kMaxNesting) throw Error(path + ": parallel or multiblock files nested more than " + std::to_string(kMaxNesting) + " deep");
+CellMesh read_any(const std::string& path, Ancestors& ancestors) {
+  std::error_code ec;
+  std::string key = std::filesystem::weakly_canonical(path, ec).string();
+  if (ec) key = path;
+  if (std::find(ancestors.begin(), ancestors.end(), key) != ancestors.end())
+    throw Error(path + ": the file names itself (directly or through other files)");
+  if (ancestors.size() >= kMaxNesting)
+    throw Error(path + ": parallel or multiblock files nested more than " + std::to_string(kMaxNesting) + " deep");
+  if (!ancestors.empty()) check_regular_file(path);
+  ancestors.push_back(key);
+  struct Pop {
+    Ancestors& a;
+    ~Pop() { a.pop_back(); }
+  } pop{ancestors};
   XmlFile f(path);
   parse_xml(f);
   CellMesh m;
@@ -686,7 +716,7 @@ CellMesh read_any(const std::string& path, int depth) {
   else if (f.type.size() > 1 && f.type[0] == 'P' && is_serial_grid(f.type.substr(1))) m = read_parallel(f);
   else if (f.type == "vtkMultiBlockDataSet" || f.type == "vtkMultiPieceDataSet" ||
            f.type == "vtkPartitionedDataSet" || f.type == "vtkPartitionedDataSetCollection")
-    m = read_multiblock(f, depth);
+    m = read_multiblock(f, ancestors);
   else if (f.type == "PolyData" || f.type == "PPolyData")
     f.fail("VTK XML " + f.type + " has no 3D cells (it holds surfaces, lines and points); tetcast renders volumes");
   else
@@ -712,7 +742,10 @@ io::Match match_vtk_xml(const io::FileProbe& probe) {
   return ext ? io::kExtensionMatch : io::kNoMatch;
 }
 
-CellMesh read_vtk_xml(const std::string& path, const LoadOptions&) { return read_any(path, 0); }
+CellMesh read_vtk_xml(const std::string& path, const LoadOptions&) {
+  Ancestors ancestors;
+  return read_any(path, ancestors);
+}
 
 }  // namespace
 
