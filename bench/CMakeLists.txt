@@ -8,7 +8,7 @@ file(GLOB TETCAST_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/be
 add_executable(tetcast_bench ${TETCAST_BENCH_SOURCES})
 target_include_directories(tetcast_bench PRIVATE
   ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tetcast_bench PRIVATE tetcast benchmark::benchmark embree TBB::tbb)
+target_link_libraries(tetcast_bench PRIVATE tetcast benchmark::benchmark embree TBB::tbb ZLIB::ZLIB)
 # Same rounding as the library: the inlined edge tests must not be fused.
 target_compile_options(tetcast_bench PRIVATE -ffp-contract=off -Wall -Wextra)
 target_compile_definitions(tetcast_bench PRIVATE TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

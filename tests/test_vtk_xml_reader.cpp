@@ -370,6 +370,49 @@ TEST_F(VtkFiles, BadInputIsRefusedWithTheFileArrayAndProblem) {
   fs::remove_all(bad);
 }
 
+// --- a second writer: meshio ----------------------------------------------------
+
+TEST(VtkXmlMeshio, MeshioFilesReadAsMeshioWroteThem) {
+  const char* py = "/usr/bin/python3";
+  if (std::system((std::string(py) + " -c 'import meshio, numpy' >/dev/null 2>&1").c_str()) != 0)
+    GTEST_SKIP() << "no python3 with meshio";
+  const fs::path dir = test::temp_dir("vtk_xml_meshio");
+  const fs::path script = dir / "write.py";
+  // Two hexahedra and a tetrahedron with point and cell data; the same mesh
+  // written in meshio's three .vtu encodings, and its values as JSON.
+  spit(script, R"(import json, sys, meshio, numpy as np
+pts = np.array([[0,0,0],[1,0,0],[1,1,0],[0,1,0],[0,0,1],[1,0,1],[1,1,1],[0,1,1],
+                [2,0,0],[2,1,0],[2,0,1],[2,1,1],[3,0.5,0.5]], dtype=float) * 0.75 + 0.125
+cells = [("hexahedron", np.array([[0,1,2,3,4,5,6,7],[1,8,9,2,5,10,11,6]])), ("tetra", np.array([[8,9,10,12]]))]
+pd = {"p": (pts[:, 0] ** 2 - pts[:, 1]).astype(np.float32), "v": pts[:, ::-1].copy()}
+cd = {"m": [np.array([4, -2], dtype=np.int32), np.array([9], dtype=np.int32)]}
+m = meshio.Mesh(pts, cells, point_data=pd, cell_data=cd)
+for name, binary, comp in (("ascii", False, None), ("raw", True, None), ("zlib", True, "zlib"), ("lzma", True, "lzma")):
+    meshio.vtu.write(sys.argv[1] + "/meshio_" + name + ".vtu", m, binary=binary, compression=comp)
+json.dump({"points": pts.ravel().tolist(), "p": [float(x) for x in pd["p"]], "v": pd["v"].ravel().tolist(),
+           "conn": [0,1,2,3,4,5,6,7,1,8,9,2,5,10,11,6,8,9,10,12], "m": [4, -2, 9]}, open(sys.argv[1] + "/ref.json", "w"))
+)");
+  ASSERT_EQ(std::system((std::string(py) + " '" + script.string() + "' '" + dir.string() + "' >/dev/null 2>&1").c_str()), 0);
+  const json ref = json::parse(slurp(dir / "ref.json"));
+  for (const char* name : {"ascii", "raw", "zlib", "lzma"}) {
+    const fs::path p = dir / (std::string("meshio_") + name + ".vtu");
+    const CellMesh m = read_cells(p.string());
+    expect_points(m, ref, name);
+    EXPECT_EQ(m.connectivity, ref["conn"].get<std::vector<uint32_t>>()) << name;
+    EXPECT_EQ(m.types, (std::vector<uint8_t>{12, 12, 10})) << name;
+    const DataArray* pa = find(m.point_data, "p");
+    const DataArray* va = find(m.point_data, "v");
+    const DataArray* ma = find(m.cell_data, "m");
+    ASSERT_TRUE(pa && va && ma) << name;
+    EXPECT_EQ(pa->values, ref["p"].get<std::vector<double>>()) << name;
+    EXPECT_EQ(va->components, 3) << name;
+    EXPECT_EQ(va->values, ref["v"].get<std::vector<double>>()) << name;
+    EXPECT_EQ(ma->values, ref["m"].get<std::vector<double>>()) << name;
+    EXPECT_EQ(TetMesh::from_cells(m).tet_count(), 2 * 6u + 1) << name;  // hexes split into 6 (min-id rule) or 5
+  }
+  fs::remove_all(dir);
+}
+
 // --- the samples in the data folder -------------------------------------------
 
 TEST(VtkXmlSamples, EverySampleDoesWhatTheReadmeSays) {

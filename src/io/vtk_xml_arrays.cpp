@@ -280,13 +280,14 @@ const char* compressor_name(Compressor c) {
 }
 
 // The most a block can expand: zlib's deflate stays below 1032:1, LZ4 below
-// 255:1; LZMA (xz) can do more, so it gets a generous bound. Anything above
-// is a header lying about sizes, refused before allocating.
+// 255:1; LZMA (xz) does a few thousand to one on long runs, so it gets a
+// generous bound. A header claiming more is lying about sizes, and is
+// refused before anything is allocated.
 uint64_t max_expansion(Compressor c) {
   switch (c) {
     case Compressor::zlib: return 1032;
     case Compressor::lz4: return 256;
-    default: return 1 << 16;
+    default: return 8192;
   }
 }
 
@@ -345,7 +346,7 @@ void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in,
       fail(a, "the compressed blocks need " + str(compressed_total) + "+ bytes but only " + str(in.max_remaining()) +
                   " are left in the file (truncated or offset past the data)");
     const uint64_t out = b + 1 == nblocks ? last : block_size;
-    if (out / max_expansion(e.compressor) > sizes[b] + 64)
+    if (out / max_expansion(e.compressor) > sizes[b] + 16)
       fail(a, "the " + std::string(compressor_name(e.compressor)) + " block " + str(b) + " claims " + str(out) +
                   " bytes from " + str(sizes[b]) + " compressed bytes, more than the compressor can produce (corrupt header)");
   }

@@ -514,16 +514,22 @@ CellMesh read_structured_piece(const XmlFile& f, pugi::xml_node grid, pugi::xml_
   m.source = f.path;
   const Extent x = read_extent(f, piece, "Extent", where);
   const uint64_t npoints = extent_points(f, x, where);
+  // The arrays first: their sizes are checked against the file's bytes, so
+  // they vouch for an extent that image and rectilinear points (made here,
+  // not read) would otherwise take on trust.
+  read_piece_data(f, piece, npoints, extent_cells(x), where, m);
   if (f.type == "StructuredGrid") {
     const pugi::xml_node points = piece.child("Points");
     if (!points) f.fail(where + " has no <Points>");
     read_points(f, points, npoints, where, m);
-  } else if (f.type == "RectilinearGrid") {
-    read_rectilinear_points(f, piece, x, where, m);
   } else {
-    image_points(f, grid, x, where, m);
+    constexpr uint64_t kUnbackedPoints = uint64_t(1) << 24;
+    if (npoints > kUnbackedPoints && m.point_data.empty() && m.cell_data.empty())
+      f.fail(where + ": the extent " + x.text() + " has " + str(npoints) + " points but the piece has no arrays (refused: more than " +
+             str(kUnbackedPoints) + " points with no data)");
+    if (f.type == "RectilinearGrid") read_rectilinear_points(f, piece, x, where, m);
+    else image_points(f, grid, x, where, m);
   }
-  read_piece_data(f, piece, npoints, extent_cells(x), where, m);
   m.structured_dims = {int(x.dim(0)), int(x.dim(1)), int(x.dim(2))};
   if (m.cell_count() != extent_cells(x)) {
     // A flat grid (one layer of points) has quads, not hexahedra.
@@ -662,20 +668,21 @@ CellMesh read_parallel(XmlFile& f) {
 }
 
 // Every DataSet with a file in a multiblock tree (nested Blocks, Pieces).
-void collect_datasets(pugi::xml_node node, std::vector<std::string>& files) {
+void collect_datasets(const XmlFile& f, pugi::xml_node node, std::vector<std::string>& files, int level = 0) {
+  if (level > 64) f.fail("blocks nested more than 64 deep");
   for (pugi::xml_node child : node.children()) {
     if (std::strcmp(child.name(), "DataSet") == 0) {
       const std::string file = child.attribute("file").as_string();
       if (!file.empty()) files.push_back(file);
     } else {
-      collect_datasets(child, files);
+      collect_datasets(f, child, files, level + 1);
     }
   }
 }
 
 CellMesh read_multiblock(XmlFile& f, Ancestors& ancestors) {
   std::vector<std::string> files;
-  collect_datasets(f.root, files);
+  collect_datasets(f, f.root, files);
   CellMesh m;
   m.source = f.path;
   for (size_t i = 0; i < files.size(); ++i) {
