@@ -314,6 +314,19 @@ TEST_F(VtkFiles, BadInputIsRefusedWithTheFileArrayAndProblem) {
                            std::memcpy(&s[start], &huge, 8);  // block count
                          }),
                  "\"Points\"", "blocks");
+  // A lone (last) block under a block size of terabytes is fine: only the
+  // last block's size counts, and nothing of the block size is allocated.
+  {
+    const fs::path p = variant("spx_appended_zlib_64_64_le.vtu", "lone_block.vtu", [](std::string& s) {
+      const size_t start = appended_array_start(s, "types");
+      uint64_t nblocks;
+      std::memcpy(&nblocks, &s[start], 8);
+      ASSERT_EQ(nblocks, 1u);
+      const uint64_t huge = uint64_t(1) << 47;
+      std::memcpy(&s[start + 8], &huge, 8);
+    });
+    EXPECT_EQ(read_cells(p.string()).types, read_cells(file("spx_appended_zlib_64_64_le.vtu").string()).types);
+  }
   // An offset past the appended data.
   EXPECT_REFUSED(variant("mixed_appended_none_32_64_le.vtu", "offset.vtu",
                          [](std::string& s) {

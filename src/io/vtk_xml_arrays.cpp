@@ -352,7 +352,8 @@ void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in,
   }
   sized();
   Converter conv(a.type, e.big_endian, sink);
-  std::vector<uint8_t> block(nblocks ? size_t(block_size) : 0), packed;
+  // The largest block there is (a lone last block may be far smaller than the block size).
+  std::vector<uint8_t> block(size_t(std::min(block_size, total))), packed;
   for (uint64_t b = 0; b < nblocks; ++b) {
     const size_t out_size = size_t(b + 1 == nblocks ? last : block_size);
     const uint8_t* src;

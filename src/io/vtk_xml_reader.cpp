@@ -8,6 +8,7 @@
 // a multiblock) are appended and then welded by coordinate, which is how
 // they share their interface points: the result is one seamless mesh.
 #include <pugixml.hpp>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <charconv>
@@ -147,6 +148,35 @@ std::vector<T> numbers_attribute(const XmlFile& f, pugi::xml_node node, const ch
   return out;
 }
 
+// ---------------------------------------------------------------- destinations
+
+// Room for n values, without writing them (resize would zero-fill the whole
+// array first: one more pass over memory). Big arrays are asked to use huge
+// pages, which saves most of the page faults of filling them.
+template <class T>
+void reserve_for(std::vector<T>& v, size_t n) {
+  v.reserve(n);
+  const size_t bytes = n * sizeof(T);
+  if (bytes < (size_t(4) << 20)) return;
+  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(v.data()) + bytes) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Appends conv(0) .. conv(n-1) through a small buffer that stays in cache.
+template <class T, class Conv>
+void append_converted(std::vector<T>& dst, size_t n, Conv&& conv) {
+  constexpr size_t kStep = 2048;
+  T tmp[kStep];
+  for (size_t done = 0; done < n;) {
+    const size_t m = std::min(kStep, n - done);
+    for (size_t i = 0; i < m; ++i) tmp[i] = conv(done + i);
+    dst.insert(dst.end(), tmp, tmp + m);
+    done += m;
+  }
+}
+
 // ---------------------------------------------------------------- arrays
 
 ArrayRef array_ref(const XmlFile& f, pugi::xml_node da, const std::string& what, ScalarType type) {
@@ -211,28 +241,28 @@ void read_points(const XmlFile& f, pugi::xml_node points, uint64_t npoints, cons
   const pugi::xml_node da = points.child("DataArray");
   if (!da) f.fail(where + ": <Points> has no DataArray");
   const ArrayRef a = structural_array(f, da, "DataArray " + in_quotes(da.attribute("Name").as_string("Points")) + " of " + where, 3);
+  // Chunks need not end on a whole point: a begun point waits in `part`.
+  double part[3];
+  int have = 0;
   decode_into(
       f, a, 3 * npoints,
       [&] {
-        m.x.resize(npoints);
-        m.y.resize(npoints);
-        m.z.resize(npoints);
+        reserve_for(m.x, npoints);
+        reserve_for(m.y, npoints);
+        reserve_for(m.z, npoints);
       },
-      [&](uint64_t first, const auto* v, size_t n) {
-        double* axes[3] = {m.x.data(), m.y.data(), m.z.data()};
+      [&](uint64_t, const auto* v, size_t n) {
         size_t k = 0;
-        uint64_t p = first / 3;
-        int c = int(first % 3);
-        for (; c != 0 && k < n; ++k) {  // finish a point begun in the last chunk
-          axes[c][p] = double(v[k]);
-          if (++c == 3) c = 0, ++p;
+        for (; have != 0 && k < n; ++k) {
+          part[have++] = double(v[k]);
+          if (have == 3) m.add_point(part[0], part[1], part[2]), have = 0;
         }
-        for (; k + 3 <= n; k += 3, ++p) {
-          m.x[p] = double(v[k]);
-          m.y[p] = double(v[k + 1]);
-          m.z[p] = double(v[k + 2]);
-        }
-        for (; k < n; ++k, ++c) axes[c][p] = double(v[k]);
+        const size_t whole = (n - k) / 3;
+        const auto* p = v + k;
+        append_converted(m.x, whole, [&](size_t i) { return double(p[3 * i]); });
+        append_converted(m.y, whole, [&](size_t i) { return double(p[3 * i + 1]); });
+        append_converted(m.z, whole, [&](size_t i) { return double(p[3 * i + 2]); });
+        for (k += 3 * whole; k < n; ++k) part[have++] = double(v[k]);
       });
 }
 
@@ -262,10 +292,9 @@ void read_data_arrays(const XmlFile& f, pugi::xml_node data, uint64_t tuples, co
     arr.components = int(nc);
     const ArrayRef a = array_ref(f, da, what, *t);
     try {
-      decode_into(f, a, tuples * uint64_t(nc), [&] { arr.values.resize(tuples * uint64_t(nc)); },
-                  [&](uint64_t first, const auto* v, size_t n) {
-                    double* d = arr.values.data() + first;
-                    for (size_t k = 0; k < n; ++k) d[k] = double(v[k]);
+      decode_into(f, a, tuples * uint64_t(nc), [&] { reserve_for(arr.values, tuples * uint64_t(nc)); },
+                  [&](uint64_t, const auto* v, size_t n) {
+                    append_converted(arr.values, n, [&](size_t k) { return double(v[k]); });
                   });
     } catch (const io::vtkxml::NonNumericText& e) {
       m.warnings.push_back(std::string(e.what()) + "; the array is skipped");
@@ -367,39 +396,44 @@ void read_cells_element(const XmlFile& f, pugi::xml_node cells, uint64_t npoints
     f.fail(where + ": <Cells> needs DataArrays named connectivity, offsets and types");
 
   const ArrayRef oa = structural_array(f, off_node, "DataArray \"offsets\" of " + where, 1);
-  decode_into(f, oa, ncells, [&] { m.offsets.assign(ncells + 1, 0); }, [&](uint64_t first, const auto* v, size_t n) {
-    for (size_t k = 0; k < n; ++k) m.offsets[first + k + 1] = uint64_t(checked_integer(oa, v[k], first + k, 0, int64_t(1) << 48));
+  decode_into(f, oa, ncells, [&] { reserve_for(m.offsets, ncells + 1); }, [&](uint64_t first, const auto* v, size_t n) {
+    append_converted(m.offsets, n, [&](size_t k) {
+      return uint64_t(checked_integer(oa, v[k], first + k, 0, int64_t(1) << 48));
+    });
   });
   for (size_t c = 0; c < ncells; ++c)
     if (m.offsets[c + 1] < m.offsets[c]) f.fail(where + ": offsets decrease at cell " + str(c));
 
   const ArrayRef ta = structural_array(f, types_node, "DataArray \"types\" of " + where, 1);
-  decode_into(f, ta, ncells, [&] { m.types.resize(ncells); }, [&](uint64_t first, const auto* v, size_t n) {
-    for (size_t k = 0; k < n; ++k) {
+  decode_into(f, ta, ncells, [&] { reserve_for(m.types, ncells); }, [&](uint64_t first, const auto* v, size_t n) {
+    append_converted(m.types, n, [&](size_t k) {
       const int64_t t = checked_integer(ta, v[k], first + k, 0, 255);
       if (cell_dimension(int(t)) < 0)
         f.fail(where + ": cell " + str(first + k) + " has unknown cell type " + std::to_string(t));
-      m.types[first + k] = uint8_t(t);
-    }
+      return uint8_t(t);
+    });
   });
 
   const ArrayRef ca = structural_array(f, conn_node, "DataArray \"connectivity\" of " + where, 1);
   const uint64_t nconn = m.offsets.back();
+  if (npoints == 0 && nconn > 0) f.fail(where + ": the cells name points, but there are none");
   const int64_t max_id = int64_t(npoints) - 1;
-  decode_into(f, ca, nconn, [&] { m.connectivity.resize(nconn); }, [&](uint64_t first, const auto* v, size_t n) {
-    uint32_t* d = m.connectivity.data() + first;
+  decode_into(f, ca, nconn, [&] { reserve_for(m.connectivity, nconn); }, [&](uint64_t first, const auto* v, size_t n) {
     using T = std::decay_t<decltype(v[0])>;
-    for (size_t k = 0; k < n; ++k) {
-      if constexpr (std::is_floating_point_v<T>) {
-        d[k] = uint32_t(checked_integer(ca, v[k], first + k, 0, max_id));
-      } else {
-        // One compare for both ends: negative ids wrap to huge unsigned values.
-        if (uint64_t(int64_t(v[k])) > uint64_t(max_id) || (std::is_same_v<T, uint64_t> && uint64_t(v[k]) > uint64_t(max_id)))
-          f.fail(ca.what.substr(f.path.size() + 2) + ": point id " +
-                 (std::is_signed_v<T> ? std::to_string(int64_t(v[k])) : str(uint64_t(v[k]))) + " at " + str(first + k) +
-                 " is out of range (there are " + str(npoints) + " points)");
-        d[k] = uint32_t(v[k]);
-      }
+    if constexpr (std::is_floating_point_v<T>) {
+      append_converted(m.connectivity, n, [&](size_t k) { return uint32_t(checked_integer(ca, v[k], first + k, 0, max_id)); });
+    } else {
+      // Checked for the whole chunk at once (negative ids wrap to huge
+      // unsigned values), so the loops stay free of branches.
+      bool bad = false;
+      for (size_t k = 0; k < n; ++k) bad |= uint64_t(v[k]) > uint64_t(max_id);
+      if (bad)
+        for (size_t k = 0; k < n; ++k)
+          if (uint64_t(v[k]) > uint64_t(max_id))
+            f.fail(ca.what.substr(f.path.size() + 2) + ": point id " +
+                   (std::is_signed_v<T> ? std::to_string(int64_t(v[k])) : str(uint64_t(v[k]))) + " at " + str(first + k) +
+                   " is out of range (there are " + str(npoints) + " points)");
+      append_converted(m.connectivity, n, [&](size_t k) { return uint32_t(v[k]); });
     }
   });
   read_polyhedra(f, cells, npoints, where, m);
