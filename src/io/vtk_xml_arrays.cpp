@@ -16,6 +16,8 @@ extern "C" {  // a C library whose header does not say so
 #include <lzma.h>
 #include <zlib.h>
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -352,20 +354,35 @@ void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in,
   }
   sized();
   Converter conv(a.type, e.big_endian, sink);
-  // The largest block there is (a lone last block may be far smaller than the block size).
-  std::vector<uint8_t> block(size_t(std::min(block_size, total))), packed;
-  for (uint64_t b = 0; b < nblocks; ++b) {
-    const size_t out_size = size_t(b + 1 == nblocks ? last : block_size);
-    const uint8_t* src;
+  // Blocks are independent: a batch of them (a few MiB) is decompressed in
+  // parallel, then converted in order. A lone last block may be far smaller
+  // than the block size, so the buffer is sized by what is really there.
+  const uint64_t unit = std::min(block_size, total);
+  const uint64_t batch = nblocks == 0 ? 1 : std::clamp<uint64_t>((uint64_t(4) << 20) / std::max<uint64_t>(unit, 1), 1, nblocks);
+  std::vector<uint8_t> out(static_cast<size_t>(batch * unit)), packed;
+  std::vector<const uint8_t*> src(static_cast<size_t>(batch));
+  for (uint64_t b0 = 0; b0 < nblocks; b0 += batch) {
+    const uint64_t b1 = std::min(nblocks, b0 + batch);
     if (in.raw()) {
-      src = in.view(size_t(sizes[b]), "a compressed block");
+      for (uint64_t b = b0; b < b1; ++b) src[b - b0] = in.view(size_t(sizes[b]), "a compressed block");
     } else {
-      packed.resize(size_t(sizes[b]));
-      in.read(packed.data(), packed.size(), "a compressed block");
-      src = packed.data();
+      size_t bytes = 0;
+      for (uint64_t b = b0; b < b1; ++b) bytes += size_t(sizes[b]);
+      packed.resize(bytes);
+      size_t at = 0;
+      for (uint64_t b = b0; b < b1; ++b) {
+        in.read(packed.data() + at, size_t(sizes[b]), "a compressed block");
+        src[b - b0] = packed.data() + at;
+        at += size_t(sizes[b]);
+      }
     }
-    decompress_block(a, e.compressor, b, src, size_t(sizes[b]), block.data(), out_size);
-    conv.feed(block.data(), out_size);
+    auto one = [&](uint64_t b) {
+      const size_t out_size = size_t(b + 1 == nblocks ? last : block_size);
+      decompress_block(a, e.compressor, b, src[b - b0], size_t(sizes[b]), out.data() + (b - b0) * unit, out_size);
+    };
+    if (b1 - b0 == 1) one(b0);
+    else tbb::parallel_for(b0, b1, one);
+    for (uint64_t b = b0; b < b1; ++b) conv.feed(out.data() + (b - b0) * unit, size_t(b + 1 == nblocks ? last : block_size));
   }
 }
 
