@@ -18,6 +18,12 @@ find_package(OpenImageIO REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(embree 3 REQUIRED)
+# The VTK XML reader: XML, its compressors, base64.
+find_package(pugixml REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(LibLZMA REQUIRED)
+find_library(TETCAST_LZ4_LIBRARY lz4 REQUIRED)
+find_library(TETCAST_B64_LIBRARY b64 REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -33,6 +39,8 @@ add_library(tetcast
   src/io/plot3d_reader.cpp
   src/io/gmsh_reader.cpp
   src/io/tetgen_reader.cpp
+  src/io/vtk_xml_reader.cpp
+  src/io/vtk_xml_arrays.cpp
   src/io/structured_grid.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
@@ -65,7 +73,8 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb OpenImageIO::OpenImageIO)
+  PRIVATE TBB::tbb OpenImageIO::OpenImageIO pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
+          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY})
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.

@@ -10,11 +10,12 @@
 namespace tetcast::io {
 
 std::span<const ReaderEntry* const> reader_registry() {
-  static constexpr std::array<const ReaderEntry*, 4> kReaders = {
+  static constexpr std::array<const ReaderEntry*, 5> kReaders = {
       &kLegacyVtkReader,
       &kPlot3dReader,
       &kGmshReader,
       &kTetgenReader,
+      &kVtkXmlReader,
   };
   return kReaders;
 }

@@ -51,5 +51,6 @@ extern const ReaderEntry kLegacyVtkReader;
 extern const ReaderEntry kPlot3dReader;
 extern const ReaderEntry kGmshReader;
 extern const ReaderEntry kTetgenReader;
+extern const ReaderEntry kVtkXmlReader;
 
 }  // namespace tetcast::io
