@@ -19,6 +19,8 @@ packages=(
   # tests: files written by other programs (VTK through ParaView's Python,
   # meshio, Gmsh, TetGen)
   paraview python3-paraview python3-meshio python3-numpy python3-pytest gmsh tetgen
+  # the Python module (pybind11, for Debian's /usr/bin/python3) and its docs example
+  pybind11-dev python3-dev python3-matplotlib
   # sanitizers and fuzzing
   clang libclang-rt-dev
 )

@@ -1,0 +1,368 @@
+"""tetcast: ray casting of scalar fields on unstructured meshes, from Python.
+
+    import tetcast
+    mesh = tetcast.load("bluntfinxyz.bin", q_file="bluntfinq.bin")
+    image = tetcast.render(mesh, view_dir=(-1, -1, -1), size=(512, 512))
+    tetcast.save(image, "bluntfin.png")
+
+A :class:`Mesh` is prepared (Prep.I: orientation, connectivity) when it is
+made and keeps that preparation for every render, so the cost of a frame is
+only that of the view (Prep.II, visibility, ray casting). Renders release
+the GIL and may run from several threads at once on the same mesh.
+
+Images are numpy arrays of shape (H, W, 4), float32, premultiplied RGBA,
+rows from the top, with the frame's statistics in ``image.stats``.
+"""
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _tetcast as _core
+
+Error = _core.Error
+Error.__doc__ = "An error reported by the tetcast library (bad file, bad mesh, ...), with its message."
+Error.__module__ = "tetcast"
+
+__all__ = ["Error", "Image", "Mesh", "demo", "load", "orbit", "render", "save", "best_isa", "isa_supported"]
+
+# meshio's cell block names -> VTK cell type numbers (the ones tetcast
+# renders, and the lower-dimensional ones it skips).
+MESHIO_CELL_TYPES: Dict[str, int] = {
+    "vertex": 1, "line": 3, "triangle": 5, "polygon": 7, "quad": 9,
+    "tetra": 10, "hexahedron": 12, "wedge": 13, "pyramid": 14,
+    "line3": 21, "triangle6": 22, "quad8": 23, "tetra10": 24, "hexahedron20": 25,
+    "wedge15": 26, "pyramid13": 27, "quad9": 28, "hexahedron27": 29, "wedge18": 32,
+    "hexahedron24": 33, "triangle7": 34, "line4": 35, "pyramid14": 37,
+}
+
+
+def _vector3(value: Sequence[float], what: str) -> Tuple[float, float, float]:
+    try:
+        v = tuple(float(c) for c in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what}: expected 3 numbers, got {value!r}") from None
+    if len(v) != 3 or not all(math.isfinite(c) for c in v):
+        raise ValueError(f"{what}: expected 3 finite numbers, got {value!r}")
+    return v  # type: ignore[return-value]
+
+
+def _positive(value: float, what: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what}: expected a number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{what}: expected a positive number, got {value!r}")
+    return v
+
+
+def _size(size: Union[int, Sequence[int]]) -> Tuple[int, int]:
+    if isinstance(size, (int, np.integer)):
+        w = h = int(size)
+    else:
+        try:
+            w, h = (int(s) for s in size)
+        except (TypeError, ValueError):
+            raise TypeError(f"size: expected W or (W, H), got {size!r}") from None
+    if w <= 0 or h <= 0 or w > 65536 or h > 65536:
+        raise ValueError(f"size: width and height must be in 1..65536, got {size!r}")
+    return w, h
+
+
+class Mesh:
+    """A tetrahedral mesh, prepared for rendering.
+
+    ``Mesh(points, cells, cell_types=None, point_data=None, cell_data=None, scalar=None)``
+
+    points
+        (N, 3) float32 or float64 coordinates. They are always copied: the
+        library keeps coordinates as three float64 arrays (x, y, z), so no
+        numpy layout can be shared with it.
+    cells
+        * (M, 4) point ids of tetrahedra (``cell_types`` None), or
+        * (M, k) point ids with ``cell_types`` (one VTK type number for all
+          cells, or an (M,) array), e.g. (M, 8) with ``cell_types=12`` for
+          hexahedra, or
+        * a flat connectivity array with ``offsets`` (VTK 9's layout: M+1
+          offsets from 0, or M start offsets) and ``cell_types``, or
+        * a flat count-prefixed stream (n, id_1 .. id_n, n, ...), as legacy
+          VTK files hold it, with ``cell_types``.
+        int32 or int64 ids (any integer type). Polyhedra (type 42) also need
+        ``faces`` (per face: its point count, then its ids) and
+        ``face_offsets`` (M+1 offsets into ``faces``).
+    point_data, cell_data
+        dicts of name -> (N,) or (N, k) arrays (one row per point or cell);
+        a bare array for ``point_data`` is named "scalar".
+    scalar
+        the array to render: NAME, or NAME:x|y|z|N|magnitude for a component
+        of a vector; None picks the first point array, else the first cell
+        array. ``cell_data_mode`` "exact" renders cell data constant per cell,
+        "average" averages it to the points first.
+
+    Every 3D cell type VTK defines is split into tetrahedra that conform
+    across shared faces (the library's tetrahedralisation stage); lower-
+    dimensional cells are skipped. Bad shapes, dtypes, out-of-range ids or
+    non-finite coordinates raise ValueError or TypeError; problems the
+    library finds in the mesh raise :class:`tetcast.Error`.
+
+    The mesh is prepared (Prep.I) when it is made; renders reuse it.
+    ``mesh.tets`` and ``mesh.scalars`` are read-only views of the prepared
+    mesh (its tets are oriented and degenerate ones dropped, so they may
+    differ from the cells given).
+    """
+
+    _handle: Any
+
+    def __init__(self, points: Any, cells: Any, cell_types: Any = None, point_data: Any = None,
+                 cell_data: Any = None, scalar: Optional[str] = None, *, offsets: Any = None,
+                 faces: Any = None, face_offsets: Any = None, cell_data_mode: str = "exact",
+                 threads: int = 0) -> None:
+        points = np.asarray(points)
+        cells = np.asarray(cells)
+        if point_data is not None and not isinstance(point_data, dict):
+            point_data = {"scalar": point_data}
+        self._handle = _core.from_arrays(points, cells, offsets, cell_types, faces, face_offsets,
+                                         point_data, cell_data, scalar or "", cell_data_mode,
+                                         int(threads))
+
+    @classmethod
+    def _wrap(cls, handle: Any) -> "Mesh":
+        mesh = cls.__new__(cls)
+        mesh._handle = handle
+        return mesh
+
+    @classmethod
+    def from_vtk(cls, dataset: Any, scalar: Optional[str] = None, cell_data_mode: str = "exact") -> "Mesh":
+        """A Mesh from a VTK data set (vtkUnstructuredGrid, or any vtkDataSet,
+        e.g. a vtkStructuredGrid or vtkImageData, whose cells are taken as
+        an unstructured grid), with its point and cell arrays. Needs VTK's
+        Python modules (vtkmodules)."""
+        from ._vtk import arrays_from_vtk
+        a = arrays_from_vtk(dataset)
+        return cls(a["points"], a["connectivity"], a["types"], a["point_data"], a["cell_data"], scalar,
+                   offsets=a["offsets"], faces=a.get("faces"), face_offsets=a.get("face_offsets"),
+                   cell_data_mode=cell_data_mode)
+
+    @classmethod
+    def from_meshio(cls, mesh: Any, scalar: Optional[str] = None, cell_data_mode: str = "exact") -> "Mesh":
+        """A Mesh from a meshio.Mesh: its cell blocks (names mapped to VTK
+        cell types), point_data and cell_data (one array per block,
+        concatenated). Needs only the meshio.Mesh object."""
+        types: List[np.ndarray] = []
+        connectivity: List[np.ndarray] = []
+        offsets: List[np.ndarray] = [np.zeros(1, dtype=np.int64)]
+        count = 0
+        for block in mesh.cells:
+            if block.type not in MESHIO_CELL_TYPES:
+                raise ValueError(f"from_meshio: cell type {block.type!r} has no VTK equivalent tetcast knows")
+            data = np.asarray(block.data)
+            if data.ndim != 2:
+                raise ValueError(f"from_meshio: cell block {block.type!r} is not a 2-D array of ids "
+                                 "(polyhedra are not supported)")
+            m, k = data.shape
+            types.append(np.full(m, MESHIO_CELL_TYPES[block.type], dtype=np.uint8))
+            connectivity.append(data.reshape(-1))
+            offsets.append(count + k * np.arange(1, m + 1, dtype=np.int64))
+            count += m * k
+        if not types:
+            raise ValueError("from_meshio: the mesh has no cells")
+        cell_data = {name: np.concatenate([np.asarray(b) for b in blocks])
+                     for name, blocks in mesh.cell_data.items()}
+        return cls(np.asarray(mesh.points, dtype=np.float64)[:, :3], np.concatenate(connectivity),
+                   np.concatenate(types), dict(mesh.point_data), cell_data, scalar,
+                   offsets=np.concatenate(offsets), cell_data_mode=cell_data_mode)
+
+    def info(self) -> Dict[str, Any]:
+        """Facts about the mesh: the keys of ``tetcast info`` (points, tets,
+        triangles, boundary_triangles, render_tets, bbox, scalar_range,
+        memory_bytes, ...) and where it came from (format, cell_types,
+        arrays, scalar, warnings, build_seconds, prepare_seconds, ...)."""
+        return self._handle.info()
+
+    @property
+    def arrays(self) -> List[str]:
+        """The names of the point and cell arrays the mesh was made from
+        (any of them can be given as ``scalar`` to load() or Mesh())."""
+        names = list(self._handle.array_names)
+        # Meshes made without arrays of their own (the demo) have the one.
+        return names or ([self.scalar_name] if self.scalar_name else [])
+
+    @property
+    def scalar_name(self) -> str:
+        """The name of the rendered array."""
+        return self._handle.scalar_name
+
+    @property
+    def points(self) -> np.ndarray:
+        """(N, 3) float64 coordinates of the prepared mesh (a copy)."""
+        return self._handle.points()
+
+    @property
+    def tets(self) -> np.ndarray:
+        """(T, 4) uint32 point ids of the prepared tets (a read-only view)."""
+        return self._handle.tets()
+
+    @property
+    def scalars(self) -> np.ndarray:
+        """(N,) float64 rendered scalar per point (a read-only view)."""
+        return self._handle.scalars()
+
+    @property
+    def cell_scalars(self) -> np.ndarray:
+        """(T,) float64 scalar per tet for cell data rendered exactly, else empty (a read-only view)."""
+        return self._handle.cell_scalars()
+
+    @property
+    def n_points(self) -> int:
+        return self._handle.point_count
+
+    @property
+    def n_tets(self) -> int:
+        return self._handle.tet_count
+
+    def __repr__(self) -> str:
+        return (f"<tetcast.Mesh {self.n_points} points, {self.n_tets} tets, "
+                f"scalar {self.scalar_name!r}, from {self._handle.source}>")
+
+
+class Image(np.ndarray):
+    """A rendered frame: an (H, W, 4) float32 numpy array of premultiplied
+    RGBA (rows from the top) with the frame's statistics in ``stats`` (the
+    keys of ``tetcast render --stats-json``). Shown inline by notebooks."""
+
+    stats: Dict[str, Any]
+
+    def __new__(cls, array: Any, stats: Optional[Dict[str, Any]] = None) -> "Image":
+        obj = np.asarray(array, dtype=np.float32).view(cls)
+        obj.stats = dict(stats or {})
+        return obj
+
+    def __array_finalize__(self, obj: Any) -> None:
+        self.stats = getattr(obj, "stats", {})
+
+    def _repr_png_(self) -> bytes:
+        return png(self)
+
+
+def png(image: Any) -> bytes:
+    """PNG bytes (straight 8-bit RGBA) of an (H, W, 4) premultiplied image."""
+    return _core.png_bytes(np.asarray(image))
+
+
+def load(path: Union[str, "os.PathLike[str]"], scalar: Optional[str] = None, cell_data: str = "exact",
+         time_step: int = -1, q_file: Optional[Union[str, "os.PathLike[str]"]] = None,
+         threads: int = 0) -> Mesh:
+    """Reads any mesh file tetcast knows (legacy and XML VTK, PLOT3D, the
+    others of ``tetcast info``), chosen by its content, and prepares it.
+
+    scalar: NAME or NAME:x|y|z|N|magnitude (or a PLOT3D quantity); None:
+    the file's active scalars, else its first array. cell_data: "exact"
+    (constant per cell) or "average" (to the points). time_step: -1 for the
+    last. q_file: the PLOT3D solution file. Raises tetcast.Error."""
+    return Mesh._wrap(_core.load(os.fspath(path), scalar or "", cell_data, int(time_step),
+                                 os.fspath(q_file) if q_file is not None else "", int(threads)))
+
+
+def demo(threads: int = 0) -> Mesh:
+    """The built-in demo mesh (two linked hollow tori, about 211k tets)."""
+    return Mesh._wrap(_core.demo_mesh(int(threads)))
+
+
+def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Sequence[float]] = None,
+           zoom: float = 1, size: Union[int, Sequence[int]] = (512, 512), tf: Any = None,
+           integrator: str = "exact", unit_distance: Optional[float] = None, threads: int = 0,
+           isa: str = "auto", scalar_range: Optional[Sequence[float]] = None,
+           background: Optional[Sequence[float]] = None, max_alpha: float = 0.995) -> Image:
+    """Renders one orthographic view of ``mesh``; the GIL is released meanwhile.
+
+    view_dir: the direction the rays travel. up: default +z or +y, the one
+    least parallel to view_dir. zoom: the image height spans the bounding
+    sphere's diameter / zoom. size: W or (W, H). tf: a transfer function,
+    a list of (s, r, g, b, a) points (s in [0, 255] over scalar_range,
+    colour in [0, 1], a the attenuation per unit_distance) or the path of a
+    transfer-function file; None: the default ramp. integrator: "exact"
+    or "paper". unit_distance: attenuation is per this distance (None: 1).
+    threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2" or
+    "avx512". scalar_range: (lo, hi) mapped to [0, 255] (None: the data's).
+    background: straight RGBA behind the volume (None: transparent).
+    max_alpha: early ray termination opacity (1 disables it).
+    """
+    if not isinstance(mesh, Mesh):
+        raise TypeError(f"render: expected a tetcast.Mesh, got {type(mesh).__name__}")
+    w, h = _size(size)
+    if isinstance(tf, os.PathLike):
+        tf = os.fspath(tf)
+    if tf is not None and not isinstance(tf, str):
+        tf = [tuple(p) for p in tf]
+    rng = None
+    if scalar_range is not None:
+        lo, hi = (float(v) for v in scalar_range)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"scalar_range: expected finite lo < hi, got {scalar_range!r}")
+        rng = (lo, hi)
+    bg = (0.0, 0.0, 0.0, 0.0)
+    if background is not None:
+        bg = tuple(float(c) for c in background)  # type: ignore[assignment]
+        if len(bg) != 4 or not all(0 <= c <= 1 for c in bg):
+            raise ValueError(f"background: expected 4 numbers in [0, 1], got {background!r}")
+    max_alpha = float(max_alpha)
+    if not 0 < max_alpha <= 1:
+        raise ValueError(f"max_alpha: expected a number in (0, 1], got {max_alpha!r}")
+    if int(threads) < 0:
+        raise ValueError(f"threads: expected 0 (all cores) or more, got {threads!r}")
+    pixels, stats = _core.render(
+        mesh._handle, _vector3(view_dir, "view_dir"), None if up is None else _vector3(up, "up"),
+        _positive(zoom, "zoom"), w, h, tf, integrator, rng,
+        1.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
+        max_alpha, bg, int(threads), isa)
+    return Image(pixels, stats)
+
+
+def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues' rotation of v about the unit vector axis."""
+    c, s = math.cos(angle), math.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * np.dot(axis, v) * (1 - c)
+
+
+def orbit(mesh: Mesh, frames: int = 36, view_dir: Sequence[float] = (-1, -1, -1),
+          up: Optional[Sequence[float]] = None, **render_options: Any) -> Iterator[Image]:
+    """Yields ``frames`` views around the up axis (as ``tetcast orbit``): the
+    view direction turns by 360/frames degrees per frame about ``up``
+    (default +z or +y, the one least parallel to view_dir), which stays the
+    images' up. Other keywords are those of render()."""
+    if int(frames) <= 0:
+        raise ValueError(f"frames: expected a positive number, got {frames!r}")
+    view = np.array(_vector3(view_dir, "view_dir"))
+    if not np.any(view):
+        raise ValueError("view_dir: must not be zero")
+    view /= np.linalg.norm(view)
+    if up is None:
+        axis = np.array((0.0, 0.0, 1.0) if abs(view[2]) <= abs(view[1]) else (0.0, 1.0, 0.0))
+    else:
+        axis = np.array(_vector3(up, "up"))
+        if not np.any(axis):
+            raise ValueError("up: must not be zero")
+    unit_axis = axis / np.linalg.norm(axis)
+    for k in range(int(frames)):
+        direction = _rotate(view, unit_axis, 2 * math.pi * k / int(frames))
+        yield render(mesh, view_dir=tuple(direction), up=tuple(axis), **render_options)
+
+
+def save(image: Any, path: Union[str, "os.PathLike[str]"]) -> None:
+    """Writes an (H, W, 4) premultiplied float image as PNG (straight 8-bit
+    RGBA) or EXR (premultiplied float), by the extension. Raises tetcast.Error."""
+    _core.save(np.asarray(image), os.fspath(path))
+
+
+def best_isa() -> str:
+    """The packet kernels isa="auto" picks on this CPU."""
+    return _core.best_isa()
+
+
+def isa_supported(isa: str) -> bool:
+    """Whether this CPU runs the kernels named isa."""
+    return _core.isa_supported(isa)

@@ -1,0 +1,598 @@
+// The compiled half of the Python module `tetcast` (imported as
+// tetcast._tetcast): meshes from files or numpy arrays, prepared once and
+// kept for every render, renders with the GIL released, images as numpy
+// arrays. python/tetcast/__init__.py holds the Python-facing API and
+// checks the simple arguments; this file converts arrays and calls the
+// library.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "render/prepared_mesh.hpp"
+#include "tetcast/tetcast.hpp"
+
+namespace py = pybind11;
+using namespace tetcast;
+
+namespace {
+
+// A prepared mesh (Prep.I done) plus what it took to build. Shared so a
+// render running without the GIL keeps it alive even if Python drops the
+// last reference meanwhile.
+struct MeshHandle {
+  std::shared_ptr<const PreparedMesh> prepared;
+  double build_seconds = 0;  // arrays or file -> TetMesh (before Prep.I)
+
+  const TetMesh& mesh() const { return prepared->mesh; }
+};
+
+MeshHandle prepare_handle(TetMesh mesh, double build_seconds, int threads) {
+  MeshHandle h;
+  h.build_seconds = build_seconds;
+  h.prepared = prepare(std::move(mesh), threads);
+  return h;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+CellDataMode parse_cell_data(const std::string& mode) {
+  if (mode == "exact") return CellDataMode::exact;
+  if (mode == "average") return CellDataMode::average;
+  throw py::value_error("cell_data: '" + mode + "' is not 'exact' or 'average'");
+}
+
+// ------------------------------------------------------------ arrays in
+std::string shape_text(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t d = 0; d < a.ndim(); ++d) s += (d ? ", " : "") + std::to_string(a.shape(d));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+std::string dtype_text(const py::array& a) { return py::str(a.dtype()).cast<std::string>(); }
+
+// `a` as a C-contiguous array of T (copied only when its layout is not).
+template <typename T>
+py::array_t<T, py::array::c_style> contiguous(const py::array& a) {
+  return py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(a);
+}
+
+void copy_points_from(const py::array& points, CellMesh& cells) {
+  if (points.ndim() != 2 || points.shape(1) != 3)
+    throw py::value_error("points: expected an array of shape (N, 3), got shape " + shape_text(points));
+  const char kind = points.dtype().kind();
+  const size_t item = points.dtype().itemsize();
+  if (kind != 'f' || (item != 4 && item != 8))
+    throw py::type_error("points: expected float32 or float64 coordinates, got " + dtype_text(points));
+  const size_t n = points.shape(0);
+  if (n > std::numeric_limits<uint32_t>::max())
+    throw py::value_error("points: more than 2^32-1 points");
+  cells.x.resize(n);
+  cells.y.resize(n);
+  cells.z.resize(n);
+  auto copy = [&](auto tag) {
+    using T = decltype(tag);
+    auto c = contiguous<T>(points);
+    const T* p = c.data();
+    for (size_t i = 0; i < n; ++i) {
+      const double x = p[3 * i], y = p[3 * i + 1], z = p[3 * i + 2];
+      if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+        throw py::value_error("points[" + std::to_string(i) + "] is not finite (" + std::to_string(x) +
+                              ", " + std::to_string(y) + ", " + std::to_string(z) + ")");
+      cells.x[i] = x;
+      cells.y[i] = y;
+      cells.z[i] = z;
+    }
+  };
+  if (item == 8) copy(double{});
+  else copy(float{});
+}
+
+// Integer arrays of any width and sign, flattened, every value checked to
+// lie in [0, limit) before it is narrowed.
+template <typename Out>
+std::vector<Out> integers(const py::array& a, uint64_t limit, const std::string& what,
+                          const std::string& range_text) {
+  if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u')
+    throw py::type_error(what + ": expected integers (int32 or int64), got " + dtype_text(a));
+  std::vector<Out> out(a.size());
+  auto copy = [&](auto tag) {
+    using T = decltype(tag);
+    auto c = contiguous<T>(a);
+    const T* p = c.data();
+    const size_t cols = a.ndim() == 2 ? size_t(a.shape(1)) : 0;
+    for (size_t i = 0; i < out.size(); ++i) {
+      const T v = p[i];
+      if (v < 0 || uint64_t(v) >= limit) {
+        const std::string at = cols ? std::to_string(i / cols) + ", " + std::to_string(i % cols) : std::to_string(i);
+        throw py::value_error(what + "[" + at + "] = " + std::to_string(v) + " is out of range (" + range_text + ")");
+      }
+      out[i] = Out(v);
+    }
+  };
+  switch (a.dtype().itemsize() * (a.dtype().kind() == 'u' ? -1 : 1)) {
+    case 1: copy(int8_t{}); break;
+    case 2: copy(int16_t{}); break;
+    case 4: copy(int32_t{}); break;
+    case 8: copy(int64_t{}); break;
+    case -1: copy(uint8_t{}); break;
+    case -2: copy(uint16_t{}); break;
+    case -4: copy(uint32_t{}); break;
+    case -8: copy(uint64_t{}); break;
+    default: throw py::type_error(what + ": unsupported integer type " + dtype_text(a));
+  }
+  return out;
+}
+
+std::vector<uint32_t> point_ids(const py::array& a, size_t points, const std::string& what) {
+  return integers<uint32_t>(a, points, what, "the mesh has " + std::to_string(points) + " points");
+}
+
+// Cell types: one number for all cells, or one per cell.
+std::vector<uint8_t> cell_types_of(const py::object& types, size_t cells) {
+  if (types.is_none()) return std::vector<uint8_t>(cells, kTetra);
+  py::array a = py::array::ensure(types);
+  if (!a) throw py::type_error("cell_types: expected an integer or an array of integers");
+  if (a.ndim() == 0) {
+    std::vector<uint8_t> one = integers<uint8_t>(a.reshape({1}), 256, "cell_types", "VTK cell type numbers");
+    return std::vector<uint8_t>(cells, one[0]);
+  }
+  if (a.ndim() != 1 || size_t(a.shape(0)) != cells)
+    throw py::value_error("cell_types: expected " + std::to_string(cells) + " types (one per cell), got shape " +
+                          shape_text(a));
+  std::vector<uint8_t> t = integers<uint8_t>(a, 256, "cell_types", "VTK cell type numbers");
+  for (size_t c = 0; c < t.size(); ++c)
+    if (!cell_type_name(t[c]))
+      throw py::value_error("cell_types[" + std::to_string(c) + "] = " + std::to_string(t[c]) +
+                            " is not a VTK cell type");
+  return t;
+}
+
+// Cells as rows (M, k): every cell has k points.
+void cells_from_rows(const py::array& cells, const py::object& types, CellMesh& m) {
+  const size_t rows = cells.shape(0), k = cells.shape(1);
+  if (types.is_none() && k != 4)
+    throw py::value_error("cells: shape " + shape_text(cells) +
+                          " is not (M, 4) tetrahedra; give cell_types for other cells");
+  m.connectivity = point_ids(cells, m.point_count(), "cells");
+  m.types = cell_types_of(types, rows);
+  m.offsets.resize(rows + 1);
+  for (size_t c = 0; c <= rows; ++c) m.offsets[c] = c * k;
+}
+
+// Flat connectivity with offsets (VTK 9's layout: M+1 offsets from 0, or
+// M start offsets).
+void cells_from_offsets(const py::array& cells, const py::array& offsets_in, const py::object& types,
+                        CellMesh& m) {
+  const size_t n = cells.size();
+  if (offsets_in.ndim() != 1)
+    throw py::value_error("offsets: expected a 1-D array, got shape " + shape_text(offsets_in));
+  std::vector<uint64_t> offsets = integers<uint64_t>(offsets_in, uint64_t(n) + 1, "offsets",
+                                                     "the connectivity has " + std::to_string(n) + " entries");
+  if (offsets.empty() || offsets.back() != n) offsets.push_back(n);
+  if (offsets[0] != 0) throw py::value_error("offsets[0] must be 0");
+  for (size_t c = 1; c < offsets.size(); ++c)
+    if (offsets[c] < offsets[c - 1])
+      throw py::value_error("offsets[" + std::to_string(c) + "] is smaller than offsets[" + std::to_string(c - 1) + "]");
+  m.connectivity = point_ids(cells, m.point_count(), "cells");
+  m.offsets = std::move(offsets);
+  m.types = cell_types_of(types, m.offsets.size() - 1);
+}
+
+// The count-prefixed stream of legacy VTK files: n, id_1 .. id_n, n, ...
+void cells_from_stream(const py::array& cells, const py::object& types, CellMesh& m) {
+  std::vector<uint64_t> stream = integers<uint64_t>(cells, std::numeric_limits<uint32_t>::max(), "cells",
+                                                    "a count-prefixed cell stream");
+  m.connectivity.clear();
+  m.connectivity.reserve(stream.size());
+  for (size_t i = 0; i < stream.size();) {
+    const uint64_t count = stream[i];
+    if (count > stream.size() - i - 1)
+      throw py::value_error("cells[" + std::to_string(i) + "] = " + std::to_string(count) +
+                            ": the cell needs more entries than the stream has left");
+    for (uint64_t k = 0; k < count; ++k) {
+      const uint64_t id = stream[i + 1 + k];
+      if (id >= m.point_count())
+        throw py::value_error("cells[" + std::to_string(i + 1 + k) + "] = " + std::to_string(id) +
+                              " is out of range (the mesh has " + std::to_string(m.point_count()) + " points)");
+      m.connectivity.push_back(uint32_t(id));
+    }
+    m.offsets.push_back(m.connectivity.size());
+    i += 1 + count;
+  }
+  m.types = cell_types_of(types, m.offsets.size() - 1);
+}
+
+void polyhedra_from(const py::object& faces, const py::object& face_offsets, CellMesh& m) {
+  if (faces.is_none() && face_offsets.is_none()) return;
+  if (faces.is_none() || face_offsets.is_none())
+    throw py::value_error("faces and face_offsets go together (polyhedra)");
+  py::array f = py::array::ensure(faces), fo = py::array::ensure(face_offsets);
+  if (!f || !fo) throw py::type_error("faces, face_offsets: expected integer arrays");
+  m.face_stream = integers<uint32_t>(f, std::numeric_limits<uint32_t>::max(), "faces", "a face stream");
+  m.face_offsets = integers<uint64_t>(fo, uint64_t(m.face_stream.size()) + 1, "face_offsets",
+                                      "the face stream has " + std::to_string(m.face_stream.size()) + " entries");
+  if (m.face_offsets.size() != m.types.size() + 1)
+    throw py::value_error("face_offsets: expected " + std::to_string(m.types.size() + 1) +
+                          " entries (cells + 1), got " + std::to_string(m.face_offsets.size()));
+}
+
+// point_data / cell_data: a dict of name -> (n,) or (n, k) numbers.
+std::vector<DataArray> data_arrays(const py::object& arrays, size_t tuples, const std::string& what) {
+  std::vector<DataArray> out;
+  if (arrays.is_none()) return out;
+  if (!py::isinstance<py::dict>(arrays))
+    throw py::type_error(what + ": expected a dict of name -> array");
+  for (auto [key, value] : py::cast<py::dict>(arrays)) {
+    if (!py::isinstance<py::str>(key)) throw py::type_error(what + ": array names must be strings");
+    const std::string name = key.cast<std::string>();
+    const std::string label = what + "[\"" + name + "\"]";
+    py::array raw = py::array::ensure(value);
+    if (!raw || (raw.dtype().kind() != 'f' && raw.dtype().kind() != 'i' && raw.dtype().kind() != 'u' &&
+                 raw.dtype().kind() != 'b'))
+      throw py::type_error(label + ": expected an array of numbers");
+    if (raw.ndim() != 1 && raw.ndim() != 2)
+      throw py::value_error(label + ": expected shape (" + std::to_string(tuples) + ",) or (" +
+                            std::to_string(tuples) + ", k), got " + shape_text(raw));
+    if (size_t(raw.shape(0)) != tuples)
+      throw py::value_error(label + ": has " + std::to_string(raw.shape(0)) + " values, the mesh has " +
+                            std::to_string(tuples) + (what == "point_data" ? " points" : " cells"));
+    if (raw.ndim() == 2 && raw.shape(1) < 1) throw py::value_error(label + ": has no components");
+    auto values = contiguous<double>(raw);
+    DataArray a;
+    a.name = name;
+    a.components = raw.ndim() == 2 ? int(raw.shape(1)) : 1;
+    a.values.assign(values.data(), values.data() + values.size());
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+MeshHandle from_arrays(const py::array& points, const py::array& cells, const py::object& offsets,
+                       const py::object& cell_types, const py::object& faces, const py::object& face_offsets,
+                       const py::object& point_data, const py::object& cell_data, const std::string& scalar,
+                       const std::string& cell_data_mode, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CellMesh m;
+  m.format = "numpy arrays";
+  copy_points_from(points, m);
+  if (cells.ndim() == 2) {
+    if (!offsets.is_none()) throw py::value_error("offsets go with a flat (1-D) cells array, not with rows");
+    cells_from_rows(cells, cell_types, m);
+  } else if (cells.ndim() == 1) {
+    if (cell_types.is_none() && offsets.is_none())
+      throw py::value_error("cells: a flat array needs cell_types (and offsets, or a count-prefixed stream)");
+    if (!offsets.is_none()) {
+      py::array o = py::array::ensure(offsets);
+      if (!o) throw py::type_error("offsets: expected an integer array");
+      cells_from_offsets(cells, o, cell_types, m);
+    } else {
+      cells_from_stream(cells, cell_types, m);
+    }
+  } else {
+    throw py::value_error("cells: expected (M, 4) tetrahedra, (M, k) rows with cell_types, or a flat "
+                          "connectivity array; got shape " + shape_text(cells));
+  }
+  polyhedra_from(faces, face_offsets, m);
+  m.point_data = data_arrays(point_data, m.point_count(), "point_data");
+  m.cell_data = data_arrays(cell_data, m.cell_count(), "cell_data");
+  const ScalarSelection selection{scalar, parse_cell_data(cell_data_mode)};
+  py::gil_scoped_release release;
+  TetMesh mesh = TetMesh::from_cells(m, selection);
+  return prepare_handle(std::move(mesh), seconds_since(t0), threads);
+}
+
+MeshHandle load(const std::string& path, const std::string& scalar, const std::string& cell_data,
+                int time_step, const std::string& q_file, int threads) {
+  LoadOptions options;
+  options.scalar = scalar;
+  options.q_file = q_file;
+  options.cell_data = parse_cell_data(cell_data);
+  options.time_step = time_step;
+  py::gil_scoped_release release;
+  const auto t0 = std::chrono::steady_clock::now();
+  TetMesh mesh = load_mesh(path, options);
+  return prepare_handle(std::move(mesh), seconds_since(t0), threads);
+}
+
+MeshHandle demo_mesh(int threads) {
+  py::gil_scoped_release release;
+  const auto t0 = std::chrono::steady_clock::now();
+  TetMesh mesh = make_demo_mesh();
+  return prepare_handle(std::move(mesh), seconds_since(t0), threads);
+}
+
+// ------------------------------------------------------------ arrays out
+// A read-only view of library memory owned by the handle `owner`.
+template <typename T>
+py::array view(const T* data, std::vector<py::ssize_t> shape, const py::object& owner) {
+  py::array_t<T> a(shape, data, owner);
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+py::array points_of(const MeshHandle& h) {
+  const TetMesh& m = h.mesh();
+  py::array_t<double> out({py::ssize_t(m.point_count()), py::ssize_t(3)});
+  double* p = out.mutable_data();
+  for (size_t i = 0; i < m.point_count(); ++i) {
+    p[3 * i] = m.x[i];
+    p[3 * i + 1] = m.y[i];
+    p[3 * i + 2] = m.z[i];
+  }
+  return out;
+}
+
+py::list array_summaries(const std::vector<ArraySummary>& arrays) {
+  py::list out;
+  for (const ArraySummary& a : arrays) {
+    py::dict d;
+    d["name"] = a.name;
+    d["association"] = a.cell ? "cell" : "point";
+    d["components"] = a.components;
+    d["range"] = py::make_tuple(a.lo, a.hi);
+    out.append(d);
+  }
+  return out;
+}
+
+py::dict info_of(const MeshHandle& h) {
+  MeshInfo i;
+  uint64_t frame = 0;
+  {
+    py::gil_scoped_release release;
+    i = mesh_info(*h.prepared);
+    frame = frame_bytes(*h.prepared, RenderOptions{});
+  }
+  const MeshOrigin& o = h.mesh().origin;
+  py::dict d;
+  // The keys of `tetcast info`, then where the mesh came from.
+  d["points"] = i.points;
+  d["tets"] = i.tets;
+  d["triangles"] = i.triangles;
+  d["boundary_triangles"] = i.boundary_triangles;
+  d["render_tets"] = i.render_tets;
+  d["render_boundary_triangles"] = i.render_boundary_triangles;
+  d["components"] = i.components;
+  d["dropped_degenerate_tets"] = i.dropped_degenerate;
+  d["dropped_inverted_tets"] = i.dropped_inverted;
+  d["reoriented_tets"] = i.reoriented;
+  py::dict bbox;
+  bbox["min"] = py::make_tuple(i.bounds.lo[0], i.bounds.lo[1], i.bounds.lo[2]);
+  bbox["max"] = py::make_tuple(i.bounds.hi[0], i.bounds.hi[1], i.bounds.hi[2]);
+  d["bbox"] = bbox;
+  d["scalar_range"] = py::make_tuple(i.scalar_min, i.scalar_max);
+  d["memory_bytes"] = i.memory_bytes;
+  d["bytes_per_tet"] = i.render_tets ? double(i.memory_bytes) / double(i.render_tets) : 0.0;
+  d["default_view_frame_bytes"] = frame;
+  d["render_bytes_per_tet"] = i.render_tets ? double(i.memory_bytes + frame) / double(i.render_tets) : 0.0;
+  d["source"] = h.mesh().source;
+  d["format"] = o.format;
+  py::dict types;
+  for (auto [type, count] : o.cell_types) {
+    const char* name = cell_type_name(type);
+    types[py::str(name ? name : std::to_string(type).c_str())] = count;
+  }
+  d["cell_types"] = types;
+  d["cells"] = o.cells;
+  d["skipped_cells"] = o.skipped_cells;
+  d["higher_order_cells"] = o.higher_order_cells;
+  d["added_points"] = o.added_points;
+  d["dropped_tets"] = o.dropped_tets;
+  d["arrays"] = array_summaries(o.arrays);
+  d["scalar"] = h.mesh().scalar_name;
+  d["scalar_component"] = o.scalar_component;
+  d["cell_scalar"] = o.cell_scalar;
+  d["cell_data"] = o.cell_data == CellDataMode::exact ? "exact" : "average";
+  d["times"] = o.times;
+  d["time_step"] = o.time_step;
+  d["mean_cell_size"] = o.mean_cell_size;
+  std::vector<std::string> warnings = o.warnings;
+  warnings.insert(warnings.end(), i.warnings.begin(), i.warnings.end());
+  d["warnings"] = warnings;
+  d["build_seconds"] = h.build_seconds;
+  d["prepare_seconds"] = prepare_seconds(*h.prepared);
+  return d;
+}
+
+// ----------------------------------------------------------------- render
+Isa parse_isa(const std::string& name) {
+  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
+    if (name == isa_name(isa) || (isa == Isa::automatic && name == "auto")) return isa;
+  throw py::value_error("isa: '" + name + "' is not auto, scalar, sse4, avx2 or avx512");
+}
+
+uint64_t peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return uint64_t(usage.ru_maxrss) * 1024;
+}
+
+// The keys and values of the command line's --stats-json.
+py::dict stats_of(const RenderStats& s, const MeshInfo& info) {
+  const uint64_t bytes = info.memory_bytes + s.frame_bytes;
+  py::dict d;
+  d["width"] = s.width;
+  d["height"] = s.height;
+  d["active_pixels"] = s.active_pixels;
+  d["samples"] = s.samples;
+  d["degenerate_pixels"] = s.degenerate_pixels;
+  d["fallback_pixels"] = s.fallback_pixels;
+  d["lost_pixels"] = s.lost_pixels;
+  d["redone_pixels"] = s.redone_pixels;
+  d["isa"] = s.isa;
+  d["lanes"] = s.lanes;
+  d["lane_use"] = s.lane_use;
+  d["prep1_s"] = s.prep1_s;
+  d["prep2_s"] = s.prep2_s;
+  d["visibility_s"] = s.visibility_s;
+  d["raycast_s"] = s.raycast_s;
+  d["total_s"] = s.total_s;
+  d["render_bytes"] = bytes;
+  d["bytes_per_tet"] = info.render_tets ? double(bytes) / double(info.render_tets) : 0.0;
+  d["peak_rss_bytes"] = peak_rss_bytes();
+  return d;
+}
+
+// Moves the pixels into a numpy array (H, W, 4) that owns them.
+py::array image_array(Image&& image) {
+  auto* pixels = new std::vector<float>(std::move(image.rgba));
+  py::capsule owner(pixels, [](void* p) { delete static_cast<std::vector<float>*>(p); });
+  return py::array_t<float>({py::ssize_t(image.height), py::ssize_t(image.width), py::ssize_t(4)},
+                            pixels->data(), owner);
+}
+
+TransferFunction transfer_of(const py::object& tf) {
+  if (tf.is_none()) return TransferFunction::default_function();
+  if (py::isinstance<py::str>(tf)) return TransferFunction::load(tf.cast<std::string>());
+  std::vector<TransferPoint> points;
+  for (py::handle item : tf) {
+    std::vector<double> v;
+    try {
+      v = item.cast<std::vector<double>>();
+    } catch (const py::cast_error&) {
+      throw py::type_error("tf: every point must be 5 numbers (s, r, g, b, a)");
+    }
+    if (v.size() != 5) throw py::value_error("tf: every point must be 5 numbers (s, r, g, b, a), got " +
+                                             std::to_string(v.size()));
+    points.push_back({v[0], v[1], v[2], v[3], v[4]});
+  }
+  return TransferFunction(std::move(points), "tf");
+}
+
+py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::optional<std::array<double, 3>> up,
+                      double zoom, int width, int height, const py::object& tf, const std::string& integrator,
+                      std::optional<std::pair<double, double>> scalar_range, double unit_distance, double max_alpha,
+                      std::array<double, 4> background, int threads, const std::string& isa) {
+  RenderOptions o;
+  o.camera.view_dir = {view_dir[0], view_dir[1], view_dir[2]};
+  if (up) o.camera.up = glm::dvec3((*up)[0], (*up)[1], (*up)[2]);
+  o.camera.zoom = zoom;
+  o.camera.width = width;
+  o.camera.height = height;
+  o.transfer = transfer_of(tf);
+  if (integrator != "exact" && integrator != "paper")
+    throw py::value_error("integrator: '" + integrator + "' is not 'exact' or 'paper'");
+  o.integrator = integrator == "paper" ? Integrator::paper : Integrator::exact;
+  o.scalar_range = scalar_range;
+  o.unit_distance = unit_distance;
+  o.max_alpha = max_alpha;
+  o.background = {background[0], background[1], background[2], background[3]};
+  o.threads = threads;
+  o.isa = parse_isa(isa);
+  if (!isa_supported(o.isa))
+    throw Error(std::string("isa ") + isa + ": this CPU does not support it (best here: " + isa_name(best_isa()) + ")");
+  std::shared_ptr<const PreparedMesh> keep = h.prepared;
+  RenderResult r;
+  MeshInfo info;
+  {
+    py::gil_scoped_release release;
+    r = render(*keep, o);
+    info = mesh_info(*keep);
+  }
+  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info));
+}
+
+Image image_from(const py::array& array) {
+  if (array.ndim() != 3 || array.shape(2) != 4)
+    throw py::value_error("image: expected an array of shape (H, W, 4), got " + shape_text(array));
+  if (array.dtype().kind() != 'f') throw py::type_error("image: expected float pixels, got " + dtype_text(array));
+  auto c = contiguous<float>(array);
+  Image image;
+  image.height = int(array.shape(0));
+  image.width = int(array.shape(1));
+  image.rgba.assign(c.data(), c.data() + c.size());
+  return image;
+}
+
+void save_image(const py::array& array, const std::string& path) {
+  Image image = image_from(array);
+  py::gil_scoped_release release;
+  write_image(image, path);
+}
+
+// PNG bytes of an image (for notebooks): written to a private temporary
+// file by the library's writer and read back.
+py::bytes png_bytes(const py::array& array) {
+  Image image = image_from(array);
+  static std::atomic<int> counter{0};
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+      ("tetcast-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".png");
+  std::string bytes;
+  {
+    py::gil_scoped_release release;
+    write_image(image, path.string());
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    std::filesystem::remove(path);
+  }
+  return py::bytes(bytes);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_tetcast, m) {
+  m.doc() = "The compiled core of tetcast; use the package `tetcast`.";
+  py::register_exception<Error>(m, "Error", PyExc_RuntimeError);
+
+  py::class_<MeshHandle>(m, "MeshHandle")
+      .def_property_readonly("point_count", [](const MeshHandle& h) { return h.mesh().point_count(); })
+      .def_property_readonly("tet_count", [](const MeshHandle& h) { return h.mesh().tet_count(); })
+      .def_property_readonly("scalar_name", [](const MeshHandle& h) { return h.mesh().scalar_name; })
+      .def_property_readonly("source", [](const MeshHandle& h) { return h.mesh().source; })
+      .def_property_readonly("build_seconds", [](const MeshHandle& h) { return h.build_seconds; })
+      .def_property_readonly("prepare_seconds", [](const MeshHandle& h) { return prepare_seconds(*h.prepared); })
+      .def_property_readonly("array_names",
+                             [](const MeshHandle& h) {
+                               std::vector<std::string> names;
+                               for (const ArraySummary& a : h.mesh().origin.arrays) names.push_back(a.name);
+                               return names;
+                             })
+      .def("points", &points_of)
+      .def("tets", [](py::object self) {
+        const MeshHandle& h = self.cast<const MeshHandle&>();
+        return view(h.mesh().tets.data(), {py::ssize_t(h.mesh().tet_count()), 4}, self);
+      })
+      .def("scalars", [](py::object self) {
+        const MeshHandle& h = self.cast<const MeshHandle&>();
+        return view(h.mesh().scalar.data(), {py::ssize_t(h.mesh().scalar.size())}, self);
+      })
+      .def("cell_scalars", [](py::object self) {
+        const MeshHandle& h = self.cast<const MeshHandle&>();
+        return view(h.mesh().cell_scalar.data(), {py::ssize_t(h.mesh().cell_scalar.size())}, self);
+      })
+      .def("info", &info_of);
+
+  m.def("from_arrays", &from_arrays, py::arg("points"), py::arg("cells"), py::arg("offsets"), py::arg("cell_types"),
+        py::arg("faces"), py::arg("face_offsets"), py::arg("point_data"), py::arg("cell_data"), py::arg("scalar"),
+        py::arg("cell_data_mode"), py::arg("threads"));
+  m.def("load", &load, py::arg("path"), py::arg("scalar"), py::arg("cell_data"), py::arg("time_step"),
+        py::arg("q_file"), py::arg("threads"));
+  m.def("demo_mesh", &demo_mesh, py::arg("threads"));
+  m.def("render", &render_mesh, py::arg("mesh"), py::arg("view_dir"), py::arg("up"), py::arg("zoom"),
+        py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
+        py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"));
+  m.def("save", &save_image, py::arg("image"), py::arg("path"));
+  m.def("png_bytes", &png_bytes, py::arg("image"));
+  m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });
+  m.def("best_isa", [] { return std::string(isa_name(best_isa())); });
+  m.def("cell_type_name", [](int type) -> std::optional<std::string> {
+    const char* n = cell_type_name(type);
+    return n ? std::optional<std::string>(n) : std::nullopt;
+  });
+}
