@@ -1,0 +1,136 @@
+"""Images from Python against the command line's, threads, orbit, files."""
+import json
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import tetcast
+
+
+@pytest.fixture(scope="module")
+def mesh(box):
+    points, hexes, scalar = box
+    return tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": scalar})
+
+
+@pytest.fixture(scope="module")
+def tet_mesh(mesh, box):
+    """The box's tets as (M, 4) arrays."""
+    return tetcast.Mesh(mesh.points, mesh.tets, point_data={"s": box[2]})
+
+
+@pytest.fixture(scope="module")
+def vtk_file(tet_mesh, box, tmp_path_factory):
+    """The box's tets written by meshio (not by tetcast) as binary legacy VTK."""
+    meshio = pytest.importorskip("meshio")
+    path = tmp_path_factory.mktemp("cli") / "box.vtk"
+    meshio.write(str(path), meshio.Mesh(tet_mesh.points, [("tetra", tet_mesh.tets.astype(np.int64))],
+                                        point_data={"s": box[2]}), file_format="vtk", binary=True)
+    return path
+
+
+CASES = [
+    dict(view_dir=(-1, -1, -1), size=(96, 80)),
+    dict(view_dir=(0.3, -1, 0.2), up=(0, 0, 1), zoom=1.5, size=(64, 64), integrator="paper",
+         scalar_range=(-0.5, 1.2), unit_distance=0.5, background=(0.1, 0.2, 0.3, 1.0), isa="scalar"),
+]
+
+
+def cli_args(case):
+    args = ["--view-dir", ",".join(map(str, case["view_dir"])), "--size", "%dx%d" % case["size"]]
+    for key, flag in [("zoom", "--zoom"), ("integrator", "--integrator"), ("unit_distance", "--unit-distance"),
+                      ("isa", "--isa")]:
+        if key in case:
+            args += [flag, str(case[key])]
+    for key, flag in [("up", "--up"), ("scalar_range", "--scalar-range"), ("background", "--background")]:
+        if key in case:
+            args += [flag, ",".join(map(str, case[key]))]
+    return args
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_image_equals_the_command_line_render(cli, vtk_file, mesh, tet_mesh, tmp_path, case):
+    exr, stats = tmp_path / "cli.exr", tmp_path / "cli.json"
+    subprocess.run([cli, "render", str(vtk_file), "--scalar", "s", "-o", str(exr), "--stats-json", str(stats)]
+                   + cli_args(case), check=True, capture_output=True)
+    cli_stats = json.loads(stats.read_text())
+    # The same file loaded from Python, and the same mesh from arrays.
+    from_file = tetcast.render(tetcast.load(vtk_file, scalar="s"), **case)
+    from_arrays = tetcast.render(tet_mesh, **case)
+    assert np.array_equal(from_arrays, tetcast.render(mesh, **case))
+    assert from_file.shape == (case["size"][1], case["size"][0], 4) and from_file.dtype == np.float32
+    assert np.array_equal(from_file, from_arrays)
+    assert from_file[..., 3].max() > 0.05
+    # Bit-equal pixels make bit-equal EXR files through the same writer.
+    ours = tmp_path / "python.exr"
+    tetcast.save(from_file, ours)
+    assert ours.read_bytes() == exr.read_bytes()
+    assert set(from_file.stats) == set(cli_stats)
+    for key in ("width", "height", "active_pixels", "samples", "degenerate_pixels", "lost_pixels", "isa", "lanes"):
+        assert from_file.stats[key] == cli_stats[key], key
+
+
+def test_renders_from_several_threads_at_once_are_identical(mesh):
+    views = [(-1, -1, -1), (1, -0.5, 0.2), (0.1, 1, -0.4)]
+    serial = [tetcast.render(mesh, view_dir=v, size=(72, 64)) for v in views]
+    jobs = [views[k % 3] for k in range(12)]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        images = list(pool.map(lambda v: tetcast.render(mesh, view_dir=v, size=(72, 64), threads=1), jobs))
+    for k, image in enumerate(images):
+        assert np.array_equal(image, serial[k % 3]), k
+
+
+def test_orbit_turns_about_the_up_axis(mesh):
+    frames = list(tetcast.orbit(mesh, frames=4, view_dir=(1, 0, 0), size=32))
+    assert len(frames) == 4 and all(isinstance(f, tetcast.Image) for f in frames)
+    # A quarter turn about +z takes +x to +y.
+    quarter = tetcast.render(mesh, view_dir=(0, 1, 0), up=(0, 0, 1), size=32)
+    np.testing.assert_allclose(frames[1], quarter, atol=1e-5)
+    assert np.array_equal(frames[0], tetcast.render(mesh, view_dir=(1, 0, 0), up=(0, 0, 1), size=32))
+    with pytest.raises(ValueError):
+        next(tetcast.orbit(mesh, frames=0))
+
+
+def test_image_is_an_array_with_stats(mesh):
+    image = tetcast.render(mesh, size=(40, 30))
+    assert isinstance(image, np.ndarray) and image.shape == (30, 40, 4)
+    assert image.stats["width"] == 40 and image.stats["height"] == 30
+    # Rays that enter the mesh; those through an edge may still gain nothing.
+    covered = int((image[..., 3] > 0).sum())
+    assert covered > 0 and covered <= image.stats["active_pixels"] <= covered * 1.05
+    # Premultiplied: no colour exceeds its alpha.
+    assert np.all(image[..., :3] <= image[..., 3:] + 1e-6)
+    assert image[5:10].stats is image.stats
+
+
+def test_save_and_png(mesh, tmp_path):
+    image = tetcast.render(mesh, size=(40, 30))
+    png = image._repr_png_()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    tetcast.save(image, tmp_path / "x.png")
+    assert (tmp_path / "x.png").read_bytes() == png
+    matplotlib_image = pytest.importorskip("matplotlib.image")
+    decoded = matplotlib_image.imread(str(tmp_path / "x.png"))
+    assert decoded.shape == (30, 40, 4)
+    alpha = image[..., 3]
+    np.testing.assert_allclose(decoded[..., 3], alpha, atol=1 / 255 + 1e-6)
+    with pytest.raises(tetcast.Error):
+        tetcast.save(image, tmp_path / "missing-dir" / "x.png")
+    with pytest.raises(ValueError):
+        tetcast.save(np.zeros((4, 4, 3), np.float32), tmp_path / "y.png")
+
+
+def test_transfer_function_as_points_and_file(mesh, tmp_path):
+    points = [(0, 0, 0, 1, 0.5), (128, 0, 1, 0, 2), (255, 1, 0, 0, 4)]
+    path = tmp_path / "tf.txt"
+    path.write_text("# s r g b a\n" + "\n".join(" ".join(map(str, p)) for p in points) + "\n")
+    from_points = tetcast.render(mesh, tf=points, size=48)
+    assert np.array_equal(from_points, tetcast.render(mesh, tf=path, size=48))
+    assert not np.array_equal(from_points, tetcast.render(mesh, size=48))
+
+
+def test_prepared_mesh_is_reused(mesh):
+    first = tetcast.render(mesh, size=16).stats["prep1_s"]
+    assert tetcast.render(mesh, size=16).stats["prep1_s"] == first == mesh.info()["prepare_seconds"]
