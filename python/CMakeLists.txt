@@ -68,7 +68,7 @@ if(TETCAST_BUILD_TESTS)
   # that stops being found would otherwise pass silently.
   add_test(NAME python_module
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${TETCAST_PYTHON_DIR}
-            TETCAST_CLI=$<TARGET_FILE:tetcast_cli> MPLBACKEND=Agg
+            TETCAST_CLI=$<TARGET_FILE:tetcast_cli> TETCAST_BUILD_DIR=${PROJECT_BINARY_DIR} MPLBACKEND=Agg
             ${Python3_EXECUTABLE} -m pytest ${CMAKE_CURRENT_SOURCE_DIR}/tests -q -p no:cacheprovider
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(python_module PROPERTIES TIMEOUT 900)

@@ -50,3 +50,11 @@ def bluntfin():
     if not (d / "bluntfinxyz.bin").exists() or not (d / "bluntfinq.bin").exists():
         pytest.skip(f"Blunt Fin sample missing in {d}")
     return d / "bluntfinxyz.bin", d / "bluntfinq.bin"
+
+
+def exr_pixels(path):
+    """An EXR file's bytes with its capture date (the writer's clock) blanked:
+    equal results mean equal headers and equal pixel data."""
+    import re
+    return re.sub(rb"(capDate\0string\0)(....)(.{19})", rb"\1\2" + b"0" * 19, pathlib.Path(path).read_bytes(),
+                  count=1, flags=re.S)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import tetcast
+from conftest import exr_pixels
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +67,7 @@ def test_image_equals_the_command_line_render(cli, vtk_file, mesh, tet_mesh, tmp
     # Bit-equal pixels make bit-equal EXR files through the same writer.
     ours = tmp_path / "python.exr"
     tetcast.save(from_file, ours)
-    assert ours.read_bytes() == exr.read_bytes()
+    assert exr_pixels(ours) == exr_pixels(exr)
     assert set(from_file.stats) == set(cli_stats)
     for key in ("width", "height", "active_pixels", "samples", "degenerate_pixels", "lost_pixels", "isa", "lanes"):
         assert from_file.stats[key] == cli_stats[key], key
