@@ -21,6 +21,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
 #include "render/prepared_mesh.hpp"
 #include "tetcast/tetcast.hpp"
@@ -263,11 +265,99 @@ std::vector<DataArray> data_arrays(const py::object& arrays, size_t tuples, cons
   return out;
 }
 
+// Range of an array's values (of the magnitude for vectors), as the
+// library's summaries have it.
+ArraySummary summary_of(const DataArray& a, bool cell) {
+  ArraySummary s{a.name, cell, a.components, 0, 0};
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (size_t i = 0; i < a.tuples(); ++i) {
+    double v = a.values[i * a.components];
+    if (a.components > 1) {
+      double sum = 0;
+      for (int c = 0; c < a.components; ++c) sum += a.values[i * a.components + c] * a.values[i * a.components + c];
+      v = std::sqrt(sum);
+    }
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  if (a.tuples()) s.lo = lo, s.hi = hi;
+  return s;
+}
+
+// Cube root of the mean tet volume, as from_cells reports it.
+double mean_tet_size(const TetMesh& m) {
+  const size_t tets = m.tet_count();
+  const double volume = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, tets, 1 << 16), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double sum) {
+        for (size_t t = r.begin(); t < r.end(); ++t) {
+          const uint32_t* v = &m.tets[4 * t];
+          double e[3][3];
+          for (int k = 0; k < 3; ++k) {
+            e[k][0] = m.x[v[k + 1]] - m.x[v[0]];
+            e[k][1] = m.y[v[k + 1]] - m.y[v[0]];
+            e[k][2] = m.z[v[k + 1]] - m.z[v[0]];
+          }
+          sum += std::abs(e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+                          e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
+                          e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
+        }
+        return sum;
+      },
+      std::plus<double>());
+  return tets ? std::cbrt(volume / double(tets)) : 0;
+}
+
+// The common case, (M, 4) tets with a one-component point array, made into
+// a TetMesh straight away: the tetrahedralisation stage would only copy
+// the tets once more, and at millions of tets that copy and its checks
+// cost more than everything else here. Returns nothing for any other case
+// (cell data, vector components, no arrays, a constant array), which goes
+// through TetMesh::from_cells; both give the same tets.
+std::optional<TetMesh> tets_directly(const py::array& points, const py::array& cells, const py::object& point_data,
+                                     const std::string& scalar) {
+  CellMesh m;
+  copy_points_from(points, m);
+  std::vector<DataArray> arrays = data_arrays(point_data, m.point_count(), "point_data");
+  const DataArray* pick = nullptr;
+  for (const DataArray& a : arrays)
+    if (scalar.empty() || a.name == scalar) {
+      pick = &a;
+      break;
+    }
+  if (!pick || pick->components != 1) return std::nullopt;
+  TetMesh mesh;
+  MeshOrigin& o = mesh.origin;
+  for (const DataArray& a : arrays) o.arrays.push_back(summary_of(a, false));
+  const ArraySummary& picked = o.arrays[size_t(pick - arrays.data())];
+  if (!(picked.lo < picked.hi)) return std::nullopt;  // from_cells words the warning
+  mesh.tets = point_ids(cells, m.point_count(), "cells");
+  mesh.x = std::move(m.x);
+  mesh.y = std::move(m.y);
+  mesh.z = std::move(m.z);
+  mesh.scalar_name = pick->name;
+  mesh.scalar = std::move(arrays[size_t(pick - arrays.data())].values);
+  o.format = "numpy arrays";
+  o.cells = mesh.tet_count();
+  o.cell_types = {{kTetra, o.cells}};
+  o.mean_cell_size = mean_tet_size(mesh);
+  return mesh;
+}
+
 MeshHandle from_arrays(const py::array& points, const py::array& cells, const py::object& offsets,
                        const py::object& cell_types, const py::object& faces, const py::object& face_offsets,
                        const py::object& point_data, const py::object& cell_data, const std::string& scalar,
                        const std::string& cell_data_mode, int threads) {
   const auto t0 = std::chrono::steady_clock::now();
+  const bool no_cell_data = cell_data.is_none() || (py::isinstance<py::dict>(cell_data) && py::len(cell_data) == 0);
+  if (cells.ndim() == 2 && cells.shape(1) == 4 && cell_types.is_none() && offsets.is_none() && faces.is_none() &&
+      face_offsets.is_none() && no_cell_data) {
+    if (std::optional<TetMesh> mesh = tets_directly(points, cells, point_data, scalar)) {
+      const double seconds = seconds_since(t0);
+      py::gil_scoped_release release;
+      return prepare_handle(std::move(*mesh), seconds, threads);
+    }
+  }
   CellMesh m;
   m.format = "numpy arrays";
   copy_points_from(points, m);
@@ -500,12 +590,15 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
   std::shared_ptr<const PreparedMesh> keep = h.prepared;
   RenderResult r;
   MeshInfo info;
+  double call_seconds = 0;
   {
     py::gil_scoped_release release;
+    const auto t0 = std::chrono::steady_clock::now();
     r = render(*keep, o);
+    call_seconds = seconds_since(t0);  // the library call alone, for the overhead benchmark
     info = mesh_info(*keep);
   }
-  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info));
+  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info), call_seconds);
 }
 
 Image image_from(const py::array& array) {

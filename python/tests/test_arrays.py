@@ -177,3 +177,24 @@ def test_bad_render_arguments_raise(box):
             tetcast.render(mesh, **kwargs)
     with pytest.raises(TypeError):
         tetcast.render(points)
+
+
+def test_tets_taken_directly_equal_the_tetrahedralisation_stage(box):
+    """(M, 4) tets with a point array skip the split; given with explicit
+    cell types they go through it. Both must be the same mesh."""
+    points, hexes, scalar = box
+    tets = tetcast.Mesh(points, hexes, 12).tets.astype(np.int64)
+    vectors = np.stack([scalar, -scalar, scalar], axis=1)
+    data = {"s": scalar, "v": vectors}
+    direct = tetcast.Mesh(points, tets, point_data=data)
+    staged = tetcast.Mesh(points, tets, cell_types=10, point_data=data)
+    np.testing.assert_array_equal(direct.tets, staged.tets)
+    np.testing.assert_array_equal(direct.scalars, staged.scalars)
+    assert np.array_equal(tetcast.render(direct, **VIEW), tetcast.render(staged, **VIEW))
+    a, b = direct.info(), staged.info()
+    assert a.pop("mean_cell_size") == pytest.approx(b.pop("mean_cell_size"), rel=1e-9)
+    # The staged mesh also keeps each tet's source cell (4 bytes a tet).
+    assert b.pop("memory_bytes") - a.pop("memory_bytes") == 4 * direct.n_tets
+    for key in ("build_seconds", "prepare_seconds", "bytes_per_tet", "render_bytes_per_tet"):
+        a.pop(key), b.pop(key)
+    assert a == b

@@ -235,14 +235,18 @@ class Image(np.ndarray):
     keys of ``tetcast render --stats-json``). Shown inline by notebooks."""
 
     stats: Dict[str, Any]
+    #: seconds the library's render() call took, without the Python layer
+    call_seconds: float
 
-    def __new__(cls, array: Any, stats: Optional[Dict[str, Any]] = None) -> "Image":
+    def __new__(cls, array: Any, stats: Optional[Dict[str, Any]] = None, call_seconds: float = 0.0) -> "Image":
         obj = np.asarray(array, dtype=np.float32).view(cls)
         obj.stats = dict(stats or {})
+        obj.call_seconds = call_seconds
         return obj
 
     def __array_finalize__(self, obj: Any) -> None:
         self.stats = getattr(obj, "stats", {})
+        self.call_seconds = getattr(obj, "call_seconds", 0.0)
 
     def _repr_png_(self) -> bytes:
         return png(self)
@@ -314,12 +318,12 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         raise ValueError(f"max_alpha: expected a number in (0, 1], got {max_alpha!r}")
     if int(threads) < 0:
         raise ValueError(f"threads: expected 0 (all cores) or more, got {threads!r}")
-    pixels, stats = _core.render(
+    pixels, stats, call_seconds = _core.render(
         mesh._handle, _vector3(view_dir, "view_dir"), None if up is None else _vector3(up, "up"),
         _positive(zoom, "zoom"), w, h, tf, integrator, rng,
         1.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
         max_alpha, bg, int(threads), isa)
-    return Image(pixels, stats)
+    return Image(pixels, stats, call_seconds)
 
 
 def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
