@@ -24,6 +24,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
+#include "memory/huge_pages.hpp"
 #include "render/prepared_mesh.hpp"
 #include "tetcast/tetcast.hpp"
 
@@ -84,9 +85,12 @@ void copy_points_from(const py::array& points, CellMesh& cells) {
   const size_t n = points.shape(0);
   if (n > std::numeric_limits<uint32_t>::max())
     throw py::value_error("points: more than 2^32-1 points");
-  cells.x.resize(n);
-  cells.y.resize(n);
-  cells.z.resize(n);
+  // Filled by push_back, not resize: zeroing first would touch every page
+  // twice, and fresh pages are what large meshes cost most (hence also
+  // huge pages for the large arrays).
+  memory::reserve_huge(cells.x, n);
+  memory::reserve_huge(cells.y, n);
+  memory::reserve_huge(cells.z, n);
   auto copy = [&](auto tag) {
     using T = decltype(tag);
     auto c = contiguous<T>(points);
@@ -96,9 +100,9 @@ void copy_points_from(const py::array& points, CellMesh& cells) {
       if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
         throw py::value_error("points[" + std::to_string(i) + "] is not finite (" + std::to_string(x) +
                               ", " + std::to_string(y) + ", " + std::to_string(z) + ")");
-      cells.x[i] = x;
-      cells.y[i] = y;
-      cells.z[i] = z;
+      cells.x.push_back(x);
+      cells.y.push_back(y);
+      cells.z.push_back(z);
     }
   };
   if (item == 8) copy(double{});
@@ -112,20 +116,23 @@ std::vector<Out> integers(const py::array& a, uint64_t limit, const std::string&
                           const std::string& range_text) {
   if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u')
     throw py::type_error(what + ": expected integers (int32 or int64), got " + dtype_text(a));
-  std::vector<Out> out(a.size());
+  std::vector<Out> out;
   auto copy = [&](auto tag) {
     using T = decltype(tag);
     auto c = contiguous<T>(a);
     const T* p = c.data();
-    const size_t cols = a.ndim() == 2 ? size_t(a.shape(1)) : 0;
-    for (size_t i = 0; i < out.size(); ++i) {
+    const size_t n = c.size(), cols = a.ndim() == 2 ? size_t(a.shape(1)) : 0;
+    // Checked in one pass, converted in another: constructing from the
+    // range writes each entry once, without zeroing the vector first.
+    for (size_t i = 0; i < n; ++i) {
       const T v = p[i];
       if (v < 0 || uint64_t(v) >= limit) {
         const std::string at = cols ? std::to_string(i / cols) + ", " + std::to_string(i % cols) : std::to_string(i);
         throw py::value_error(what + "[" + at + "] = " + std::to_string(v) + " is out of range (" + range_text + ")");
       }
-      out[i] = Out(v);
     }
+    memory::reserve_huge(out, n);
+    out.assign(p, p + n);
   };
   switch (a.dtype().itemsize() * (a.dtype().kind() == 'u' ? -1 : 1)) {
     case 1: copy(int8_t{}); break;
@@ -259,6 +266,7 @@ std::vector<DataArray> data_arrays(const py::object& arrays, size_t tuples, cons
     DataArray a;
     a.name = name;
     a.components = raw.ndim() == 2 ? int(raw.shape(1)) : 1;
+    memory::reserve_huge(a.values, values.size());
     a.values.assign(values.data(), values.data() + values.size());
     out.push_back(std::move(a));
   }
