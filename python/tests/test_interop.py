@@ -105,3 +105,44 @@ def test_from_vtk_structured_grid(box):
     assert np.array_equal(tetcast.render(mesh, **VIEW), tetcast.render(direct, **VIEW))
     with pytest.raises(TypeError):
         tetcast.Mesh.from_vtk("not a data set")
+
+
+CUBE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+CUBE_FACES = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
+
+
+def test_polyhedron_from_arrays_and_from_vtk():
+    stream = np.concatenate([[len(f)] + f for f in CUBE_FACES])
+    scalar = CUBE[:, 0] + 2 * CUBE[:, 2]
+    mesh = tetcast.Mesh(CUBE, np.arange(8), [42], {"s": scalar}, offsets=[0, 8], faces=stream,
+                        face_offsets=[0, len(stream)])
+    info = mesh.info()
+    assert info["cell_types"] == {"polyhedron": 1}
+    assert info["added_points"] == 1 and mesh.n_points == 9
+    hexahedron = tetcast.Mesh(CUBE, np.arange(8)[None, :], 12, {"s": scalar})
+    # The same volume and field however it is cut: the images nearly agree.
+    a, b = tetcast.render(mesh, **VIEW), tetcast.render(hexahedron, **VIEW)
+    assert a[..., 3].max() > 0.05
+    np.testing.assert_allclose(a[..., 3], b[..., 3], atol=0.02)
+    with pytest.raises(ValueError, match="go together"):
+        tetcast.Mesh(CUBE, np.arange(8), [42], offsets=[0, 8], faces=stream)
+
+    pytest.importorskip("vtkmodules.vtkCommonDataModel")
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkCommonCore import vtkIdList, vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkUnstructuredGrid
+    grid = vtkUnstructuredGrid()
+    points = vtkPoints()
+    points.SetData(numpy_to_vtk(CUBE, deep=True))
+    grid.SetPoints(points)
+    ids = vtkIdList()
+    for v in [len(CUBE_FACES)] + stream.tolist():
+        ids.InsertNextId(int(v))
+    grid.InsertNextCell(42, ids)
+    array = numpy_to_vtk(scalar, deep=True)
+    array.SetName("s")
+    grid.GetPointData().AddArray(array)
+    from_vtk = tetcast.Mesh.from_vtk(grid)
+    assert from_vtk.info()["cell_types"] == {"polyhedron": 1}
+    np.testing.assert_array_equal(from_vtk.tets, mesh.tets)
+    assert np.array_equal(tetcast.render(from_vtk, **VIEW), a)
