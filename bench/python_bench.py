@@ -87,7 +87,7 @@ def mesh_construction(repeats, dims):
         rows.append((wall, info["build_seconds"], info["prepare_seconds"]))
         del mesh
     for wall, build, prep in rows:
-        print(f"  Mesh(...) {wall * 1e3:8.1f} ms = arrays + from_cells {build * 1e3:7.1f} ms"
+        print(f"  Mesh(...) {wall * 1e3:8.1f} ms = arrays to mesh {build * 1e3:7.1f} ms"
               f" + Prep.I {prep * 1e3:7.1f} ms; beyond Prep.I {(wall - prep) * 1e3:7.1f} ms (target < 50 ms)")
     print(f"  median beyond Prep.I {statistics.median(r[0] - r[2] for r in rows) * 1e3:.1f} ms")
 

@@ -81,6 +81,9 @@ def test_points_are_copied_and_outputs_are_read_only_views(box):
     tets = mesh.tets
     assert tets.dtype == np.uint32 and tets.shape == (mesh.n_tets, 4)
     assert not tets.flags.writeable and not mesh.scalars.flags.writeable
+    # Views of the prepared mesh, not copies: two calls share memory.
+    assert np.shares_memory(tets, mesh.tets) and np.shares_memory(mesh.scalars, mesh.scalars)
+    assert not np.shares_memory(mesh.points, mesh.points)
     with pytest.raises(ValueError):
         tets[0, 0] = 1
     # The view keeps the mesh alive.
