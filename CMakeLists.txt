@@ -20,7 +20,8 @@ find_package(CLI11 REQUIRED)
 
 # The Python module is built for Debian's interpreter (/usr/bin/python3)
 # unless Python3_EXECUTABLE names another one; it is on by default when
-# that interpreter's headers and pybind11 are there.
+# that interpreter's headers and pybind11 are there (and not in a fuzzing
+# build, whose sanitizer flags a Python extension cannot be loaded with).
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for")
 endif()
@@ -29,7 +30,7 @@ if(Python3_FOUND)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG QUIET)
 endif()
-if(Python3_FOUND AND pybind11_FOUND)
+if(Python3_FOUND AND pybind11_FOUND AND NOT TETCAST_BUILD_FUZZ)
   set(tetcast_python_default ON)
 else()
   set(tetcast_python_default OFF)

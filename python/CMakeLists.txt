@@ -39,10 +39,12 @@ if(NOT DEFINED TETCAST_PYTHON_INSTALL_DIR)
     COMMAND ${Python3_EXECUTABLE} -c [=[
 import os, sys, sysconfig
 prefix = os.path.normpath(sys.argv[1])
-candidates = [sysconfig.get_path("platlib")]
-for scheme in ("posix_local", "deb_system", "posix_prefix"):
-    if scheme in sysconfig.get_scheme_names():
-        candidates.append(sysconfig.get_path("platlib", scheme))
+# Debian's own scheme first: the default one of its Python points into
+# /usr/local, which also lies under the prefix /usr.
+candidates = []
+if "deb_system" in sysconfig.get_scheme_names():
+    candidates.append(sysconfig.get_path("platlib", "deb_system"))
+candidates.append(sysconfig.get_path("platlib"))
 for path in candidates:
     path = os.path.normpath(path)
     if path.startswith(prefix + os.sep):
