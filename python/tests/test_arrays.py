@@ -201,3 +201,42 @@ def test_tets_taken_directly_equal_the_tetrahedralisation_stage(box):
     for key in ("build_seconds", "prepare_seconds", "bytes_per_tet", "render_bytes_per_tet"):
         a.pop(key), b.pop(key)
     assert a == b
+
+
+def test_random_bad_input_raises_and_never_crashes():
+    """Random shapes, dtypes and values: every call either makes a mesh
+    or raises one of the documented exceptions."""
+    rng = np.random.default_rng(8)
+    dtypes = [np.float64, np.float32, np.int32, np.int64, np.uint8, np.int8, np.float16, bool]
+    outcomes = {"mesh": 0, "error": 0}
+    for _ in range(300):
+        n = int(rng.integers(0, 12))
+        points = rng.normal(size=(n, int(rng.choice([3] * 8 + [2, 4])))).astype(rng.choice(dtypes[:2] * 4 + [np.int64]))
+        if rng.random() < 0.1 and points.size:
+            points.flat[rng.integers(points.size)] = np.nan if points.dtype.kind == "f" else 0
+        m = int(rng.integers(0, 5))
+        layout = rng.integers(0, 3)
+        kwargs = {}
+        lo, hi = (0, max(n, 1)) if rng.random() < 0.7 else (-2, n + 2)
+        if layout == 0:
+            cells = rng.integers(lo, hi, size=(m, int(rng.choice([4, 4, 8, 6, 5])))).astype(rng.choice(dtypes))
+            if cells.shape[1] != 4 or rng.random() < 0.3:
+                kwargs["cell_types"] = rng.choice([10, 12, 13, 14, 99, 42, 0])
+        elif layout == 1:
+            cells = rng.integers(lo, hi, size=int(rng.integers(0, 20)))
+            kwargs["offsets"] = np.sort(rng.integers(-1, cells.size + 2, size=m + 1))
+            kwargs["cell_types"] = rng.choice([10, 12, 42], size=m)
+        else:
+            cells = rng.integers(-1, 9, size=int(rng.integers(0, 20)))
+            kwargs["cell_types"] = rng.choice([10, 14, 12], size=int(rng.integers(0, 4)))
+        if rng.random() < 0.3:
+            kwargs["point_data"] = {"s": rng.normal(size=int(rng.choice([n, n + 1])))}
+        if rng.random() < 0.2:
+            kwargs["cell_data"] = {"c": rng.normal(size=int(rng.choice([m, 1])))}
+        try:
+            mesh = tetcast.Mesh(points, cells, **kwargs)
+            tetcast.render(mesh, size=8)
+            outcomes["mesh"] += 1
+        except (ValueError, TypeError, tetcast.Error):
+            outcomes["error"] += 1
+    assert outcomes["error"] > 100 and outcomes["mesh"] > 0
