@@ -612,6 +612,8 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
 Image image_from(const py::array& array) {
   if (array.ndim() != 3 || array.shape(2) != 4)
     throw py::value_error("image: expected an array of shape (H, W, 4), got " + shape_text(array));
+  if (array.shape(0) < 1 || array.shape(1) < 1 || array.shape(0) > 65536 || array.shape(1) > 65536)
+    throw py::value_error("image: width and height must be in 1..65536, got shape " + shape_text(array));
   if (array.dtype().kind() != 'f') throw py::type_error("image: expected float pixels, got " + dtype_text(array));
   auto c = contiguous<float>(array);
   Image image;

@@ -121,6 +121,10 @@ def test_save_and_png(mesh, tmp_path):
         tetcast.save(image, tmp_path / "missing-dir" / "x.png")
     with pytest.raises(ValueError):
         tetcast.save(np.zeros((4, 4, 3), np.float32), tmp_path / "y.png")
+    with pytest.raises(ValueError, match="width and height"):
+        tetcast.png(np.zeros((0, 4, 4), np.float32))
+    with pytest.raises(TypeError):
+        tetcast.save(np.zeros((4, 4, 4), np.int32), tmp_path / "z.png")
 
 
 def test_transfer_function_as_points_and_file(mesh, tmp_path):
