@@ -25,6 +25,25 @@ find_package(LibLZMA REQUIRED)
 find_library(TETCAST_LZ4_LIBRARY lz4 REQUIRED)
 find_library(TETCAST_B64_LIBRARY b64 REQUIRED)
 
+# The Python module is built for Debian's interpreter (/usr/bin/python3)
+# unless Python3_EXECUTABLE names another one; it is on by default when
+# that interpreter's headers and pybind11 are there (and not in a fuzzing
+# build, whose sanitizer flags a Python extension cannot be loaded with).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python3_FOUND)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND AND NOT TETCAST_BUILD_FUZZ)
+  set(tetcast_python_default ON)
+else()
+  set(tetcast_python_default OFF)
+endif()
+option(TETCAST_BUILD_PYTHON "Build the Python module (pybind11)" ${tetcast_python_default})
+
 include(GNUInstallDirs)
 
 add_library(tetcast
@@ -115,6 +134,12 @@ if(TETCAST_BUILD_TESTS)
 endif()
 if(TETCAST_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(TETCAST_BUILD_PYTHON)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "TETCAST_BUILD_PYTHON needs pybind11 (pybind11-dev) and Python 3 headers (python3-dev)")
+  endif()
+  add_subdirectory(python)
 endif()
 if(TETCAST_BUILD_FUZZ)
   add_subdirectory(fuzz)
