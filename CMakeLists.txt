@@ -17,6 +17,7 @@ find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -38,6 +39,7 @@ add_library(tetcast
   src/traversal/walk.cpp
   src/traversal/packet_walk.cpp
   src/integration/transfer_function.cpp
+  src/integration/colormap.cpp
   src/integration/integrator.cpp
   src/render/render.cpp
   src/image/image_output.cpp
@@ -62,7 +64,7 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb OpenImageIO::OpenImageIO)
+  PRIVATE TBB::tbb OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.

@@ -23,7 +23,16 @@ struct MeshArgs {
   std::string path;
   std::string q_file;
   std::string scalar;
+  std::string cell_data = "exact";
+  int time_step = -1;
   bool demo = false;
+
+  LoadOptions load_options() const {
+    LoadOptions o{scalar, q_file};
+    o.cell_data = cell_data == "average" ? CellDataMode::average : CellDataMode::exact;
+    o.time_step = time_step;
+    return o;
+  }
 };
 
 struct ViewArgs {
@@ -32,9 +41,10 @@ struct ViewArgs {
   double zoom = 1;
   std::string size = "512";
   std::string transfer;
+  std::string colormap;
   std::string integrator = "exact";
   std::string scalar_range;
-  double unit_distance = 1;
+  double unit_distance = 0;  // 0: from the mesh (default_unit_distance)
   double max_alpha = 0.995;
   std::string background = "0,0,0,0";
   int threads = 0;
@@ -42,11 +52,21 @@ struct ViewArgs {
 };
 
 void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
-  if (positional) cmd->add_option("mesh", m.path, "Mesh file: .vtk, or a PLOT3D xyz grid");
+  if (positional)
+    cmd->add_option("mesh", m.path,
+                    "Mesh file of any format tetcast reads (chosen by its content), or a PLOT3D xyz grid");
   cmd->add_option("--q", m.q_file, "PLOT3D solution (q) file");
   cmd->add_option("--scalar", m.scalar,
-                  "Point array (VTK) or PLOT3D quantity: density, pressure, energy, "
-                  "velocity-magnitude, momentum-x, momentum-y, momentum-z");
+                  "Array to render, NAME or NAME:x|y|z|N|magnitude (point or cell data; default: the "
+                  "file's active scalars, else the first point array, else the first cell array), or a "
+                  "PLOT3D quantity: density, pressure, energy, velocity-magnitude, momentum-x, "
+                  "momentum-y, momentum-z");
+  cmd->add_option("--cell-data", m.cell_data,
+                  "Cell data: exact (constant in each cell) or average (to the points first, as "
+                  "ParaView's Cell Data to Point Data)")
+      ->check(CLI::IsMember({"exact", "average"}))->capture_default_str();
+  cmd->add_option("--time-step", m.time_step, "Files with time steps: which one, from 0 (default: the last)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--demo", m.demo, "Use the built-in demo mesh instead of a file");
 }
 
@@ -55,11 +75,18 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--up", v.up, "Up vector X,Y,Z (default: +z or +y, least parallel to the view)");
   cmd->add_option("--zoom", v.zoom, "Zoom factor")->capture_default_str();
   cmd->add_option("--size", v.size, "Image size W or WxH")->capture_default_str();
-  cmd->add_option("--tf", v.transfer, "Transfer function file (lines: s r g b a)");
+  cmd->add_option("--tf", v.transfer,
+                  "Transfer function file: lines 's r g b a', or ParaView colour-map JSON (RGBPoints, "
+                  "optional opacity Points; without them the automatic opacity is used)");
+  cmd->add_option("--colormap", v.colormap,
+                  "Colours of the automatic transfer function (used without --tf): cool-to-warm "
+                  "(default), viridis, inferno, rainbow, blackbody, jet, gray, or a ParaView name");
   cmd->add_option("--integrator", v.integrator, "exact or paper")
       ->check(CLI::IsMember({"exact", "paper"}))->capture_default_str();
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
-  cmd->add_option("--unit-distance", v.unit_distance, "Attenuation is per this distance")->capture_default_str();
+  cmd->add_option("--unit-distance", v.unit_distance,
+                  "Attenuation is per this distance (default: bounding-box diagonal / cube root of the "
+                  "cell count, as ParaView)");
   cmd->add_option("--max-alpha", v.max_alpha, "Early ray termination opacity; 1 disables")->capture_default_str();
   cmd->add_option("--background", v.background, "Background R,G,B,A in [0,1]")->capture_default_str();
   cmd->add_option("--threads", v.threads, "Worker threads (0 = all cores)")->capture_default_str();
@@ -117,13 +144,24 @@ RenderOptions make_render_options(const ViewArgs& v) {
   if (!v.up.empty()) o.camera.up = parse_vec3(v.up, "--up");
   o.camera.zoom = v.zoom;
   parse_size(v.size, o.camera);
-  if (!v.transfer.empty()) o.transfer = TransferFunction::load(v.transfer);
+  if (!v.transfer.empty() && !v.colormap.empty())
+    throw Error("give --tf or --colormap, not both (--colormap colours the automatic transfer function)");
+  // Bad colour map names and files fail before the mesh is read.
+  if (!v.colormap.empty()) builtin_colormap(v.colormap);
+  if (!v.transfer.empty()) {
+    if (is_json_file(v.transfer)) load_colormap_json(v.transfer);
+    else o.transfer = TransferFunction::load(v.transfer);
+  }
   o.integrator = v.integrator == "paper" ? Integrator::paper : Integrator::exact;
   if (!v.scalar_range.empty()) {
     auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
     o.scalar_range = std::make_pair(r[0], r[1]);
   }
-  o.unit_distance = v.unit_distance;
+  if (v.unit_distance != 0) {
+    if (!(v.unit_distance > 0) || !std::isfinite(v.unit_distance))
+      throw Error("--unit-distance must be a positive number");
+    o.unit_distance = v.unit_distance;
+  }
   o.max_alpha = v.max_alpha;
   auto bg = parse_numbers(v.background, 4, "--background");
   o.background = {bg[0], bg[1], bg[2], bg[3]};
@@ -137,18 +175,67 @@ RenderOptions make_render_options(const ViewArgs& v) {
 }
 
 // ------------------------------------------------------------------ mesh
-std::shared_ptr<const PreparedMesh> load_and_prepare(const MeshArgs& m, int threads) {
-  TetMesh mesh;
+// A prepared mesh and what the command line needs beside it: where it came
+// from, and the values the rays meet (for the automatic transfer function).
+struct LoadedMesh {
+  std::shared_ptr<const PreparedMesh> prepared;
+  MeshOrigin origin;
+  std::vector<double> values;  // per tet for exact cell data, else per point
+  uint64_t cells = 0;          // 3D cells, for the default unit distance
+  std::string scalar_name;     // empty when the file has no arrays
+  std::vector<std::string> warnings;
+};
+
+TetMesh read_mesh(const MeshArgs& m) {
   if (m.demo) {
     if (!m.path.empty()) throw Error("give either a mesh file or --demo, not both");
-    mesh = make_demo_mesh();
-  } else {
-    if (m.path.empty()) throw Error("no mesh given (a file, or --demo)");
-    mesh = load_mesh(m.path, LoadOptions{m.scalar, m.q_file});
+    return make_demo_mesh();
   }
-  auto pm = prepare(std::move(mesh), threads);
-  for (const std::string& w : mesh_info(*pm).warnings) std::cerr << "tetcast: warning: " << w << "\n";
-  return pm;
+  if (m.path.empty()) throw Error("no mesh given (a file, or --demo)");
+  return load_mesh(m.path, m.load_options());
+}
+
+LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
+  TetMesh mesh = read_mesh(m);
+  LoadedMesh out;
+  out.origin = mesh.origin;
+  out.scalar_name = mesh.scalar_name;
+  out.values = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
+  out.cells = mesh.origin.cells > mesh.origin.skipped_cells ? mesh.origin.cells - mesh.origin.skipped_cells
+                                                            : mesh.tet_count();
+  out.warnings = mesh.origin.warnings;
+  if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
+    out.warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
+  out.prepared = prepare(std::move(mesh), threads);
+  for (const std::string& w : mesh_info(*out.prepared).warnings) out.warnings.push_back(w);
+  for (const std::string& w : out.warnings) std::cerr << "tetcast: warning: " << w << "\n";
+  return out;
+}
+
+double mesh_unit_distance(const LoadedMesh& lm) {
+  return default_unit_distance(mesh_info(*lm.prepared).bounds, lm.cells);
+}
+
+// The transfer function and unit distance that depend on the mesh: the
+// automatic opacity (without --tf, or from a JSON colour map without
+// opacity points) and the default unit distance (without --unit-distance).
+void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& lm) {
+  const double unit = mesh_unit_distance(lm);
+  if (v.unit_distance == 0) o.unit_distance = unit;
+  const MeshInfo info = mesh_info(*lm.prepared);
+  const double lo = o.scalar_range ? o.scalar_range->first : info.scalar_min;
+  const double hi = o.scalar_range ? o.scalar_range->second : info.scalar_max;
+  // A typical ray crosses about half the diagonal: that many unit distances.
+  const double path_units = 0.5 * std::cbrt(double(std::max<uint64_t>(lm.cells, 1)));
+  auto automatic = [&](const ColorMap& colors) {
+    return auto_transfer_function(lm.values, lo, hi, colors, path_units);
+  };
+  if (v.transfer.empty()) {
+    o.transfer = automatic(builtin_colormap(v.colormap.empty() ? "cool-to-warm" : v.colormap));
+  } else if (is_json_file(v.transfer)) {
+    ColorMap map = load_colormap_json(v.transfer);
+    o.transfer = map.opacity.empty() ? automatic(map) : TransferFunction::from_colormap(map);
+  }  // else the text file make_render_options read
 }
 
 // ------------------------------------------------------------------ JSON
@@ -178,7 +265,57 @@ uint64_t peak_rss_bytes() {
   return uint64_t(usage.ru_maxrss) * 1024;
 }
 
-std::string info_json(const MeshInfo& i, uint64_t default_frame_bytes) {
+std::string json_numbers(const std::vector<double>& v) {
+  std::string s = "[";
+  for (size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + json_number(v[k]);
+  return s + "]";
+}
+
+const char* cell_data_name(CellDataMode m) { return m == CellDataMode::average ? "average" : "exact"; }
+
+// What the file held and what the tetrahedralisation made of it.
+std::string origin_json(const LoadedMesh& lm) {
+  const std::string& scalar_name = lm.scalar_name;
+  const MeshOrigin& g = lm.origin;
+  std::ostringstream o;
+  o << "  \"format\": " << json_string(g.format) << ",\n"
+    << "  \"cells\": " << g.cells << ",\n"
+    << "  \"cell_types\": [";
+  for (size_t k = 0; k < g.cell_types.size(); ++k) {
+    const char* name = cell_type_name(g.cell_types[k].first);
+    o << (k ? ", " : "") << "{\"type\": " << g.cell_types[k].first << ", \"name\": "
+      << json_string(name ? name : "unknown") << ", \"count\": " << g.cell_types[k].second << "}";
+  }
+  o << "],\n"
+    << "  \"skipped_cells\": " << g.skipped_cells << ",\n"
+    << "  \"higher_order_cells\": " << g.higher_order_cells << ",\n"
+    << "  \"added_points\": " << g.added_points << ",\n"
+    << "  \"dropped_collapsed_tets\": " << g.dropped_tets << ",\n"
+    << "  \"arrays\": [";
+  for (size_t k = 0; k < g.arrays.size(); ++k) {
+    const ArraySummary& a = g.arrays[k];
+    o << (k ? "," : "") << "\n    {\"name\": " << json_string(a.name) << ", \"association\": \""
+      << (a.cell ? "cell" : "point") << "\", \"components\": " << a.components << ", \"range\": ["
+      << json_number(a.lo) << ", " << json_number(a.hi) << "]}";
+  }
+  o << (g.arrays.empty() ? "" : "\n  ") << "],\n"
+    << "  \"time_steps\": {\"count\": " << g.times.size() << ", \"values\": " << json_numbers(g.times)
+    << ", \"read\": " << (g.time_step >= 0 ? std::to_string(g.time_step) : "null") << "},\n";
+  const bool has_scalar = !scalar_name.empty();
+  o << "  \"scalar\": {\"name\": " << (has_scalar ? json_string(scalar_name) : "null")
+    << ", \"component\": " << (g.scalar_component.empty() ? "null" : json_string(g.scalar_component))
+    << ", \"association\": " << (!has_scalar ? "null" : g.cell_scalar ? "\"cell\"" : "\"point\"")
+    << ", \"cell_data\": "
+    << (has_scalar && g.cell_scalar ? std::string("\"") + cell_data_name(g.cell_data) + "\"" : "null") << "},\n"
+    << "  \"mean_cell_size\": " << json_number(g.mean_cell_size) << ",\n"
+    << "  \"default_unit_distance\": " << json_number(mesh_unit_distance(lm)) << ",\n"
+    << "  \"warnings\": [";
+  for (size_t k = 0; k < lm.warnings.size(); ++k) o << (k ? ", " : "") << json_string(lm.warnings[k]);
+  o << "],\n";
+  return o.str();
+}
+
+std::string info_json(const MeshInfo& i, uint64_t default_frame_bytes, const std::string& origin) {
   std::ostringstream o;
   auto arr = [](const double* v) {
     return "[" + json_number(v[0]) + ", " + json_number(v[1]) + ", " + json_number(v[2]) + "]";
@@ -200,12 +337,14 @@ std::string info_json(const MeshInfo& i, uint64_t default_frame_bytes) {
     << "  \"bytes_per_tet\": " << json_number(i.render_tets ? double(i.memory_bytes) / i.render_tets : 0) << ",\n"
     << "  \"default_view_frame_bytes\": " << default_frame_bytes << ",\n"
     << "  \"render_bytes_per_tet\": "
-    << json_number(i.render_tets ? double(i.memory_bytes + default_frame_bytes) / i.render_tets : 0) << "\n"
+    << json_number(i.render_tets ? double(i.memory_bytes + default_frame_bytes) / i.render_tets : 0) << ",\n"
+    << origin.substr(0, origin.size() - 2) << "\n"
     << "}\n";
   return o.str();
 }
 
-std::string stats_json(const RenderStats& s, const MeshInfo& info, const std::string& indent = "") {
+std::string stats_json(const RenderStats& s, const MeshInfo& info, double unit_distance,
+                       const std::string& indent = "") {
   std::ostringstream o;
   uint64_t bytes = info.memory_bytes + s.frame_bytes;
   o << indent << "{\n"
@@ -220,6 +359,7 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, const std::st
     << indent << "  \"isa\": \"" << s.isa << "\",\n"
     << indent << "  \"lanes\": " << s.lanes << ",\n"
     << indent << "  \"lane_use\": " << json_number(s.lane_use) << ",\n"
+    << indent << "  \"unit_distance\": " << json_number(unit_distance) << ",\n"
     << indent << "  \"prep1_s\": " << json_number(s.prep1_s) << ",\n"
     << indent << "  \"prep2_s\": " << json_number(s.prep2_s) << ",\n"
     << indent << "  \"visibility_s\": " << json_number(s.visibility_s) << ",\n"
@@ -254,18 +394,22 @@ void write_text_file(const std::string& path, const std::string& text) {
 
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
-  auto pm = load_and_prepare(m, 0);
+  LoadedMesh lm = load_and_prepare(m, 0);
+  const PreparedMesh& pm = *lm.prepared;
   // Memory at render time for the default view and size (512^2).
-  std::cout << info_json(mesh_info(*pm), frame_bytes(*pm, RenderOptions{}));
+  std::cout << info_json(mesh_info(pm), frame_bytes(pm, RenderOptions{}),
+                         origin_json(lm));
   return 0;
 }
 
 int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, const std::string& stats_path) {
   RenderOptions opt = make_render_options(v);
-  auto pm = load_and_prepare(m, opt.threads);
-  RenderResult r = render(*pm, opt);
+  LoadedMesh lm = load_and_prepare(m, opt.threads);
+  apply_mesh_defaults(opt, v, lm);
+  const PreparedMesh& pm = *lm.prepared;
+  RenderResult r = render(pm, opt);
   write_image(r.image, out);
-  std::string json = stats_json(r.stats, mesh_info(*pm)) + "\n";
+  std::string json = stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n";
   if (!stats_path.empty()) write_text_file(stats_path, json);
   std::cerr << "tetcast: wrote " << out << " (" << r.stats.width << "x" << r.stats.height << ", "
             << r.stats.active_pixels << " active pixels, " << r.stats.samples << " samples, "
@@ -283,21 +427,23 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
               const std::string& stats_path) {
   if (frames <= 0) throw Error("--frames must be positive");
   RenderOptions opt = make_render_options(v);
-  auto pm = load_and_prepare(m, opt.threads);
-  MeshInfo info = mesh_info(*pm);
+  LoadedMesh lm = load_and_prepare(m, opt.threads);
+  apply_mesh_defaults(opt, v, lm);
+  const PreparedMesh& pm = *lm.prepared;
+  MeshInfo info = mesh_info(pm);
   std::filesystem::create_directories(dir);
   glm::dvec3 view = glm::normalize(opt.camera.view_dir);
   glm::dvec3 axis = opt.camera.up ? *opt.camera.up
                                   : (std::abs(view.z) <= std::abs(view.y) ? glm::dvec3(0, 0, 1)
                                                                           : glm::dvec3(0, 1, 0));
   opt.camera.up = axis;
-  std::printf("Prep.I %.4f s  (%llu tets)\n", prepare_seconds(*pm), (unsigned long long)info.tets);
+  std::printf("Prep.I %.4f s  (%llu tets)\n", prepare_seconds(pm), (unsigned long long)info.tets);
   std::printf("%5s %9s %10s %9s %9s %9s %9s %6s %6s\n", "frame", "active", "samples", "prep2_s",
               "visib_s", "raycast_s", "total_s", "degen", "fallbk");
   std::string all = "[\n";
   for (int k = 0; k < frames; ++k) {
     opt.camera.view_dir = rotate_about(view, axis, 2 * M_PI * k / frames);
-    RenderResult r = render(*pm, opt);
+    RenderResult r = render(pm, opt);
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04d.png", k);
     write_image(r.image, (std::filesystem::path(dir) / name).string());
@@ -306,7 +452,7 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
                 (unsigned long long)s.active_pixels, (unsigned long long)s.samples, s.prep2_s,
                 s.visibility_s, s.raycast_s, s.total_s, (unsigned long long)s.degenerate_pixels,
                 (unsigned long long)s.fallback_pixels);
-    all += stats_json(s, info, "  ") + (k + 1 < frames ? ",\n" : "\n");
+    all += stats_json(s, info, opt.unit_distance, "  ") + (k + 1 < frames ? ",\n" : "\n");
   }
   all += "]\n";
   if (!stats_path.empty()) write_text_file(stats_path, all);
@@ -314,8 +460,8 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
 }
 
 int run_convert(const MeshArgs& m, const std::string& out) {
-  if (m.demo && !m.path.empty()) throw Error("give either a mesh file or --demo, not both");
-  TetMesh mesh = m.demo ? make_demo_mesh() : load_mesh(m.path, LoadOptions{m.scalar, m.q_file});
+  TetMesh mesh = read_mesh(m);
+  for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
   validate_mesh(mesh);
   write_vtk(mesh, out);
   std::cerr << "tetcast: wrote " << out << " (" << mesh.point_count() << " points, "

@@ -96,6 +96,13 @@ TransferFunction TransferFunction::load(const std::string& path) {
   // An ifstream "opens" a directory and then reads nothing; say what it is.
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw Error(path + ": cannot open: is a directory");
+  if (is_json_file(path)) {
+    ColorMap map = load_colormap_json(path);
+    // Without "Points", ParaView's default opacity: 0 to 1 over the range.
+    if (map.opacity.empty())
+      map.opacity = {{map.colors.front().x, 0}, {map.colors.back().x, 1}};
+    return from_colormap(map);
+  }
   std::ifstream in(path);
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
 
