@@ -104,7 +104,8 @@ bool is_json_file(const std::string& path);
 // the histogram has its mass (the background or bulk value), rising
 // towards the rare values of the tails, scaled so that a ray crossing
 // `path_units` unit distances of typical values reaches an optical depth
-// of about 1.5. The colours are `colors` over [0,255] = [lo, hi].
+// of about 1.5. The colours of `colors` spread over the 2 % to 98 %
+// quantiles of the values; [0,255] is [lo, hi].
 TransferFunction auto_transfer_function(std::span<const double> scalars, double lo,
                                         double hi, const ColorMap& colors,
                                         double path_units);

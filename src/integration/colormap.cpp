@@ -264,6 +264,9 @@ Rgb color_in_piece(const ColorMap& m, size_t k, double x) {
   const ColorPoint& a = m.colors[k];
   const ColorPoint& b = m.colors[k + 1];
   const double t = b.x > a.x ? std::clamp((x - a.x) / (b.x - a.x), 0.0, 1.0) : 1.0;
+  // The control points themselves exactly (the trip through Lab is not).
+  if (t == 0) return {a.r, a.g, a.b};
+  if (t == 1) return {b.r, b.g, b.b};
   return interpolate(m.space, {a.r, a.g, a.b}, {b.r, b.g, b.b}, t);
 }
 
@@ -507,7 +510,7 @@ TransferFunction TransferFunction::from_colormap(const ColorMap& map) {
 // ----------------------------------------------------- automatic ramp
 TransferFunction auto_transfer_function(std::span<const double> scalars, double lo, double hi,
                                         const ColorMap& colors, double path_units) {
-  constexpr int kBins = 64;
+  constexpr int kBins = 128;
   constexpr double kFloor = 0.03;      // the bulk keeps a trace of opacity
   constexpr double kDepth = 1.5;       // optical depth of a typical ray
   constexpr double kMaxAttenuation = 4;
@@ -534,11 +537,29 @@ TransferFunction auto_transfer_function(std::span<const double> scalars, double 
   }
   const double scale = kDepth / (std::max(mean, kFloor) * std::max(path_units, 1.0));
 
+  // The colours spread over the 2 % to 98 % quantiles, where the values are,
+  // so a few extreme values do not leave the bulk all one colour.
+  double q_lo = 0, q_hi = 255;
+  if (width > 0) {
+    std::vector<double> finite;
+    finite.reserve(scalars.size());
+    for (double v : scalars)
+      if (std::isfinite(v)) finite.push_back(std::clamp(255 * (v - lo) / (hi - lo), 0.0, 255.0));
+    if (!finite.empty()) {
+      auto quantile = [&](double q) {
+        auto at = finite.begin() + std::ptrdiff_t(q * double(finite.size() - 1));
+        std::nth_element(finite.begin(), at, finite.end());
+        return *at;
+      };
+      q_lo = quantile(0.02);
+      q_hi = quantile(0.98);
+    }
+  }
   std::vector<TransferPoint> points;
   auto add = [&](double s, double w) {
-    const double t = colors.colors.empty() ? 0 : s / 255;
-    const double x = colors.colors.empty() ? 0
-                                           : colors.colors.front().x + t * (colors.colors.back().x - colors.colors.front().x);
+    const double t = colors.colors.empty() || !(q_hi > q_lo) ? 0 : std::clamp((s - q_lo) / (q_hi - q_lo), 0.0, 1.0);
+    const double x =
+        colors.colors.empty() ? 0 : colors.colors.front().x + t * (colors.colors.back().x - colors.colors.front().x);
     const Rgb c = colors.color_at(x);
     points.push_back({s, c[0], c[1], c[2], std::min(kMaxAttenuation, w * scale)});
   };
