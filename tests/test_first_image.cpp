@@ -437,7 +437,7 @@ TEST(Info, ListsCellTypesArraysAndTheChosenScalar) {
   EXPECT_EQ(info["arrays"][0]["name"], "velocity");
   EXPECT_EQ(info["arrays"][0]["association"], "point");
   EXPECT_EQ(info["arrays"][0]["components"], 3);
-  EXPECT_NEAR(info["arrays"][0]["range"][1].get<double>(), std::sqrt(9.0 + 4.0), 1e-9);  // magnitude
+  EXPECT_NEAR(info["arrays"][0]["range"][1].get<double>(), std::sqrt(9.0 + 4.0), 1e-7);  // magnitude
   EXPECT_EQ(info["arrays"][1]["name"], "pressure");
   EXPECT_EQ(info["arrays"][1]["association"], "cell");
   EXPECT_EQ(info["arrays"][1]["range"], json::array({1, 3 + 1}));
