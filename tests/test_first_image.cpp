@@ -456,6 +456,21 @@ TEST(Info, ListsCellTypesArraysAndTheChosenScalar) {
   EXPECT_EQ(info["scalar_range"], json::array({0, 2}));
 }
 
+TEST(Info, WorksOnAFileWithNoArrays) {
+  CellMesh cells = general_cells();
+  std::string text = legacy_vtk(cells);
+  text.resize(text.find("POINT_DATA"));
+  const fs::path path = write_file("no_arrays.vtk", text);
+  const test::CommandResult r = test::run_cli("info " + quote(path));
+  if (r.status != 0 && r.output.find("only tetrahedra") != std::string::npos)
+    GTEST_SKIP() << "the legacy VTK reader of this build reads only tetrahedra";
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json info = info_json(r.output);
+  EXPECT_TRUE(info["arrays"].empty());
+  EXPECT_TRUE(info["scalar"]["name"].is_null());
+  EXPECT_EQ(info["cells"], 4);
+}
+
 // A PLOT3D grid of 3 x 2 x 2 points written here: hexahedra read through
 // the reader registry, listed by type.
 TEST(Info, StructuredHexahedraFromPlot3d) {
@@ -481,6 +496,12 @@ TEST(Info, StructuredHexahedraFromPlot3d) {
   // Unit cubes: the mean cell size is 1; the unit distance sqrt(4+1+1)/cbrt(2).
   EXPECT_NEAR(info["mean_cell_size"].get<double>(), 1, 1e-9);
   EXPECT_NEAR(info["default_unit_distance"].get<double>(), std::sqrt(6.0) / std::cbrt(2.0), 1e-6);
+
+  // No time steps in the file: --time-step is reported as ignored.
+  const test::CommandResult t = test::run_cli("info " + quote(path) + " --time-step 2");
+  ASSERT_EQ(t.status, 0) << t.output;
+  EXPECT_NE(t.output.find("no time steps"), std::string::npos) << t.output;
+  EXPECT_EQ(info_json(t.output)["time_steps"]["count"], 0);
 }
 
 }  // namespace

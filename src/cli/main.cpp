@@ -155,6 +155,7 @@ RenderOptions make_render_options(const ViewArgs& v) {
   o.integrator = v.integrator == "paper" ? Integrator::paper : Integrator::exact;
   if (!v.scalar_range.empty()) {
     auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
+    if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");
     o.scalar_range = std::make_pair(r[0], r[1]);
   }
   if (v.unit_distance != 0) {
