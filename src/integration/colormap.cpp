@@ -416,7 +416,7 @@ ColorMap parse_colormap_json(std::string_view text, const std::string& source) {
   json doc;
   try {
     doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax, and numbers beyond double's range
     throw Error(source + ": not valid JSON: " + e.what());
   }
   try {
