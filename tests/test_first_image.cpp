@@ -232,6 +232,7 @@ TEST(ColorMapJson, BadFilesAreRefusedWithTheFileAndTheProblem) {
       {"[{\"RGBPoints\": [0, 0, 0, 1, 1, 1, 0, 0], \"Points\": [0, 1.5, 0.5, 0]}]", "opacity"},
       {"[{\"RGBPoints\": {\"x\": 1}}]", "not an array"},
       {"[3]", "JSON object"},
+      {"[{\"RGBPoints\": [1e999, 0, 0, 0, 1, 1, 1, 1]}]", "not valid JSON"},
   };
   int k = 0;
   for (const auto& [text, phrase] : cases) {
