@@ -43,6 +43,7 @@ else()
   set(tetcast_python_default OFF)
 endif()
 option(TETCAST_BUILD_PYTHON "Build the Python module (pybind11)" ${tetcast_python_default})
+find_package(nlohmann_json REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -68,6 +69,7 @@ add_library(tetcast
   src/traversal/walk.cpp
   src/traversal/packet_walk.cpp
   src/integration/transfer_function.cpp
+  src/integration/colormap.cpp
   src/integration/integrator.cpp
   src/render/render.cpp
   src/image/image_output.cpp
@@ -93,7 +95,7 @@ target_include_directories(tetcast
 target_link_libraries(tetcast
   PUBLIC glm::glm
   PRIVATE TBB::tbb OpenImageIO::OpenImageIO pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
-          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY})
+          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} nlohmann_json::nlohmann_json)
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.
