@@ -17,6 +17,12 @@ find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
+# Exodus II (Debian's libexodusii-dev: libexoIIv2c) and the netCDF library
+# it reads through; neither ships a CMake package.
+find_path(EXODUSII_INCLUDE_DIR exodusII.h REQUIRED)
+find_library(EXODUSII_LIBRARY NAMES exodus exoIIv2c REQUIRED)
+find_path(NETCDF_INCLUDE_DIR netcdf.h REQUIRED)
+find_library(NETCDF_LIBRARY NAMES netcdf REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -30,6 +36,7 @@ add_library(tetcast
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
   src/io/plot3d_reader.cpp
+  src/io/exodus_reader.cpp
   src/io/structured_grid.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
@@ -62,7 +69,8 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb OpenImageIO::OpenImageIO)
+  PRIVATE TBB::tbb OpenImageIO::OpenImageIO ${EXODUSII_LIBRARY} ${NETCDF_LIBRARY})
+target_include_directories(tetcast SYSTEM PRIVATE ${EXODUSII_INCLUDE_DIR} ${NETCDF_INCLUDE_DIR})
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.

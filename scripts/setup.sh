@@ -17,8 +17,8 @@ packages=(
   libpugixml-dev zlib1g-dev liblz4-dev liblzma-dev nlohmann-json3-dev libb64-dev
   libexodusii-dev libnetcdf-dev
   # tests: files written by other programs (VTK through ParaView's Python,
-  # meshio, Gmsh, TetGen)
-  paraview python3-paraview python3-meshio python3-numpy python3-pytest gmsh tetgen
+  # meshio (its Exodus II reader needs netCDF4), Gmsh, TetGen)
+  paraview python3-paraview python3-meshio python3-netcdf4 python3-numpy python3-pytest gmsh tetgen
   # sanitizers and fuzzing
   clang libclang-rt-dev
 )

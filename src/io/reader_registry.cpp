@@ -10,9 +10,10 @@
 namespace tetcast::io {
 
 std::span<const ReaderEntry* const> reader_registry() {
-  static constexpr std::array<const ReaderEntry*, 2> kReaders = {
+  static constexpr std::array<const ReaderEntry*, 3> kReaders = {
       &kLegacyVtkReader,
       &kPlot3dReader,
+      &kExodusReader,
   };
   return kReaders;
 }

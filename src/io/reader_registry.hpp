@@ -49,5 +49,6 @@ const ReaderEntry& choose_reader(const std::string& path, const LoadOptions& opt
 // The reader entries, one per reader file.
 extern const ReaderEntry kLegacyVtkReader;
 extern const ReaderEntry kPlot3dReader;
+extern const ReaderEntry kExodusReader;
 
 }  // namespace tetcast::io

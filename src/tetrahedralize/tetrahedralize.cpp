@@ -151,6 +151,7 @@ class Splitter {
     out.tet_cell.resize(tets);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, kGrain), [&](auto r) {
       for (size_t c = r.begin(); c != r.end(); ++c) {
+        if (count[c].tets == 0) continue;  // points, lines, surfaces, collapsed cells
         uint64_t t = first_tet[c];
         for_each_tet(c, centre[c], [&](uint32_t a, uint32_t b, uint32_t cc, uint32_t d) {
           uint32_t* v = &out.tets[4 * t];
