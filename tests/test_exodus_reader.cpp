@@ -327,14 +327,16 @@ std::string file_bytes(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// Every prefix and many corrupted copies: an Error or a mesh, never a crash.
+// Every prefix and many corrupted copies: an Error or a mesh, never a
+// crash. A prefix is never read as a mesh: the data it lacks would be zeros.
 void never_crash(const std::string& whole, const std::string& extension) {
   const fs::path path = scratch() / ("cut" + extension);
-  size_t step = std::max<size_t>(1, whole.size() / 400);
-  for (size_t n = 0; n < whole.size(); n += step) {
+  size_t readable = 0;
+  for (size_t n = 0; n < whole.size(); ++n) {
     write_file(path, whole.substr(0, n));
-    (void)error_of(path.string());
+    readable += error_of(path.string()).empty();
   }
+  EXPECT_EQ(readable, 0u);
   std::mt19937 rng(2024);
   for (int trial = 0; trial < 300; ++trial) {
     std::string bytes = whole;

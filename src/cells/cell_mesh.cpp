@@ -128,7 +128,8 @@ void CellMesh::add_polyhedron(std::span<const uint32_t> points, std::span<const 
 
 void CellMesh::make_explicit() {
   if (!structured()) return;
-  const auto [ni, nj, nk] = structured_dims;
+  // Plain copies, not a structured binding: clang 14 cannot capture those in the lambda below.
+  const int ni = structured_dims[0], nj = structured_dims[1], nk = structured_dims[2];
   structured_dims = {0, 0, 0};
   const size_t cells = size_t(ni - 1) * size_t(nj - 1) * size_t(nk - 1);
   types.assign(cells, kHexahedron);

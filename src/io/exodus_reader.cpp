@@ -26,6 +26,7 @@
 
 #include "io/reader_registry.hpp"
 #include "tetcast/error.hpp"
+#include "tetcast/io.hpp"
 
 namespace tetcast {
 namespace {
@@ -182,11 +183,140 @@ void check_global_attributes(const std::string& path, int ncid) {
     fail(path, "the title is longer than Exodus II's " + std::to_string(MAX_LINE_LENGTH) + " characters");
 }
 
+// The header of a netCDF classic file (CDF-1, CDF-2 64-bit offset, CDF-5),
+// walked before the netCDF library parses it: the library sizes its tables
+// by the counts there before it knows they fit the file, and reads data
+// past the end of a truncated file as zeros. So every count must fit the
+// bytes left, and every variable's data must lie inside the file.
+class ClassicHeader {
+ public:
+  ClassicHeader(const std::string& path, std::string_view bytes) : path_(path), bytes_(bytes) {
+    version_ = uint8_t(bytes[3]);
+  }
+
+  void check() {
+    pos_ = 4;
+    const uint64_t records = count();
+    const bool streaming = version_ != 5 && records == 0xFFFFFFFFull;
+    const uint64_t dims = list(kDimensionTag, 8);
+    std::vector<uint64_t> lengths;
+    for (uint64_t d = 0; d < dims; ++d) {
+      skip_name();
+      lengths.push_back(count());
+    }
+    skip_attributes();
+    const uint64_t vars = list(kVariableTag, 16);
+    struct Extent {
+      std::string name;
+      uint64_t begin;
+      unsigned __int128 size;  // of the whole variable, or of one record
+      bool record;
+    };
+    std::vector<Extent> extents;
+    unsigned __int128 record_size = 0;
+    for (uint64_t v = 0; v < vars; ++v) {
+      Extent e{name(), 0, 0, false};
+      const uint64_t rank = count();
+      if (rank > NC_MAX_VAR_DIMS) bad("variable \"" + e.name + "\" has " + std::to_string(rank) + " dimensions");
+      unsigned __int128 values = 1;
+      for (uint64_t d = 0; d < rank; ++d) {
+        const uint64_t id = count();
+        if (id >= lengths.size()) bad("variable \"" + e.name + "\" uses dimension " + std::to_string(id) + ", which is not defined");
+        if (d == 0 && lengths[id] == 0) e.record = true;
+        else values *= lengths[id];
+        if (values > (unsigned __int128)(1) << 80) bad("variable \"" + e.name + "\" is impossibly large");
+      }
+      skip_attributes();
+      e.size = values * type_size(nc_type(word()));
+      (void)count();                             // vsize: computed above instead (it saturates)
+      e.begin = version_ == 1 ? word() : word64();
+      extents.push_back(std::move(e));
+    }
+    // One record holds every record variable's slice, each padded to 4
+    // bytes unless there is only one.
+    const size_t record_variables = size_t(std::count_if(extents.begin(), extents.end(), [](const Extent& e) { return e.record; }));
+    for (const Extent& e : extents)
+      if (e.record) record_size += record_variables == 1 ? e.size : (e.size + 3) / 4 * 4;
+    for (const Extent& e : extents) {
+      unsigned __int128 end = e.begin;
+      if (!e.record) end += e.size;
+      else if (!streaming && records > 0) end += (unsigned __int128)(records - 1) * record_size + e.size;
+      if (end > bytes_.size())
+        bad("the data of variable \"" + e.name + "\" ends past the end of the file of " + std::to_string(bytes_.size()) +
+            " bytes (truncated or corrupt)");
+    }
+  }
+
+ private:
+  static constexpr uint32_t kDimensionTag = 0x0A, kVariableTag = 0x0B, kAttributeTag = 0x0C;
+
+  [[noreturn]] void bad(const std::string& what) const { fail(path_, "netCDF header: " + what); }
+
+  void need(uint64_t n) const {
+    if (n > bytes_.size() - pos_) bad("it ends early (truncated or corrupt)");
+  }
+  uint32_t word() {
+    need(4);
+    uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) v = (v << 8) | uint8_t(bytes_[pos_++]);
+    return v;
+  }
+  uint64_t word64() {
+    const uint64_t high = word();
+    return (high << 32) | word();
+  }
+  // A count (NON_NEG): 32 bits, 64 in CDF-5.
+  uint64_t count() { return version_ == 5 ? word64() : word(); }
+  // A list's tag and count; each element takes at least `min_bytes`.
+  uint64_t list(uint32_t tag, uint64_t min_bytes) {
+    const uint32_t t = word();
+    const uint64_t n = count();
+    if (t == 0 && n == 0) return 0;
+    if (t != tag || n > (bytes_.size() - pos_) / min_bytes) bad("a list of " + std::to_string(n) + " items does not fit the file");
+    return n;
+  }
+  void skip_padded(uint64_t n) {
+    const uint64_t padded = (n + 3) / 4 * 4;
+    if (padded < n) bad("an item is impossibly large");
+    need(padded);
+    pos_ += padded;
+  }
+  std::string name() {
+    const uint64_t n = count();
+    need(n);
+    std::string s(bytes_.substr(pos_, n));
+    skip_padded(n);
+    return s;
+  }
+  void skip_name() { (void)name(); }
+  void skip_attributes() {
+    const uint64_t n = list(kAttributeTag, 12);
+    for (uint64_t a = 0; a < n; ++a) {
+      skip_name();
+      const size_t size = type_size(nc_type(word()));
+      const uint64_t values = count();
+      if (values > bytes_.size() / size) bad("an attribute of " + std::to_string(values) + " values does not fit the file");
+      skip_padded(values * size);
+    }
+  }
+
+  std::string path_;
+  std::string_view bytes_;
+  uint8_t version_ = 1;
+  size_t pos_ = 0;
+};
+
 // Checks what the Exodus library will trust (see the top of the file).
 void check_container(const std::string& path) {
   std::error_code ec;
   const uint64_t file_size = std::filesystem::file_size(path, ec);
   if (ec) fail(path, "cannot open: " + ec.message());
+  {
+    const FileContents contents(path);
+    const std::string_view bytes = contents.bytes();
+    if (bytes.size() >= 4 && bytes.starts_with("CDF") && (bytes[3] == 1 || bytes[3] == 2 || bytes[3] == 5))
+      ClassicHeader(path, bytes).check();
+  }
   const NetcdfFile file(path);
   const int ncid = file.id();
   int format = 0;
