@@ -17,12 +17,9 @@ find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
-# Exodus II (Debian's libexodusii-dev: libexoIIv2c) and the netCDF library
-# it reads through; neither ships a CMake package.
-find_path(EXODUSII_INCLUDE_DIR exodusII.h REQUIRED)
-find_library(EXODUSII_LIBRARY NAMES exodus exoIIv2c REQUIRED)
-find_path(NETCDF_INCLUDE_DIR netcdf.h REQUIRED)
-find_library(NETCDF_LIBRARY NAMES netcdf REQUIRED)
+# Exodus II and netCDF: cmake/FindExodusII.cmake.
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+find_package(ExodusII REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -69,8 +66,7 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb OpenImageIO::OpenImageIO ${EXODUSII_LIBRARY} ${NETCDF_LIBRARY})
-target_include_directories(tetcast SYSTEM PRIVATE ${EXODUSII_INCLUDE_DIR} ${NETCDF_INCLUDE_DIR})
+  PRIVATE TBB::tbb OpenImageIO::OpenImageIO ExodusII::ExodusII)
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.
@@ -96,6 +92,7 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/tetcastConfigVersion.cmak
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/tetcastConfig.cmake
               ${PROJECT_BINARY_DIR}/tetcastConfigVersion.cmake
+              cmake/FindExodusII.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tetcast)
 
 if(TETCAST_BUILD_TESTS)
