@@ -315,6 +315,30 @@ TEST(ExodusReader, MixedCellsSplitIntoPositiveTets) {
   EXPECT_NE(prepare(t), nullptr);
 }
 
+TEST(ExodusReader, BlockWithoutAnElementVariableGetsZeroAndAWarning) {
+  REQUIRE_MIXED();
+  if (!python_has("netCDF4")) GTEST_SKIP() << "no netCDF4 for " << kPython;
+  const fs::path copy = scratch() / "untrue.exo";
+  fs::copy_file(mixed.path, copy, fs::copy_options::overwrite_existing);
+  // The truth table says block 2 (the hexahedra) has no "pressure".
+  const std::string command = std::string(kPython) + " -c \"import netCDF4; d = netCDF4.Dataset('" + copy.string() +
+                              "', 'a'); d.variables['elem_var_tab'][1, 0] = 0; d.close()\"";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const CellMesh m = read_cells(copy.string());
+  const DataArray* pressure = find_array(m.cell_data, "pressure");
+  ASSERT_NE(pressure, nullptr);
+  size_t zeros = 0;
+  for (size_t c = 0; c < m.cell_count(); ++c) {
+    if (m.types[c] == kHexahedron) EXPECT_EQ(pressure->values[c], 0.0);
+    else EXPECT_GT(pressure->values[c], 0.0);
+    zeros += pressure->values[c] == 0.0;
+  }
+  EXPECT_EQ(zeros, 2u);
+  EXPECT_TRUE(std::any_of(m.warnings.begin(), m.warnings.end(), [](const std::string& w) {
+    return w.find("\"pressure\" is not defined on block") != std::string::npos;
+  }));
+}
+
 // --- bad files -----------------------------------------------------------------
 
 void write_file(const fs::path& path, const std::string& bytes) {
