@@ -385,6 +385,19 @@ TEST(ExodusReader, TruncatedHdf5NeverCrashes) {
   }
 }
 
+// Four bytes changed in the HDF5 sample make libhdf5 read wild memory inside
+// nc_open (found by corrupting the file at random): an Error, not a crash.
+TEST(ExodusReader, Hdf5LibraryCrashIsAnError) {
+  TETCAST_REQUIRE_DATA("samples/biplane_rms_pressure_bs.exo");
+  std::string bytes = file_bytes(sample("biplane_rms_pressure_bs.exo"));
+  ASSERT_GT(bytes.size(), 269606u);
+  bytes[8045] = char(022), bytes[128806] = char(0363), bytes[265108] = char(011), bytes[269606] = char(0141);
+  const fs::path path = scratch() / "wild.exo";
+  write_file(path, bytes);
+  const std::string message = error_of(path.string());
+  EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
+}
+
 TEST(ExodusReader, TruncatedFileIsAnErrorNamingIt) {
   TETCAST_REQUIRE_DATA("samples/box-noglom.ex2");
   const std::string whole = file_bytes(sample("box-noglom.ex2"));

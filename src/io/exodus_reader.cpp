@@ -11,10 +11,14 @@
 // Exodus format gives it, that no variable claims more bytes than the file
 // can hold, and that the attributes read into fixed buffers fit them.
 #include <exodusII.h>
+#include <fcntl.h>
 #include <netcdf.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
@@ -672,9 +676,70 @@ class ExodusReader {
   std::vector<size_t> block_cells_;     // their cell counts
 };
 
+bool hdf5_file(const std::string& path) {
+  const FileContents head(path, 8);
+  return head.bytes() == std::string_view("\x89HDF\r\n\x1a\n", 8);
+}
+
+// libhdf5 crashes on some corrupt files (fuzzing found a wild read in
+// H5HG_read under nc_open), and no check before it can rule that out. So
+// an HDF5 file is read once in a child process, with its output discarded;
+// the real read follows only if the child finished. The child's Error is
+// passed up as it is; a child killed by a signal means a corrupt file.
+void read_in_a_child_first(const std::string& path, const LoadOptions& options) {
+  int pipe_fds[2];
+  if (::pipe(pipe_fds) != 0) fail(path, "cannot create a pipe to check the HDF5 file");
+  const pid_t child = ::fork();
+  if (child < 0) {
+    ::close(pipe_fds[0]);
+    ::close(pipe_fds[1]);
+    fail(path, "cannot fork to check the HDF5 file");
+  }
+  if (child == 0) {
+    ::close(pipe_fds[0]);
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    if (devnull >= 0) ::dup2(devnull, STDERR_FILENO);
+    int code = 0;
+    try {
+      check_container(path);
+      (void)ExodusReader(path, options).read();
+    } catch (const Error& e) {
+      const std::string_view message = e.what();
+      for (size_t done = 0; done < message.size();) {
+        const ssize_t n = ::write(pipe_fds[1], message.data() + done, message.size() - done);
+        if (n <= 0) break;
+        done += size_t(n);
+      }
+      code = 2;
+    } catch (...) {
+      code = 3;
+    }
+    ::_exit(code);
+  }
+  ::close(pipe_fds[1]);
+  std::string message;
+  char buffer[4096];
+  for (;;) {
+    const ssize_t n = ::read(pipe_fds[0], buffer, sizeof buffer);
+    if (n > 0) message.append(buffer, size_t(n));
+    else if (n == 0 || errno != EINTR) break;
+  }
+  ::close(pipe_fds[0]);
+  int status = 0;
+  while (::waitpid(child, &status, 0) < 0)
+    if (errno != EINTR) fail(path, "lost the process that checked the HDF5 file");
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 2 && !message.empty()) throw Error(message);
+  fail(path, "the HDF5 library failed on this file (" +
+                 (WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                      : "exit status " + std::to_string(WEXITSTATUS(status))) +
+                 "): it is corrupt");
+}
+
 CellMesh read_exodus(const std::string& path, const LoadOptions& options) {
   const std::lock_guard<std::mutex> lock(exodus_mutex);
   ex_opts(0);  // the library reports failures through return values, not on stderr
+  if (hdf5_file(path)) read_in_a_child_first(path, options);
   check_container(path);
   return ExodusReader(path, options).read();
 }
