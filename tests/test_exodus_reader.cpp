@@ -339,6 +339,20 @@ TEST(ExodusReader, BlockWithoutAnElementVariableGetsZeroAndAWarning) {
   }));
 }
 
+TEST(ExodusReader, QuadraticNodeOrderIsVtkReaders) {
+  if (!python_has("vtkmodules.vtkIOExodus, netCDF4")) GTEST_SKIP() << "no VTK or netCDF4 for " << kPython;
+  const std::string path = (scratch() / "quadratic.exo").string();
+  const std::string command = std::string(kPython) + " '" + script("exodus_vtk_quadratic.py") + "' '" + path + "' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const CellMesh m = read_cells(path);
+  ASSERT_EQ(m.cell_count(), 6u);
+  std::vector<int> types(m.types.begin(), m.types.end());
+  std::sort(types.begin(), types.end());
+  EXPECT_EQ(types, (std::vector<int>{kQuadraticTetra, kQuadraticHexahedron, kQuadraticWedge, kQuadraticPyramid,
+                                     kTriquadraticHexahedron, kBiquadraticQuadraticWedge}));
+  expect_same_as_vtk(m, path);
+}
+
 // --- bad files -----------------------------------------------------------------
 
 void write_file(const fs::path& path, const std::string& bytes) {

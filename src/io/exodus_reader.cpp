@@ -347,9 +347,10 @@ struct CellKind {
 
 // Exodus numbers mid-edge nodes bottom, vertical, top; VTK bottom, top, vertical.
 constexpr int kHex20[20] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 16, 17, 18, 19, 12, 13, 14, 15};
-// ... and mid-face nodes 21-27 as centre, -z, +z, -y, +x, +y, -x; VTK as -x, +x, -y, +y, -z, +z, centre.
+// ... and nodes 21-27 as centre, -z, +z, -x, +x, -y, +y faces; VTK as -x,
+// +x, -y, +y, -z, +z, centre (the mapping of VTK's own Exodus reader).
 constexpr int kHex27[27] = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 16, 17,
-                            18, 19, 12, 13, 14, 15, 26, 24, 23, 25, 21, 22, 20};
+                            18, 19, 12, 13, 14, 15, 23, 24, 25, 26, 21, 22, 20};
 constexpr int kWedge15[15] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 14, 9, 10, 11};
 constexpr int kWedge18[18] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 13, 14, 9, 10, 11, 15, 16, 17};
 
