@@ -54,6 +54,11 @@ json run_script(const std::string& name, const std::string& args) {
   return json::parse(output, nullptr, false);
 }
 
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 const DataArray* find_array(const std::vector<DataArray>& arrays, const std::string& name) {
   for (const DataArray& a : arrays)
     if (a.name == name) return &a;
@@ -285,6 +290,24 @@ TEST(ExodusReader, EveryTimeStepOfAVtkWrittenFile) {
   expect_mixed_values(read_cells(mixed.path), 2);
 }
 
+// The same file in an HDF5 container, read through the child process.
+TEST(ExodusReader, EveryTimeStepOfTheHdf5Copy) {
+  REQUIRE_MIXED();
+  if (!python_has("netCDF4")) GTEST_SKIP() << "no netCDF4 for " << kPython;
+  const std::string copy = (scratch() / "mixed_hdf5.exo").string();
+  const std::string command = std::string(kPython) + " '" + script("netcdf4_copy.py") + "' '" + mixed.path + "' '" + copy + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  ASSERT_EQ(file_bytes(copy).substr(1, 3), "HDF");
+  for (int step = 0; step < 3; ++step) {
+    LoadOptions options;
+    options.time_step = step;
+    SCOPED_TRACE("time step " + std::to_string(step));
+    const CellMesh m = read_cells(copy, options);
+    EXPECT_EQ(m.source, copy);
+    expect_mixed_values(m, step);
+  }
+}
+
 TEST(ExodusReader, TimeStepOutOfRangeNamesTheCount) {
   REQUIRE_MIXED();
   LoadOptions options;
@@ -360,10 +383,6 @@ void write_file(const fs::path& path, const std::string& bytes) {
   out.write(bytes.data(), std::streamsize(bytes.size()));
 }
 
-std::string file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 // Every prefix and many corrupted copies: an Error or a mesh, never a
 // crash. A prefix is never read as a mesh: the data it lacks would be zeros.

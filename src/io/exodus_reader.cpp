@@ -20,6 +20,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <optional>
@@ -682,19 +683,131 @@ bool hdf5_file(const std::string& path) {
   return head.bytes() == std::string_view("\x89HDF\r\n\x1a\n", 8);
 }
 
-// libhdf5 crashes on some corrupt files (fuzzing found a wild read in
-// H5HG_read under nc_open), and no check before it can rule that out. So
-// an HDF5 file is read once in a child process, with its output discarded;
-// the real read follows only if the child finished. The child's Error is
-// passed up as it is; a child killed by a signal means a corrupt file.
-void read_in_a_child_first(const std::string& path, const LoadOptions& options) {
+// The mesh a child process read, sent through a pipe: sizes, then bytes.
+class MeshWriter {
+ public:
+  std::string bytes;
+  void number(uint64_t v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void text(const std::string& t) {
+    number(t.size());
+    bytes += t;
+  }
+  template <class T>
+  void values(const std::vector<T>& v) {
+    number(v.size());
+    bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void arrays(const std::vector<DataArray>& list) {
+    number(list.size());
+    for (const DataArray& a : list) {
+      text(a.name);
+      number(uint64_t(a.components));
+      values(a.values);
+    }
+  }
+  void mesh(const CellMesh& m) {
+    values(m.x), values(m.y), values(m.z);
+    values(m.types), values(m.offsets), values(m.connectivity);
+    arrays(m.point_data), arrays(m.cell_data);
+    values(m.times);
+    number(uint64_t(int64_t(m.time_step)));
+    number(m.warnings.size());
+    for (const std::string& w : m.warnings) text(w);
+  }
+};
+
+// Reads what MeshWriter wrote, checking every size against the bytes left
+// (a child whose memory a corrupt file damaged may send anything).
+class MeshReader {
+ public:
+  MeshReader(const std::string& path, std::string_view bytes) : path_(path), bytes_(bytes) {}
+  uint64_t number() {
+    need(sizeof(uint64_t));
+    uint64_t v;
+    std::memcpy(&v, bytes_.data() + pos_, sizeof v);
+    pos_ += sizeof v;
+    return v;
+  }
+  std::string text() {
+    const uint64_t n = number();
+    need(n);
+    std::string t(bytes_.substr(pos_, n));
+    pos_ += n;
+    return t;
+  }
+  template <class T>
+  void values(std::vector<T>& v) {
+    const uint64_t n = number();
+    if (n > (bytes_.size() - pos_) / sizeof(T)) broken();
+    v.resize(n);
+    if (n) std::memcpy(v.data(), bytes_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+  }
+  void arrays(std::vector<DataArray>& list) {
+    const uint64_t n = number();
+    if (n > bytes_.size() - pos_) broken();
+    list.resize(n);
+    for (DataArray& a : list) {
+      a.name = text();
+      const uint64_t components = number();
+      if (components > 1u << 20) broken();
+      a.components = int(components);
+      values(a.values);
+    }
+  }
+  CellMesh mesh() {
+    CellMesh m;
+    values(m.x), values(m.y), values(m.z);
+    values(m.types), values(m.offsets), values(m.connectivity);
+    arrays(m.point_data), arrays(m.cell_data);
+    values(m.times);
+    const int64_t step = int64_t(number());
+    if (step < -1 || step >= int64_t(m.times.size())) broken();
+    m.time_step = int(step);
+    const uint64_t warnings = number();
+    if (warnings > bytes_.size() - pos_) broken();
+    for (uint64_t w = 0; w < warnings; ++w) m.warnings.push_back(text());
+    if (pos_ != bytes_.size()) broken();
+    return m;
+  }
+
+ private:
+  [[noreturn]] void broken() const { fail(path_, "the process that read this HDF5 file sent a broken mesh: the file is corrupt"); }
+  void need(uint64_t n) const {
+    if (n > bytes_.size() - pos_) broken();
+  }
+  std::string path_;
+  std::string_view bytes_;
+  size_t pos_ = 0;
+};
+
+void write_all(int fd, std::string_view bytes) {
+  for (size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    done += size_t(n);
+  }
+}
+
+CellMesh read_checked(const std::string& path, const LoadOptions& options) {
+  check_container(path);
+  return ExodusReader(path, options).read();
+}
+
+// libhdf5 damages its memory on some corrupt files (fuzzing found bad
+// frees and wild reads inside nc_open), and no check before it can rule
+// that out. So an HDF5 file is read in a child process, which sends the
+// mesh (or its Error) back through a pipe; a child that dies means a
+// corrupt file, and whatever the library did to memory dies with it.
+CellMesh read_in_a_child(const std::string& path, const LoadOptions& options) {
   int pipe_fds[2];
-  if (::pipe(pipe_fds) != 0) fail(path, "cannot create a pipe to check the HDF5 file");
+  if (::pipe(pipe_fds) != 0) fail(path, "cannot create a pipe to read the HDF5 file");
   const pid_t child = ::fork();
   if (child < 0) {
     ::close(pipe_fds[0]);
     ::close(pipe_fds[1]);
-    fail(path, "cannot fork to check the HDF5 file");
+    fail(path, "cannot fork to read the HDF5 file");
   }
   if (child == 0) {
     ::close(pipe_fds[0]);
@@ -702,16 +815,12 @@ void read_in_a_child_first(const std::string& path, const LoadOptions& options) 
     if (devnull >= 0) ::dup2(devnull, STDERR_FILENO);
     int code = 0;
     try {
-      check_container(path);
-      (void)ExodusReader(path, options).read();
+      MeshWriter out;
+      out.bytes = "M";
+      out.mesh(read_checked(path, options));
+      write_all(pipe_fds[1], out.bytes);
     } catch (const Error& e) {
-      const std::string_view message = e.what();
-      for (size_t done = 0; done < message.size();) {
-        const ssize_t n = ::write(pipe_fds[1], message.data() + done, message.size() - done);
-        if (n <= 0) break;
-        done += size_t(n);
-      }
-      code = 2;
+      write_all(pipe_fds[1], std::string("E") + e.what());
     } catch (...) {
       code = 3;
     }
@@ -719,7 +828,7 @@ void read_in_a_child_first(const std::string& path, const LoadOptions& options) 
   }
   ::close(pipe_fds[1]);
   std::string message;
-  char buffer[4096];
+  char buffer[65536];
   for (;;) {
     const ssize_t n = ::read(pipe_fds[0], buffer, sizeof buffer);
     if (n > 0) message.append(buffer, size_t(n));
@@ -728,21 +837,25 @@ void read_in_a_child_first(const std::string& path, const LoadOptions& options) 
   ::close(pipe_fds[0]);
   int status = 0;
   while (::waitpid(child, &status, 0) < 0)
-    if (errno != EINTR) fail(path, "lost the process that checked the HDF5 file");
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 2 && !message.empty()) throw Error(message);
-  fail(path, "the HDF5 library failed on this file (" +
-                 (WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
-                                      : "exit status " + std::to_string(WEXITSTATUS(status))) +
-                 "): it is corrupt");
+    if (errno != EINTR) fail(path, "lost the process that read the HDF5 file");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || message.empty())
+    fail(path, "the HDF5 library failed on this file (" +
+                   (WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                        : "exit status " + std::to_string(WEXITSTATUS(status))) +
+                   "): it is corrupt");
+  if (message[0] == 'E') throw Error(message.substr(1));
+  if (message[0] != 'M') fail(path, "the process that read this HDF5 file sent nonsense: the file is corrupt");
+  CellMesh mesh = MeshReader(path, std::string_view(message).substr(1)).mesh();
+  mesh.source = path;
+  mesh.format = "Exodus II";
+  return mesh;
 }
 
 CellMesh read_exodus(const std::string& path, const LoadOptions& options) {
   const std::lock_guard<std::mutex> lock(exodus_mutex);
   ex_opts(0);  // the library reports failures through return values, not on stderr
-  if (hdf5_file(path)) read_in_a_child_first(path, options);
-  check_container(path);
-  return ExodusReader(path, options).read();
+  if (hdf5_file(path)) return read_in_a_child(path, options);
+  return read_checked(path, options);
 }
 
 // --- recognising ------------------------------------------------------------------
