@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -811,6 +812,8 @@ CellMesh read_in_a_child(const std::string& path, const LoadOptions& options) {
   }
   if (child == 0) {
     ::close(pipe_fds[0]);
+    // A crash ends the child quietly, whatever handlers the parent set.
+    for (const int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
     const int devnull = ::open("/dev/null", O_WRONLY);
     if (devnull >= 0) ::dup2(devnull, STDERR_FILENO);
     int code = 0;
