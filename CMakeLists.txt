@@ -44,6 +44,9 @@ else()
 endif()
 option(TETCAST_BUILD_PYTHON "Build the Python module (pybind11)" ${tetcast_python_default})
 find_package(nlohmann_json REQUIRED)
+# Exodus II and netCDF: cmake/FindExodusII.cmake.
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+find_package(ExodusII REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -61,6 +64,7 @@ add_library(tetcast
   src/io/tetgen_reader.cpp
   src/io/vtk_xml_reader.cpp
   src/io/vtk_xml_arrays.cpp
+  src/io/exodus_reader.cpp
   src/io/structured_grid.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
@@ -95,7 +99,8 @@ target_include_directories(tetcast
 target_link_libraries(tetcast
   PUBLIC glm::glm
   PRIVATE TBB::tbb OpenImageIO::OpenImageIO pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
-          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} nlohmann_json::nlohmann_json)
+          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} nlohmann_json::nlohmann_json
+          ExodusII::ExodusII)
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.
@@ -128,6 +133,7 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/tetcastConfigVersion.cmak
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/tetcastConfig.cmake
               ${PROJECT_BINARY_DIR}/tetcastConfigVersion.cmake
+              cmake/FindExodusII.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tetcast)
 
 if(TETCAST_BUILD_TESTS)

@@ -10,12 +10,13 @@
 namespace tetcast::io {
 
 std::span<const ReaderEntry* const> reader_registry() {
-  static constexpr std::array<const ReaderEntry*, 5> kReaders = {
+  static constexpr std::array<const ReaderEntry*, 6> kReaders = {
       &kLegacyVtkReader,
       &kPlot3dReader,
       &kGmshReader,
       &kTetgenReader,
       &kVtkXmlReader,
+      &kExodusReader,
   };
   return kReaders;
 }

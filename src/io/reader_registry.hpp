@@ -52,5 +52,6 @@ extern const ReaderEntry kPlot3dReader;
 extern const ReaderEntry kGmshReader;
 extern const ReaderEntry kTetgenReader;
 extern const ReaderEntry kVtkXmlReader;
+extern const ReaderEntry kExodusReader;
 
 }  // namespace tetcast::io
