@@ -13,12 +13,23 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "tetcast/tetcast.hpp"
+#include "verify/verify.hpp"
 
 namespace {
 
 using namespace tetcast;
 
 // ---------------------------------------------------------------- options
+// An --isa value (already checked to be one of the names) that this CPU runs.
+Isa parse_isa(const std::string& name) {
+  Isa chosen = Isa::automatic;
+  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
+    if (name == isa_name(isa)) chosen = isa;
+  if (!isa_supported(chosen))
+    throw Error("--isa " + name + ": this CPU does not support it (best here: " + isa_name(best_isa()) + ")");
+  return chosen;
+}
+
 struct MeshArgs {
   std::string path;
   std::string q_file;
@@ -167,11 +178,7 @@ RenderOptions make_render_options(const ViewArgs& v) {
   auto bg = parse_numbers(v.background, 4, "--background");
   o.background = {bg[0], bg[1], bg[2], bg[3]};
   o.threads = v.threads;
-  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
-    if (v.isa == isa_name(isa)) o.isa = isa;
-  if (!isa_supported(o.isa))
-    throw Error("--isa " + v.isa + ": this CPU does not support it (best here: " +
-                isa_name(best_isa()) + ")");
+  o.isa = parse_isa(v.isa);
   return o;
 }
 
@@ -470,6 +477,18 @@ int run_convert(const MeshArgs& m, const std::string& out) {
   return 0;
 }
 
+// Compares the mesh's pixel lists with Embree's hits and sampled pixels
+// with the brute force, over axis, diagonal and random views; the exit
+// status says whether everything agreed.
+int run_verify(const MeshArgs& m, const verify::VerifyOptions& options) {
+  TetMesh mesh = read_mesh(m);
+  for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
+  auto pm = prepare(std::move(mesh));
+  const auto reports = verify::verify_views(*pm, options);
+  std::cout << verify::format_table(reports);
+  return verify::all_agree(reports) ? 0 : 3;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -501,6 +520,19 @@ int main(int argc, char** argv) {
   add_mesh_options(convert, mesh_args);
   convert->add_option("-o,--output", out, "Output .vtk file")->required();
 
+  verify::VerifyOptions verify_options;
+  std::string verify_isa = "auto";
+  auto* verify_cmd = app.add_subcommand(
+      "verify", "Check tetcast on this mesh against Embree's boundary hits and a brute-force ray caster");
+  add_mesh_options(verify_cmd, mesh_args);
+  verify_cmd->add_option("--random-views", verify_options.random_views, "Random views besides the axes and diagonals")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  verify_cmd->add_option("--samples", verify_options.samples, "Pixels per view compared with the brute force")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  verify_cmd->add_option("--seed", verify_options.seed, "Seed of the random views and samples")->capture_default_str();
+  verify_cmd->add_option("--isa", verify_isa, "Kernels of the rendered image: scalar|sse4|avx2|avx512|auto")
+      ->check(CLI::IsMember({"auto", "scalar", "sse4", "avx2", "avx512"}))->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -511,6 +543,10 @@ int main(int argc, char** argv) {
     if (*render_cmd) return run_render(mesh_args, view_args, out, stats_path);
     if (*orbit) return run_orbit(mesh_args, view_args, frames, out, stats_path);
     if (*convert) return run_convert(mesh_args, out);
+    if (*verify_cmd) {
+      verify_options.isa = parse_isa(verify_isa);
+      return run_verify(mesh_args, verify_options);
+    }
   } catch (const std::exception& e) {
     std::cerr << "tetcast: error: " << e.what() << "\n";
     return 1;
