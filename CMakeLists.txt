@@ -76,6 +76,7 @@ add_library(tetcast
   src/integration/colormap.cpp
   src/integration/integrator.cpp
   src/render/render.cpp
+  src/render/first_image.cpp
   src/image/image_output.cpp
   simd/dispatch.cpp
   simd/kernels_sse4.cpp

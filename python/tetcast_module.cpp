@@ -522,9 +522,10 @@ uint64_t peak_rss_bytes() {
 }
 
 // The keys and values of the command line's --stats-json.
-py::dict stats_of(const RenderStats& s, const MeshInfo& info) {
+py::dict stats_of(const RenderStats& s, const MeshInfo& info, double unit_distance) {
   const uint64_t bytes = info.memory_bytes + s.frame_bytes;
   py::dict d;
+  d["unit_distance"] = unit_distance;
   d["width"] = s.width;
   d["height"] = s.height;
   d["active_pixels"] = s.active_pixels;
@@ -555,8 +556,12 @@ py::array image_array(Image&& image) {
                             pixels->data(), owner);
 }
 
-TransferFunction transfer_of(const py::object& tf) {
-  if (tf.is_none()) return TransferFunction::default_function();
+// Without tf, the first image's automatic opacity (as `tetcast render`),
+// coloured by `colormap` (cool-to-warm by default).
+TransferFunction transfer_of(const py::object& tf, const PreparedMesh& pm, const std::string& colormap,
+                             std::optional<std::pair<double, double>> scalar_range) {
+  if (tf.is_none())
+    return mesh_transfer_function(pm, builtin_colormap(colormap.empty() ? "cool-to-warm" : colormap), scalar_range);
   if (py::isinstance<py::str>(tf)) return TransferFunction::load(tf.cast<std::string>());
   std::vector<TransferPoint> points;
   for (py::handle item : tf) {
@@ -576,19 +581,22 @@ TransferFunction transfer_of(const py::object& tf) {
 py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::optional<std::array<double, 3>> up,
                       double zoom, int width, int height, const py::object& tf, const std::string& integrator,
                       std::optional<std::pair<double, double>> scalar_range, double unit_distance, double max_alpha,
-                      std::array<double, 4> background, int threads, const std::string& isa) {
+                      std::array<double, 4> background, int threads, const std::string& isa,
+                      const std::string& colormap) {
   RenderOptions o;
   o.camera.view_dir = {view_dir[0], view_dir[1], view_dir[2]};
   if (up) o.camera.up = glm::dvec3((*up)[0], (*up)[1], (*up)[2]);
   o.camera.zoom = zoom;
   o.camera.width = width;
   o.camera.height = height;
-  o.transfer = transfer_of(tf);
+  if (!tf.is_none() && !colormap.empty()) throw py::value_error("give either tf or colormap, not both");
+  o.transfer = transfer_of(tf, *h.prepared, colormap, scalar_range);
   if (integrator != "exact" && integrator != "paper")
     throw py::value_error("integrator: '" + integrator + "' is not 'exact' or 'paper'");
   o.integrator = integrator == "paper" ? Integrator::paper : Integrator::exact;
   o.scalar_range = scalar_range;
-  o.unit_distance = unit_distance;
+  // 0: ParaView's unit distance for this mesh, as `tetcast render`.
+  o.unit_distance = unit_distance > 0 ? unit_distance : mesh_unit_distance(*h.prepared);
   o.max_alpha = max_alpha;
   o.background = {background[0], background[1], background[2], background[3]};
   o.threads = threads;
@@ -606,7 +614,7 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
     call_seconds = seconds_since(t0);  // the library call alone, for the overhead benchmark
     info = mesh_info(*keep);
   }
-  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info), call_seconds);
+  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info, o.unit_distance), call_seconds);
 }
 
 Image image_from(const py::array& array) {
@@ -689,7 +697,8 @@ PYBIND11_MODULE(_tetcast, m) {
   m.def("demo_mesh", &demo_mesh, py::arg("threads"));
   m.def("render", &render_mesh, py::arg("mesh"), py::arg("view_dir"), py::arg("up"), py::arg("zoom"),
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
-        py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"));
+        py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),
+        py::arg("colormap"));
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });

@@ -219,7 +219,10 @@ TEST(BadInput, NonManifoldFace) {
   const fs::path path = write_file(
       "non_manifold.vtk", ascii_vtk({"0 0 0", "1 0 0", "0 1 0", "0.2 0.2 1", "0.2 0.2 -1", "0.3 0.3 2"},
                                     {"4 0 1 2 3", "4 0 2 1 4", "4 0 1 2 5"}));
-  expect_failure(info(path), path, {"non-manifold"});
+  // Rendered, with the triangle as boundary on every side, and a warning.
+  const CommandResult r = info(path);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("non-manifold"), std::string::npos) << r.output;
 }
 
 TEST(BadInput, OverlappingTets) {

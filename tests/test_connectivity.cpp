@@ -109,18 +109,18 @@ TEST(Connectivity, ReorientsNegativeTetsAndDropsFlatOnes) {
   EXPECT_EQ(info.render_boundary_triangles, 2 * grid_counts(3, 3, 3).boundary_quads);
 }
 
-TEST(Connectivity, RejectsNonManifoldFace) {
+TEST(Connectivity, NonManifoldFaceIsBoundaryWithAWarning) {
   TetMesh m = TetMesh::from_arrays(
       std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 1, 1, 1},
       std::vector<uint32_t>{0, 1, 2, 3, 0, 2, 1, 4, 0, 1, 2, 5}, std::vector<double>(6, 1.0),
       "three.vtk");
-  try {
-    prepare(m);
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("three.vtk"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("non-manifold"), std::string::npos) << e.what();
-  }
+  auto pm = prepare(m);
+  const MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.render_boundary_triangles, 12u);  // every face of the three tets
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_NE(info.warnings[0].find("three.vtk"), std::string::npos) << info.warnings[0];
+  EXPECT_NE(info.warnings[0].find("non-manifold"), std::string::npos) << info.warnings[0];
+  EXPECT_NE(info.warnings[0].find("shared by 3 tets (0, 1, 2)"), std::string::npos) << info.warnings[0];
 }
 
 TEST(Connectivity, DropsAnIsolatedInvertedTet) {

@@ -89,10 +89,20 @@ class PreparedMesh;
 // Prep.I: validation, orientation, connectivity. Degenerate (zero-volume)
 // and isolated inverted (folded) tets are dropped, counted and reported in
 // MeshInfo::warnings; tets with negative orientation are reoriented;
-// non-manifold faces and folded meshes throw Error.
+// non-manifold faces (three or more tets) become boundary, with a warning;
+// folded meshes throw Error.
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads = 0);
 
 MeshInfo mesh_info(const PreparedMesh& mesh);
+
+// The defaults of a first image that depend on the mesh, the ones `tetcast
+// render` takes without --unit-distance or --tf: ParaView's unit distance
+// (the bounding-box diagonal over the cube root of the 3D cells read), and
+// the automatic opacity from the scalar's histogram coloured by `colors`
+// over the scalar range (the data's, or `range`).
+double mesh_unit_distance(const PreparedMesh& mesh);
+TransferFunction mesh_transfer_function(const PreparedMesh& mesh, const ColorMap& colors,
+                                        std::optional<std::pair<double, double>> range = std::nullopt);
 double prepare_seconds(const PreparedMesh& mesh);
 
 struct RenderResult {

@@ -60,7 +60,11 @@ def test_image_equals_the_command_line_render(cli, vtk_file, mesh, tet_mesh, tmp
     # The same file loaded from Python, and the same mesh from arrays.
     from_file = tetcast.render(tetcast.load(vtk_file, scalar="s"), **case)
     from_arrays = tetcast.render(tet_mesh, **case)
-    assert np.array_equal(from_arrays, tetcast.render(mesh, **case))
+    # The hexahedra and their tets as arrays give the same image when the
+    # transfer function and unit distance are given (their defaults count cells).
+    fixed = dict(case, tf=[(0, 0.1, 0.2, 0.9, 0.1), (255, 0.9, 0.3, 0.1, 0.8)],
+                 unit_distance=case.get("unit_distance", 0.7))
+    assert np.array_equal(tetcast.render(tet_mesh, **fixed), tetcast.render(mesh, **fixed))
     assert from_file.shape == (case["size"][1], case["size"][0], 4) and from_file.dtype == np.float32
     assert np.array_equal(from_file, from_arrays)
     assert from_file[..., 3].max() > 0.05

@@ -280,7 +280,8 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
            zoom: float = 1, size: Union[int, Sequence[int]] = (512, 512), tf: Any = None,
            integrator: str = "exact", unit_distance: Optional[float] = None, threads: int = 0,
            isa: str = "auto", scalar_range: Optional[Sequence[float]] = None,
-           background: Optional[Sequence[float]] = None, max_alpha: float = 0.995) -> Image:
+           background: Optional[Sequence[float]] = None, max_alpha: float = 0.995,
+           colormap: Optional[str] = None) -> Image:
     """Renders one orthographic view of ``mesh``; the GIL is released meanwhile.
 
     view_dir: the direction the rays travel. up: default +z or +y, the one
@@ -288,8 +289,13 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     sphere's diameter / zoom. size: W or (W, H). tf: a transfer function,
     a list of (s, r, g, b, a) points (s in [0, 255] over scalar_range,
     colour in [0, 1], a the attenuation per unit_distance) or the path of a
-    transfer-function file; None: the default ramp. integrator: "exact"
-    or "paper". unit_distance: attenuation is per this distance (None: 1).
+    transfer-function file (text or ParaView JSON); None: the automatic
+    opacity from the scalar's histogram, as ``tetcast render``, coloured by
+    colormap ("cool-to-warm" by default; "viridis", "inferno", "rainbow",
+    "blackbody", "jet", "gray" or ParaView's names). integrator: "exact"
+    or "paper". unit_distance: attenuation is per this distance (None:
+    ParaView's default for the mesh, the bounding-box diagonal over the
+    cube root of the cell count).
     threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2" or
     "avx512". scalar_range: (lo, hi) mapped to [0, 255] (None: the data's).
     background: straight RGBA behind the volume (None: transparent).
@@ -321,8 +327,8 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     pixels, stats, call_seconds = _core.render(
         mesh._handle, _vector3(view_dir, "view_dir"), None if up is None else _vector3(up, "up"),
         _positive(zoom, "zoom"), w, h, tf, integrator, rng,
-        1.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
-        max_alpha, bg, int(threads), isa)
+        0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
+        max_alpha, bg, int(threads), isa, "" if colormap is None else str(colormap))
     return Image(pixels, stats, call_seconds)
 
 

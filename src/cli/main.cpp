@@ -188,8 +188,6 @@ RenderOptions make_render_options(const ViewArgs& v) {
 struct LoadedMesh {
   std::shared_ptr<const PreparedMesh> prepared;
   MeshOrigin origin;
-  std::vector<double> values;  // per tet for exact cell data, else per point
-  uint64_t cells = 0;          // 3D cells, for the default unit distance
   std::string scalar_name;     // empty when the file has no arrays
   std::vector<std::string> warnings;
 };
@@ -208,9 +206,6 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   LoadedMesh out;
   out.origin = mesh.origin;
   out.scalar_name = mesh.scalar_name;
-  out.values = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
-  out.cells = mesh.origin.cells > mesh.origin.skipped_cells ? mesh.origin.cells - mesh.origin.skipped_cells
-                                                            : mesh.tet_count();
   out.warnings = mesh.origin.warnings;
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
     out.warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
@@ -220,9 +215,7 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   return out;
 }
 
-double mesh_unit_distance(const LoadedMesh& lm) {
-  return default_unit_distance(mesh_info(*lm.prepared).bounds, lm.cells);
-}
+double mesh_unit_distance(const LoadedMesh& lm) { return mesh_unit_distance(*lm.prepared); }
 
 // The transfer function and unit distance that depend on the mesh: the
 // automatic opacity (without --tf, or from a JSON colour map without
@@ -230,14 +223,7 @@ double mesh_unit_distance(const LoadedMesh& lm) {
 void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& lm) {
   const double unit = mesh_unit_distance(lm);
   if (v.unit_distance == 0) o.unit_distance = unit;
-  const MeshInfo info = mesh_info(*lm.prepared);
-  const double lo = o.scalar_range ? o.scalar_range->first : info.scalar_min;
-  const double hi = o.scalar_range ? o.scalar_range->second : info.scalar_max;
-  // A typical ray crosses about half the diagonal: that many unit distances.
-  const double path_units = 0.5 * std::cbrt(double(std::max<uint64_t>(lm.cells, 1)));
-  auto automatic = [&](const ColorMap& colors) {
-    return auto_transfer_function(lm.values, lo, hi, colors, path_units);
-  };
+  auto automatic = [&](const ColorMap& colors) { return mesh_transfer_function(*lm.prepared, colors, o.scalar_range); };
   if (v.transfer.empty()) {
     o.transfer = automatic(builtin_colormap(v.colormap.empty() ? "cool-to-warm" : v.colormap));
   } else if (is_json_file(v.transfer)) {

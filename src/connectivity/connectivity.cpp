@@ -1,6 +1,7 @@
 #include "connectivity/connectivity.hpp"
 
 #include <algorithm>
+#include <mutex>
 #include <atomic>
 #include <cmath>
 #include <numeric>
@@ -133,9 +134,14 @@ struct Links {
   std::vector<uint32_t> neighbor;  // 4 per input tet
   std::vector<uint8_t> conflict;   // 1 where the two tets lie on the same side
   std::atomic<uint64_t> triangles{0}, boundary{0};
+  std::atomic<uint64_t> non_manifold{0};  // triangles of three or more tets
+  std::string first_non_manifold;
 };
 
-// Matches the faces of one bucket. Returns an error message, or "".
+// Matches the faces of one bucket. A triangle of three or more tets (the
+// mesh overlaps itself there) links none of them: it is boundary on every
+// side, so rays leave and the pixel lists take them on again. Returns the
+// description of the first such triangle, or "".
 std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t low,
                          BucketFace* begin, BucketFace* end, Links& links) {
   std::sort(begin, end, [](const BucketFace& a, const BucketFace& b) {
@@ -146,7 +152,8 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
     const int* fv = kFaceVertices[handle_face(h)];
     return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
   };
-  uint64_t boundary = 0, triangles = 0;
+  uint64_t boundary = 0, triangles = 0, non_manifold = 0;
+  std::string first;
   for (BucketFace* run = begin; run != end;) {
     BucketFace* stop = run + 1;
     while (stop != end && stop->mid == run->mid && stop->high == run->high) ++stop;
@@ -154,12 +161,14 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
     const size_t count = size_t(stop - run);
     boundary += count == 1;
     if (count > 2) {
-      std::string tets;
-      for (BucketFace* f = run; f != stop; ++f)
-        tets += (f == run ? "" : ", ") + std::to_string(handle_tet(f->handle));
-      return mesh.source + ": non-manifold face: the triangle (" +
-             face_text(low, run->mid, run->high) + ") is shared by " + std::to_string(count) +
-             " tets (" + tets + ")";
+      ++non_manifold;
+      if (first.empty()) {
+        std::string tets;
+        for (BucketFace* f = run; f != stop; ++f)
+          tets += (f == run ? "" : ", ") + std::to_string(handle_tet(f->handle));
+        first = "the triangle (" + face_text(low, run->mid, run->high) + ") is shared by " +
+                std::to_string(count) + " tets (" + tets + ")";
+      }
     }
     if (count == 2 && state[handle_tet(run[0].handle)] == kKeep &&
         state[handle_tet(run[1].handle)] == kKeep) {
@@ -172,7 +181,8 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
   }
   links.boundary += boundary;
   links.triangles += triangles;
-  return "";
+  links.non_manifold += non_manifold;
+  return first;
 }
 
 void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links) {
@@ -180,22 +190,20 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
   links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
   links.conflict.assign(4 * mesh.tet_count(), 0);
   const uint32_t points = uint32_t(mesh.point_count());
-  std::atomic<uint32_t> first_bad{points};
+  // The lowest bucket with a non-manifold triangle names it, whatever the threads.
+  std::mutex first_lock;
+  uint32_t first_bucket = points;
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, points, 1024), [&](auto range) {
     for (uint32_t v = range.begin(); v != range.end(); ++v) {
-      std::string err = match_bucket(mesh, state, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], links);
-      if (!err.empty()) {
-        uint32_t cur = first_bad.load();
-        while (v < cur && !first_bad.compare_exchange_weak(cur, v)) {
-        }
+      std::string bad = match_bucket(mesh, state, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], links);
+      if (bad.empty()) continue;
+      std::lock_guard<std::mutex> hold(first_lock);
+      if (v < first_bucket) {
+        first_bucket = v;
+        links.first_non_manifold = std::move(bad);
       }
     }
   });
-  if (first_bad.load() < points) {
-    // Report the lowest bad bucket so the message does not depend on threads.
-    uint32_t v = first_bad.load();
-    throw Error(match_bucket(mesh, state, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], links));
-  }
 }
 
 // An inverted tet, once oriented, sees most of its shared faces with the
@@ -308,6 +316,10 @@ Connectivity build_connectivity(TetMesh& mesh) {
   match_faces(mesh, state, links);
   conn.triangles = links.triangles.load();
   conn.input_boundary = links.boundary.load();
+  if (links.non_manifold.load())
+    conn.warnings.push_back(mesh.source + ": " + std::to_string(links.non_manifold.load()) +
+                            " non-manifold faces (triangles of three or more tets: the mesh overlaps itself "
+                            "there) are treated as boundary; the first: " + links.first_non_manifold);
   drop_inverted(mesh, links, state);
   report_dropped(mesh, state, conn);
   compact(mesh, state, links, conn);

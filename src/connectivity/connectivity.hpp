@@ -44,8 +44,10 @@ struct Connectivity {
 // isolated inverted tets (folded over most of their neighbours: both lie on
 // the same side of the shared face) are dropped, counted and reported in
 // `warnings`; the faces they leave become boundary faces, which the
-// per-pixel lists step over. Throws Error naming mesh.source for a triangle
-// shared by three or more tets (non-manifold) and for a mesh whose
+// per-pixel lists step over. A triangle shared by three or more tets
+// (non-manifold: the mesh overlaps itself, as in files whose coincident
+// nodes were never merged) links none of them and is boundary on every
+// side, with a warning. Throws Error naming mesh.source for a mesh whose
 // inverted tets cannot be told from their neighbours (a folded mesh).
 // Expected O(n): faces are bucketed by their smallest vertex (counting
 // sort), then matched within each small bucket. `mesh.tets` is rewritten

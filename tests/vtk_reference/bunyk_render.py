@@ -6,7 +6,7 @@ Two commands, both run with Debian's python3 and VTK's modules:
       writes a test mesh with VTK's legacy writer: KIND is hex (deformed
       hexahedra), mixed (hexahedra, wedges, pyramids, tetrahedra),
       structured (a curvilinear structured grid) or tets (the hexahedra
-      as vtkDataSetTriangleFilter splits them); point scalar "field".
+      as vtkDataSetTriangleFilter splits them); point scalar "pressure".
 
   bunyk_render.py render IN.vtk OUT.raw W H cx,cy,cz vx,vy,vz ux,uy,uz SCALE UNIT TF
       tetrahedralises IN.vtk with vtkDataSetTriangleFilter, renders it with
@@ -91,7 +91,7 @@ def make(kind, out):
                     elif (i + 2 * j) % 3 == 0:
                         data.InsertNextCell(VTK_PYRAMID, 5, top + [apex_over(top)])
     values = vtkFloatArray()
-    values.SetName("field")
+    values.SetName("pressure")  # not "field": VTK's structured grid reader takes it for a FIELD section
     for p in pts:
         values.InsertNextValue(field(*p))
     data.GetPointData().SetScalars(values)
