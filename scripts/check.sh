@@ -14,7 +14,8 @@ jobs=$(nproc)
 configure() {  # folder, extra cmake arguments...
   local dir=$1
   shift
-  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTETCAST_BUILD_BENCH=OFF "$@" >/dev/null
+  # No Python module: an instrumented extension cannot load into a plain interpreter.
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTETCAST_BUILD_BENCH=OFF -DTETCAST_BUILD_PYTHON=OFF "$@" >/dev/null
 }
 
 case "$mode" in
