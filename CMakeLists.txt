@@ -24,6 +24,7 @@ find_package(ZLIB REQUIRED)
 find_package(LibLZMA REQUIRED)
 find_library(TETCAST_LZ4_LIBRARY lz4 REQUIRED)
 find_library(TETCAST_B64_LIBRARY b64 REQUIRED)
+find_library(TETCAST_DEFLATE_LIBRARY deflate REQUIRED)
 
 # The Python module is built for Debian's interpreter (/usr/bin/python3)
 # unless Python3_EXECUTABLE names another one; it is on by default when
@@ -100,7 +101,7 @@ target_include_directories(tetcast
 target_link_libraries(tetcast
   PUBLIC glm::glm
   PRIVATE TBB::tbb OpenImageIO::OpenImageIO pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
-          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} nlohmann_json::nlohmann_json
+          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} ${TETCAST_DEFLATE_LIBRARY} nlohmann_json::nlohmann_json
           ExodusII::ExodusII)
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would

@@ -2,7 +2,8 @@
 // (5.09 M) hexahedra of a slightly warped block, VTK's default Int64 ids,
 // Float32 points and one Float32 point array, written here as .vtu with
 // appended raw data and with zlib blocks (32 KiB, VTK's block header),
-// then read with read_cells. Counters: MB/s of file, M cells/s, and the
+// then read with read_cells (wall time: blocks decompress in parallel).
+// Counters: MB/s of file, M cells/s, and the
 // peak resident memory the read added next to the size of the mesh it made.
 #include <zlib.h>
 
@@ -180,8 +181,8 @@ void BM_read_vtu(benchmark::State& state, bool zlib) {
   state.counters["peak_rss_growth_MB"] = double(peak_growth) / 1e6;  // includes the mapped file's pages
 }
 
-BENCHMARK_CAPTURE(BM_read_vtu, appended_raw, false)->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK_CAPTURE(BM_read_vtu, appended_zlib, true)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_read_vtu, appended_raw, false)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
+BENCHMARK_CAPTURE(BM_read_vtu, appended_zlib, true)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
 }  // namespace
 }  // namespace tetcast::bench

@@ -14,7 +14,7 @@ packages=(
   libembree-dev libglm-dev libopenimageio-dev openimageio-tools libopencv-core-dev
   libbenchmark-dev libgtest-dev libtbb-dev libcli11-dev
   # readers: XML, the decompressors, JSON, base64, Exodus II (netCDF)
-  libpugixml-dev zlib1g-dev liblz4-dev liblzma-dev nlohmann-json3-dev libb64-dev
+  libpugixml-dev zlib1g-dev libdeflate-dev liblz4-dev liblzma-dev nlohmann-json3-dev libb64-dev
   libexodusii-dev libnetcdf-dev
   # tests: files written by other programs (VTK through ParaView's Python,
   # meshio (its Exodus II reader needs netCDF4), Gmsh, TetGen)

@@ -14,7 +14,8 @@ extern "C" {  // a C library whose header does not say so
 }
 #include <lz4.h>
 #include <lzma.h>
-#include <zlib.h>
+#include <libdeflate.h>
+#include <memory>
 
 #include <tbb/parallel_for.h>
 
@@ -298,10 +299,19 @@ void decompress_block(const ArrayRef& a, Compressor c, uint64_t block, const uin
   const std::string where = "the " + std::string(compressor_name(c)) + " block " + str(block);
   switch (c) {
     case Compressor::zlib: {
-      uLongf got = uLongf(out_size);
-      const int rc = uncompress(out, &got, in, uLong(in_size));
-      if (rc != Z_OK || got != out_size)
-        fail(a, where + " is corrupt (" + (rc == Z_OK ? "it decompresses to " + str(got) + " bytes instead of " + str(out_size) : std::string(zError(rc))) + ")");
+      // libdeflate reads the same zlib streams two to three times faster
+      // than zlib's inflate, which bounds the read of compressed files.
+      std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> inflater(
+          libdeflate_alloc_decompressor(), &libdeflate_free_decompressor);
+      if (!inflater) fail(a, where + ": out of memory for the decompressor");
+      size_t got = 0;
+      const libdeflate_result rc = libdeflate_zlib_decompress(inflater.get(), in, in_size, out, out_size, &got);
+      if (rc != LIBDEFLATE_SUCCESS || got != out_size)
+        fail(a, where + " is corrupt (" +
+                    (rc == LIBDEFLATE_SUCCESS ? "it decompresses to " + str(got) + " bytes instead of " + str(out_size)
+                     : rc == LIBDEFLATE_INSUFFICIENT_SPACE ? std::string("it decompresses to more than ") + str(out_size) + " bytes"
+                                                           : std::string("not a valid zlib stream")) +
+                    ")");
       return;
     }
     case Compressor::lz4: {
