@@ -34,46 +34,31 @@ fs::path scratch() {
   return dir;
 }
 
-void write_file(const fs::path& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
 
+// The command's output; *status is its exit code.
 std::string capture(const std::string& command, int* status = nullptr) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[65536];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-  const int raw = pclose(pipe);
-  if (status) *status = raw;
-  return out;
+  const test::CommandResult r = test::run_command(command);
+  if (status) *status = r.status;
+  return r.output;
 }
 
-bool have_program(const std::string& name) {
-  return std::system(("command -v " + name + " >/dev/null 2>&1").c_str()) == 0;
-}
 
-// A python3 that has meshio and numpy (the system one; a virtualenv's may not).
+// A python3 with meshio and numpy, or empty.
 const std::string& meshio_python() {
-  static const std::string python = [] {
-    for (const char* p : {"/usr/bin/python3", "python3"})
-      if (std::system((std::string(p) + " -c 'import meshio, numpy' >/dev/null 2>&1").c_str()) == 0) return std::string(p);
-    return std::string();
-  }();
+  static const std::string python = test::python_with("meshio, numpy");
   return python;
 }
 
 #define REQUIRE_GMSH_AND_MESHIO()                                                  \
   do {                                                                             \
-    if (!have_program("gmsh")) GTEST_SKIP() << "no gmsh program";                  \
+    if (!test::have_program("gmsh")) GTEST_SKIP() << "no gmsh program";                  \
     if (meshio_python().empty()) GTEST_SKIP() << "no python3 with meshio and numpy"; \
   } while (0)
 
 // Meshes `geo` with gmsh into `out`; false if gmsh fails.
 bool run_gmsh(const std::string& geo, const std::string& args, const fs::path& out) {
   const fs::path geo_path = scratch() / (out.stem().string() + ".geo");
-  write_file(geo_path, geo);
+  test::write_file(geo_path, geo);
   const std::string command = "gmsh -3 '" + geo_path.string() + "' " + args + " -v 0 -o '" + out.string() + "' >/dev/null 2>&1";
   return std::system(command.c_str()) == 0 && fs::exists(out);
 }
@@ -115,7 +100,7 @@ struct Reference {
 
 std::optional<Reference> meshio_read(const fs::path& path) {
   const fs::path script = scratch() / "dump.py";
-  if (!fs::exists(script)) write_file(script, kMeshioDump);
+  if (!fs::exists(script)) test::write_file(script, kMeshioDump);
   int status = 0;
   const std::string text = capture(meshio_python() + " '" + script.string() + "' '" + path.string() + "' 2>/dev/null", &status);
   if (status != 0) return std::nullopt;
@@ -383,7 +368,7 @@ def write(source, formats, d):
             meshio.write("%s/meshio_%s_%d.msh" % (d, fmt, int(b)), out, file_format=fmt, binary=b)
 write(sys.argv[1], ["gmsh22", "gmsh"], sys.argv[2])
 )PY";
-  write_file(scratch() / "write_data.py", script);
+  test::write_file(scratch() / "write_data.py", script);
   ASSERT_EQ(std::system((meshio_python() + " '" + (scratch() / "write_data.py").string() + "' '" + tets.string() +
                          "' '" + scratch().string() + "' >/dev/null 2>&1").c_str()),
             0);
@@ -492,7 +477,7 @@ $EndPeriodic
 
 TEST(GmshReader, SparseTagsAndTimeSteps) {
   const fs::path path = scratch() / "sparse.msh";
-  write_file(path, kSparse22);
+  test::write_file(path, kSparse22);
   for (int step : {-1, 0, 1}) {
     SCOPED_TRACE(step);
     LoadOptions o;
@@ -559,7 +544,7 @@ $EndElements
 
 TEST(GmshReader, Version41Blocks) {
   const fs::path path = scratch() / "v41.msh";
-  write_file(path, kSparse41);
+  test::write_file(path, kSparse41);
   const CellMesh m = read_cells(path.string());
   ASSERT_EQ(m.point_count(), 5u);
   EXPECT_EQ(m.x, (std::vector<double>{0, 1, 1, 0, 0}));
@@ -570,7 +555,7 @@ TEST(GmshReader, Version41Blocks) {
   EXPECT_EQ(m.format, "Gmsh MSH 4.1 ASCII");
   const std::string good = kSparse41;
   for (size_t n = 0; n + 1 < good.size(); ++n) {
-    write_file(scratch() / "cut41.msh", good.substr(0, n));
+    test::write_file(scratch() / "cut41.msh", good.substr(0, n));
     EXPECT_THROW(read_cells((scratch() / "cut41.msh").string()), Error) << n;
   }
 }
@@ -579,7 +564,7 @@ TEST(GmshReader, Version41Blocks) {
 
 void expect_error(const std::string& text, const std::string& fragment, const char* name = "bad.msh") {
   const fs::path path = scratch() / name;
-  write_file(path, text);
+  test::write_file(path, text);
   try {
     read_cells(path.string());
     ADD_FAILURE() << "no error; expected one with \"" << fragment << "\"";
@@ -613,14 +598,14 @@ TEST(GmshReader, BadInput) {
   expect_error("$Nodes\n0\n$EndNodes\n", "does not start with $MeshFormat");
   // Unknown element types: skipped with a warning in ASCII files.
   const fs::path path = scratch() / "unknown_type.msh";
-  write_file(path, with(good, "100 2 2 1 1 10 7 300", "100 77 2 1 1 10 7 300 1 2 3"));
+  test::write_file(path, with(good, "100 2 2 1 1 10 7 300", "100 77 2 1 1 10 7 300 1 2 3"));
   const CellMesh m = read_cells(path.string());
   EXPECT_EQ(m.cell_count(), 2u);
   ASSERT_EQ(m.warnings.size(), 1u);
   EXPECT_NE(m.warnings[0].find("Gmsh type 77"), std::string::npos) << m.warnings[0];
   // Every truncation of a file is an error (never a crash or a wrong mesh).
   for (size_t n = 0; n + 1 < good.size(); ++n) {
-    write_file(scratch() / "cut.msh", good.substr(0, n));
+    test::write_file(scratch() / "cut.msh", good.substr(0, n));
     const bool after_data = good.compare(n + (good[n] == '\n'), 9, "$NodeData") == 0 ||
                             good.compare(n + (good[n] == '\n'), 12, "$ElementData") == 0 ||
                             good.compare(n + (good[n] == '\n'), 9, "$Periodic") == 0;
@@ -655,14 +640,14 @@ std::string binary22(int element_type, bool swapped) {
 TEST(GmshReader, BinaryByteOrderAndUnknownType) {
   for (bool swapped : {false, true}) {
     const fs::path path = scratch() / "b22.msh";
-    write_file(path, binary22(4, swapped));
+    test::write_file(path, binary22(4, swapped));
     const CellMesh m = read_cells(path.string());
     EXPECT_EQ(m.connectivity, (std::vector<uint32_t>{0, 1, 2, 3}));
     EXPECT_EQ(m.y, (std::vector<double>{0, 0, 1, 0}));
     expect_error(binary22(77, swapped), "unknown element type 77");
     const std::string good = binary22(4, swapped);
     for (size_t n = 0; n + 1 < good.size(); ++n) {
-      write_file(scratch() / "bcut.msh", good.substr(0, n));
+      test::write_file(scratch() / "bcut.msh", good.substr(0, n));
       EXPECT_THROW(read_cells((scratch() / "bcut.msh").string()), Error) << n;
     }
   }
@@ -670,7 +655,7 @@ TEST(GmshReader, BinaryByteOrderAndUnknownType) {
 
 TEST(GmshReader, RecognisedByContent) {
   const fs::path path = scratch() / "no_extension.dat";
-  write_file(path, kSparse22);
+  test::write_file(path, kSparse22);
   EXPECT_STREQ(io::choose_reader(path.string(), {}).format, "Gmsh MSH");
   EXPECT_EQ(read_cells(path.string()).point_count(), 5u);
 }

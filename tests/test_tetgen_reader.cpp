@@ -30,25 +30,17 @@ fs::path scratch() {
   return dir;
 }
 
-void write_file(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
-std::string capture(const std::string& command, int* status) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[65536];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-  *status = pclose(pipe);
-  return out;
+// The command's output; *status is its exit code.
+std::string capture(const std::string& command, int* status = nullptr) {
+  const test::CommandResult r = test::run_command(command);
+  if (status) *status = r.status;
+  return r.output;
 }
 
+// A python3 with meshio and numpy, or empty.
 const std::string& meshio_python() {
-  static const std::string python = [] {
-    for (const char* p : {"/usr/bin/python3", "python3"})
-      if (std::system((std::string(p) + " -c 'import meshio, numpy' >/dev/null 2>&1").c_str()) == 0) return std::string(p);
-    return std::string();
-  }();
+  static const std::string python = test::python_with("meshio, numpy");
   return python;
 }
 
@@ -113,7 +105,7 @@ const char* kTwoRegions = R"(# two nested cubes
 // Runs tetgen on `input` in the scratch directory; the output base name.
 fs::path run_tetgen(const std::string& input_name, const std::string& input, const std::string& switches) {
   const fs::path in = scratch() / input_name;
-  write_file(in, input);
+  test::write_file(in, input);
   const std::string command = "tetgen -" + switches + "Q '" + in.string() + "' >/dev/null 2>&1";
   EXPECT_EQ(std::system(command.c_str()), 0) << command;
   return scratch() / (in.stem().string() + ".1");
@@ -128,7 +120,7 @@ struct Reference {
 
 Reference meshio_read(const fs::path& ele) {
   const fs::path script = scratch() / "dump.py";
-  write_file(script, R"PY(
+  test::write_file(script, R"PY(
 import sys, meshio, numpy as np
 m = meshio.read(sys.argv[1])
 print("xyz", " ".join("%.17g" % v for v in m.points.ravel()))
@@ -260,8 +252,8 @@ const char* kNode = "# a tet and a point\n5 3 1 1\n0 0 0 0 1.5 1\n1 1 0 0 2.5 1\
 const char* kEle = "2 4 1\n0 0 1 2 3 7\n1 1 2 3 4 8\n";
 
 void expect_error(const std::string& node, const std::string& ele, const std::string& fragment) {
-  write_file(scratch() / "bad.node", node);
-  write_file(scratch() / "bad.ele", ele);
+  test::write_file(scratch() / "bad.node", node);
+  test::write_file(scratch() / "bad.ele", ele);
   try {
     read_cells((scratch() / "bad.ele").string());
     ADD_FAILURE() << "no error; expected one with \"" << fragment << "\"";
@@ -278,8 +270,8 @@ std::string with(std::string text, const std::string& from, const std::string& t
 }
 
 TEST(TetgenReader, SmallFilesAndBadInput) {
-  write_file(scratch() / "good.node", kNode);
-  write_file(scratch() / "good.ele", kEle);
+  test::write_file(scratch() / "good.node", kNode);
+  test::write_file(scratch() / "good.ele", kEle);
   const CellMesh m = read_cells((scratch() / "good.node").string());
   EXPECT_EQ(m.point_count(), 5u);
   EXPECT_EQ(m.connectivity, (std::vector<uint32_t>{0, 1, 2, 3, 1, 2, 3, 4}));
@@ -303,18 +295,18 @@ TEST(TetgenReader, SmallFilesAndBadInput) {
   expect_error(kNode, with(kEle, "0 0 1 2 3 7", "0 0 1 2 3 7 9"), "more values than the header says");
   expect_error(with(kNode, "0 0 0 0 1.5 1", "0 0 0 x 1.5 1"), kEle, "found \"x\"");
   std::remove((scratch() / "bad.ele").string().c_str());
-  write_file(scratch() / "lonely.node", kNode);
+  test::write_file(scratch() / "lonely.node", kNode);
   EXPECT_THROW(read_cells((scratch() / "lonely.node").string()), Error);
   // Every truncation of either file is an error.
   const std::string node = kNode, ele = kEle;
   for (size_t n = 0; n + 1 < node.size(); ++n) {
-    write_file(scratch() / "cut.node", node.substr(0, n));
-    write_file(scratch() / "cut.ele", ele);
+    test::write_file(scratch() / "cut.node", node.substr(0, n));
+    test::write_file(scratch() / "cut.ele", ele);
     EXPECT_THROW(read_cells((scratch() / "cut.ele").string()), Error) << n;
   }
   for (size_t n = 0; n + 1 < ele.size(); ++n) {
-    write_file(scratch() / "cut.node", node);
-    write_file(scratch() / "cut.ele", ele.substr(0, n));
+    test::write_file(scratch() / "cut.node", node);
+    test::write_file(scratch() / "cut.ele", ele.substr(0, n));
     EXPECT_THROW(read_cells((scratch() / "cut.ele").string()), Error) << n;
   }
 }

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <sys/wait.h>
@@ -33,18 +34,41 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs `tetcast ARGS` through the shell, capturing both streams.
-inline CommandResult run_cli(const std::string& args) {
-  std::string command = std::string("'") + TETCAST_CLI_PATH + "' " + args + " 2>&1";
+// Runs a shell command, capturing its standard output (and standard
+// error where the command redirects it there); status is the exit code,
+// or 128 + the signal.
+inline CommandResult run_command(const std::string& command) {
   CommandResult result;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return result;
-  char buffer[4096];
+  char buffer[65536];
   size_t n;
   while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
   int raw = pclose(pipe);
   result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
   return result;
+}
+
+// Runs `tetcast ARGS` through the shell, capturing both streams.
+inline CommandResult run_cli(const std::string& args) {
+  return run_command(std::string("'") + TETCAST_CLI_PATH + "' " + args + " 2>&1");
+}
+
+// Debian's python3 (or the one on PATH) if it imports `modules` (e.g.
+// "meshio, numpy"), else empty: the python3 first on PATH may be another
+// interpreter without Debian's packages.
+inline std::string python_with(const std::string& modules) {
+  for (const char* p : {"/usr/bin/python3", "python3"})
+    if (std::system((std::string(p) + " -c 'import " + modules + "' >/dev/null 2>&1").c_str()) == 0) return p;
+  return {};
+}
+
+inline bool have_program(const std::string& name) {
+  return std::system(("command -v " + name + " >/dev/null 2>&1").c_str()) == 0;
+}
+
+inline void write_file(const std::filesystem::path& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
 }
 
 inline std::filesystem::path temp_dir(const std::string& name) {
