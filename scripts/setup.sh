@@ -19,6 +19,8 @@ packages=(
   # tests: files written by other programs (VTK through ParaView's Python,
   # meshio (its Exodus II reader needs netCDF4), Gmsh, TetGen)
   paraview python3-paraview python3-meshio python3-netcdf4 python3-numpy python3-pytest gmsh tetgen
+  # VTK's renderer beside tetcast's, off screen (xvfb-run needs xauth)
+  xvfb xauth libgl1-mesa-dri
   # the Python module (pybind11, for Debian's /usr/bin/python3) and its docs example
   pybind11-dev python3-dev python3-matplotlib
   # sanitizers and fuzzing
