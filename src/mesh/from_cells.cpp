@@ -85,7 +85,10 @@ ArrayPick pick_array(const CellMesh& m, const std::string& spec) {
   if (name.empty()) {
     if (!m.active_scalars.empty()) std::tie(pick.array, pick.cell) = find(m.active_scalars);
     if (!pick.array && !m.point_data.empty()) pick.array = &m.point_data.front();
-    if (!pick.array && !m.cell_data.empty()) pick = {&m.cell_data.front(), true};
+    if (!pick.array && !m.cell_data.empty()) {
+      pick.array = &m.cell_data.front();
+      pick.cell = true;
+    }
     if (pick.array && pick.array->components > 1) pick.component_name = "magnitude";
     return pick;
   }
