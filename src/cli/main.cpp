@@ -283,6 +283,7 @@ std::string origin_json(const LoadedMesh& lm) {
   o << "],\n"
     << "  \"skipped_cells\": " << g.skipped_cells << ",\n"
     << "  \"higher_order_cells\": " << g.higher_order_cells << ",\n"
+    << "  \"higher_order_rendering\": \"by their corner points\",\n"
     << "  \"added_points\": " << g.added_points << ",\n"
     << "  \"dropped_collapsed_tets\": " << g.dropped_tets << ",\n"
     << "  \"arrays\": [";
