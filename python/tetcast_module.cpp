@@ -22,7 +22,6 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
 
 #include "memory/huge_pages.hpp"
 #include "render/prepared_mesh.hpp"
@@ -293,28 +292,6 @@ ArraySummary summary_of(const DataArray& a, bool cell) {
 }
 
 // Cube root of the mean tet volume, as from_cells reports it.
-double mean_tet_size(const TetMesh& m) {
-  const size_t tets = m.tet_count();
-  const double volume = tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, tets, 1 << 16), 0.0,
-      [&](const tbb::blocked_range<size_t>& r, double sum) {
-        for (size_t t = r.begin(); t < r.end(); ++t) {
-          const uint32_t* v = &m.tets[4 * t];
-          double e[3][3];
-          for (int k = 0; k < 3; ++k) {
-            e[k][0] = m.x[v[k + 1]] - m.x[v[0]];
-            e[k][1] = m.y[v[k + 1]] - m.y[v[0]];
-            e[k][2] = m.z[v[k + 1]] - m.z[v[0]];
-          }
-          sum += std::abs(e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
-                          e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
-                          e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
-        }
-        return sum;
-      },
-      std::plus<double>());
-  return tets ? std::cbrt(volume / double(tets)) : 0;
-}
 
 // The common case, (M, 4) tets with a one-component point array, made into
 // a TetMesh straight away: the tetrahedralisation stage would only copy
@@ -348,7 +325,7 @@ std::optional<TetMesh> tets_directly(const py::array& points, const py::array& c
   o.format = "numpy arrays";
   o.cells = mesh.tet_count();
   o.cell_types = {{kTetra, o.cells}};
-  o.mean_cell_size = mean_tet_size(mesh);
+  o.mean_cell_size = mesh.tet_count() ? std::cbrt(total_volume(mesh) / double(mesh.tet_count())) : 0;
   return mesh;
 }
 

@@ -92,7 +92,7 @@ double tet_volume(const TetMesh& m, size_t t) {
           e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
 }
 
-double total_volume(const TetMesh& m) {
+double summed_tet_volume(const TetMesh& m) {
   double v = 0;
   for (size_t t = 0; t < m.tet_count(); ++t) v += std::abs(tet_volume(m, t));
   return v;
@@ -209,7 +209,7 @@ struct SplitFacts {
 SplitFacts split_and_prepare(const CellMesh& m) {
   TetMesh t = TetMesh::from_cells(m);
   SplitFacts f;
-  f.volume = total_volume(t);
+  f.volume = summed_tet_volume(t);
   auto pm = prepare(std::move(t));
   const MeshInfo info = mesh_info(*pm);
   EXPECT_EQ(info.dropped_degenerate, 0u) << m.source;
@@ -310,7 +310,7 @@ TEST(Tetrahedralize, HigherOrderCellsUseTheirCorners) {
   TetMesh t = TetMesh::from_cells(m);
   EXPECT_EQ(t.tet_count(), 6u);
   EXPECT_EQ(t.origin.higher_order_cells, 1u);
-  EXPECT_NEAR(total_volume(t), 1.0, 1e-12);
+  EXPECT_NEAR(summed_tet_volume(t), 1.0, 1e-12);
 }
 
 TEST(Tetrahedralize, CollapsedCellsLoseOnlyTheirFlatTets) {
@@ -324,7 +324,7 @@ TEST(Tetrahedralize, CollapsedCellsLoseOnlyTheirFlatTets) {
   add_point_field(m);
   TetMesh t = TetMesh::from_cells(m);
   EXPECT_GT(t.origin.dropped_tets, 0u);
-  EXPECT_NEAR(total_volume(t), 0.5, 1e-12);
+  EXPECT_NEAR(summed_tet_volume(t), 0.5, 1e-12);
 }
 
 TEST(Tetrahedralize, LowerDimensionalCellsAreSkippedAndCounted) {

@@ -91,4 +91,7 @@ struct Bounds {
 };
 Bounds mesh_bounds(const TetMesh& mesh);
 
+// The sum of the tets' unsigned volumes (in parallel).
+double total_volume(const TetMesh& mesh);
+
 }  // namespace tetcast

@@ -3,7 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
 #include "tetcast/error.hpp"
 
@@ -97,6 +101,28 @@ void validate_mesh(const TetMesh& mesh) {
   check_sizes(mesh);
   check_finite(mesh);
   check_indices(mesh);
+}
+
+double total_volume(const TetMesh& mesh) {
+  auto volume_of = [&](size_t t) {
+    const uint32_t* v = &mesh.tets[4 * t];
+    double e[3][3];
+    for (int r = 0; r < 3; ++r) {
+      e[r][0] = mesh.x[v[r + 1]] - mesh.x[v[0]];
+      e[r][1] = mesh.y[v[r + 1]] - mesh.y[v[0]];
+      e[r][2] = mesh.z[v[r + 1]] - mesh.z[v[0]];
+    }
+    return std::abs(e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+                    e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
+                    e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0])) / 6;
+  };
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, mesh.tet_count(), 1 << 14), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double sum) {
+        for (size_t t = r.begin(); t != r.end(); ++t) sum += volume_of(t);
+        return sum;
+      },
+      std::plus<double>());
 }
 
 Bounds mesh_bounds(const TetMesh& mesh) {
