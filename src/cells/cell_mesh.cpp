@@ -200,7 +200,6 @@ void append_piece(CellMesh& mesh, CellMesh&& piece) {
   mesh.z.insert(mesh.z.end(), piece.z.begin(), piece.z.end());
   const bool polyhedra = !mesh.face_offsets.empty() || !piece.face_offsets.empty();
   if (polyhedra && mesh.face_offsets.empty()) mesh.face_offsets.assign(mesh.types.size() + 1, 0);
-  const uint64_t conn_base = mesh.connectivity.size(), face_base = mesh.face_stream.size();
   for (size_t c = 0; c < piece.types.size(); ++c) {
     mesh.types.push_back(piece.types[c]);
     for (uint64_t k = piece.offsets[c]; k < piece.offsets[c + 1]; ++k)
@@ -218,8 +217,6 @@ void append_piece(CellMesh& mesh, CellMesh&& piece) {
     }
     mesh.face_offsets.push_back(mesh.face_stream.size());
   }
-  (void)conn_base;
-  (void)face_base;
   append_arrays(mesh.point_data, std::move(piece.point_data), first, "point", mesh);
   append_arrays(mesh.cell_data, std::move(piece.cell_data), first, "cell", mesh);
   if (mesh.active_scalars.empty()) mesh.active_scalars = piece.active_scalars;
@@ -311,10 +308,9 @@ void validate_cells(const CellMesh& mesh) {
                        " but there are " + std::to_string(n) + " points (out of range)");
       }
     if (!mesh.face_offsets.empty()) {
+      // The faces' point ids are checked by the split (counts and ids interleave).
       if (mesh.face_offsets.size() != cells + 1 || mesh.face_offsets.back() != mesh.face_stream.size())
         fail(mesh, "polyhedron face offsets do not match the face stream");
-      for (uint32_t p : mesh.face_stream)
-        (void)p;  // ids are checked with the faces, by the split (counts and ids interleave)
     }
   }
   auto check_arrays = [&](const std::vector<DataArray>& arrays, size_t tuples, const char* kind) {

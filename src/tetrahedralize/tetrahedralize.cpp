@@ -208,6 +208,7 @@ class Splitter {
     const int type = m_.types[c];
     if (cell_dimension(type) < 3) return n;
     n.polyhedron = type == kPolyhedron;
+    check_cell(c);
     for_each_generated(c, uint32_t(m_.point_count()), [&](uint32_t a, uint32_t b, uint32_t cc, uint32_t d) {
       ++n.generated;
       n.tets += distinct(a, b, cc, d);
@@ -217,31 +218,37 @@ class Splitter {
 
   template <class Emit>
   void for_each_tet(size_t c, uint32_t centre, Emit&& emit) const {
-    if (cell_dimension(m_.types[c]) < 3) return;
     for_each_generated(c, centre, [&](uint32_t a, uint32_t b, uint32_t cc, uint32_t d) {
       if (distinct(a, b, cc, d)) emit(a, b, cc, d);
     });
   }
 
-  // Every tet of cell c, including those a collapsed cell makes flat.
-  template <class Emit>
-  void for_each_generated(size_t c, uint32_t centre, Emit&& emit) const {
+  // What the split needs of a 3D cell, checked once, in the counting pass.
+  void check_cell(size_t c) const {
     const int type = m_.types[c];
-    const uint64_t b = m_.offsets[c], size = m_.offsets[c + 1] - b;
-    const uint32_t* points = m_.connectivity.data() + b;
     if (type == kPolyhedron) {
       if (m_.face_offsets.empty()) cell_error(m_, c, "a polyhedron without faces");
-      const uint64_t fb = m_.face_offsets[c], fsize = m_.face_offsets[c + 1] - fb;
-      check_closed(m_, c, m_.face_stream.data() + fb, fsize);
-      split_polyhedron(m_.face_stream.data() + fb, fsize, centre, emit);
+      const uint64_t fb = m_.face_offsets[c];
+      check_closed(m_, c, m_.face_stream.data() + fb, m_.face_offsets[c + 1] - fb);
       return;
     }
     const Shape* s = shape_of(type);
     if (!s) cell_error(m_, c, "this cell type is not supported");
+    const uint64_t size = m_.offsets[c + 1] - m_.offsets[c];
     if (size < uint64_t(s->corners))
       cell_error(m_, c, "it has " + std::to_string(size) + " points, fewer than its " +
                             std::to_string(int(s->corners)) + " corners");
-    split_shape(*s, points, emit);
+  }
+
+  // Every tet of checked cell c, including those a collapsed cell makes flat.
+  template <class Emit>
+  void for_each_generated(size_t c, uint32_t centre, Emit&& emit) const {
+    if (m_.types[c] == kPolyhedron) {
+      const uint64_t fb = m_.face_offsets[c];
+      split_polyhedron(m_.face_stream.data() + fb, m_.face_offsets[c + 1] - fb, centre, emit);
+      return;
+    }
+    split_shape(*shape_of(m_.types[c]), m_.connectivity.data() + m_.offsets[c], emit);
   }
 
 };
