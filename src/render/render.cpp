@@ -257,6 +257,8 @@ const simd::PacketKernels* packet_kernels_for(Isa isa, const PreparedMesh& pm) {
 }
 
 void check_options(const RenderOptions& o) {
+  if (o.camera.scene || o.camera.matrices)
+    throw Error("scene cameras and camera matrices are not implemented yet");
   if (!(o.unit_distance > 0) || !std::isfinite(o.unit_distance))
     throw Error("unit distance must be positive");
   if (!(o.max_alpha > 0 && o.max_alpha <= 1)) throw Error("max alpha must be in (0, 1]");
