@@ -70,8 +70,10 @@ add_library(tetcast
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
   src/view/view_transform.cpp
+  src/view/near_zone.cpp
   src/visibility/visibility.cpp
   src/traversal/walk.cpp
+  src/traversal/world_walk.cpp
   src/traversal/packet_walk.cpp
   src/integration/transfer_function.cpp
   src/integration/colormap.cpp

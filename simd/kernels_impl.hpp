@@ -341,6 +341,11 @@ struct Lanes {
   using I = typename Pack<W>::I;
   I live{}, tet{}, face{}, steps{}, samples{};
   F px{}, py{}, z{}, s{};
+  // The scalar at z as integrated (s itself, or s * h for perspective
+  // frames), the screen Z where the ray ends, the ray's length per unit h
+  // (perspective), and the screen Z where the opacity reached the
+  // threshold of the output depth.
+  F value{}, z_end{}, k{}, depth{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at s (paper integrator)
   // The entry face's points, in the tet's outward order up to rotation:
@@ -409,6 +414,8 @@ class TileWalker {
         const size_t p = size_t(j) * in_.image_width + i;
         out_.flags[local] = 0;
         for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = 0;
+        if (out_.depth) out_.depth[local] = __builtin_inff();
+        if (in_.skip && in_.skip[p]) continue;
         if (in_.list_offset[p + 1] > in_.list_offset[p]) queue_[queued_++] = uint16_t(local);
       }
   }
@@ -432,6 +439,15 @@ class TileWalker {
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
     for (int c = 0; c < 4; ++c) L.color[c][k] = 0;
     L.samples[k] = 0;
+    L.z_end[k] = in_.z_end ? in_.z_end[p] : __builtin_inff();
+    L.depth[k] = __builtin_inff();
+    if (in_.perspective) {
+      const float* m = in_.ray_matrix;
+      const float x = L.px[k], y = L.py[k];
+      const float dx = m[0] * x + m[1] * y + m[2], dy = m[3] * x + m[4] * y + m[5];
+      const float dz = m[6] * x + m[7] * y + m[8];
+      L.k[k] = __builtin_sqrtf(dx * dx + dy * dy + dz * dz);
+    }
     enter(L, k);
   }
 
@@ -466,9 +482,12 @@ class TileWalker {
                     : sum == 0       ? (sp.s[v[0]] + sp.s[v[1]] + sp.s[v[2]]) / 3
                                      : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
     L.s[k] = s;
+    // Perspective: the screen scalar is s/h, with h = -1/Z.
+    const float value = in_.perspective && !Scalars::kPerCell ? s / -L.z[k] : s;
+    L.value[k] = value;
     if (!in_.exact) {  // the paper integrator carries the front values
       F tf[4];  // the packet lookup, for this one lane
-      transfer_.at(splat<F>(s), tf);
+      transfer_.at(splat<F>(value), tf);
       for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c][0];
     }
   }
@@ -479,6 +498,7 @@ class TileWalker {
     if (!(L.flags[k] & kPixelRedo)) out_.samples += uint32_t(L.samples[k]);
     for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
     out_.flags[local] = L.flags[k];
+    if (out_.depth) out_.depth[local] = L.depth[k];
   }
 
   void step(Lanes<W>& L);
@@ -539,13 +559,34 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const F zd = gather<W>(sp.z, id), sd = gather<W>(sp.s, id);
   const F zp = exit_a ? zc : exit_b ? za : zb, zq = exit_a ? zb : exit_b ? zc : za;
   const F s_p = exit_a ? sc : exit_b ? sa : sb, s_q = exit_a ? sb : exit_b ? sc : sa;
-  const F z_exit = edge_on ? L.z : vmax(L.z, (wd * zd + wp * zp + wq * zq) * inv);
+  F z_exit = edge_on ? L.z : vmax(L.z, (wd * zd + wp * zp + wq * zq) * inv);
   F s_exit = edge_on ? L.s : (wd * sd + wp * s_p + wq * s_q) * inv;
-  if constexpr (Scalars::kPerCell) s_exit = L.s = gather<W>(in_.cell_s, L.tet);
+  // A ray that ends inside this tet (far plane, opaque geometry) stops
+  // there; the screen scalar is linear in Z along the ray.
+  const I ends = ok & (z_exit >= L.z_end);
+  if (mask_bits<W>(ends)) {
+    const F z_stop = vmax(L.z, L.z_end);
+    const F run = z_exit - L.z;
+    const F part = run > 0 ? (z_stop - L.z) / (run > 0 ? run : splat<F>(1.0f)) : F{};
+    s_exit = ends ? L.s + (s_exit - L.s) * part : s_exit;
+    z_exit = ends ? z_stop : z_exit;
+  }
+  if constexpr (Scalars::kPerCell) s_exit = L.s = L.value = gather<W>(in_.cell_s, L.tet);
   const I exit_local = exit_a ? la : exit_b ? lb : lc;
   const I next = gather<W>(in_.neighbor, base + exit_local);
 
-  integrate(L, ok, s_exit, ok ? z_exit - L.z : F{});
+  // Perspective: s = (s/h) h and the length k (h1 - h0), h = -1/Z.
+  F value_exit = s_exit, length = z_exit - L.z;
+  if (in_.perspective) {
+    const F zz = z_exit * L.z;
+    length = L.k * length / (zz > 0 ? zz : splat<F>(1.0f));
+    if constexpr (!Scalars::kPerCell) value_exit = s_exit / -z_exit;
+  }
+  integrate(L, ok, value_exit, ok ? length : F{});
+  if (in_.depth_opacity <= 1) {
+    const I reached = ok & (L.color[3] >= in_.depth_opacity) & (L.depth == __builtin_inff());
+    L.depth = reached ? z_exit : L.depth;
+  }
   L.samples -= ok;  // a true mask is -1
   out_.lane_steps += W;
   uint32_t degenerate = mask_bits<W>(ok & ((wd == 0) | (wp == 0) | (wq == 0)));
@@ -556,6 +597,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
 
   L.z = ok ? z_exit : L.z;
   L.s = ok ? s_exit : L.s;
+  L.value = ok ? value_exit : L.value;
   // The exit face (d, P, Q) is the next tet's entry face as (d, Q, P).
   const I next_id[3] = {id, iq, ip};
   const F next_x[3] = {xd, xq, xp}, next_y[3] = {yd, yq, yp};
@@ -571,7 +613,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   L.face = ok ? next & 3 : L.face;
   L.steps += 1;
   const I leave = ok & (next == -1);
-  const I stop = ok & (L.color[3] >= in_.max_alpha);
+  const I stop = ok & ((L.color[3] >= in_.max_alpha) | ends);
   const I overrun = L.live & (L.steps > int32_t(in_.step_limit));
   const uint32_t attention = mask_bits<W>((L.live & ~ok) | leave | stop | overrun);
   if (attention) attend(L, attention, ok, leave, stop, overrun);
@@ -580,7 +622,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
 template <int W, class Scalars>
 void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   if (in_.exact) {
-    integrate_exact<W>(in_, transfer_, ok, L.s, s_back, length, L.color);
+    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.color);
     return;
   }
   F back[4];

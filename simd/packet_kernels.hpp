@@ -82,6 +82,19 @@ struct WalkInputs {
   // Cell data rendered exactly: the normalised scalar of every tet, constant
   // within it (in place of screen.s); null for point data.
   const float* cell_s = nullptr;
+  // Perspective frames (view/view_transform.hpp): screen Z = -1/h and the
+  // screen scalar is s/h; a segment's world length is k (h1 - h0) with
+  // k = |ray_matrix (X, Y, 1)| (row-major). Orthographic: Z is the length.
+  bool perspective = false;
+  float ray_matrix[9] = {};
+  // Per image pixel (row-major): the screen Z where the ray ends (far
+  // plane, opaque geometry); null: nowhere.
+  const float* z_end = nullptr;
+  // Per image pixel: 1 = cast elsewhere (the near zone), 0 = here; null: all here.
+  const uint8_t* skip = nullptr;
+  // WalkTileOutput::depth gets the screen Z where the accumulated opacity
+  // first reaches this; above 1: not wanted.
+  float depth_opacity = 2;
 };
 
 enum PixelFlag : uint8_t {
@@ -95,6 +108,7 @@ struct WalkTileOutput {
   uint8_t* flags;    // kTilePixels PixelFlag bits
   uint64_t samples;  // ray-tet segments integrated in the tile
   uint64_t lane_steps;  // packet steps x lanes: samples / lane_steps is lane use
+  float* depth = nullptr;  // kTilePixels screen Z (infinity: never), when depth_opacity <= 1
 };
 
 struct PacketKernels {

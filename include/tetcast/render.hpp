@@ -108,6 +108,8 @@ struct RenderStats {
   uint64_t redone_pixels = 0;      // rays the packet walk handed to the scalar path
   uint64_t lost_pixels = 0;        // of them, rays that still could not be
                                    // followed: filled with their neighbours' mean
+  uint64_t near_zone_pixels = 0;   // rays walked in world space from the near plane
+                                   // (a camera close to or inside the mesh)
   double prep1_s = 0, prep2_s = 0, visibility_s = 0, raycast_s = 0, total_s = 0;
   uint64_t frame_bytes = 0;        // per-frame data: screen points + pixel lists
   std::string isa;                 // the kernels that ran ("scalar", "avx512", ...)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <string>
 #include <type_traits>
 
 #include <tbb/info.h>
@@ -15,6 +17,8 @@
 #include "tetcast/render.hpp"
 #include "traversal/packet_walk.hpp"
 #include "traversal/walk.hpp"
+#include "traversal/world_walk.hpp"
+#include "view/near_zone.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"
 
@@ -117,8 +121,43 @@ ScalarRange scalar_range(const PreparedMesh& pm, const RenderOptions& opt) {
   return {pm.scalar_min, pm.scalar_max};
 }
 
+// Where each pixel's ray ends, in screen Z: the far plane, or the opaque
+// geometry of options.depth_limit where that is nearer. Empty: nowhere.
+struct RayEnds {
+  std::vector<double> z;
+  std::vector<float> z_float;  // for the packet kernels
+  double at(size_t p) const { return z.empty() ? std::numeric_limits<double>::infinity() : z[p]; }
+  uint64_t bytes() const { return vector_bytes(z) + vector_bytes(z_float); }
+};
+
+RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
+  RayEnds ends;
+  const size_t pixels = size_t(f.width) * f.height;
+  if (o.depth_limit.empty() && !std::isfinite(f.far_z)) return ends;
+  if (!o.depth_limit.empty() && o.depth_limit.size() != pixels)
+    throw Error("depth limit: " + std::to_string(o.depth_limit.size()) + " values for an image of " +
+                std::to_string(pixels) + " pixels");
+  ends.z.resize(pixels);
+  ends.z_float.resize(pixels);
+  tbb::parallel_for(0, f.height, [&](int j) {
+    for (int i = 0; i < f.width; ++i) {
+      const size_t p = size_t(j) * f.width + i;
+      double z = f.far_z;
+      if (!o.depth_limit.empty()) {
+        const float d = o.depth_limit[p];
+        // A z-buffer holds [0, 1]; anything else (NaN too) ends nothing.
+        if (d >= 0 && d < 1) z = std::min(z, f.z_of_window_depth(i + 0.5, j + 0.5, d));
+      }
+      ends.z[p] = z;
+      ends.z_float[p] = float(std::clamp(z, -1e30, 1e30));
+    }
+  });
+  return ends;
+}
+
 // Prep.II and visibility of one frame: float screen points for the packet
-// kernels, double for the scalar path (kernels null).
+// kernels, double for the scalar path (kernels null). The near zone's
+// boundary faces are left out of the lists.
 template <class T>
 struct FrameData {
   ScreenArrays<T> screen;
@@ -128,25 +167,44 @@ struct FrameData {
 
 template <class T>
 void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarRange& range,
-                   const simd::PacketKernels* kernels, FrameData<T>& out,
+                   const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
                    RenderStats* timing = nullptr) {
   auto t = Clock::now();
   transform_points(pm.mesh, frame, range.lo, range.hi, out.screen);
   if (timing) timing->prep2_s = seconds_since(t);
   t = Clock::now();
   if constexpr (std::is_same_v<T, float>)
-    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists);
+    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists, zone.before_near);
   else
-    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists);
+    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists, zone.before_near);
   if (timing) timing->visibility_s = seconds_since(t);
 }
+
+// The per-pixel facts of one ray for the scalar walks.
+RayDepth ray_depth(const ViewFrame& f, const RayEnds& ends, const RenderOptions& o, int i, int j) {
+  RayDepth d;
+  d.perspective = f.perspective;
+  if (f.perspective) d.k = f.ray_scale(i + 0.5, j + 0.5);
+  d.z_end = ends.at(size_t(j) * f.width + i);
+  if (o.depth_opacity) d.depth_opacity = *o.depth_opacity;
+  return d;
+}
+
+// The output depth: screen Z of the opacity threshold, or infinity (never).
+struct DepthOut {
+  std::vector<double> z;  // empty: not wanted
+  void set(size_t p, double value) {
+    if (!z.empty()) z[p] = value;
+  }
+};
 
 // The scalar reference: one ray at a time, in double precision. Casts the
 // pixels for which `wanted(i, j)` holds, in parallel over tiles, adds their
 // counts to the statistics and fills the rays it lost.
 template <class Wanted>
 void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists& lists,
-                 const RenderOptions& opt, Wanted&& wanted, Image& image, RenderStats& stats) {
+                 const RenderOptions& opt, const ViewFrame& frame, const RayEnds& ends,
+                 Wanted&& wanted, Image& image, RenderStats& stats, DepthOut& depth) {
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> lost(size_t(lists.width) * lists.height, 0);
@@ -161,8 +219,11 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
           if (!wanted(i, j)) continue;
           auto entries = lists.at(i, j);
           RayColor col;
+          depth.set(size_t(j) * lists.width + i, std::numeric_limits<double>::infinity());
           if (!entries.empty()) {
-            RayOutcome o = cast_ray(pm, sp, i + 0.5, j + 0.5, entries, params);
+            RayOutcome o = cast_ray(pm, sp, i + 0.5, j + 0.5, entries, params,
+                                    ray_depth(frame, ends, opt, i, j));
+            depth.set(size_t(j) * lists.width + i, o.depth_z);
             col = o.color;
             ++c.active;
             c.samples += o.samples;
@@ -185,19 +246,22 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
 // double precision, with its fallback), which is also what they count as.
 void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
                   const simd::PacketKernels& kernels, const RenderOptions& opt,
-                  const ViewFrame& frame, const ScalarRange& range, Image& image,
-                  RenderStats& stats) {
+                  const ViewFrame& frame, const ScalarRange& range, const NearZone& zone,
+                  const RayEnds& ends, Image& image, RenderStats& stats, DepthOut& depth) {
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
-  const PacketWalk walk(pm, sp, lists, opt);
+  const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(),
+                             zone.pixel.empty() ? nullptr : zone.pixel.data()};
+  const PacketWalk walk(pm, sp, lists, opt, walk_frame);
   const Compositor compositor(opt.background);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
     float rgba[4 * simd::kTilePixels];
     uint8_t flags[simd::kTilePixels];
+    float tile_depth[simd::kTilePixels];
     for (int t = range.begin(); t != range.end(); ++t) {
       const simd::TileRect r = grid.rect(t);
-      simd::WalkTileOutput out{rgba, flags, 0, 0};
+      simd::WalkTileOutput out{rgba, flags, 0, 0, depth.z.empty() ? nullptr : tile_depth};
       kernels.walk_tile(walk.inputs(), r, out);
       TileCounts& c = counts[t];
       c.samples = out.samples;
@@ -210,10 +274,12 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
             redo[size_t(j) * grid.width + i] = 1;
             continue;
           }
+          if (!zone.pixel.empty() && zone.pixel[size_t(j) * grid.width + i]) continue;
           c.active += (f & simd::kPixelActive) != 0;
           c.degenerate += (f & simd::kPixelDegenerate) != 0;
           const float* p = &rgba[4 * local];
           compositor.store(image, i, j, p[0], p[1], p[2], p[3]);
+          depth.set(size_t(j) * grid.width + i, tile_depth[local]);
         }
     }
   });
@@ -227,10 +293,54 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
     // own pixel lists (the float lists can disagree exactly where the
     // packet walk gave up).
     FrameData<double> redo_frame;
-    prepare_frame(pm, frame, range, nullptr, redo_frame);
+    prepare_frame(pm, frame, range, nullptr, zone, redo_frame);
     auto wanted = [&](int i, int j) { return redo[size_t(j) * grid.width + i] != 0; };
-    cast_scalar(pm, redo_frame.screen, redo_frame.lists, opt, wanted, image, stats);
+    cast_scalar(pm, redo_frame.screen, redo_frame.lists, opt, frame, ends, wanted, image, stats, depth);
   }
+}
+
+// The near zone's rays, on the world-space walk, in parallel over rows.
+void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
+                    const PixelLists& lists, const RenderOptions& opt, const ScalarRange& range,
+                    const RayEnds& ends, Image& image, RenderStats& stats, DepthOut& depth) {
+  const int w = frame.width, h = frame.height;
+  const WorldRayInputs in{&pm, &frame, &zone, range.lo, range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+  const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
+  const Compositor compositor(opt.background);
+  std::vector<TileCounts> counts(h);
+  std::vector<uint8_t> lost(size_t(w) * h, 0);
+  tbb::parallel_for(0, h, [&](int j) {
+    TileCounts& c = counts[j];
+    for (int i = 0; i < w; ++i) {
+      const size_t p = size_t(j) * w + i;
+      if (!zone.pixel[p]) continue;
+      RayOutcome o = cast_world_ray(in, i, j, lists.at(i, j), params, ray_depth(frame, ends, opt, i, j));
+      c.active += o.samples > 0;
+      c.samples += o.samples;
+      c.fallback += o.fallback;
+      c.lost += o.lost;
+      lost[p] = o.lost;
+      compositor.store(image, i, j, o.color.r, o.color.g, o.color.b, o.color.a);
+      depth.set(p, o.depth_z);
+    }
+  });
+  const uint64_t lost_before = stats.lost_pixels;
+  add_counts(counts, stats);
+  stats.near_zone_pixels = uint64_t(std::count(zone.pixel.begin(), zone.pixel.end(), 1));
+  if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
+}
+
+// Screen Z of the output depth to window depth, 1 where never reached.
+std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
+  std::vector<float> out(depth.z.size(), 1.0f);
+  tbb::parallel_for(0, f.height, [&](int j) {
+    for (int i = 0; i < f.width; ++i) {
+      const size_t p = size_t(j) * f.width + i;
+      const double z = depth.z[p];
+      if (std::isfinite(z)) out[p] = float(std::clamp(f.window_depth(i + 0.5, j + 0.5, z), 0.0, 1.0));
+    }
+  });
+  return out;
 }
 
 simd::Isa kernel_isa(Isa isa) {
@@ -257,14 +367,14 @@ const simd::PacketKernels* packet_kernels_for(Isa isa, const PreparedMesh& pm) {
 }
 
 void check_options(const RenderOptions& o) {
-  if (o.camera.scene || o.camera.matrices)
-    throw Error("scene cameras and camera matrices are not implemented yet");
   if (!(o.unit_distance > 0) || !std::isfinite(o.unit_distance))
     throw Error("unit distance must be positive");
   if (!(o.max_alpha > 0 && o.max_alpha <= 1)) throw Error("max alpha must be in (0, 1]");
   for (int k = 0; k < 4; ++k)
     if (!(o.background[k] >= 0 && o.background[k] <= 1))
       throw Error("background components must be in [0, 1]");
+  if (o.depth_opacity && !(*o.depth_opacity >= 0 && *o.depth_opacity <= 1))
+    throw Error("depth opacity must be in [0, 1]");
   if (o.scalar_range && !(o.scalar_range->first < o.scalar_range->second))
     throw Error("scalar range must have LO < HI");
 }
@@ -338,9 +448,10 @@ uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
   uint64_t bytes = 0;
   make_arena(opt.threads).execute([&] {
+    const NearZone zone = build_near_zone(pm, frame);
     auto measure = [&](auto& data) {
-      prepare_frame(pm, frame, scalar_range(pm, opt), kernels, data);
-      bytes = data.bytes();
+      prepare_frame(pm, frame, scalar_range(pm, opt), kernels, zone, data);
+      bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
     };
     if (kernels) {
       FrameData<float> data;
@@ -370,27 +481,38 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
+  DepthOut depth;
+  if (opt.depth_opacity) depth.z.assign(size_t(frame.width) * frame.height, std::numeric_limits<double>::infinity());
   make_arena(opt.threads).execute([&] {
-    // Prep.II and visibility (timed inside), then ray casting.
+    // Prep.II (with the near zone and the rays' ends) and visibility
+    // (timed inside), then ray casting.
+    const auto t2 = Clock::now();
+    const NearZone zone = build_near_zone(pm, frame);
+    const RayEnds ends = ray_ends(frame, opt);
+    const double extra_prep2 = seconds_since(t2);
     auto run = [&](auto& data, auto&& cast) {
-      prepare_frame(pm, frame, range, kernels, data, &st);
+      prepare_frame(pm, frame, range, kernels, zone, data, &st);
+      st.prep2_s += extra_prep2;
       const auto t = Clock::now();
       cast(data);
+      if (zone.active()) cast_near_zone(pm, frame, zone, data.lists, opt, range, ends, image, st, depth);
       st.raycast_s = seconds_since(t);
-      st.frame_bytes = data.bytes();
+      st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z);
     };
     if (kernels) {
       FrameData<float> data;
       run(data, [&](const FrameData<float>& d) {
-        cast_packets(pm, d.screen, d.lists, *kernels, opt, frame, range, image, st);
+        cast_packets(pm, d.screen, d.lists, *kernels, opt, frame, range, zone, ends, image, st, depth);
       });
     } else {
       FrameData<double> data;
       run(data, [&](const FrameData<double>& d) {
-        cast_scalar(pm, d.screen, d.lists, opt, [](int, int) { return true; }, image, st);
+        auto wanted = [&](int i, int j) { return zone.pixel.empty() || !zone.pixel[size_t(j) * frame.width + i]; };
+        cast_scalar(pm, d.screen, d.lists, opt, frame, ends, wanted, image, st, depth);
       });
     }
   });
+  if (opt.depth_opacity) result.depth = window_depths(frame, depth);
   st.total_s = seconds_since(t_total);
   return result;
 }

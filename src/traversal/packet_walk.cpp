@@ -26,7 +26,7 @@ void append_cubics(double (*f)(double), double (*df)(double, double), std::vecto
 }  // namespace
 
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
-                       const RenderOptions& opt) {
+                       const RenderOptions& opt, const WalkFrame& wf) {
   const double inv_unit_ = 1 / opt.unit_distance;
   const auto& p = opt.transfer.points();
   for (const TransferPoint& q : p) lo_.push_back(float(q.s));
@@ -63,6 +63,14 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
              float(opt.max_alpha),
              uint32_t(pm.mesh.tet_count() + 16),
              sp.cell_s.empty() ? nullptr : sp.cell_s.data()};
+  if (wf.frame && wf.frame->perspective) {
+    inputs_.perspective = true;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) inputs_.ray_matrix[3 * r + c] = float(wf.frame->ray_matrix[c][r]);
+  }
+  inputs_.z_end = wf.z_end;
+  inputs_.skip = wf.skip;
+  if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
 }
 
 }  // namespace tetcast

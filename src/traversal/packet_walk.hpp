@@ -12,11 +12,19 @@
 
 namespace tetcast {
 
+// What a frame adds beyond the mesh and its pixel lists (simd::WalkInputs):
+// the projection, where each ray ends and which pixels are cast elsewhere.
+struct WalkFrame {
+  const ViewFrame* frame = nullptr;  // null: orthographic
+  const float* z_end = nullptr;      // per pixel, screen Z; null: nowhere
+  const uint8_t* skip = nullptr;     // per pixel; null: none
+};
+
 class PacketWalk {
  public:
-  // Keeps pointers to all four arguments: they must outlive the walk.
+  // Keeps pointers to all its arguments: they must outlive the walk.
   PacketWalk(const PreparedMesh& mesh, const ScreenPointsF& screen, const PixelLists& lists,
-             const RenderOptions& options);
+             const RenderOptions& options, const WalkFrame& frame = {});
   PacketWalk(const PacketWalk&) = delete;
   PacketWalk& operator=(const PacketWalk&) = delete;
 

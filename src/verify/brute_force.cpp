@@ -28,9 +28,27 @@ double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
 }  // namespace
 
-BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, double hi) {
+BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, double hi) : frame_(f) {
   const TetMesh& m = pm.mesh;
   const size_t n = m.point_count();
+  world_ = f.perspective || std::isfinite(f.near_z);
+  if (world_) {
+    s_.resize(n);
+    const double scale = hi > lo ? 255 / (hi - lo) : 0;
+    for (size_t p = 0; p < n; ++p) s_[p] = (m.scalar[p] - lo) * scale;
+    const Bounds& b = pm.bounds;
+    const double size = std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
+    world_tets_.reserve(m.tet_count());
+    for (size_t t = 0; t < m.tet_count(); ++t) {
+      WorldTet tet = make_world_tet(pm, &m.tets[4 * t], kInclusion * (size > 0 ? size : 1));
+      if (!m.cell_scalar.empty()) {
+        tet.s0 = (m.cell_scalar[t] - lo) * scale;
+        tet.grad[0] = tet.grad[1] = tet.grad[2] = 0;
+      }
+      world_tets_.push_back(tet);
+    }
+    return;
+  }
   x_.resize(n);
   y_.resize(n);
   z_.resize(n);
@@ -136,7 +154,113 @@ double BruteForce::scalar_at(const Tet& t, double px, double py, double z) const
 // shared face or edge; the scalar is continuous there, so any covering tet
 // gives the same field. A sweep in depth order keeps each stretch of the
 // ray once, from the first tet that covers it.
+BruteForce::WorldTet BruteForce::make_world_tet(const PreparedMesh& pm, const uint32_t* v,
+                                                double tolerance) const {
+  const TetMesh& m = pm.mesh;
+  auto point = [&](uint32_t i) { return Vec{m.x[i], m.y[i], m.z[i]}; };
+  WorldTet t;
+  t.xmin = t.ymin = std::numeric_limits<double>::infinity();
+  t.xmax = t.ymax = -t.xmin;
+  bool seen = true;
+  for (int k = 0; k < 4; ++k) {
+    const glm::dvec3 q = frame_.project({m.x[v[k]], m.y[v[k]], m.z[v[k]]});
+    if (!(std::isfinite(q.x) && std::isfinite(q.y))) seen = false;
+    t.xmin = std::min(t.xmin, q.x);
+    t.xmax = std::max(t.xmax, q.x);
+    t.ymin = std::min(t.ymin, q.y);
+    t.ymax = std::max(t.ymax, q.y);
+  }
+  // The screen box is only a filter: a hair wider than rounding, and
+  // everything for a tet reaching behind the eye.
+  const double hair = 1e-6 * (1 + std::abs(t.xmin) + std::abs(t.xmax) + std::abs(t.ymin) + std::abs(t.ymax));
+  if (seen) {
+    t.xmin -= hair;
+    t.ymin -= hair;
+    t.xmax += hair;
+    t.ymax += hair;
+  } else {
+    t.xmin = t.ymin = -std::numeric_limits<double>::infinity();
+    t.xmax = t.ymax = std::numeric_limits<double>::infinity();
+  }
+  for (int f = 0; f < 4; ++f) {
+    uint32_t w[3], k = 0;
+    for (int i = 0; i < 4; ++i)
+      if (i != f) w[k++] = v[i];
+    std::sort(w, w + 3);
+    Vec a = point(w[0]);
+    Vec nrm = cross(sub(point(w[1]), a), sub(point(w[2]), a));
+    if (dot(nrm, sub(point(v[f]), a)) > 0) nrm = {-nrm.x, -nrm.y, -nrm.z};
+    t.normal[f][0] = nrm.x;
+    t.normal[f][1] = nrm.y;
+    t.normal[f][2] = nrm.z;
+    t.base[f][0] = a.x;
+    t.base[f][1] = a.y;
+    t.base[f][2] = a.z;
+    t.slack[f] = tolerance * std::sqrt(dot(nrm, nrm));
+  }
+  Vec p0 = point(v[0]);
+  Vec e1 = sub(point(v[1]), p0), e2 = sub(point(v[2]), p0), e3 = sub(point(v[3]), p0);
+  Vec c23 = cross(e2, e3), c31 = cross(e3, e1), c12 = cross(e1, e2);
+  double det = dot(e1, c23);
+  double d1 = s_[v[1]] - s_[v[0]], d2 = s_[v[2]] - s_[v[0]], d3 = s_[v[3]] - s_[v[0]];
+  t.p0[0] = p0.x;
+  t.p0[1] = p0.y;
+  t.p0[2] = p0.z;
+  t.grad[0] = (d1 * c23.x + d2 * c31.x + d3 * c12.x) / det;
+  t.grad[1] = (d1 * c23.y + d2 * c31.y + d3 * c12.y) / det;
+  t.grad[2] = (d1 * c23.z + d2 * c31.z + d3 * c12.z) / det;
+  t.s0 = s_[v[0]];
+  return t;
+}
+
+// As segments(), along the world ray origin + t direction, within the
+// near and far planes.
+std::vector<RaySegment> BruteForce::world_segments(double px, double py) const {
+  const WorldRay ray = frame_.ray(px, py);
+  const Vec o{ray.origin.x, ray.origin.y, ray.origin.z}, d{ray.direction.x, ray.direction.y, ray.direction.z};
+  const double t_near = frame_.ray_t(px, py, frame_.near_z);
+  const double t_far = frame_.ray_t(px, py, frame_.far_z);
+  std::vector<RaySegment> found;
+  for (uint32_t k = 0; k < world_tets_.size(); ++k) {
+    const WorldTet& t = world_tets_[k];
+    if (px < t.xmin || px > t.xmax || py < t.ymin || py > t.ymax) continue;
+    double lo = t_near, hi = t_far;
+    bool inside = true;
+    for (int f = 0; f < 4 && inside; ++f) {
+      const Vec n{t.normal[f][0], t.normal[f][1], t.normal[f][2]};
+      const double c = dot(n, sub(o, Vec{t.base[f][0], t.base[f][1], t.base[f][2]}));
+      const double nd = dot(n, d);
+      if (nd == 0) {
+        inside = c <= t.slack[f];
+        continue;
+      }
+      const double tb = (t.slack[f] - c) / nd;
+      if (nd < 0) lo = std::max(lo, tb);
+      else hi = std::min(hi, tb);
+    }
+    if (inside && lo < hi) found.push_back({lo, hi, 0, 0, k});
+  }
+  std::sort(found.begin(), found.end(), [](const RaySegment& a, const RaySegment& b) {
+    return a.z_in != b.z_in ? a.z_in < b.z_in : a.z_out < b.z_out;
+  });
+  auto scalar_at = [&](const WorldTet& t, double depth) {
+    const Vec q{o.x + depth * d.x - t.p0[0], o.y + depth * d.y - t.p0[1], o.z + depth * d.z - t.p0[2]};
+    return t.s0 + t.grad[0] * q.x + t.grad[1] * q.y + t.grad[2] * q.z;
+  };
+  std::vector<RaySegment> pieces;
+  double covered = -std::numeric_limits<double>::infinity();
+  for (const RaySegment& s : found) {
+    if (s.z_out <= covered) continue;
+    const double zi = std::max(s.z_in, covered);
+    const WorldTet& t = world_tets_[s.tet];
+    pieces.push_back({zi, s.z_out, scalar_at(t, zi), scalar_at(t, s.z_out), s.tet});
+    covered = s.z_out;
+  }
+  return pieces;
+}
+
 std::vector<RaySegment> BruteForce::segments(double px, double py) const {
+  if (world_) return world_segments(px, py);
   std::vector<RaySegment> found;
   for (uint32_t k = 0; k < tets_.size(); ++k) {
     const Tet& t = tets_[k];
@@ -163,11 +287,20 @@ std::vector<RaySegment> BruteForce::segments(double px, double py) const {
 namespace {
 
 // Front to back, stopping after the segment that reaches max_alpha, as
-// the walk does.
-RayColor integrate_ray(const std::vector<RaySegment>& segs, const RenderOptions& o) {
+// the walk does, or at t_end. `reached` gets the depth where the opacity
+// first reached depth_opacity (infinity: never).
+RayColor integrate_ray(const std::vector<RaySegment>& segs, const RenderOptions& o,
+                       double t_end = std::numeric_limits<double>::infinity(),
+                       double* reached = nullptr) {
   RayColor color;
   const double inv_unit = 1 / o.unit_distance;
-  for (const RaySegment& s : segs) {
+  if (reached) *reached = std::numeric_limits<double>::infinity();
+  for (RaySegment s : segs) {
+    if (s.z_in >= t_end) break;
+    if (s.z_out > t_end) {
+      s.s_out = s.s_in + (s.s_out - s.s_in) * (t_end - s.z_in) / (s.z_out - s.z_in);
+      s.z_out = t_end;
+    }
     double length = s.z_out - s.z_in;
     if (o.integrator == Integrator::paper) {
       ColorAttenuation f = o.transfer.at(s.s_in), b = o.transfer.at(s.s_out);
@@ -177,6 +310,8 @@ RayColor integrate_ray(const std::vector<RaySegment>& segs, const RenderOptions&
     } else {
       integrate_exact(o.transfer, s.s_in, s.s_out, length, inv_unit, color);
     }
+    if (reached && o.depth_opacity && color.a >= *o.depth_opacity && std::isinf(*reached))
+      *reached = s.z_out;
     if (color.a >= o.max_alpha) break;
   }
   return color;
@@ -208,12 +343,21 @@ ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) 
   out.image.height = h;
   out.image.rgba.assign(size_t(w) * h * 4, 0.0f);
   out.coverage.assign(size_t(w) * h, 0.0);
+  if (o.depth_opacity) out.depth.assign(size_t(w) * h, 1.0f);
   tbb::parallel_for(0, h, [&](int j) {
     for (int i = 0; i < w; ++i) {
       const size_t p = size_t(j) * w + i;
-      std::vector<RaySegment> segs = bf.segments(i + 0.5, j + 0.5);
+      const double X = i + 0.5, Y = j + 0.5;
+      std::vector<RaySegment> segs = bf.segments(X, Y);
       for (const RaySegment& s : segs) out.coverage[p] += s.z_out - s.z_in;
-      store_pixel(integrate_ray(segs, o), o.background, &out.image.rgba[4 * p]);
+      // Opaque geometry: where the depth limit's window depth lies on the ray.
+      double t_end = std::numeric_limits<double>::infinity();
+      if (!o.depth_limit.empty() && o.depth_limit[p] >= 0 && o.depth_limit[p] < 1)
+        t_end = frame.ray_t(X, Y, frame.z_of_window_depth(X, Y, o.depth_limit[p]));
+      double reached;
+      store_pixel(integrate_ray(segs, o, t_end, &reached), o.background, &out.image.rgba[4 * p]);
+      if (o.depth_opacity && std::isfinite(reached))
+        out.depth[p] = float(std::clamp(frame.window_depth(X, Y, frame.screen_z(X, Y, reached)), 0.0, 1.0));
     }
   });
   return out;

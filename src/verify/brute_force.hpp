@@ -24,14 +24,19 @@ struct RaySegment {
 
 class BruteForce {
  public:
-  // Screen space of `frame` (computed here, not by transform_points);
-  // scalars normalised over [lo, hi] like render.
+  // The fitted orthographic camera: screen space of `frame` (computed here,
+  // not by transform_points). Any other camera (perspective, clipping
+  // planes): every pixel's world-space ray from frame.ray(), clipped to the
+  // near and far planes, against every tet's world-space planes. Scalars
+  // normalised over [lo, hi] like render.
   BruteForce(const PreparedMesh& mesh, const ViewFrame& frame, double lo, double hi);
 
   // The ray X = px, Y = py inside the mesh, as consecutive segments of
   // positive length sorted by depth, each taken from one tet; together
   // they cover the union of the ray's intersections with all tets once.
+  // Depths are the walk's t (ViewFrame::ray_t): world units along the ray.
   std::vector<RaySegment> segments(double px, double py) const;
+  const ViewFrame& frame() const { return frame_; }
 
  private:
   // A face plane, computed from its vertices in ascending global order so
@@ -59,16 +64,30 @@ class BruteForce {
   std::vector<double> x_, y_, z_, s_;
   std::vector<Tet> tets_;
   double pixel_size_ = 1, tolerance_ = 0;
+
+  // The world-space version, for every camera but the fitted one.
+  struct WorldTet {
+    double xmin, xmax, ymin, ymax;  // screen box; infinite when a point is behind the eye
+    double normal[4][3], base[4][3];  // outward planes
+    double slack[4];
+    double p0[3], grad[3], s0;
+  };
+  bool world_ = false;
+  ViewFrame frame_;
+  std::vector<WorldTet> world_tets_;
+  WorldTet make_world_tet(const PreparedMesh& pm, const uint32_t* v, double tolerance) const;
+  std::vector<RaySegment> world_segments(double px, double py) const;
 };
 
 struct ReferenceImage {
   Image image;                  // like render(): premultiplied, background composited
   std::vector<double> coverage; // total segment length per pixel (row major)
+  std::vector<float> depth;     // window depth, as RenderResult::depth (when asked)
 };
 
 // Renders like tetcast::render with the same options (camera, transfer
 // function, integrator, scalar range, unit distance, early termination,
-// background).
+// background, depth limit and output depth).
 ReferenceImage reference_render(const PreparedMesh& mesh, const RenderOptions& options);
 
 // One pixel of that image: the ray X = px, Y = py of `bf`'s frame.

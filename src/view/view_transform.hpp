@@ -2,31 +2,97 @@
 // Prep.II: the per-frame transform of every point to screen space.
 //
 // Screen space: X grows to the right and Y downwards, in pixels, with the
-// centre of pixel (i, j) at (i + 1/2, j + 1/2); Z is the distance along the
-// view direction (world units). Rays are the lines X, Y = const, travelling
-// towards +Z. The map is a rotation, a scale and a reflection of Y, whose
-// determinant is positive, so tets stay positively oriented.
+// centre of pixel (i, j) at (i + 1/2, j + 1/2). Rays are the lines
+// X, Y = const, travelling towards +Z. The map keeps tets positively
+// oriented (its determinant is positive; mirrored cameras are refused).
+//
+// Orthographic cameras: a rotation, a scale and a reflection of Y; Z is the
+// distance along the rays (world units).
+//
+// Perspective cameras: the projective map X = x/h, Y = y/h, Z = -1/h, with
+// h the eye-space depth (the clip-space w). It maps planes to planes, so
+// tets stay tets and the paper's screen-space walk holds unchanged; what
+// changes is interpolation. A field linear in world space, divided by h, is
+// linear in screen space, so the screen scalar is s/h and the walk
+// recovers s = (s/h) * h with h = -1/Z (perspective-correct); the length of
+// a segment is k(X, Y) * (h_back - h_front), k the ray's length per unit h.
+// Points behind the eye have no image: the near zone (near_zone.hpp) keeps
+// the rays that could meet them off the screen-space path.
+#include <limits>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "tetcast/mesh.hpp"
 #include "tetcast/render.hpp"
 
 namespace tetcast {
 
-struct ViewFrame {
-  glm::dvec3 centre, right, up, view;
-  double pixel_size = 1;  // world units per pixel
-  int width = 0, height = 0;
+// A pixel's ray in world space: point(t) = origin + t * direction (unit).
+// t is the depth the walk reports: Z itself for orthographic frames, the
+// distance from the eye for perspective ones.
+struct WorldRay {
+  glm::dvec3 origin, direction;
 };
 
-// The camera of the documentation (docs/formats.md). Throws Error for a
-// zero view direction, an up vector parallel to it, or a bad size/zoom.
+struct ViewFrame {
+  int width = 0, height = 0;
+  bool perspective = false;
+
+  // Orthographic: X = (p - centre).right / pixel_width + width / 2,
+  // Y = height / 2 - (p - centre).up / pixel_size, Z = (p - centre).depth_axis,
+  // with `view` the unit ray direction. For the fitted default camera the
+  // three are orthonormal and pixels square.
+  glm::dvec3 centre{0}, right{1, 0, 0}, up{0, 1, 0}, view{0, 0, 1};
+  // Z's gradient: `view` itself unless the projection is oblique (then
+  // Z still grows at unit speed along the rays and is constant on the
+  // near and far planes).
+  glm::dvec3 depth_axis{0, 0, 1};
+  double pixel_size = 1;   // world units per pixel, vertically
+  double pixel_width = 1;  // and horizontally
+
+  // Perspective: X = row_x.(p, 1) / h, Y = row_y.(p, 1) / h, h = row_h.(p, 1).
+  glm::dvec4 row_x{0}, row_y{0}, row_h{0};
+  glm::dvec3 eye{0};
+  // Perspective: the ray direction per unit h at pixel (X, Y) is
+  // ray_matrix (X, Y, 1). Orthographic: it maps (u, v, Z) in the
+  // (right, up, depth_axis) frame back to world offsets from the centre.
+  glm::dmat3 ray_matrix{1.0};
+
+  // Screen Z of the near and far clipping planes (infinite: none), and the
+  // projection's NDC depth as an affine function of screen space:
+  // z_ndc = ndc_depth . (X, Y, Z, 1); window depth = (z_ndc + 1) / 2.
+  double near_z = -std::numeric_limits<double>::infinity();
+  double far_z = std::numeric_limits<double>::infinity();
+  glm::dvec4 ndc_depth{0, 0, 1, 0};
+
+  // The screen coordinates of a world point (h <= 0, behind the eye: NaN).
+  glm::dvec3 project(const glm::dvec3& p) const;
+  // Eye-space depth (perspective) or screen Z (orthographic) of a world
+  // point: the quantity the near and far planes bound.
+  double depth_of(const glm::dvec3& p) const;
+  double near_depth() const;  // that quantity at the near plane
+  WorldRay ray(double X, double Y) const;
+  // The walk's depth t along the ray through (X, Y) at screen depth Z, and back.
+  double ray_t(double X, double Y, double Z) const;
+  double screen_z(double X, double Y, double t) const;
+  // A segment's world length from its screen depths (orthographic: the
+  // difference; perspective: k (h1 - h0) with h = -1/Z).
+  double ray_scale(double X, double Y) const;  // k, or 1
+  double window_depth(double X, double Y, double Z) const;
+  double z_of_window_depth(double X, double Y, double depth) const;
+};
+
+// The camera's frame (docs/formats.md). Throws Error for a zero view
+// direction, an up vector parallel to it, a bad size/zoom, a singular,
+// mirrored or unsupported projection, or a bad clipping range.
 ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
 
-// Screen coordinates of every point and the scalar normalised to [0,255]:
-// double for the scalar reference path, float for the packet kernels.
+// Screen coordinates of every point and the scalar normalised to [0,255]
+// (divided by h for perspective frames): double for the scalar reference
+// path, float for the packet kernels.
 template <class T>
 struct ScreenArrays {
   std::vector<T> x, y, z, s;

@@ -21,12 +21,14 @@ using simd::TriangleCandidate;
 // is never outside it.
 template <class T>
 std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp,
-                                                int width, int height) {
+                                                int width, int height,
+                                                std::span<const uint8_t> left_out) {
   std::vector<TriangleCandidate> out;
   for (uint32_t handle : pm.connectivity.boundary_faces) {
     const uint32_t* t = &pm.mesh.tets[4 * handle_tet(handle)];
     const int* fv = kFaceVertices[handle_face(handle)];
     const uint32_t u = t[fv[0]], v = t[fv[1]], w = t[fv[2]];
+    if (!left_out.empty() && (left_out[u] | left_out[v] | left_out[w])) continue;
     double xs[3] = {sp.x[u], sp.x[v], sp.x[w]}, ys[3] = {sp.y[u], sp.y[v], sp.y[w]};
     double minx = std::min({xs[0], xs[1], xs[2]}), maxx = std::max({xs[0], xs[1], xs[2]});
     double miny = std::min({ys[0], ys[1], ys[2]}), maxy = std::max({ys[0], ys[1], ys[2]});
@@ -101,11 +103,11 @@ void scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, 
 // the order is fixed).
 template <class T, class TileHits>
 void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
-                 TileHits&& tile_hits, PixelLists& lists) {
+                 TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out) {
   lists.width = width;
   lists.height = height;
   const size_t pixels = size_t(width) * height;
-  const std::vector<TriangleCandidate> cands = front_candidates(pm, sp, width, height);
+  const std::vector<TriangleCandidate> cands = front_candidates(pm, sp, width, height, left_out);
   const TileBins bins = bin_to_tiles(cands, width, height);
   auto for_each_tile = [&](auto&& fn) {
     tbb::parallel_for(tbb::blocked_range<int>(0, bins.tiles_x * bins.tiles_y, 1), [&](auto range) {
@@ -153,20 +155,20 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
 }  // namespace
 
 void build_pixel_lists(const PreparedMesh& pm, const ScreenPoints& sp, int width, int height,
-                       PixelLists& lists) {
-  build_lists(pm, sp, width, height, scalar_tile_hits, lists);
+                       PixelLists& lists, std::span<const uint8_t> left_out) {
+  build_lists(pm, sp, width, height, scalar_tile_hits, lists, left_out);
 }
 
 void build_pixel_lists(const PreparedMesh& pm, const ScreenPointsF& sp,
                        const simd::PacketKernels& kernels, int width, int height,
-                       PixelLists& lists) {
+                       PixelLists& lists, std::span<const uint8_t> left_out) {
   const simd::ScreenF screen{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()};
   build_lists(pm, sp, width, height,
               [&](const ScreenPointsF&, const simd::VisibilityTile& tile, uint32_t* hits,
                   PixelEntry* entries, uint32_t* cursor) {
                 kernels.tile_hits(screen, tile, hits, entries, cursor);
               },
-              lists);
+              lists, left_out);
 }
 
 }  // namespace tetcast

@@ -36,12 +36,16 @@ struct PixelLists {
 // Square screen tiles: the unit of parallel work in visibility and ray casting.
 using simd::kTileSize;
 
+// Boundary faces with a point marked in `left_out` (one byte per point,
+// or empty: none) are left out: the near zone's points in front of the
+// near plane (view/near_zone.hpp).
+//
 // The scalar reference, on double screen points.
 void build_pixel_lists(const PreparedMesh& mesh, const ScreenPoints& screen, int width,
-                       int height, PixelLists& lists);
+                       int height, PixelLists& lists, std::span<const uint8_t> left_out = {});
 // The packet kernels' version, on float screen points.
 void build_pixel_lists(const PreparedMesh& mesh, const ScreenPointsF& screen,
                        const simd::PacketKernels& kernels, int width, int height,
-                       PixelLists& lists);
+                       PixelLists& lists, std::span<const uint8_t> left_out = {});
 
 }  // namespace tetcast
