@@ -60,6 +60,10 @@ struct ViewArgs {
   std::string background = "0,0,0,0";
   int threads = 0;
   std::string isa = "auto";
+  // A camera placed in the scene (given --position), as vtkCamera's.
+  std::string position, focal_point, view_up, clipping_range;
+  double view_angle = 30;
+  double parallel_scale = 0;  // > 0: orthographic
 };
 
 void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
@@ -101,6 +105,16 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--max-alpha", v.max_alpha, "Early ray termination opacity; 1 disables")->capture_default_str();
   cmd->add_option("--background", v.background, "Background R,G,B,A in [0,1]")->capture_default_str();
   cmd->add_option("--threads", v.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--position", v.position,
+                  "Place the camera here, X,Y,Z (perspective; replaces --view-dir and --zoom)");
+  cmd->add_option("--focal-point", v.focal_point, "With --position: where it looks (default: the mesh centre)");
+  cmd->add_option("--view-up", v.view_up, "With --position: view-up X,Y,Z (default: +z or +y, least parallel)");
+  cmd->add_option("--view-angle", v.view_angle, "With --position: vertical view angle, degrees")
+      ->capture_default_str();
+  cmd->add_option("--parallel-scale", v.parallel_scale,
+                  "With --position: orthographic, half the image height in world units");
+  cmd->add_option("--clipping-range", v.clipping_range,
+                  "With --position: NEAR,FAR distances along the view (default: fitted to the mesh)");
   cmd->add_option("--isa", v.isa,
                   "Kernels: scalar (double-precision reference), sse4, avx2, avx512, or auto "
                   "(the widest this CPU has)")
@@ -155,6 +169,21 @@ RenderOptions make_render_options(const ViewArgs& v) {
   if (!v.up.empty()) o.camera.up = parse_vec3(v.up, "--up");
   o.camera.zoom = v.zoom;
   parse_size(v.size, o.camera);
+  if (!v.position.empty()) {
+    SceneCamera c;
+    c.position = parse_vec3(v.position, "--position");
+    c.view_angle = v.view_angle;
+    c.parallel = v.parallel_scale > 0;
+    if (c.parallel) c.parallel_scale = v.parallel_scale;
+    if (!v.clipping_range.empty()) {
+      auto r = parse_numbers(v.clipping_range, 2, "--clipping-range");
+      c.clipping_range = std::make_pair(r[0], r[1]);
+    }
+    o.camera.scene = c;  // focal point and view-up: apply_camera_defaults
+  } else if (!v.focal_point.empty() || !v.view_up.empty() || !v.clipping_range.empty() ||
+             v.parallel_scale != 0) {
+    throw Error("--focal-point, --view-up, --parallel-scale and --clipping-range need --position");
+  }
   if (!v.transfer.empty() && !v.colormap.empty())
     throw Error("give --tf or --colormap, not both (--colormap colours the automatic transfer function)");
   // Bad colour map names and files fail before the mesh is read.
@@ -220,7 +249,24 @@ double mesh_unit_distance(const LoadedMesh& lm) { return mesh_unit_distance(*lm.
 // The transfer function and unit distance that depend on the mesh: the
 // automatic opacity (without --tf, or from a JSON colour map without
 // opacity points) and the default unit distance (without --unit-distance).
+// A scene camera looks at the mesh centre unless told otherwise; its
+// view-up is +z, or +y when the view is closer to parallel to z.
+void apply_camera_defaults(RenderOptions& o, const ViewArgs& v, const Bounds& b) {
+  if (!o.camera.scene) return;
+  SceneCamera& c = *o.camera.scene;
+  c.focal_point = v.focal_point.empty()
+                      ? glm::dvec3(0.5 * (b.lo[0] + b.hi[0]), 0.5 * (b.lo[1] + b.hi[1]), 0.5 * (b.lo[2] + b.hi[2]))
+                      : parse_vec3(v.focal_point, "--focal-point");
+  if (!v.view_up.empty()) {
+    c.view_up = parse_vec3(v.view_up, "--view-up");
+  } else {
+    const glm::dvec3 d = c.focal_point - c.position;
+    c.view_up = std::abs(d.z) <= std::abs(d.y) ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+  }
+}
+
 void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& lm) {
+  apply_camera_defaults(o, v, mesh_info(*lm.prepared).bounds);
   const double unit = mesh_unit_distance(lm);
   if (v.unit_distance == 0) o.unit_distance = unit;
   auto automatic = [&](const ColorMap& colors) { return mesh_transfer_function(*lm.prepared, colors, o.scalar_range); };
@@ -351,6 +397,7 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, double unit_d
     << indent << "  \"fallback_pixels\": " << s.fallback_pixels << ",\n"
     << indent << "  \"lost_pixels\": " << s.lost_pixels << ",\n"
     << indent << "  \"redone_pixels\": " << s.redone_pixels << ",\n"
+    << indent << "  \"near_zone_pixels\": " << s.near_zone_pixels << ",\n"
     << indent << "  \"isa\": \"" << s.isa << "\",\n"
     << indent << "  \"lanes\": " << s.lanes << ",\n"
     << indent << "  \"lane_use\": " << json_number(s.lane_use) << ",\n"
@@ -436,8 +483,13 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
   std::printf("%5s %9s %10s %9s %9s %9s %9s %6s %6s\n", "frame", "active", "samples", "prep2_s",
               "visib_s", "raycast_s", "total_s", "degen", "fallbk");
   std::string all = "[\n";
+  const std::optional<SceneCamera> scene = opt.camera.scene;
+  if (scene) axis = scene->view_up;
   for (int k = 0; k < frames; ++k) {
     opt.camera.view_dir = rotate_about(view, axis, 2 * M_PI * k / frames);
+    if (scene)  // the camera goes round the focal point
+      opt.camera.scene->position =
+          scene->focal_point + rotate_about(scene->position - scene->focal_point, axis, 2 * M_PI * k / frames);
     RenderResult r = render(pm, opt);
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04d.png", k);

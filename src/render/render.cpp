@@ -301,10 +301,12 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
 
 // The near zone's rays, on the world-space walk, in parallel over rows.
 void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
-                    const PixelLists& lists, const RenderOptions& opt, const ScalarRange& range,
-                    const RayEnds& ends, Image& image, RenderStats& stats, DepthOut& depth) {
+                    const ScreenPoints& screen, const PixelLists& lists, const RenderOptions& opt,
+                    const ScalarRange& range, const RayEnds& ends, Image& image, RenderStats& stats,
+                    DepthOut& depth) {
   const int w = frame.width, h = frame.height;
-  const WorldRayInputs in{&pm, &frame, &zone, range.lo, range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+  const WorldRayInputs in{&pm, &frame, &zone, &screen, range.lo,
+                          range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   std::vector<TileCounts> counts(h);
@@ -495,7 +497,19 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
       st.prep2_s += extra_prep2;
       const auto t = Clock::now();
       cast(data);
-      if (zone.active()) cast_near_zone(pm, frame, zone, data.lists, opt, range, ends, image, st, depth);
+      if (zone.active()) {
+        // The near zone's walk is in double precision: the scalar path's
+        // screen points, made here for the packet path.
+        ScreenPoints screen;
+        const ScreenPoints* sp = nullptr;
+        if constexpr (std::is_same_v<std::decay_t<decltype(data.screen)>, ScreenPoints>) {
+          sp = &data.screen;
+        } else {
+          transform_points(pm.mesh, frame, range.lo, range.hi, screen);
+          sp = &screen;
+        }
+        cast_near_zone(pm, frame, zone, *sp, data.lists, opt, range, ends, image, st, depth);
+      }
       st.raycast_s = seconds_since(t);
       st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z);
     };

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <vector>
 
 #include "integration/integrator.hpp"
 #include "tetcast/render.hpp"
@@ -38,12 +39,9 @@ struct RayOutcome {
   bool fallback = false;   // needed the last-resort exit search
   bool lost = false;       // even that failed: part of the ray is missing
   double depth_z = std::numeric_limits<double>::infinity();  // see RayDepth
+  uint32_t stop_face = 0xFFFFFFFFu;  // see walk_ray with may_enter
+  double stop_z = 0;  // where it stopped there, or last left the mesh
 };
-
-// One ray, through pixel centre (px, py), entering at `entries` in order.
-RayOutcome cast_ray(const PreparedMesh& mesh, const ScreenPoints& screen, double px, double py,
-                    std::span<const PixelEntry> entries, const RayParams& params,
-                    const RayDepth& depth = {});
 
 // A segment of the ray inside one tet, as the walk found it.
 struct Segment {
@@ -51,12 +49,47 @@ struct Segment {
   double z_front, z_back, s_front, s_back;
 };
 
+// Integrates one ray's segments front to back, the walks' visitor: cuts
+// them where the ray ends, converts screen terms to world ones for
+// perspective frames (view/view_transform.hpp) and takes cell data (the
+// normalised scalar per tet; null for point data) from the tet.
+class RayIntegrator {
+ public:
+  RayIntegrator(const RayParams& params, const RayDepth& depth, const std::vector<double>* cell_s)
+      : params_(params), depth_(depth), cell_s_(cell_s) {}
+  // A segment in screen terms; false once the ray is done (opaque or ended).
+  bool screen_segment(Segment seg);
+  // A segment already in world terms; z_back is its end in screen Z.
+  bool integrate(double s_front, double s_back, double length, double z_back);
+
+  RayColor color;  // premultiplied
+  double depth_z = std::numeric_limits<double>::infinity();  // see RayDepth
+
+ private:
+  const RayParams& params_;
+  const RayDepth& depth_;
+  const std::vector<double>* cell_s_;
+};
+
+// One ray, through pixel centre (px, py), entering at `entries` in order.
+RayOutcome cast_ray(const PreparedMesh& mesh, const ScreenPoints& screen, double px, double py,
+                    std::span<const PixelEntry> entries, const RayParams& params,
+                    const RayDepth& depth = {});
+
 // The walk alone, for tests and benchmarks: calls visit(segment) for each
 // tet crossed, until visit returns false. Returns degenerate/fallback
 // flags in the outcome (colour left empty).
 template <class Visit>
 RayOutcome walk_ray(const PreparedMesh& mesh, const ScreenPoints& screen, double px, double py,
                     std::span<const PixelEntry> entries, Visit&& visit);
+
+// The same, stopping before entering a tet for which may_enter(tet) is
+// false: then RayOutcome::stop_face is the face handle it would have
+// entered through and stop_z where. Used by the near zone's walk, which
+// takes over in tets that screen space cannot show.
+template <class Visit, class MayEnter>
+RayOutcome walk_ray(const PreparedMesh& mesh, const ScreenPoints& screen, double px, double py,
+                    std::span<const PixelEntry> entries, Visit&& visit, MayEnter&& may_enter);
 
 }  // namespace tetcast
 

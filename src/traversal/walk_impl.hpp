@@ -72,6 +72,12 @@ inline int fallback_exit(const TetEdges& edges, const ScreenPoints& sp, const ui
 template <class Visit>
 RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, double py,
                     std::span<const PixelEntry> entries, Visit&& visit) {
+  return walk_ray(pm, sp, px, py, entries, visit, [](uint32_t) { return true; });
+}
+
+template <class Visit, class MayEnter>
+RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, double py,
+                    std::span<const PixelEntry> entries, Visit&& visit, MayEnter&& may_enter) {
   using namespace walk_detail;
   RayOutcome out;
   const TetMesh& mesh = pm.mesh;
@@ -118,7 +124,15 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
       ++out.samples;
       if (!visit(Segment{tet, z, z_back, s, s_back})) return out;
       uint32_t next = pm.connectivity.neighbor[face_handle(tet, exit)];
-      if (next == kNoNeighbor) break;  // left this part of the mesh
+      if (next == kNoNeighbor) {  // left this part of the mesh
+        out.stop_z = z_back;
+        break;
+      }
+      if (!may_enter(handle_tet(next))) {
+        out.stop_face = next;
+        out.stop_z = z_back;
+        return out;
+      }
       tet = handle_tet(next);
       in_face = handle_face(next);
       v = &mesh.tets[4 * tet];

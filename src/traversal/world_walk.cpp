@@ -92,9 +92,12 @@ std::vector<Entry> ray_entries(const WorldRayInputs& in, const WorldRay& ray, do
   out.reserve(list.size() + 4);
   for (const PixelEntry& e : list) out.push_back({in.frame->ray_t(X, Y, e.depth), e.face});
   const TetMesh& m = in.mesh->mesh;
-  for (uint32_t handle : in.zone->boundary_faces) {
+  const NearZone& zone = *in.zone;
+  for (size_t k = 0; k < zone.boundary_faces.size(); ++k) {
+    const double* box = &zone.boundary_boxes[4 * k];
+    if (X < box[0] || X > box[1] || Y < box[2] || Y > box[3]) continue;
     double t;
-    if (enters(m, handle, ray, t)) out.push_back({t, handle});
+    if (enters(m, zone.boundary_faces[k], ray, t)) out.push_back({t, zone.boundary_faces[k]});
   }
   std::sort(out.begin(), out.end(), [](const Entry& a, const Entry& b) {
     return a.t != b.t ? a.t < b.t : a.face < b.face;
@@ -102,87 +105,140 @@ std::vector<Entry> ray_entries(const WorldRayInputs& in, const WorldRay& ray, do
   return out;
 }
 
-}  // namespace
+// Where a part of the walk ended.
+struct Stop {
+  enum Kind { done, left, enter } kind;
+  uint32_t face = 0;  // enter: the face handle to enter through next
+  double t = 0;       // left, enter: where
+};
 
-RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
-                          const RayParams& params, const RayDepth& depth) {
-  const TetMesh& m = in.mesh->mesh;
-  const ViewFrame& f = *in.frame;
-  const double X = i + 0.5, Y = j + 0.5;
-  const WorldRay ray = f.ray(X, Y);
-  const double t_start = f.ray_t(X, Y, f.near_z);
-  // Perspective depths are negative (Z = -1/h): infinity or above means no end.
-  const bool ends = f.perspective ? depth.z_end < 0 : depth.z_end < kInf;
-  const double t_end = ends ? f.ray_t(X, Y, depth.z_end) : kInf;
-  const bool per_cell = !m.cell_scalar.empty();
-  const std::vector<Entry> entries = ray_entries(in, ray, X, Y, list);
-  RayOutcome out;
-  RayColor color;
-  double depth_t = kInf;
-  const uint64_t step_limit = m.tet_count() + 16;
-  uint64_t steps = 0;
-  auto scalar = [&](uint32_t tet, double t) {
-    if (per_cell) return (m.cell_scalar[tet] - in.scalar_lo) * in.scalar_scale;
-    return field_at(m, &m.tets[4 * tet], ray.origin + t * ray.direction, in.scalar_lo, in.scalar_scale);
-  };
-  // Walks from tet (entered through in_face, -1 at the start point) at
-  // depth t; returns the depth where the ray left the mesh, or -inf when
-  // it is done (ended, opaque, or lost).
-  auto walk = [&](uint32_t tet, int in_face, double t) {
+class HybridRay {
+ public:
+  HybridRay(const WorldRayInputs& in, int i, int j, const RayParams& params, const RayDepth& depth)
+      : in_(in), m_(in.mesh->mesh), f_(*in.frame), X_(i + 0.5), Y_(j + 0.5), ray_(f_.ray(X_, Y_)),
+        depth_(depth), integrator_(params, depth, in.screen->cell_s.empty() ? nullptr : &in.screen->cell_s) {
+    const bool ends = f_.perspective ? depth.z_end < 0 : depth.z_end < kInf;
+    t_end_ = ends ? f_.ray_t(X_, Y_, depth.z_end) : kInf;
+    step_limit_ = m_.tet_count() + 16;
+  }
+
+  // From tet (entered through face, -1 at the ray's start point) at depth t.
+  Stop walk(uint32_t tet, int face, double t) {
+    Stop stop{Stop::enter, face_handle(tet, face < 0 ? 0 : face), t};
+    bool start = face < 0;
+    while (stop.kind == Stop::enter) {
+      const uint32_t next = handle_tet(stop.face);
+      const int in_face = start ? -1 : int(handle_face(stop.face));
+      start = false;
+      stop = in_.zone->near_tet(&m_.tets[4 * next]) ? world_walk(next, in_face, stop.t)
+                                                    : screen_walk(stop.face, stop.t);
+    }
+    return stop;
+  }
+
+  RayOutcome& outcome() { return out_; }
+  RayIntegrator& integrator() { return integrator_; }
+  double t_end() const { return t_end_; }
+
+ private:
+  const WorldRayInputs& in_;
+  const TetMesh& m_;
+  const ViewFrame& f_;
+  const double X_, Y_;
+  const WorldRay ray_;
+  const RayDepth& depth_;
+  RayIntegrator integrator_;
+  double t_end_;
+  uint64_t step_limit_, steps_ = 0;
+  RayOutcome out_;
+
+  double scalar(uint32_t tet, double t) const {
+    if (!m_.cell_scalar.empty()) return in_.screen->cell_s[tet];
+    return field_at(m_, &m_.tets[4 * tet], ray_.origin + t * ray_.direction, in_.scalar_lo, in_.scalar_scale);
+  }
+
+  Stop lost() {
+    out_.lost = out_.fallback = true;
+    return {Stop::done};
+  }
+
+  // World-space steps while in near tets.
+  Stop world_walk(uint32_t tet, int in_face, double t) {
     for (;;) {
-      if (++steps > step_limit) {
-        out.lost = out.fallback = true;
-        return -kInf;
-      }
-      const uint32_t* v = &m.tets[4 * tet];
+      if (++steps_ > step_limit_) return lost();
+      const uint32_t* v = &m_.tets[4 * tet];
       int exit = -1;
       double t_exit = kInf;
       for (int k = 0; k < 4; ++k) {
         if (k == in_face) continue;
-        const FacePlane p = face_plane(m, v, k);
-        if (!(glm::dot(p.normal, ray.direction) > 0)) continue;  // not a way out
-        const double tk = plane_t(p, ray);
+        const FacePlane p = face_plane(m_, v, k);
+        if (!(glm::dot(p.normal, ray_.direction) > 0)) continue;  // not a way out
+        const double tk = plane_t(p, ray_);
         if (tk < t_exit) {
           t_exit = tk;
           exit = k;
         }
       }
-      if (exit < 0) {
-        out.lost = out.fallback = true;
-        return -kInf;
-      }
+      if (exit < 0) return lost();
       t_exit = std::max(t_exit, t);
-      const bool last = t_exit >= t_end;
-      const double t_back = std::min(t_exit, t_end);
-      const double s_front = scalar(tet, t), s_back = scalar(tet, t_back);
-      ++out.samples;
-      if (params.integrator == Integrator::paper) {
-        ColorAttenuation a = params.transfer->at(s_front), b = params.transfer->at(s_back);
-        a.a *= params.inv_unit;
-        b.a *= params.inv_unit;
-        integrate_paper(a, b, t_back - t, color);
-      } else {
-        integrate_exact(*params.transfer, s_front, s_back, t_back - t, params.inv_unit, color);
-      }
-      if (color.a >= depth.depth_opacity && depth_t == kInf) depth_t = t_back;
-      if (last || color.a >= params.max_alpha) return -kInf;
-      const uint32_t next = in.mesh->connectivity.neighbor[face_handle(tet, exit)];
-      if (next == kNoNeighbor) return t_exit;
+      const bool last = t_exit >= t_end_;
+      const double t_back = std::min(t_exit, t_end_);
+      ++out_.samples;
+      if (!integrator_.integrate(scalar(tet, t), scalar(tet, t_back), t_back - t, f_.screen_z(X_, Y_, t_back)) ||
+          last)
+        return {Stop::done};
+      const uint32_t next = in_.mesh->connectivity.neighbor[face_handle(tet, exit)];
+      if (next == kNoNeighbor) return {Stop::left, 0, t_exit};
+      if (!in_.zone->near_tet(&m_.tets[4 * handle_tet(next)])) return {Stop::enter, next, t_exit};
       tet = handle_tet(next);
       in_face = int(handle_face(next));
       t = t_exit;
     }
-  };
-  double t = t_start;
-  const uint32_t start = in.zone->start_tet[size_t(j) * f.width + i];
-  if (start != kNoTet && t_start < t_end) t = walk(start, -1, t_start);
-  for (const Entry& e : entries) {
-    if (t == -kInf || e.t >= t_end) break;
-    if (e.t < t) continue;  // behind the ray's start or a part already walked
-    t = walk(handle_tet(e.face), int(handle_face(e.face)), e.t);
   }
-  out.color = color;
-  out.depth_z = depth_t == kInf ? kInf : f.screen_z(X, Y, depth_t);
+
+  // The screen-space walk from a face at depth t, until the ray is done,
+  // leaves the mesh or would enter a near tet.
+  Stop screen_walk(uint32_t face, double t) {
+    const PixelEntry entry{f_.screen_z(X_, Y_, t), face};
+    bool done = false;
+    auto visit = [&](const Segment& s) {
+      const bool go = integrator_.screen_segment(s);
+      done = !go;
+      return go;
+    };
+    auto may_enter = [&](uint32_t tet) { return !in_.zone->near_tet(&m_.tets[4 * tet]); };
+    const RayOutcome o = walk_ray(*in_.mesh, *in_.screen, X_, Y_, std::span(&entry, 1), visit, may_enter);
+    out_.samples += o.samples;
+    out_.degenerate |= o.degenerate;
+    out_.fallback |= o.fallback;
+    out_.lost |= o.lost;
+    if (done || o.lost) return {Stop::done};
+    const double t_stop = std::max(t, f_.ray_t(X_, Y_, o.stop_z));
+    if (o.stop_face != kNoNeighbor) return {Stop::enter, o.stop_face, t_stop};
+    return {Stop::left, 0, t_stop};
+  }
+};
+
+}  // namespace
+
+RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
+                          const RayParams& params, const RayDepth& depth) {
+  const ViewFrame& f = *in.frame;
+  const double X = i + 0.5, Y = j + 0.5;
+  HybridRay ray(in, i, j, params, depth);
+  const double t_start = f.ray_t(X, Y, f.near_z);
+  const std::vector<Entry> entries = ray_entries(in, f.ray(X, Y), X, Y, list);
+  Stop stop{Stop::left, 0, t_start};
+  const uint32_t start = in.zone->start_tet[size_t(j) * f.width + i];
+  if (start != kNoTet && t_start < ray.t_end()) stop = ray.walk(start, -1, t_start);
+  for (const Entry& e : entries) {
+    if (stop.kind == Stop::done || e.t >= ray.t_end()) break;
+    if (e.t < stop.t) continue;  // behind the ray's start or a part already walked
+    stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t);
+  }
+  RayOutcome out = ray.outcome();
+  out.color = ray.integrator().color;
+  out.depth_z = ray.integrator().depth_z;
   return out;
 }
 

@@ -1,10 +1,12 @@
 #pragma once
-// The walk of one ray in world space, in double precision: for the rays of
-// the near zone (view/near_zone.hpp), which start at the near plane inside
-// the mesh or may meet tets that screen space cannot show. Each tet's exit
-// is the face plane the ray meets first beyond its current depth; on
-// leaving the mesh the ray re-enters at the nearest boundary face ahead of
-// it, from its pixel list or from the near zone's own boundary faces.
+// The rays of the near zone (view/near_zone.hpp), which start at the near
+// plane inside the mesh or may meet tets that screen space cannot show. In
+// such near tets the walk runs in world space, in double precision: each
+// exit is the face plane the ray meets first beyond its current depth.
+// Everywhere else it hands over to the screen-space walk (walk.hpp), which
+// hands back before entering a near tet. On leaving the mesh the ray
+// re-enters at the nearest boundary face ahead of it, from its pixel list
+// or from the near zone's own boundary faces.
 #include <span>
 
 #include "traversal/walk.hpp"
@@ -16,6 +18,7 @@ struct WorldRayInputs {
   const PreparedMesh* mesh;
   const ViewFrame* frame;
   const NearZone* zone;
+  const ScreenPoints* screen;  // double screen points of the frame
   double scalar_lo = 0, scalar_scale = 0;  // normalised s = (s - lo) * scale
 };
 

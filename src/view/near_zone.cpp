@@ -33,6 +33,30 @@ glm::dvec3 crossing(const TetMesh& m, uint32_t a, uint32_t b, double da, double 
   return point(m, a) + l * (point(m, b) - point(m, a));
 }
 
+// The screen box of a boundary face's part beyond the plane (the corners
+// beyond it and the edges' crossings).
+void face_box(const TetMesh& m, const ViewFrame& f, const uint32_t* w, const double* depth, double near,
+              double* box) {
+  box[0] = box[2] = std::numeric_limits<double>::infinity();
+  box[1] = box[3] = -box[0];
+  auto extend = [&](const glm::dvec3& q) {
+    box[0] = std::min(box[0], q.x);
+    box[1] = std::max(box[1], q.x);
+    box[2] = std::min(box[2], q.y);
+    box[3] = std::max(box[3], q.y);
+  };
+  for (int k = 0; k < 3; ++k) {
+    if (depth[k] >= near) extend(f.project(point(m, w[k])));
+    for (int l = k + 1; l < 3; ++l)
+      if ((depth[k] < near) != (depth[l] < near)) extend(f.project(crossing(m, w[k], w[l], depth[k], depth[l], near)));
+  }
+  const double hair = 1e-6 * (1 + std::abs(box[0]) + std::abs(box[1]) + std::abs(box[2]) + std::abs(box[3]));
+  box[0] -= hair;
+  box[2] -= hair;
+  box[1] += hair;
+  box[3] += hair;
+}
+
 Section tet_section(const TetMesh& m, const ViewFrame& f, const uint32_t* v, const double* depth,
                     double near) {
   Section s;
@@ -139,8 +163,14 @@ NearZone build_near_zone(const PreparedMesh& pm, const ViewFrame& f) {
   for (uint32_t handle : pm.connectivity.boundary_faces) {
     const uint32_t* v = &m.tets[4 * handle_tet(handle)];
     const int* fv = kFaceVertices[handle_face(handle)];
-    if (zone.before_near[v[fv[0]]] | zone.before_near[v[fv[1]]] | zone.before_near[v[fv[2]]])
-      zone.boundary_faces.push_back(handle);
+    const uint32_t w[3] = {v[fv[0]], v[fv[1]], v[fv[2]]};
+    const int before = zone.before_near[w[0]] + zone.before_near[w[1]] + zone.before_near[w[2]];
+    if (before == 0 || before == 3) continue;  // in the lists, or never reached
+    const double d[3] = {depth[w[0]], depth[w[1]], depth[w[2]]};
+    double box[4];
+    face_box(m, f, w, d, near, box);
+    zone.boundary_faces.push_back(handle);
+    zone.boundary_boxes.insert(zone.boundary_boxes.end(), box, box + 4);
   }
   return zone;
 }

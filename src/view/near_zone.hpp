@@ -23,14 +23,21 @@ struct NearZone {
   std::vector<uint8_t> before_near;  // per point: in front of the near plane
   std::vector<uint8_t> pixel;        // per pixel: cast on the world-space walk
   std::vector<uint32_t> start_tet;   // per pixel: the tet holding the ray's start, or kNoTet
-  // Boundary faces with a point in front of the near plane (left out of
-  // the pixel lists): the world-space walk tests them itself.
+  // Boundary faces cut by the near plane (left out of the pixel lists):
+  // the near zone's walk tests them itself, within their screen boxes
+  // (4 per face: x0, x1, y0, y1, of the part beyond the plane).
   std::vector<uint32_t> boundary_faces;
+  std::vector<double> boundary_boxes;
   uint64_t crossing_tets = 0;
 
   bool active() const { return !before_near.empty(); }
+  // A tet with a point in front of the near plane: screen space may not show it.
+  bool near_tet(const uint32_t* v) const {
+    return before_near[v[0]] | before_near[v[1]] | before_near[v[2]] | before_near[v[3]];
+  }
   uint64_t bytes() const {
-    return before_near.capacity() + pixel.capacity() + 4 * (start_tet.capacity() + boundary_faces.capacity());
+    return before_near.capacity() + pixel.capacity() + 4 * (start_tet.capacity() + boundary_faces.capacity()) +
+           8 * boundary_boxes.capacity();
   }
 };
 
