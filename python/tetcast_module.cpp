@@ -511,6 +511,7 @@ py::dict stats_of(const RenderStats& s, const MeshInfo& info, double unit_distan
   d["fallback_pixels"] = s.fallback_pixels;
   d["lost_pixels"] = s.lost_pixels;
   d["redone_pixels"] = s.redone_pixels;
+  d["near_zone_pixels"] = s.near_zone_pixels;
   d["isa"] = s.isa;
   d["lanes"] = s.lanes;
   d["lane_use"] = s.lane_use;
@@ -555,12 +556,70 @@ TransferFunction transfer_of(const py::object& tf, const PreparedMesh& pm, const
   return TransferFunction(std::move(points), "tf");
 }
 
+glm::dvec3 vec3_of(const py::handle& v) {
+  auto a = v.cast<std::array<double, 3>>();
+  return {a[0], a[1], a[2]};
+}
+
+// A 4x4 matrix given row-major (numpy's and VTK's layout) to glm's columns.
+glm::dmat4 matrix_of(const py::handle& v, const char* what) {
+  auto rows = v.cast<std::vector<std::vector<double>>>();
+  if (rows.size() != 4) throw py::value_error(std::string(what) + ": expected a 4x4 matrix");
+  glm::dmat4 m;
+  for (int r = 0; r < 4; ++r) {
+    if (rows[r].size() != 4) throw py::value_error(std::string(what) + ": expected a 4x4 matrix");
+    for (int c = 0; c < 4; ++c) m[c][r] = rows[r][c];
+  }
+  return m;
+}
+
+// The camera placed in the scene, from the keywords the Python layer
+// checked: position (and focal_point, view_up, view_angle, parallel_scale,
+// clipping_range), or view_matrix and projection_matrix.
+void set_scene_camera(const py::dict& c, Camera& camera, const Bounds& b) {
+  if (c.contains("view_matrix")) {
+    camera.matrices = CameraMatrices{matrix_of(c["view_matrix"], "view_matrix"),
+                                     matrix_of(c["projection_matrix"], "projection_matrix")};
+    return;
+  }
+  SceneCamera s;
+  s.position = vec3_of(c["position"]);
+  s.focal_point = c.contains("focal_point") ? vec3_of(c["focal_point"])
+                                            : glm::dvec3(0.5 * (b.lo[0] + b.hi[0]), 0.5 * (b.lo[1] + b.hi[1]),
+                                                         0.5 * (b.lo[2] + b.hi[2]));
+  if (c.contains("view_up")) {
+    s.view_up = vec3_of(c["view_up"]);
+  } else {  // as `tetcast render`: +z, or +y when the view is closer to parallel to z
+    const glm::dvec3 d = s.focal_point - s.position;
+    s.view_up = std::abs(d.z) <= std::abs(d.y) ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+  }
+  if (c.contains("view_angle")) s.view_angle = c["view_angle"].cast<double>();
+  if (c.contains("parallel_scale")) {
+    s.parallel = true;
+    s.parallel_scale = c["parallel_scale"].cast<double>();
+  }
+  if (c.contains("clipping_range")) s.clipping_range = c["clipping_range"].cast<std::pair<double, double>>();
+  camera.scene = s;
+}
+
 py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::optional<std::array<double, 3>> up,
                       double zoom, int width, int height, const py::object& tf, const std::string& integrator,
                       std::optional<std::pair<double, double>> scalar_range, double unit_distance, double max_alpha,
                       std::array<double, 4> background, int threads, const std::string& isa,
-                      const std::string& colormap) {
+                      const std::string& colormap, const py::dict& camera, const py::object& depth_limit,
+                      std::optional<double> depth_opacity) {
   RenderOptions o;
+  if (!camera.empty()) set_scene_camera(camera, o.camera, mesh_info(*h.prepared).bounds);
+  std::vector<float> limit;
+  if (!depth_limit.is_none()) {
+    auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(depth_limit);
+    if (!a || a.ndim() != 2 || a.shape(0) != height || a.shape(1) != width)
+      throw py::value_error("depth_limit: expected an array of shape (" + std::to_string(height) + ", " +
+                            std::to_string(width) + ")");
+    limit.assign(a.data(), a.data() + a.size());
+    o.depth_limit = limit;
+  }
+  o.depth_opacity = depth_opacity;
   o.camera.view_dir = {view_dir[0], view_dir[1], view_dir[2]};
   if (up) o.camera.up = glm::dvec3((*up)[0], (*up)[1], (*up)[2]);
   o.camera.zoom = zoom;
@@ -591,7 +650,14 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
     call_seconds = seconds_since(t0);  // the library call alone, for the overhead benchmark
     info = mesh_info(*keep);
   }
-  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info, o.unit_distance), call_seconds);
+  py::object depth = py::none();
+  if (!r.depth.empty()) {
+    py::array_t<float> d({py::ssize_t(height), py::ssize_t(width)});
+    std::copy(r.depth.begin(), r.depth.end(), d.mutable_data());
+    depth = d;
+  }
+  return py::make_tuple(image_array(std::move(r.image)), stats_of(r.stats, info, o.unit_distance), call_seconds,
+                        depth);
 }
 
 Image image_from(const py::array& array) {
@@ -675,7 +741,7 @@ PYBIND11_MODULE(_tetcast, m) {
   m.def("render", &render_mesh, py::arg("mesh"), py::arg("view_dir"), py::arg("up"), py::arg("zoom"),
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
         py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),
-        py::arg("colormap"));
+        py::arg("colormap"), py::arg("camera"), py::arg("depth_limit"), py::arg("depth_opacity"));
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });

@@ -1,5 +1,6 @@
 """Images from Python against the command line's, threads, orbit, files."""
 import json
+import math
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
 
@@ -143,3 +144,51 @@ def test_transfer_function_as_points_and_file(mesh, tmp_path):
 def test_prepared_mesh_is_reused(mesh):
     first = tetcast.render(mesh, size=16).stats["prep1_s"]
     assert tetcast.render(mesh, size=16).stats["prep1_s"] == first == mesh.info()["prepare_seconds"]
+
+
+def test_perspective_camera_matches_matrices_and_sees_the_mesh():
+    mesh = tetcast.demo()
+    pos, focal = (4.0, -3.0, 2.5), (0.5, 0.5, 0.5)
+    a = tetcast.render(mesh, size=(48, 40), position=pos, focal_point=focal, view_up=(0, 0, 1),
+                       view_angle=35, clipping_range=(0.5, 12), isa="scalar")
+    assert a.stats["active_pixels"] > 100
+
+    # The same camera as explicit matrices (OpenGL's lookAt and perspective, row-major).
+    def look_at(eye, centre, up):
+        eye, centre, up = (np.asarray(v, float) for v in (eye, centre, up))
+        f = centre - eye
+        f /= np.linalg.norm(f)
+        s = np.cross(f, up)
+        s /= np.linalg.norm(s)
+        u = np.cross(s, f)
+        m = np.identity(4)
+        m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+        m[:3, 3] = -m[:3, :3] @ eye
+        return m
+
+    def perspective(fovy, aspect, near, far):
+        t = 1 / math.tan(math.radians(fovy) / 2)
+        m = np.zeros((4, 4))
+        m[0, 0], m[1, 1] = t / aspect, t
+        m[2, 2], m[2, 3] = (far + near) / (near - far), 2 * far * near / (near - far)
+        m[3, 2] = -1
+        return m
+
+    b = tetcast.render(mesh, size=(48, 40), view_matrix=look_at(pos, focal, (0, 0, 1)),
+                       projection_matrix=perspective(35, 48 / 40, 0.5, 12), isa="scalar")
+    assert np.max(np.abs(np.asarray(a) - np.asarray(b))) < 1e-5
+
+
+def test_depth_limit_and_output_depth():
+    mesh = tetcast.demo()
+    kw = dict(size=(32, 32), position=(3, 3, 3), focal_point=(0.5, 0.5, 0.5), isa="scalar")
+    open_view = tetcast.render(mesh, depth_opacity=0.2, **kw)
+    assert open_view.depth is not None and open_view.depth.shape == (32, 32)
+    assert np.all((open_view.depth >= 0) & (open_view.depth <= 1))
+    # Opaque geometry right at the near plane hides everything.
+    blocked = tetcast.render(mesh, depth_limit=np.zeros((32, 32), np.float32), **kw)
+    assert float(np.max(np.asarray(blocked)[..., 3])) == 0.0
+    with pytest.raises(ValueError):
+        tetcast.render(mesh, depth_limit=np.zeros((3, 3), np.float32), **kw)
+    with pytest.raises(ValueError):
+        tetcast.render(mesh, focal_point=(0, 0, 0))

@@ -237,16 +237,22 @@ class Image(np.ndarray):
     stats: Dict[str, Any]
     #: seconds the library's render() call took, without the Python layer
     call_seconds: float
+    #: with render(depth_opacity=...): an (H, W) float32 array of window
+    #: depths in [0, 1] where the opacity reached it (1: never); else None
+    depth: Optional[np.ndarray]
 
-    def __new__(cls, array: Any, stats: Optional[Dict[str, Any]] = None, call_seconds: float = 0.0) -> "Image":
+    def __new__(cls, array: Any, stats: Optional[Dict[str, Any]] = None, call_seconds: float = 0.0,
+                depth: Optional[np.ndarray] = None) -> "Image":
         obj = np.asarray(array, dtype=np.float32).view(cls)
         obj.stats = dict(stats or {})
         obj.call_seconds = call_seconds
+        obj.depth = depth
         return obj
 
     def __array_finalize__(self, obj: Any) -> None:
         self.stats = getattr(obj, "stats", {})
         self.call_seconds = getattr(obj, "call_seconds", 0.0)
+        self.depth = getattr(obj, "depth", None)
 
     def _repr_png_(self) -> bytes:
         return png(self)
@@ -281,8 +287,25 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
            integrator: str = "exact", unit_distance: Optional[float] = None, threads: int = 0,
            isa: str = "auto", scalar_range: Optional[Sequence[float]] = None,
            background: Optional[Sequence[float]] = None, max_alpha: float = 0.995,
-           colormap: Optional[str] = None) -> Image:
-    """Renders one orthographic view of ``mesh``; the GIL is released meanwhile.
+           colormap: Optional[str] = None, position: Optional[Sequence[float]] = None,
+           focal_point: Optional[Sequence[float]] = None, view_up: Optional[Sequence[float]] = None,
+           view_angle: float = 30, parallel_scale: Optional[float] = None,
+           clipping_range: Optional[Sequence[float]] = None, view_matrix: Any = None,
+           projection_matrix: Any = None, depth_limit: Any = None,
+           depth_opacity: Optional[float] = None) -> Image:
+    """Renders one view of ``mesh``; the GIL is released meanwhile.
+
+    By default an orthographic view fitted to the mesh: view_dir, up, zoom.
+    A camera placed in the scene instead, with vtkCamera's parameters:
+    position (then view_dir and zoom are unused), focal_point (default the
+    mesh centre), view_up (default +z or +y), view_angle (vertical,
+    degrees; perspective), parallel_scale (orthographic, half the image
+    height), clipping_range (near, far; default fitted to the mesh). Or
+    explicit 4x4 view_matrix and projection_matrix (row-major, OpenGL
+    conventions, e.g. from vtkCamera). The camera may be inside the mesh.
+    depth_limit: an (H, W) array of window depths in [0, 1] (a z-buffer,
+    rows from the top) where rays end. depth_opacity: also return in
+    ``image.depth`` where each ray's opacity reached this.
 
     view_dir: the direction the rays travel. up: default +z or +y, the one
     least parallel to view_dir. zoom: the image height spans the bounding
@@ -324,12 +347,52 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         raise ValueError(f"max_alpha: expected a number in (0, 1], got {max_alpha!r}")
     if int(threads) < 0:
         raise ValueError(f"threads: expected 0 (all cores) or more, got {threads!r}")
-    pixels, stats, call_seconds = _core.render(
+    camera = _scene_camera(position, focal_point, view_up, view_angle, parallel_scale, clipping_range,
+                           view_matrix, projection_matrix)
+    if depth_opacity is not None:
+        depth_opacity = float(depth_opacity)
+        if not 0 <= depth_opacity <= 1:
+            raise ValueError(f"depth_opacity: expected a number in [0, 1], got {depth_opacity!r}")
+    pixels, stats, call_seconds, depth = _core.render(
         mesh._handle, _vector3(view_dir, "view_dir"), None if up is None else _vector3(up, "up"),
         _positive(zoom, "zoom"), w, h, tf, integrator, rng,
         0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
-        max_alpha, bg, int(threads), isa, "" if colormap is None else str(colormap))
-    return Image(pixels, stats, call_seconds)
+        max_alpha, bg, int(threads), isa, "" if colormap is None else str(colormap),
+        camera, depth_limit, depth_opacity)
+    return Image(pixels, stats, call_seconds, depth)
+
+
+def _scene_camera(position: Any, focal_point: Any, view_up: Any, view_angle: float, parallel_scale: Any,
+                  clipping_range: Any, view_matrix: Any, projection_matrix: Any) -> Dict[str, Any]:
+    """The keywords of a camera placed in the scene, checked, for _core.render."""
+    camera: Dict[str, Any] = {}
+    if (view_matrix is None) != (projection_matrix is None):
+        raise ValueError("view_matrix and projection_matrix go together")
+    if view_matrix is not None:
+        if position is not None:
+            raise ValueError("give position or the matrices, not both")
+        for name, m in (("view_matrix", view_matrix), ("projection_matrix", projection_matrix)):
+            a = np.asarray(m, dtype=float)
+            if a.shape != (4, 4) or not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}: expected a finite 4x4 matrix, got shape {a.shape}")
+            camera[name] = a.tolist()
+        return camera
+    if position is None:
+        if any(v is not None for v in (focal_point, view_up, parallel_scale, clipping_range)):
+            raise ValueError("focal_point, view_up, parallel_scale and clipping_range need position")
+        return camera
+    camera["position"] = _vector3(position, "position")
+    if focal_point is not None:
+        camera["focal_point"] = _vector3(focal_point, "focal_point")
+    if view_up is not None:
+        camera["view_up"] = _vector3(view_up, "view_up")
+    camera["view_angle"] = _positive(view_angle, "view_angle")
+    if parallel_scale is not None:
+        camera["parallel_scale"] = _positive(parallel_scale, "parallel_scale")
+    if clipping_range is not None:
+        near, far = (float(v) for v in clipping_range)
+        camera["clipping_range"] = (near, far)
+    return camera
 
 
 def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
