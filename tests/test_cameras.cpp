@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -261,6 +262,40 @@ TEST(Perspective, CameraInsideTheMeshStartsAtTheNearPlane) {
     if (near < 0.1) EXPECT_EQ(cmp.covered, 48u * 40u) << label.str() << ": every ray starts inside the mesh";
     if (near < 0.1) EXPECT_EQ(cmp.near_zone, 48u * 40u) << label.str();
     std::cout << "[cameras] " << label.str() << ": max channel difference " << cmp.max_diff << "\n";
+  }
+}
+
+// Hostile placements on the unit cube grid (points every 0.2): the eye on
+// a grid point, the near plane through a layer of points, views along the
+// axes from the grid's own points (rays through edges and vertices).
+TEST(Perspective, EyeOnAVertexAndNearPlaneThroughPoints) {
+  auto pm = prepare(unit_cube_grid(6));
+  struct Placement {
+    glm::dvec3 eye, focal;
+    std::optional<std::pair<double, double>> clip;
+    const char* what;
+  };
+  const Placement all[] = {
+      {{0.4, 0.4, 0.4}, {0.4, 0.4, 1.4}, std::nullopt, "eye on a grid point, looking along +z"},
+      {{0.4, 0.4, 0.4}, {1.4, 1.4, 1.4}, std::nullopt, "eye on a grid point, looking along the diagonal"},
+      {{0.5, 0.5, -0.2}, {0.5, 0.5, 1}, std::make_pair(0.4, 3.0), "near plane through the points z = 0.2"},
+      {{0.6, 0.4, -1.0}, {0.6, 0.4, 0}, std::nullopt, "outside, along z, eye above a grid line"},
+      {{0.6, 0.6, 0.6}, {0.6, 0.6, -1}, std::make_pair(0.2, 3.0), "on a point, near plane through the next layer"},
+  };
+  for (const Placement& p : all) {
+    RenderOptions o = base_options(*pm, 41, 41, Integrator::exact);
+    SceneCamera s;
+    s.position = p.eye;
+    s.focal_point = p.focal;
+    s.view_up = std::abs(p.focal.z - p.eye.z) > 0.5 && std::abs(p.focal.x - p.eye.x) < 1e-9 ? glm::dvec3(0, 1, 0)
+                                                                                             : glm::dvec3(0, 0, 1);
+    s.view_angle = 60;
+    s.clipping_range = p.clip;
+    o.camera.scene = s;
+    const Comparison cmp = compare(*pm, o, p.what);
+    EXPECT_GT(cmp.covered, 400u) << p.what;
+    std::cout << "[cameras] " << p.what << ": max channel difference " << cmp.max_diff << ", near-zone pixels "
+              << cmp.near_zone << "\n";
   }
 }
 

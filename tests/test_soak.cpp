@@ -3,7 +3,7 @@
 // grids aligned with the pixel lattice so that vertices fall on pixel centres
 // and faces are seen exactly edge-on) under random cameras (random, axis-
 // aligned and diagonal directions; zooms that put pixel centres on projected
-// vertices). Every instruction set is compared with the scalar path, and the
+// vertices; perspective cameras outside the mesh and inside it). Every instruction set is compared with the scalar path, and the
 // scalar path with the brute-force reference.
 //
 //   test_soak                 the short run of the suite
@@ -72,7 +72,32 @@ struct Case {
 Case random_case(uint64_t seed) {
   std::mt19937 rng(uint32_t(seed * 2654435761u + 17));
   Case c;
-  switch (seed % 4) {
+  switch (seed % 6) {
+    case 4:
+    case 5: {
+      // Perspective: from outside (4), or from inside the mesh with a near
+      // plane that cuts it (5).
+      c.mesh = random_hex_mesh(rng);
+      const Bounds b = mesh_bounds(c.mesh);
+      const glm::dvec3 lo(b.lo[0], b.lo[1], b.lo[2]), hi(b.hi[0], b.hi[1], b.hi[2]);
+      std::uniform_real_distribution<double> unit(0, 1);
+      SceneCamera s;
+      if (seed % 6 == 4) {
+        s.position = 0.5 * (lo + hi) + (0.8 + 2 * unit(rng)) * glm::length(hi - lo) * test::random_direction(seed);
+        s.focal_point = 0.5 * (lo + hi);
+      } else {
+        s.position = lo + glm::dvec3(unit(rng), unit(rng), unit(rng)) * (hi - lo);
+        s.focal_point = s.position + test::random_direction(seed);
+        s.clipping_range = std::make_pair(0.02 + 0.5 * unit(rng), 4 * glm::length(hi - lo));
+      }
+      s.view_up = test::random_direction(seed + 7);
+      s.view_angle = 20 + 50 * unit(rng);
+      c.camera.scene = s;
+      c.camera.width = 40 + int(rng() % 41);
+      c.camera.height = 40 + int(rng() % 41);
+      c.name = seed % 6 == 4 ? "perspective from outside" : "perspective from inside";
+      break;
+    }
     case 0:
     case 1:
       c.mesh = random_hex_mesh(rng);
@@ -152,7 +177,7 @@ TEST(Soak, RandomMeshesAndCamerasAgreeWithTheReferences) {
   };
   for (uint64_t seed = 1;; ++seed) {
     run_case(seed, counts);
-    if (g_minutes > 0 ? elapsed_minutes() >= g_minutes : seed >= 48) break;
+    if (g_minutes > 0 ? elapsed_minutes() >= g_minutes : seed >= 60) break;
   }
   std::cout << "[soak] " << counts.cases << " cases, " << counts.images << " images, " << counts.pixels
             << " active pixels (scalar path), " << counts.mismatches << " mismatches; largest difference "

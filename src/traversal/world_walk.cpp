@@ -129,9 +129,8 @@ class HybridRay {
     while (stop.kind == Stop::enter) {
       const uint32_t next = handle_tet(stop.face);
       const int in_face = start ? -1 : int(handle_face(stop.face));
+      stop = start || !screen_takes(stop.face) ? world_walk(next, in_face, stop.t) : screen_walk(stop.face, stop.t);
       start = false;
-      stop = in_.zone->near_tet(&m_.tets[4 * next]) ? world_walk(next, in_face, stop.t)
-                                                    : screen_walk(stop.face, stop.t);
     }
     return stop;
   }
@@ -155,6 +154,17 @@ class HybridRay {
   double scalar(uint32_t tet, double t) const {
     if (!m_.cell_scalar.empty()) return in_.screen->cell_s[tet];
     return field_at(m_, &m_.tets[4 * tet], ray_.origin + t * ray_.direction, in_.scalar_lo, in_.scalar_scale);
+  }
+
+  // The screen-space walk can take the ray into a tet through a face when
+  // the tet is not near and its exact edge tests agree that the ray enters
+  // there (where the ray grazes a face, the world-space choice of face and
+  // the screen-space one can differ: then the world walk goes on).
+  bool screen_takes(uint32_t handle) const {
+    const uint32_t* v = &m_.tets[4 * handle_tet(handle)];
+    if (in_.zone->near_tet(v)) return false;
+    const walk_detail::TetEdges e = walk_detail::tet_edges(*in_.screen, v, X_, Y_);
+    return e.face(int(handle_face(handle))).side() == -1;
   }
 
   Stop lost() {
@@ -189,7 +199,7 @@ class HybridRay {
         return {Stop::done};
       const uint32_t next = in_.mesh->connectivity.neighbor[face_handle(tet, exit)];
       if (next == kNoNeighbor) return {Stop::left, 0, t_exit};
-      if (!in_.zone->near_tet(&m_.tets[4 * handle_tet(next)])) return {Stop::enter, next, t_exit};
+      if (screen_takes(next)) return {Stop::enter, next, t_exit};
       tet = handle_tet(next);
       in_face = int(handle_face(next));
       t = t_exit;

@@ -89,8 +89,19 @@ Section tet_section(const TetMesh& m, const ViewFrame& f, const uint32_t* v, con
 }
 
 // Closed point-in-convex-polygon test with a tolerance relative to its size.
+// A section of no area (a tet touching the plane at a vertex or an edge)
+// holds no start point: the tets around it that the plane does cut do.
 bool section_contains(const Section& s, double px, double py) {
   const double size = std::max(s.hi[0] - s.lo[0], s.hi[1] - s.lo[1]);
+  double area = 0;
+  for (int k = 0; k < s.corners; ++k) {
+    const glm::dvec2 a = s.corner[k], b = s.corner[(k + 1) % s.corners];
+    area += a.x * b.y - a.y * b.x;
+  }
+  double extent = 0;
+  for (int k = 0; k < s.corners; ++k)
+    for (int l = k + 1; l < s.corners; ++l) extent = std::max(extent, glm::length(s.corner[k] - s.corner[l]));
+  if (!(std::abs(area) > 1e-12 * extent * extent)) return false;
   double sign = 0;
   for (int k = 0; k < s.corners; ++k) {
     const glm::dvec2 a = s.corner[k], b = s.corner[(k + 1) % s.corners];
