@@ -437,7 +437,7 @@ class TileWalker {
     L.end[k] = in_.list_offset[p + 1];
     L.px[k] = float(rect_.x0 + local % kTileSize) + 0.5f;
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
-    for (int c = 0; c < 4; ++c) L.color[c][k] = 0;
+    for (int c = 0; c < 4; ++c) L.color[c][k] = in_.initial_rgba ? in_.initial_rgba[4 * p + c] : 0.0f;
     L.samples[k] = 0;
     L.z_end[k] = in_.z_end ? in_.z_end[p] : __builtin_inff();
     L.depth[k] = __builtin_inff();
@@ -609,12 +609,19 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
     L.entry_z[n] = ok ? next_z[n] : L.entry_z[n];
     L.entry_s[n] = ok ? next_s[n] : L.entry_s[n];
   }
+  // A near tet ahead: the near zone's walk redoes this ray.
+  I enters_near{};
+  if (in_.near_tets) {
+    const I t = next == -1 ? I{} : (next >> 2) & 0x3FFFFFFF;  // boundary lanes read word 0
+    const I word = gather<W>(in_.near_tets, t >> 5);
+    enters_near = ok & (next != -1) & (((word >> (t & 31)) & 1) != 0);
+  }
   L.tet = ok ? (next >> 2) & 0x3FFFFFFF : L.tet;
   L.face = ok ? next & 3 : L.face;
   L.steps += 1;
   const I leave = ok & (next == -1);
   const I stop = ok & ((L.color[3] >= in_.max_alpha) | ends);
-  const I overrun = L.live & (L.steps > int32_t(in_.step_limit));
+  const I overrun = (L.live & (L.steps > int32_t(in_.step_limit))) | enters_near;
   const uint32_t attention = mask_bits<W>((L.live & ~ok) | leave | stop | overrun);
   if (attention) attend(L, attention, ok, leave, stop, overrun);
 }

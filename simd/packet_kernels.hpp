@@ -95,6 +95,12 @@ struct WalkInputs {
   // WalkTileOutput::depth gets the screen Z where the accumulated opacity
   // first reaches this; above 1: not wanted.
   float depth_opacity = 2;
+  // Per image pixel, 4 floats: the premultiplied colour the ray already
+  // has (the near zone's start); null: none.
+  const float* initial_rgba = nullptr;
+  // Bit t of near_tets[t / 32]: tet t is near (view/near_zone.hpp), and a
+  // ray about to enter it is flagged kPixelRedo; null: none is.
+  const uint32_t* near_tets = nullptr;
 };
 
 enum PixelFlag : uint8_t {

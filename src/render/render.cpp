@@ -332,6 +332,142 @@ void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZo
   if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
 }
 
+// The near zone on the packet path: each ray's start (in near tets) on
+// the world-space walk, the rest by the kernels from the hand-over entry
+// and the pixel list beyond it; rays the kernels hand back (a near tet
+// ahead) and rays that meet a cut boundary face later are cast whole on
+// the near zone's walk.
+void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
+                            const ScreenPoints& screen, const ScreenPointsF& screen_f,
+                            const PixelLists& lists, const simd::PacketKernels& kernels,
+                            const RenderOptions& opt, const ScalarRange& range, const RayEnds& ends,
+                            Image& image, RenderStats& stats, DepthOut& depth) {
+  const int w = frame.width, h = frame.height;
+  const size_t pixels = size_t(w) * h;
+  const WorldRayInputs in{&pm, &frame, &zone, &screen, range.lo,
+                          range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+  const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
+  const Compositor compositor(opt.background);
+  // 0: not here, 1: the kernels go on, 2: cast whole on the near zone's walk.
+  std::vector<uint8_t> mode(pixels, 0);
+  std::vector<PixelEntry> handover(pixels);
+  std::vector<float> initial(4 * pixels, 0.0f);
+  std::vector<uint32_t> start_samples(pixels, 0);
+  std::vector<TileCounts> counts(h);
+  tbb::parallel_for(0, h, [&](int j) {
+    for (int i = 0; i < w; ++i) {
+      const size_t p = size_t(j) * w + i;
+      if (!zone.pixel[p]) continue;
+      const RayStart r = start_world_ray(in, i, j, lists.at(i, j), params, ray_depth(frame, ends, opt, i, j));
+      if (r.kind == RayStart::whole) {
+        mode[p] = 2;
+        continue;
+      }
+      const RayColor& c = r.outcome.color;
+      if (r.kind == RayStart::done) {
+        counts[j].samples += r.outcome.samples;
+        counts[j].active += r.outcome.samples > 0;
+        compositor.store(image, i, j, c.r, c.g, c.b, c.a);
+        depth.set(p, r.outcome.depth_z);
+        continue;
+      }
+      mode[p] = 1;
+      handover[p] = r.entry;
+      start_samples[p] = uint32_t(r.outcome.samples);
+      const float rgba[4] = {float(c.r), float(c.g), float(c.b), float(c.a)};
+      std::copy(rgba, rgba + 4, &initial[4 * p]);
+    }
+  });
+  // The kernels' lists: the hand-over, then the pixel's entries beyond it.
+  auto beyond = [](const PixelEntry& e, const PixelEntry& from) {
+    return e.depth > from.depth && e.face != from.face;
+  };
+  PixelLists rest;
+  rest.width = w;
+  rest.height = h;
+  rest.offset.assign(pixels + 1, 0);
+  for (size_t p = 0; p < pixels; ++p) {
+    uint32_t n = 0;
+    if (mode[p] == 1) {
+      n = 1;
+      for (const PixelEntry& e : lists.at(int(p % w), int(p / w))) n += beyond(e, handover[p]);
+    }
+    rest.offset[p + 1] = rest.offset[p] + n;
+  }
+  rest.entries.resize(rest.offset[pixels]);
+  std::vector<uint8_t> skip(pixels, 1);
+  for (size_t p = 0; p < pixels; ++p) {
+    if (mode[p] != 1) continue;
+    skip[p] = 0;
+    PixelEntry* out = &rest.entries[rest.offset[p]];
+    *out++ = handover[p];
+    for (const PixelEntry& e : lists.at(int(p % w), int(p / w)))
+      if (beyond(e, handover[p])) *out++ = e;
+  }
+  std::vector<uint32_t> near_tets((pm.mesh.tet_count() + 31) / 32, 0);
+  for (size_t t = 0; t < pm.mesh.tet_count(); ++t)
+    if (zone.near_tet(&pm.mesh.tets[4 * t])) near_tets[t / 32] |= 1u << (t % 32);
+
+  const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data()};
+  PacketWalk walk(pm, screen_f, rest, opt, walk_frame);
+  simd::WalkInputs inputs = walk.inputs();
+  inputs.initial_rgba = initial.data();
+  inputs.near_tets = near_tets.data();
+  const TileGrid grid(w, h);
+  std::vector<TileCounts> tile_counts(grid.count());
+  tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
+    float rgba[4 * simd::kTilePixels];
+    uint8_t flags[simd::kTilePixels];
+    float tile_depth[simd::kTilePixels];
+    for (int t = range.begin(); t != range.end(); ++t) {
+      const simd::TileRect r = grid.rect(t);
+      simd::WalkTileOutput out{rgba, flags, 0, 0, depth.z.empty() ? nullptr : tile_depth};
+      kernels.walk_tile(inputs, r, out);
+      tile_counts[t].samples = out.samples;
+      for (int j = r.y0; j < r.y1; ++j)
+        for (int i = r.x0; i < r.x1; ++i) {
+          const size_t p = size_t(j) * w + i;
+          const int local = (j - r.y0) * kTileSize + (i - r.x0);
+          if (mode[p] != 1) continue;
+          if (flags[local] & simd::kPixelRedo) {
+            mode[p] = 2;
+            continue;
+          }
+          tile_counts[t].degenerate += (flags[local] & simd::kPixelDegenerate) != 0;
+          tile_counts[t].samples += start_samples[p];
+          ++tile_counts[t].active;
+          const float* c = &rgba[4 * local];
+          compositor.store(image, i, j, c[0], c[1], c[2], c[3]);
+          depth.set(p, tile_depth[local]);
+        }
+    }
+  });
+  add_counts(counts, stats);
+  add_counts(tile_counts, stats);
+  // Rays the kernels handed back count once, when cast whole.
+  std::vector<TileCounts> whole(h);
+  std::vector<uint8_t> lost(pixels, 0);
+  tbb::parallel_for(0, h, [&](int j) {
+    for (int i = 0; i < w; ++i) {
+      const size_t p = size_t(j) * w + i;
+      if (mode[p] != 2) continue;
+      RayOutcome o = cast_world_ray(in, i, j, lists.at(i, j), params, ray_depth(frame, ends, opt, i, j));
+      TileCounts& c = whole[j];
+      c.active += o.samples > 0;
+      c.samples += o.samples;
+      c.fallback += o.fallback;
+      c.lost += o.lost;
+      lost[p] = o.lost;
+      compositor.store(image, i, j, o.color.r, o.color.g, o.color.b, o.color.a);
+      depth.set(p, o.depth_z);
+    }
+  });
+  const uint64_t lost_before = stats.lost_pixels;
+  add_counts(whole, stats);
+  stats.near_zone_pixels = uint64_t(std::count(zone.pixel.begin(), zone.pixel.end(), 1));
+  if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
+}
+
 // Screen Z of the output depth to window depth, 1 where never reached.
 std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
   std::vector<float> out(depth.z.size(), 1.0f);
@@ -500,15 +636,14 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
       if (zone.active()) {
         // The near zone's walk is in double precision: the scalar path's
         // screen points, made here for the packet path.
-        ScreenPoints screen;
-        const ScreenPoints* sp = nullptr;
         if constexpr (std::is_same_v<std::decay_t<decltype(data.screen)>, ScreenPoints>) {
-          sp = &data.screen;
+          cast_near_zone(pm, frame, zone, data.screen, data.lists, opt, range, ends, image, st, depth);
         } else {
+          ScreenPoints screen;
           transform_points(pm.mesh, frame, range.lo, range.hi, screen);
-          sp = &screen;
+          cast_near_zone_packets(pm, frame, zone, screen, data.screen, data.lists, *kernels, opt, range, ends,
+                                 image, st, depth);
         }
-        cast_near_zone(pm, frame, zone, *sp, data.lists, opt, range, ends, image, st, depth);
       }
       st.raycast_s = seconds_since(t);
       st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z);

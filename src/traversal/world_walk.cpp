@@ -58,6 +58,7 @@ double field_at(const TetMesh& m, const uint32_t* v, const glm::dvec3& q, double
 struct Entry {
   double t;
   uint32_t face;
+  int64_t index = -1;  // in the pixel list, or -1 for a cut boundary face
 };
 
 // Does the ray cross the triangle of a boundary face from outside (closed
@@ -90,14 +91,14 @@ std::vector<Entry> ray_entries(const WorldRayInputs& in, const WorldRay& ray, do
                                std::span<const PixelEntry> list) {
   std::vector<Entry> out;
   out.reserve(list.size() + 4);
-  for (const PixelEntry& e : list) out.push_back({in.frame->ray_t(X, Y, e.depth), e.face});
+  for (size_t k = 0; k < list.size(); ++k) out.push_back({in.frame->ray_t(X, Y, list[k].depth), list[k].face, int64_t(k)});
   const TetMesh& m = in.mesh->mesh;
   const NearZone& zone = *in.zone;
   for (size_t k = 0; k < zone.boundary_faces.size(); ++k) {
     const double* box = &zone.boundary_boxes[4 * k];
     if (X < box[0] || X > box[1] || Y < box[2] || Y > box[3]) continue;
     double t;
-    if (enters(m, zone.boundary_faces[k], ray, t)) out.push_back({t, zone.boundary_faces[k]});
+    if (enters(m, zone.boundary_faces[k], ray, t)) out.push_back({t, zone.boundary_faces[k], -1});
   }
   std::sort(out.begin(), out.end(), [](const Entry& a, const Entry& b) {
     return a.t != b.t ? a.t < b.t : a.face < b.face;
@@ -122,14 +123,17 @@ class HybridRay {
     step_limit_ = m_.tet_count() + 16;
   }
 
-  // From tet (entered through face, -1 at the ray's start point) at depth t.
-  Stop walk(uint32_t tet, int face, double t) {
+  // From tet (entered through face, -1 at the ray's start point) at depth
+  // t; with `until_handover`, only until the screen walk could take over.
+  Stop walk(uint32_t tet, int face, double t, bool until_handover = false) {
     Stop stop{Stop::enter, face_handle(tet, face < 0 ? 0 : face), t};
     bool start = face < 0;
     while (stop.kind == Stop::enter) {
       const uint32_t next = handle_tet(stop.face);
       const int in_face = start ? -1 : int(handle_face(stop.face));
-      stop = start || !screen_takes(stop.face) ? world_walk(next, in_face, stop.t) : screen_walk(stop.face, stop.t);
+      const bool in_screen = !start && screen_takes(stop.face);
+      if (in_screen && until_handover) return stop;
+      stop = in_screen ? screen_walk(stop.face, stop.t) : world_walk(next, in_face, stop.t);
       start = false;
     }
     return stop;
@@ -230,6 +234,51 @@ class HybridRay {
 };
 
 }  // namespace
+
+RayStart start_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
+                         const RayParams& params, const RayDepth& depth) {
+  const ViewFrame& f = *in.frame;
+  const double X = i + 0.5, Y = j + 0.5;
+  HybridRay ray(in, i, j, params, depth);
+  const double t_start = f.ray_t(X, Y, f.near_z);
+  const std::vector<Entry> entries = ray_entries(in, f.ray(X, Y), X, Y, list);
+  auto result = [&](RayStart::Kind kind, PixelEntry entry = {}) {
+    RayStart r{kind, ray.outcome(), entry};
+    r.outcome.color = ray.integrator().color;
+    r.outcome.depth_z = ray.integrator().depth_z;
+    return r;
+  };
+  // A cut boundary face beyond the hand-over would take the kernels into
+  // a near tet: such rays stay here (after the start, as it is cheap).
+  auto cut_face_beyond = [&](double t) {
+    for (const Entry& e : entries)
+      if (e.t > t &&
+          std::binary_search(in.zone->boundary_faces.begin(), in.zone->boundary_faces.end(), e.face))
+        return true;
+    return false;
+  };
+  Stop stop{Stop::left, 0, t_start};
+  const uint32_t start = in.zone->start_tet[size_t(j) * f.width + i];
+  if (start != kNoTet && t_start < ray.t_end()) stop = ray.walk(start, -1, t_start, true);
+  size_t next = 0;
+  for (;;) {
+    if (stop.kind == Stop::done) return result(RayStart::done);
+    if (stop.kind == Stop::enter) {
+      if (cut_face_beyond(stop.t) || ray.integrator().depth_z < kInf) return result(RayStart::whole);
+      return result(RayStart::handover, PixelEntry{f.screen_z(X, Y, stop.t), stop.face});
+    }
+    while (next < entries.size() && entries[next].t < stop.t) ++next;  // behind the start or walked
+    if (next == entries.size() || entries[next].t >= ray.t_end()) return result(RayStart::done);
+    const Entry& e = entries[next++];
+    stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t, true);
+    // Handed over at a list entry itself: keep its own depth, so the
+    // kernels' list (this entry, then the deeper ones) has it once.
+    if (stop.kind == Stop::enter && stop.face == e.face && stop.t == e.t && e.index >= 0) {
+      if (cut_face_beyond(stop.t) || ray.integrator().depth_z < kInf) return result(RayStart::whole);
+      return result(RayStart::handover, list[size_t(e.index)]);
+    }
+  }
+}
 
 RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
                           const RayParams& params, const RayDepth& depth) {

@@ -27,4 +27,18 @@ struct WorldRayInputs {
 RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> entries,
                           const RayParams& params, const RayDepth& depth);
 
+// The start of such a ray, for the packet kernels to go on with: walked
+// until the screen-space walk could take over for the rest of the ray.
+struct RayStart {
+  enum Kind {
+    done,      // the whole ray: `outcome` is final
+    handover,  // the kernels go on from `entry` (then the pixel list beyond it)
+    whole      // the ray meets a cut boundary face later: cast it whole here
+  } kind;
+  RayOutcome outcome;  // colour and counts so far
+  PixelEntry entry{};  // handover: screen Z and face handle
+};
+RayStart start_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> entries,
+                         const RayParams& params, const RayDepth& depth);
+
 }  // namespace tetcast
