@@ -404,9 +404,13 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
     for (const PixelEntry& e : lists.at(int(p % w), int(p / w)))
       if (beyond(e, handover[p])) *out++ = e;
   }
-  std::vector<uint32_t> near_tets((pm.mesh.tet_count() + 31) / 32, 0);
-  for (size_t t = 0; t < pm.mesh.tet_count(); ++t)
-    if (zone.near_tet(&pm.mesh.tets[4 * t])) near_tets[t / 32] |= 1u << (t % 32);
+  const size_t tets = pm.mesh.tet_count();
+  std::vector<uint32_t> near_tets((tets + 31) / 32, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, near_tets.size(), 1024), [&](auto r) {
+    for (size_t word = r.begin(); word != r.end(); ++word)
+      for (size_t t = 32 * word; t < std::min(tets, 32 * word + 32); ++t)
+        if (zone.near_tet(&pm.mesh.tets[4 * t])) near_tets[word] |= 1u << (t % 32);
+  });
 
   const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data()};
   PacketWalk walk(pm, screen_f, rest, opt, walk_frame);

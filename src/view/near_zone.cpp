@@ -133,6 +133,15 @@ NearZone build_near_zone(const PreparedMesh& pm, const ViewFrame& f) {
   if (!std::isfinite(f.near_z)) return zone;
   const TetMesh& m = pm.mesh;
   const double near = f.near_depth();
+  // Depth is affine in world space: if every corner of the bounding box is
+  // beyond the near plane, so is every point (the usual camera, outside).
+  bool corner_before = false;
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec3 c(k & 1 ? pm.bounds.hi[0] : pm.bounds.lo[0], k & 2 ? pm.bounds.hi[1] : pm.bounds.lo[1],
+                       k & 4 ? pm.bounds.hi[2] : pm.bounds.lo[2]);
+    corner_before |= !(f.depth_of(c) >= near);
+  }
+  if (!corner_before) return zone;
   const size_t n = m.point_count();
   std::vector<double> depth(n);
   std::atomic<bool> any{false};
@@ -146,17 +155,26 @@ NearZone build_near_zone(const PreparedMesh& pm, const ViewFrame& f) {
   });
   if (!any) return zone;
   zone.before_near.resize(n);
-  for (size_t i = 0; i < n; ++i) zone.before_near[i] = depth[i] < near;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16384), [&](auto r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) zone.before_near[i] = depth[i] < near;
+  });
 
   const size_t pixels = size_t(f.width) * f.height;
   zone.pixel.assign(pixels, 0);
   zone.start_tet.assign(pixels, kNoTet);
   const size_t tets = m.tet_count();
+  // The tets the plane cuts, found in parallel, then rasterised in order.
+  std::vector<uint8_t> cut(tets);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, 16384), [&](auto r) {
+    for (size_t t = r.begin(); t != r.end(); ++t) {
+      const uint32_t* v = &m.tets[4 * t];
+      const int nb = zone.before_near[v[0]] + zone.before_near[v[1]] + zone.before_near[v[2]] + zone.before_near[v[3]];
+      cut[t] = nb != 0 && nb != 4;
+    }
+  });
   for (size_t t = 0; t < tets; ++t) {
+    if (!cut[t]) continue;
     const uint32_t* v = &m.tets[4 * t];
-    int nb = 0;
-    for (int k = 0; k < 4; ++k) nb += zone.before_near[v[k]];
-    if (nb == 0 || nb == 4) continue;
     ++zone.crossing_tets;
     const double d[4] = {depth[v[0]], depth[v[1]], depth[v[2]], depth[v[3]]};
     const Section s = tet_section(m, f, v, d, near);
