@@ -18,6 +18,7 @@
 
 #include "reference/brute_force.hpp"
 #include "reference/meshes.hpp"
+#include "test_util.hpp"
 #include "render/prepared_mesh.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"
@@ -415,6 +416,26 @@ TEST(DepthLimit, WrongSizeIsRefused) {
   std::vector<float> depth(10, 0.5f);
   o.depth_limit = depth;
   EXPECT_THROW(render(*pm, o), Error);
+}
+
+// ---- The command line ----
+
+TEST(CameraCli, SceneCameraOptions) {
+  const std::string dir = testing::TempDir();
+  const std::string png = dir + "/camera_cli.png", json = dir + "/camera_cli.json";
+  // The demo mesh spans [0, 1]^3: from inside, every ray starts at the near plane.
+  CommandResult r = run_cli("render --demo --size 24 --position 0.5,0.5,0.5 --focal-point 1,0.7,0.6 "
+                            "--view-angle 60 -o '" + png + "' --stats-json '" + json + "'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  CommandResult stats = run_command("cat '" + json + "'");
+  EXPECT_NE(stats.output.find("\"near_zone_pixels\": 576"), std::string::npos) << stats.output;
+  EXPECT_NE(stats.output.find("\"active_pixels\": 576"), std::string::npos) << stats.output;
+  r = run_cli("render --demo --size 24 --focal-point 1,1,1 -o '" + png + "'");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("need --position"), std::string::npos) << r.output;
+  r = run_cli("render --demo --size 24 --position 2,2,2 --clipping-range 3,1 -o '" + png + "'");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("clipping range"), std::string::npos) << r.output;
 }
 
 }  // namespace
