@@ -439,7 +439,7 @@ class TileWalker {
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
     for (int c = 0; c < 4; ++c) L.color[c][k] = in_.initial_rgba ? in_.initial_rgba[4 * p + c] : 0.0f;
     L.samples[k] = 0;
-    L.z_end[k] = in_.z_end ? in_.z_end[p] : __builtin_inff();
+    L.z_end[k] = in_.z_end ? in_.z_end[p] : in_.z_far;
     L.depth[k] = __builtin_inff();
     if (in_.perspective) {
       const float* m = in_.ray_matrix;

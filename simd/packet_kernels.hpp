@@ -90,6 +90,7 @@ struct WalkInputs {
   // Per image pixel (row-major): the screen Z where the ray ends (far
   // plane, opaque geometry); null: nowhere.
   const float* z_end = nullptr;
+  float z_far = __builtin_inff();  // the end of every ray where z_end is null
   // Per image pixel: 1 = cast elsewhere (the near zone), 0 = here; null: all here.
   const uint8_t* skip = nullptr;
   // WalkTileOutput::depth gets the screen Z where the accumulated opacity

@@ -124,16 +124,18 @@ ScalarRange scalar_range(const PreparedMesh& pm, const RenderOptions& opt) {
 // Where each pixel's ray ends, in screen Z: the far plane, or the opaque
 // geometry of options.depth_limit where that is nearer. Empty: nowhere.
 struct RayEnds {
-  std::vector<double> z;
+  std::vector<double> z;       // per pixel, or empty: `everywhere` for all
   std::vector<float> z_float;  // for the packet kernels
-  double at(size_t p) const { return z.empty() ? std::numeric_limits<double>::infinity() : z[p]; }
+  double everywhere = std::numeric_limits<double>::infinity();
+  double at(size_t p) const { return z.empty() ? everywhere : z[p]; }
   uint64_t bytes() const { return vector_bytes(z) + vector_bytes(z_float); }
 };
 
 RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
   RayEnds ends;
   const size_t pixels = size_t(f.width) * f.height;
-  if (o.depth_limit.empty() && !std::isfinite(f.far_z)) return ends;
+  ends.everywhere = f.far_z;
+  if (o.depth_limit.empty()) return ends;
   if (!o.depth_limit.empty() && o.depth_limit.size() != pixels)
     throw Error("depth limit: " + std::to_string(o.depth_limit.size()) + " values for an image of " +
                 std::to_string(pixels) + " pixels");
@@ -252,7 +254,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
   const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(),
-                             zone.pixel.empty() ? nullptr : zone.pixel.data()};
+                             zone.pixel.empty() ? nullptr : zone.pixel.data(), ends.everywhere};
   const PacketWalk walk(pm, sp, lists, opt, walk_frame);
   const Compositor compositor(opt.background);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
@@ -412,7 +414,8 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
         if (zone.near_tet(&pm.mesh.tets[4 * t])) near_tets[word] |= 1u << (t % 32);
   });
 
-  const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data()};
+  const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data(),
+                             ends.everywhere};
   PacketWalk walk(pm, screen_f, rest, opt, walk_frame);
   simd::WalkInputs inputs = walk.inputs();
   inputs.initial_rgba = initial.data();

@@ -1,5 +1,8 @@
 #include "traversal/packet_walk.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "integration/integrator.hpp"
 
 namespace tetcast {
@@ -69,6 +72,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
       for (int c = 0; c < 3; ++c) inputs_.ray_matrix[3 * r + c] = float(wf.frame->ray_matrix[c][r]);
   }
   inputs_.z_end = wf.z_end;
+  inputs_.z_far = std::isfinite(wf.z_far) ? float(std::clamp(wf.z_far, -1e30, 1e30)) : float(wf.z_far);
   inputs_.skip = wf.skip;
   if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
 }

@@ -2,6 +2,7 @@
 // Ray casting with the packet kernels (simd/packet_kernels.hpp): what a
 // kernel's walk needs for one frame, gathered in one place for the
 // renderer and the benchmarks.
+#include <limits>
 #include <vector>
 
 #include "render/prepared_mesh.hpp"
@@ -18,6 +19,7 @@ struct WalkFrame {
   const ViewFrame* frame = nullptr;  // null: orthographic
   const float* z_end = nullptr;      // per pixel, screen Z; null: nowhere
   const uint8_t* skip = nullptr;     // per pixel; null: none
+  double z_far = std::numeric_limits<double>::infinity();  // where z_end is null
 };
 
 class PacketWalk {
