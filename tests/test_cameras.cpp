@@ -29,14 +29,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-TransferFunction modest_transfer() {
-  return TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
-                           {70, 0.1, 0.9, 0.7, 0.8},
-                           {128, 0.9, 0.9, 0.1, 0.1},
-                           {190, 0.9, 0.3, 0.1, 1.2},
-                           {255, 1.0, 1.0, 1.0, 0.4}});
-}
-
 double diagonal(const Bounds& b) { return std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]); }
 
 glm::dvec3 centre(const Bounds& b) {

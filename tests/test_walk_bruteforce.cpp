@@ -25,17 +25,6 @@ namespace {
 
 constexpr double kChannelTolerance = 1e-5;
 
-// Colours that differ between neighbouring control points and a modest
-// attenuation (optical depth about 1 across the mesh), so that colour
-// errors anywhere along the ray stay visible.
-TransferFunction modest_transfer() {
-  return TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
-                           {70, 0.1, 0.9, 0.7, 0.8},
-                           {128, 0.9, 0.9, 0.1, 0.1},
-                           {190, 0.9, 0.3, 0.1, 1.2},
-                           {255, 1.0, 1.0, 1.0, 0.4}});
-}
-
 struct Setting {
   std::string name;
   Integrator integrator;

@@ -301,14 +301,20 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   }
 }
 
-// The near zone's rays, on the world-space walk, in parallel over rows.
+WorldRayInputs world_inputs(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
+                            const ScreenPoints& screen, const ScalarRange& range) {
+  return {&pm, &frame, &zone, &screen, range.lo, range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+}
+
+// Near-zone rays for which wanted(p) holds, whole on the near zone's walk,
+// in parallel over rows.
+template <class Wanted>
 void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
                     const ScreenPoints& screen, const PixelLists& lists, const RenderOptions& opt,
-                    const ScalarRange& range, const RayEnds& ends, Image& image, RenderStats& stats,
-                    DepthOut& depth) {
+                    const ScalarRange& range, const RayEnds& ends, Wanted&& wanted, Image& image,
+                    RenderStats& stats, DepthOut& depth) {
   const int w = frame.width, h = frame.height;
-  const WorldRayInputs in{&pm, &frame, &zone, &screen, range.lo,
-                          range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+  const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   std::vector<TileCounts> counts(h);
@@ -317,7 +323,7 @@ void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZo
     TileCounts& c = counts[j];
     for (int i = 0; i < w; ++i) {
       const size_t p = size_t(j) * w + i;
-      if (!zone.pixel[p]) continue;
+      if (!wanted(p)) continue;
       RayOutcome o = cast_world_ray(in, i, j, lists.at(i, j), params, ray_depth(frame, ends, opt, i, j));
       c.active += o.samples > 0;
       c.samples += o.samples;
@@ -346,8 +352,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
                             Image& image, RenderStats& stats, DepthOut& depth) {
   const int w = frame.width, h = frame.height;
   const size_t pixels = size_t(w) * h;
-  const WorldRayInputs in{&pm, &frame, &zone, &screen, range.lo,
-                          range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+  const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   // 0: not here, 1: the kernels go on, 2: cast whole on the near zone's walk.
@@ -452,27 +457,8 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   add_counts(counts, stats);
   add_counts(tile_counts, stats);
   // Rays the kernels handed back count once, when cast whole.
-  std::vector<TileCounts> whole(h);
-  std::vector<uint8_t> lost(pixels, 0);
-  tbb::parallel_for(0, h, [&](int j) {
-    for (int i = 0; i < w; ++i) {
-      const size_t p = size_t(j) * w + i;
-      if (mode[p] != 2) continue;
-      RayOutcome o = cast_world_ray(in, i, j, lists.at(i, j), params, ray_depth(frame, ends, opt, i, j));
-      TileCounts& c = whole[j];
-      c.active += o.samples > 0;
-      c.samples += o.samples;
-      c.fallback += o.fallback;
-      c.lost += o.lost;
-      lost[p] = o.lost;
-      compositor.store(image, i, j, o.color.r, o.color.g, o.color.b, o.color.a);
-      depth.set(p, o.depth_z);
-    }
-  });
-  const uint64_t lost_before = stats.lost_pixels;
-  add_counts(whole, stats);
-  stats.near_zone_pixels = uint64_t(std::count(zone.pixel.begin(), zone.pixel.end(), 1));
-  if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
+  cast_near_zone(pm, frame, zone, screen, lists, opt, range, ends, [&](size_t p) { return mode[p] == 2; }, image,
+                 stats, depth);
 }
 
 // Screen Z of the output depth to window depth, 1 where never reached.
@@ -644,7 +630,8 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
         // The near zone's walk is in double precision: the scalar path's
         // screen points, made here for the packet path.
         if constexpr (std::is_same_v<std::decay_t<decltype(data.screen)>, ScreenPoints>) {
-          cast_near_zone(pm, frame, zone, data.screen, data.lists, opt, range, ends, image, st, depth);
+          cast_near_zone(pm, frame, zone, data.screen, data.lists, opt, range, ends,
+                         [&](size_t p) { return zone.pixel[p] != 0; }, image, st, depth);
         } else {
           ScreenPoints screen;
           transform_points(pm.mesh, frame, range.lo, range.hi, screen);

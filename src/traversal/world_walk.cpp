@@ -233,10 +233,9 @@ class HybridRay {
   }
 };
 
-}  // namespace
-
-RayStart start_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
-                         const RayParams& params, const RayDepth& depth) {
+// Both entry points: the whole ray, or (until_handover) its start.
+RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
+               const RayParams& params, const RayDepth& depth, bool until_handover) {
   const ViewFrame& f = *in.frame;
   const double X = i + 0.5, Y = j + 0.5;
   HybridRay ray(in, i, j, params, depth);
@@ -249,56 +248,43 @@ RayStart start_world_ray(const WorldRayInputs& in, int i, int j, std::span<const
     return r;
   };
   // A cut boundary face beyond the hand-over would take the kernels into
-  // a near tet: such rays stay here (after the start, as it is cheap).
-  auto cut_face_beyond = [&](double t) {
+  // a near tet, and a depth already output cannot be carried over: such
+  // rays are cast whole here.
+  auto handover = [&](double t, PixelEntry entry) {
     for (const Entry& e : entries)
-      if (e.t > t &&
-          std::binary_search(in.zone->boundary_faces.begin(), in.zone->boundary_faces.end(), e.face))
-        return true;
-    return false;
+      if (e.t > t && std::binary_search(in.zone->boundary_faces.begin(), in.zone->boundary_faces.end(), e.face))
+        return result(RayStart::whole);
+    if (ray.integrator().depth_z < kInf) return result(RayStart::whole);
+    return result(RayStart::handover, entry);
   };
   Stop stop{Stop::left, 0, t_start};
   const uint32_t start = in.zone->start_tet[size_t(j) * f.width + i];
-  if (start != kNoTet && t_start < ray.t_end()) stop = ray.walk(start, -1, t_start, true);
+  if (start != kNoTet && t_start < ray.t_end()) stop = ray.walk(start, -1, t_start, until_handover);
   size_t next = 0;
   for (;;) {
     if (stop.kind == Stop::done) return result(RayStart::done);
-    if (stop.kind == Stop::enter) {
-      if (cut_face_beyond(stop.t) || ray.integrator().depth_z < kInf) return result(RayStart::whole);
-      return result(RayStart::handover, PixelEntry{f.screen_z(X, Y, stop.t), stop.face});
-    }
+    if (stop.kind == Stop::enter) return handover(stop.t, PixelEntry{f.screen_z(X, Y, stop.t), stop.face});
     while (next < entries.size() && entries[next].t < stop.t) ++next;  // behind the start or walked
     if (next == entries.size() || entries[next].t >= ray.t_end()) return result(RayStart::done);
     const Entry& e = entries[next++];
-    stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t, true);
+    stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t, until_handover);
     // Handed over at a list entry itself: keep its own depth, so the
     // kernels' list (this entry, then the deeper ones) has it once.
-    if (stop.kind == Stop::enter && stop.face == e.face && stop.t == e.t && e.index >= 0) {
-      if (cut_face_beyond(stop.t) || ray.integrator().depth_z < kInf) return result(RayStart::whole);
-      return result(RayStart::handover, list[size_t(e.index)]);
-    }
+    if (stop.kind == Stop::enter && stop.face == e.face && stop.t == e.t && e.index >= 0)
+      return handover(stop.t, list[size_t(e.index)]);
   }
+}
+
+}  // namespace
+
+RayStart start_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
+                         const RayParams& params, const RayDepth& depth) {
+  return trace(in, i, j, list, params, depth, true);
 }
 
 RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
                           const RayParams& params, const RayDepth& depth) {
-  const ViewFrame& f = *in.frame;
-  const double X = i + 0.5, Y = j + 0.5;
-  HybridRay ray(in, i, j, params, depth);
-  const double t_start = f.ray_t(X, Y, f.near_z);
-  const std::vector<Entry> entries = ray_entries(in, f.ray(X, Y), X, Y, list);
-  Stop stop{Stop::left, 0, t_start};
-  const uint32_t start = in.zone->start_tet[size_t(j) * f.width + i];
-  if (start != kNoTet && t_start < ray.t_end()) stop = ray.walk(start, -1, t_start);
-  for (const Entry& e : entries) {
-    if (stop.kind == Stop::done || e.t >= ray.t_end()) break;
-    if (e.t < stop.t) continue;  // behind the ray's start or a part already walked
-    stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t);
-  }
-  RayOutcome out = ray.outcome();
-  out.color = ray.integrator().color;
-  out.depth_z = ray.integrator().depth_z;
-  return out;
+  return trace(in, i, j, list, params, depth, false).outcome;
 }
 
 }  // namespace tetcast

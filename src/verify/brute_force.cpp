@@ -26,6 +26,19 @@ Vec sub(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 Vec cross(Vec a, Vec b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
+// The gradient of the field s (at the tet's points v) that is linear over
+// the tet p0..p3, by Cramer's rule: rows e_k = p_k - p_0.
+void linear_gradient(Vec p0, Vec p1, Vec p2, Vec p3, const std::vector<double>& s, const uint32_t* v,
+                     double grad[3]) {
+  const Vec e1 = sub(p1, p0), e2 = sub(p2, p0), e3 = sub(p3, p0);
+  const Vec c23 = cross(e2, e3), c31 = cross(e3, e1), c12 = cross(e1, e2);
+  const double det = dot(e1, c23);
+  const double d1 = s[v[1]] - s[v[0]], d2 = s[v[2]] - s[v[0]], d3 = s[v[3]] - s[v[0]];
+  grad[0] = (d1 * c23.x + d2 * c31.x + d3 * c12.x) / det;
+  grad[1] = (d1 * c23.y + d2 * c31.y + d3 * c12.y) / det;
+  grad[2] = (d1 * c23.z + d2 * c31.z + d3 * c12.z) / det;
+}
+
 }  // namespace
 
 BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, double hi) : frame_(f) {
@@ -104,16 +117,8 @@ BruteForce::Tet BruteForce::make_tet(const uint32_t* v) const {
     double slack = tolerance_ * std::sqrt(dot(nrm, nrm));
     t.face[f] = {nrm.x, nrm.y, nrm.z, slack, w[0], opposite > 0 ? -1.0 : 1.0};
   }
-  // Gradient of the linear scalar by Cramer's rule: rows e_k = P_k - P_0.
-  Vec p0 = point(v[0]);
-  Vec e1 = sub(point(v[1]), p0), e2 = sub(point(v[2]), p0), e3 = sub(point(v[3]), p0);
-  Vec c23 = cross(e2, e3), c31 = cross(e3, e1), c12 = cross(e1, e2);
-  double det = dot(e1, c23);
-  double d1 = s_[v[1]] - s_[v[0]], d2 = s_[v[2]] - s_[v[0]], d3 = s_[v[3]] - s_[v[0]];
+  linear_gradient(point(v[0]), point(v[1]), point(v[2]), point(v[3]), s_, v, t.grad);
   t.v0 = v[0];
-  t.grad[0] = (d1 * c23.x + d2 * c31.x + d3 * c12.x) / det;
-  t.grad[1] = (d1 * c23.y + d2 * c31.y + d3 * c12.y) / det;
-  t.grad[2] = (d1 * c23.z + d2 * c31.z + d3 * c12.z) / det;
   t.base = s_[v[0]];
   return t;
 }
@@ -198,17 +203,11 @@ BruteForce::WorldTet BruteForce::make_world_tet(const PreparedMesh& pm, const ui
     t.base[f][2] = a.z;
     t.slack[f] = tolerance * std::sqrt(dot(nrm, nrm));
   }
-  Vec p0 = point(v[0]);
-  Vec e1 = sub(point(v[1]), p0), e2 = sub(point(v[2]), p0), e3 = sub(point(v[3]), p0);
-  Vec c23 = cross(e2, e3), c31 = cross(e3, e1), c12 = cross(e1, e2);
-  double det = dot(e1, c23);
-  double d1 = s_[v[1]] - s_[v[0]], d2 = s_[v[2]] - s_[v[0]], d3 = s_[v[3]] - s_[v[0]];
+  const Vec p0 = point(v[0]);
+  linear_gradient(p0, point(v[1]), point(v[2]), point(v[3]), s_, v, t.grad);
   t.p0[0] = p0.x;
   t.p0[1] = p0.y;
   t.p0[2] = p0.z;
-  t.grad[0] = (d1 * c23.x + d2 * c31.x + d3 * c12.x) / det;
-  t.grad[1] = (d1 * c23.y + d2 * c31.y + d3 * c12.y) / det;
-  t.grad[2] = (d1 * c23.z + d2 * c31.z + d3 * c12.z) / det;
   t.s0 = s_[v[0]];
   return t;
 }

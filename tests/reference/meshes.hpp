@@ -18,6 +18,7 @@
 #include "tetcast/io.hpp"
 #include "tetcast/mesh.hpp"
 #include "tetcast/render.hpp"
+#include "tetcast/transfer_function.hpp"
 #include "test_util.hpp"
 
 namespace tetcast::test {
@@ -275,6 +276,17 @@ inline Camera diagonal_camera(glm::dvec3 dir, const Bounds& b) {
   // pixel_size = 2r / (zoom * height), with r half the diagonal.
   c.zoom = glm::length(hi - lo) / (kDiagonalHeight * kDiagonalPixel);
   return c;
+}
+
+// Colours that differ between neighbouring control points and a modest
+// attenuation (optical depth about 1 across the mesh), so that colour
+// errors anywhere along the ray stay visible.
+inline TransferFunction modest_transfer() {
+  return TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
+                           {70, 0.1, 0.9, 0.7, 0.8},
+                           {128, 0.9, 0.9, 0.1, 0.1},
+                           {190, 0.9, 0.3, 0.1, 1.2},
+                           {255, 1.0, 1.0, 1.0, 0.4}});
 }
 
 // ---- Random views ----
