@@ -369,9 +369,12 @@ std::vector<float> sphere_depth(const ViewFrame& f, glm::dvec3 centre, double ra
 
 TEST(DepthLimit, AnOpaqueSphereInsideTheVolumeOccludesIt) {
   auto pm = prepare(unit_cube_grid(6));
-  for (bool perspective : {true, false}) {
+  for (int view = 0; view < 3; ++view) {
+    const bool perspective = view != 1;
     RenderOptions o = base_options(*pm, 56, 48, Integrator::exact);
-    SceneCamera s = scene_camera({2.6, -1.7, 1.9}, {0.5, 0.5, 0.5}, 77);
+    // View 2 from inside the mesh, the sphere ahead.
+    SceneCamera s = view == 2 ? scene_camera({0.1, 0.15, 0.2}, {0.5, 0.5, 0.5}, 78)
+                              : scene_camera({2.6, -1.7, 1.9}, {0.5, 0.5, 0.5}, 77);
     s.parallel = !perspective;
     s.parallel_scale = 0.9;
     o.camera.scene = s;
@@ -379,7 +382,8 @@ TEST(DepthLimit, AnOpaqueSphereInsideTheVolumeOccludesIt) {
     const std::vector<float> depth = sphere_depth(f, {0.5, 0.5, 0.5}, 0.3);
     o.depth_limit = depth;
     o.depth_opacity = 0.3;
-    const std::string label = perspective ? "sphere, perspective" : "sphere, orthographic";
+    const std::string label = view == 0 ? "sphere, perspective" : view == 1 ? "sphere, orthographic"
+                                                                : "sphere, from inside";
     compare(*pm, o, label);
     // Where the sphere is, the volume in front of it is thinner: less
     // opacity than without the sphere, and never any beyond it.
