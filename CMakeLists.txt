@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.22)
-project(tetcast VERSION 0.1.0 LANGUAGES CXX)
+# C for MPI's C bindings, which ParaView's VTK::mpi module needs.
+project(tetcast VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -50,6 +51,33 @@ list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 find_package(ExodusII REQUIRED)
 
 include(GNUInstallDirs)
+
+# VTK and ParaView (vtk/, paraview/): ParaView's bundled VTK when ParaView
+# is installed (paraview-dev), else a plain VTK >= 9.1. Only the components
+# the module and the plug-in use are asked for: a bare find_package(ParaView)
+# wants Qt. ParaView's VTK::mpi needs MPI's C bindings found first.
+if(NOT TETCAST_BUILD_FUZZ)
+  find_package(MPI QUIET COMPONENTS C)
+  find_package(ParaView 5.10 QUIET COMPONENTS RemotingViews)
+  set(tetcast_vtk_components CommonCore CommonDataModel CommonExecutionModel RenderingCore
+                             RenderingVolume RenderingOpenGL2)
+  find_package(VTK 9.1 QUIET COMPONENTS ${tetcast_vtk_components} OPTIONAL_COMPONENTS WrappingPythonCore)
+endif()
+set(tetcast_vtk_default OFF)
+if(VTK_FOUND AND TARGET VTK::RenderingVolume AND TARGET VTK::RenderingOpenGL2)
+  set(tetcast_vtk_default ON)
+endif()
+option(TETCAST_BUILD_VTK "Build the VTK module vtkTetcastVolumeMapper (vtk/)" ${tetcast_vtk_default})
+set(tetcast_vtk_python_default OFF)
+if(TETCAST_BUILD_VTK AND TARGET VTK::WrappingPythonCore AND TARGET VTK::WrapPython)
+  set(tetcast_vtk_python_default ON)
+endif()
+option(TETCAST_BUILD_VTK_PYTHON "Wrap the VTK module for VTK's Python" ${tetcast_vtk_python_default})
+set(tetcast_paraview_default OFF)
+if(TETCAST_BUILD_VTK AND ParaView_FOUND)
+  set(tetcast_paraview_default ON)
+endif()
+option(TETCAST_BUILD_PARAVIEW "Build the ParaView plug-in (paraview/)" ${tetcast_paraview_default})
 
 add_library(tetcast
   src/mesh/mesh.cpp
@@ -153,4 +181,13 @@ if(TETCAST_BUILD_PYTHON)
 endif()
 if(TETCAST_BUILD_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(TETCAST_BUILD_VTK)
+  add_subdirectory(vtk)
+endif()
+if(TETCAST_BUILD_PARAVIEW)
+  if(NOT TETCAST_BUILD_VTK)
+    message(FATAL_ERROR "TETCAST_BUILD_PARAVIEW needs TETCAST_BUILD_VTK")
+  endif()
+  add_subdirectory(paraview)
 endif()

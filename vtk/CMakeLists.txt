@@ -1,0 +1,38 @@
+# The VTK module (vtkTetcastVolumeMapper) and its Python wrapping, built
+# against the VTK found at the top level: ParaView's bundled VTK or a plain
+# VTK >= 9.1. The module's library and its Python package go to
+# ${PROJECT_BINARY_DIR}/vtk/{lib,python}.
+# VTK modules and their Python wrapping are shared libraries (the tetcast
+# library itself stays static and is linked into them).
+set(BUILD_SHARED_LIBS ON)
+vtk_module_scan(
+  MODULE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/module/vtk.module
+  REQUEST_MODULES Tetcast::VolumeMapper
+  PROVIDES_MODULES tetcast_vtk_modules
+  HIDE_MODULES_FROM_CACHE ON)
+vtk_module_build(
+  MODULES ${tetcast_vtk_modules}
+  INSTALL_EXPORT TetcastVTK
+  PACKAGE TetcastVTK
+  HEADERS_DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tetcast/vtk
+  CMAKE_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tetcast-vtk
+  LIBRARY_DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE_DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME_DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(TETCAST_BUILD_VTK_PYTHON)
+  # `from tetcast_vtk import vtkTetcastVolumeMapper` (the package's
+  # __init__ imports the wrapped module and VTK's volume rendering).
+  vtk_module_wrap_python(
+    MODULES ${tetcast_vtk_modules}
+    TARGET TetcastVTK::Python
+    PYTHON_PACKAGE tetcast_vtk
+    MODULE_DESTINATION python
+    LIBRARY_DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    INSTALL_EXPORT TetcastVTKPython
+    CMAKE_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tetcast-vtk
+    BUILD_STATIC OFF
+    INSTALL_HEADERS OFF)
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/python/__init__.py
+                 ${PROJECT_BINARY_DIR}/python/tetcast_vtk/__init__.py COPYONLY)
+endif()

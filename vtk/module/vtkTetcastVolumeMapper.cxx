@@ -1,0 +1,461 @@
+#include "vtkTetcastVolumeMapper.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <vtkCamera.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkDataArray.h>
+#include <vtkDataSet.h>
+#include <vtkInformation.h>
+#include <vtkMatrix4x4.h>
+#include <vtkObjectFactory.h>
+#include <vtkOpenGLQuadHelper.h>
+#include <vtkOpenGLRenderWindow.h>
+#include <vtkOpenGLShaderCache.h>
+#include <vtkOpenGLState.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkRenderer.h>
+#include <vtkShaderProgram.h>
+#include <vtkTextureObject.h>
+#include <vtkUnstructuredGridBase.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+#include <vtk_glew.h>
+
+#include "tetcast/error.hpp"
+#include "tetcast/mesh.hpp"
+#include "tetcast/render.hpp"
+#include "vtk_to_cells.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// vtkMatrix4x4 is row-major (Element[row][column]); glm is column-major.
+glm::dmat4 to_glm(const vtkMatrix4x4* m) {
+  glm::dmat4 g;
+  for (int row = 0; row < 4; ++row)
+    for (int column = 0; column < 4; ++column) g[column][row] = m->GetElement(row, column);
+  return g;
+}
+
+// What the prepared mesh was made from: when any of it changes, the mesh
+// is converted, split and prepared again.
+struct MeshKey {
+  vtkDataSet* input = nullptr;
+  vtkMTimeType input_time = 0;
+  vtkDataArray* scalars = nullptr;
+  vtkMTimeType scalars_time = 0;
+  bool cell = false;
+  int component = 0;
+  bool operator==(const MeshKey&) const = default;
+};
+
+// The control points of both transfer functions, and evenly spaced
+// samples between them when the colours are not interpolated linearly in
+// RGB or the opacity curve has midpoints or sharpness (tetcast's transfer
+// function is piecewise linear in RGB and attenuation).
+std::vector<double> sample_positions(vtkColorTransferFunction* color, vtkPiecewiseFunction* gray,
+                                     vtkPiecewiseFunction* opacity, double lo, double hi) {
+  std::vector<double> xs{lo, hi};
+  bool curved = false;
+  double node[6];
+  if (color) {
+    curved |= color->GetColorSpace() != VTK_CTF_RGB;
+    for (int i = 0; i < color->GetSize(); ++i) {
+      color->GetNodeValue(i, node);
+      xs.push_back(node[0]);
+      curved |= node[4] != 0.5 || node[5] != 0;
+    }
+  }
+  for (vtkPiecewiseFunction* f : {gray, opacity}) {
+    if (!f) continue;
+    for (int i = 0; i < f->GetSize(); ++i) {
+      f->GetNodeValue(i, node);
+      xs.push_back(node[0]);
+      curved |= node[2] != 0.5 || node[3] != 0;
+    }
+  }
+  if (curved) {
+    const int samples = 128;
+    for (int i = 1; i < samples; ++i) xs.push_back(lo + (hi - lo) * i / samples);
+  }
+  std::sort(xs.begin(), xs.end());
+  xs.erase(std::remove_if(xs.begin(), xs.end(), [&](double x) { return !(x >= lo && x <= hi); }), xs.end());
+  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+  return xs;
+}
+
+}  // namespace
+
+class vtkTetcastVolumeMapper::vtkInternals
+{
+public:
+  MeshKey Key;
+  std::shared_ptr<const tetcast::PreparedMesh> Mesh;
+  double ScalarRange[2] = {0, 1};
+  vtkIdType Tetrahedra = 0;
+
+  std::vector<float> Depth;  // rows from the top
+  vtkTextureObject* Texture = nullptr;
+  std::unique_ptr<vtkOpenGLQuadHelper> Quad;
+
+  // Blends the premultiplied image over the viewport at (x0, y0).
+  void Draw(vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0);
+
+  void ReleaseGraphics(vtkWindow* window)
+  {
+    if (this->Texture)
+    {
+      this->Texture->ReleaseGraphicsResources(window);
+      this->Texture->Delete();
+      this->Texture = nullptr;
+    }
+    if (this->Quad)
+    {
+      this->Quad->ReleaseGraphicsResources(window);
+      this->Quad.reset();
+    }
+  }
+};
+
+vtkStandardNewMacro(vtkTetcastVolumeMapper);
+
+vtkTetcastVolumeMapper::vtkTetcastVolumeMapper()
+  : Internals(new vtkInternals)
+{
+}
+
+vtkTetcastVolumeMapper::~vtkTetcastVolumeMapper()
+{
+  // The graphics resources are released by ReleaseGraphicsResources while
+  // the context lives; what is left here has no context to go back to.
+  if (this->Internals->Texture)
+  {
+    this->Internals->Texture->Delete();
+  }
+  delete this->Internals;
+}
+
+int vtkTetcastVolumeMapper::FillInputPortInformation(int, vtkInformation* info)
+{
+  info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkDataSet");
+  return 1;
+}
+
+void vtkTetcastVolumeMapper::SetInputData(vtkDataSet* input)
+{
+  this->SetInputDataInternal(0, input);
+}
+
+void vtkTetcastVolumeMapper::SetInputData(vtkUnstructuredGridBase* input)
+{
+  this->SetInputDataInternal(0, input);
+}
+
+vtkIdType vtkTetcastVolumeMapper::GetNumberOfTetrahedra()
+{
+  return this->Internals->Tetrahedra;
+}
+
+void vtkTetcastVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  this->Internals->ReleaseGraphics(window);
+}
+
+namespace {
+
+// The tetcast transfer function over [lo, hi] (mapped to tetcast's
+// normalised [0, 255]) that the volume property gives.
+tetcast::TransferFunction transfer_function(vtkVolumeProperty* property, double lo, double hi,
+                                            bool opacity_per_unit_length) {
+  vtkColorTransferFunction* color =
+    property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr;
+  vtkPiecewiseFunction* gray = color ? nullptr : property->GetGrayTransferFunction(0);
+  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
+  std::vector<tetcast::TransferPoint> points;
+  for (double x : sample_positions(color, gray, opacity, lo, hi))
+  {
+    double rgb[3] = {1, 1, 1};
+    if (color)
+    {
+      color->GetColor(x, rgb);
+    }
+    else if (gray)
+    {
+      rgb[0] = rgb[1] = rgb[2] = gray->GetValue(x);
+    }
+    double a = std::max(0.0, opacity ? opacity->GetValue(x) : 1.0);
+    if (opacity_per_unit_length)
+    {
+      a = -std::log(1 - std::min(a, 0.999));
+    }
+    points.push_back({255 * (x - lo) / (hi - lo), rgb[0], rgb[1], rgb[2], a});
+  }
+  return tetcast::TransferFunction(std::move(points), "vtkVolumeProperty");
+}
+
+// The range the transfer functions cover: what VTK maps its colours over.
+void transfer_range(vtkVolumeProperty* property, const double data_range[2], double range[2])
+{
+  range[0] = VTK_DOUBLE_MAX;
+  range[1] = -VTK_DOUBLE_MAX;
+  auto widen = [&](const double* r) {
+    if (r && r[0] <= r[1])
+    {
+      range[0] = std::min(range[0], r[0]);
+      range[1] = std::max(range[1], r[1]);
+    }
+  };
+  if (property->GetColorChannels(0) == 3)
+  {
+    widen(property->GetRGBTransferFunction(0)->GetRange());
+  }
+  else
+  {
+    widen(property->GetGrayTransferFunction(0)->GetRange());
+  }
+  widen(property->GetScalarOpacity(0)->GetRange());
+  if (range[0] > range[1])
+  {
+    range[0] = data_range[0];
+    range[1] = data_range[1];
+  }
+  if (!(range[1] > range[0]))
+  {
+    range[1] = range[0] + 1;
+  }
+}
+
+// The window depth of the renderer's viewport, rows from the top, from the
+// framebuffer being drawn into. False when it cannot be read (a
+// multisampled buffer): then the volume is not intermixed.
+bool read_depth(vtkOpenGLRenderWindow* window, int x0, int y0, int w, int h, std::vector<float>& depth)
+{
+  vtkOpenGLState* state = window->GetState();
+  GLint draw_buffer = 0, samples = 0;
+  glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw_buffer);
+  glGetIntegerv(GL_SAMPLES, &samples);
+  if (samples > 0)
+  {
+    return false;
+  }
+  std::vector<float> rows(size_t(w) * size_t(h));
+  state->PushReadFramebufferBinding();
+  state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(draw_buffer));
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(x0, y0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, rows.data());
+  state->PopReadFramebufferBinding();
+  depth.resize(rows.size());
+  for (int j = 0; j < h; ++j)  // OpenGL's rows start at the bottom
+  {
+    std::copy_n(&rows[size_t(h - 1 - j) * size_t(w)], w, &depth[size_t(j) * size_t(w)]);
+  }
+  return true;
+}
+
+const char* kFragmentShader = R"(//VTK::System::Dec
+in vec2 texCoord;
+uniform sampler2D volumeImage;
+//VTK::Output::Dec
+void main()
+{
+  // The image's rows start at the top.
+  gl_FragData[0] = texture(volumeImage, vec2(texCoord.x, 1.0 - texCoord.y));
+}
+)";
+
+}  // namespace
+
+void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+{
+  const auto frame_start = Clock::now();
+  if (this->GetNumberOfInputConnections(0) > 0)
+  {
+    this->GetInputAlgorithm()->Update();
+  }
+  vtkDataSet* input = this->GetDataSetInput();
+  vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
+  if (!input || input->GetNumberOfCells() == 0 || !window)
+  {
+    return;
+  }
+  int cell = 0;
+  vtkDataArray* scalars = vtkArrayDownCast<vtkDataArray>(this->GetScalars(
+    input, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cell));
+  if (!scalars)
+  {
+    vtkErrorMacro("the input has no scalars to render (select an array)");
+    return;
+  }
+
+  vtkInternals& in = *this->Internals;
+  const int component = std::min(this->VectorComponent, scalars->GetNumberOfComponents() - 1);
+  const MeshKey key{ input, input->GetMTime(), scalars, scalars->GetMTime(), cell != 0, component };
+  if (!in.Mesh || !(key == in.Key))
+  {
+    const auto start = Clock::now();
+    try
+    {
+      const std::string name = scalars->GetName() ? scalars->GetName() : "scalars";
+      tetcast::TetMesh tets = tetcast::TetMesh::from_cells(
+        tetcast_vtk::to_cell_mesh(input, scalars, cell != 0, component, name),
+        tetcast::ScalarSelection{ name });
+      in.Tetrahedra = vtkIdType(tets.tet_count());
+      in.Mesh = tetcast::prepare(std::move(tets), this->NumberOfThreads);
+    }
+    catch (const std::exception& e)
+    {
+      in.Mesh.reset();
+      in.Key = {};
+      vtkErrorMacro("cannot render the input: " << e.what());
+      return;
+    }
+    scalars->GetRange(in.ScalarRange, component);
+    in.Key = key;
+    this->LastPrepareSeconds = seconds_since(start);
+  }
+
+  int w = 0, h = 0, x0 = 0, y0 = 0;
+  ren->GetTiledSizeAndOrigin(&w, &h, &x0, &y0);
+  if (w <= 0 || h <= 0)
+  {
+    return;
+  }
+
+  tetcast::RenderOptions options;
+  options.camera.width = w;
+  options.camera.height = h;
+  vtkCamera* camera = ren->GetActiveCamera();
+  vtkNew<vtkMatrix4x4> view;
+  vtkMatrix4x4::Multiply4x4(camera->GetModelViewTransformMatrix(), vol->GetMatrix(), view);
+  // Depth in [-1, 1] (OpenGL's clip space), as CameraMatrices expects; an
+  // explicit projection (IceT's) is returned as it is.
+  options.camera.matrices = tetcast::CameraMatrices{ to_glm(view),
+    to_glm(camera->GetProjectionTransformMatrix(ren->GetTiledAspectRatio(), -1, 1)) };
+
+  vtkVolumeProperty* property = vol->GetProperty();
+  double range[2];
+  transfer_range(property, in.ScalarRange, range);
+  try
+  {
+    options.transfer = transfer_function(property, range[0], range[1], this->OpacityPerUnitLength);
+  }
+  catch (const std::exception& e)
+  {
+    vtkErrorMacro("unusable transfer function: " << e.what());
+    return;
+  }
+  options.scalar_range = std::make_pair(range[0], range[1]);
+  options.unit_distance = property->GetScalarOpacityUnitDistance(0);
+  options.threads = this->NumberOfThreads;
+  options.background = { 0, 0, 0, 0 };
+
+  if (this->IntermixIntersectingGeometry && read_depth(window, x0, y0, w, h, in.Depth) &&
+    std::any_of(in.Depth.begin(), in.Depth.end(), [](float d) { return d < 1; }))
+  {
+    options.depth_limit = in.Depth;
+  }
+
+  tetcast::RenderResult result;
+  const auto cast_start = Clock::now();
+  try
+  {
+    try
+    {
+      result = tetcast::render(*in.Mesh, options);
+    }
+    catch (const tetcast::Error& e)
+    {
+      // TEMPORARY, until the library's matrix cameras land: a parallel
+      // camera looking at the bounds' centre as the fitted orthographic view.
+      if (std::string(e.what()).find("not implemented") == std::string::npos)
+        throw;
+      const tetcast::Bounds b = tetcast::mesh_info(*in.Mesh).bounds;
+      const double r = 0.5 * std::sqrt(std::pow(b.hi[0] - b.lo[0], 2) + std::pow(b.hi[1] - b.lo[1], 2) +
+                                       std::pow(b.hi[2] - b.lo[2], 2));
+      double dop[3], up[3];
+      camera->GetDirectionOfProjection(dop);
+      camera->GetViewUp(up);
+      options.camera.matrices.reset();
+      options.camera.view_dir = { dop[0], dop[1], dop[2] };
+      options.camera.up = glm::dvec3{ up[0], up[1], up[2] };
+      options.camera.zoom = r / camera->GetParallelScale();
+      options.depth_limit = {};
+      result = tetcast::render(*in.Mesh, options);
+    }
+  }
+  catch (const std::exception& e)
+  {
+    vtkErrorMacro("tetcast could not render: " << e.what());
+    return;
+  }
+  this->LastRayCastSeconds = seconds_since(cast_start);
+
+  in.Draw(window, result.image, x0, y0);
+  this->TimeToDraw = this->LastFrameSeconds = seconds_since(frame_start);
+}
+
+void vtkTetcastVolumeMapper::vtkInternals::Draw(
+  vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0)
+{
+  if (!this->Texture)
+  {
+    this->Texture = vtkTextureObject::New();
+  }
+  this->Texture->SetContext(window);
+  this->Texture->SetMinificationFilter(vtkTextureObject::Nearest);
+  this->Texture->SetMagnificationFilter(vtkTextureObject::Nearest);
+  this->Texture->Create2DFromRaw(unsigned(image.width), unsigned(image.height), 4, VTK_FLOAT,
+    const_cast<float*>(image.rgba.data()));
+
+  if (!this->Quad)
+  {
+    this->Quad = std::make_unique<vtkOpenGLQuadHelper>(window, nullptr, kFragmentShader, "");
+  }
+  else
+  {
+    window->GetShaderCache()->ReadyShaderProgram(this->Quad->Program);
+  }
+  if (!this->Quad->Program)
+  {
+    return;
+  }
+
+  vtkOpenGLState* state = window->GetState();
+  vtkOpenGLState::ScopedglEnableDisable blend(state, GL_BLEND);
+  vtkOpenGLState::ScopedglEnableDisable depth_test(state, GL_DEPTH_TEST);
+  vtkOpenGLState::ScopedglBlendFuncSeparate blend_function(state);
+  vtkOpenGLState::ScopedglDepthMask depth_mask(state);
+  vtkOpenGLState::ScopedglViewport viewport(state);
+  state->vtkglEnable(GL_BLEND);
+  state->vtkglDisable(GL_DEPTH_TEST);
+  state->vtkglDepthMask(GL_FALSE);
+  // Premultiplied over: what is there shows through by 1 - alpha.
+  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  state->vtkglViewport(x0, y0, image.width, image.height);
+
+  this->Texture->Activate();
+  this->Quad->Program->SetUniformi("volumeImage", this->Texture->GetTextureUnit());
+  this->Quad->Render();
+  this->Texture->Deactivate();
+}
+
+void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "IntermixIntersectingGeometry: " << this->IntermixIntersectingGeometry << "\n";
+  os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
+  os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "Tetrahedra: " << this->Internals->Tetrahedra << "\n";
+}

@@ -1,0 +1,122 @@
+/**
+ * @class vtkTetcastVolumeMapper
+ * @brief Volume rendering of any vtkDataSet with tetcast's ray caster.
+ *
+ * A drop-in replacement for vtkUnstructuredGridVolumeRayCastMapper. The
+ * input's 3D cells are split into tetrahedra once and kept until the input
+ * or the scalar selection changes. Each frame reads the volume property
+ * (colour, scalar opacity, unit distance), the mapper's scalar mode and
+ * array selection, the renderer's active camera (perspective, parallel or
+ * an explicit projection such as IceT sets) and the depth buffer of what
+ * has been drawn so far, which ends the rays so opaque props occlude the
+ * volume. The image is rendered on all cores and blended, premultiplied,
+ * over the renderer's viewport.
+ *
+ * Opacity follows vtkUnstructuredGridLinearRayIntegrator by default: the
+ * scalar opacity is an attenuation per unit distance. With
+ * OpacityPerUnitLength on it is instead the opacity reached over one unit
+ * distance (the convention of the projected-tetrahedra and GPU mappers):
+ * the attenuation is then -ln(1 - opacity).
+ *
+ * Gradient opacity and shading are not applied. Multi-component arrays
+ * are rendered by their component VectorComponent (default 0).
+ */
+#ifndef vtkTetcastVolumeMapper_h
+#define vtkTetcastVolumeMapper_h
+
+#include "vtkTetcastModule.h"  // for the export macro
+#include "vtkUnstructuredGridVolumeMapper.h"
+
+class VTKTETCAST_EXPORT vtkTetcastVolumeMapper : public vtkUnstructuredGridVolumeMapper
+{
+public:
+  static vtkTetcastVolumeMapper* New();
+  vtkTypeMacro(vtkTetcastVolumeMapper, vtkUnstructuredGridVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  ///@{
+  /**
+   * Threads of the ray caster; 0 (the default) uses all cores.
+   */
+  vtkSetClampMacro(NumberOfThreads, int, 0, 4096);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /**
+   * End the rays at the depth buffer of the opaque geometry drawn before
+   * the volume (default on).
+   */
+  vtkSetMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkGetMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkBooleanMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * Read the scalar opacity as the opacity over one unit distance instead
+   * of an attenuation (default off, as VTK's unstructured ray caster).
+   */
+  vtkSetMacro(OpacityPerUnitLength, vtkTypeBool);
+  vtkGetMacro(OpacityPerUnitLength, vtkTypeBool);
+  vtkBooleanMacro(OpacityPerUnitLength, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * The component of a multi-component scalar array that is rendered.
+   */
+  vtkSetClampMacro(VectorComponent, int, 0, VTK_INT_MAX);
+  vtkGetMacro(VectorComponent, int);
+  ///@}
+
+  ///@{
+  /**
+   * Timings of the last frame, in seconds: the ray casting alone, the whole
+   * of Render() (depth read-back, ray casting, drawing the image) and the
+   * last preparation of the mesh (conversion, split, connectivity).
+   */
+  vtkGetMacro(LastRayCastSeconds, double);
+  vtkGetMacro(LastFrameSeconds, double);
+  vtkGetMacro(LastPrepareSeconds, double);
+  ///@}
+
+  /**
+   * Number of tetrahedra rendered (after the split), 0 before the first frame.
+   */
+  vtkIdType GetNumberOfTetrahedra();
+
+  ///@{
+  /**
+   * Any vtkDataSet: its 3D cells are rendered.
+   */
+  void SetInputData(vtkDataSet* input) override;
+  void SetInputData(vtkUnstructuredGridBase* input) override;
+  ///@}
+
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  void ReleaseGraphicsResources(vtkWindow* window) override;
+
+protected:
+  vtkTetcastVolumeMapper();
+  ~vtkTetcastVolumeMapper() override;
+
+  int FillInputPortInformation(int port, vtkInformation* info) override;
+
+  int NumberOfThreads = 0;
+  vtkTypeBool IntermixIntersectingGeometry = 1;
+  vtkTypeBool OpacityPerUnitLength = 0;
+  int VectorComponent = 0;
+  double LastRayCastSeconds = 0;
+  double LastFrameSeconds = 0;
+  double LastPrepareSeconds = 0;
+
+private:
+  vtkTetcastVolumeMapper(const vtkTetcastVolumeMapper&) = delete;
+  void operator=(const vtkTetcastVolumeMapper&) = delete;
+
+  class vtkInternals;
+  vtkInternals* Internals;
+};
+
+#endif
