@@ -1,0 +1,69 @@
+#include "vtkTetcastVolumeRepresentation.h"
+
+#include <vtkAlgorithm.h>
+#include <vtkInformation.h>
+#include <vtkObjectFactory.h>
+#include <vtkTetcastVolumeMapper.h>
+
+namespace {
+const char* kMapperName = "tetcast";
+}
+
+vtkStandardNewMacro(vtkTetcastVolumeRepresentation);
+
+vtkTetcastVolumeRepresentation::vtkTetcastVolumeRepresentation()
+  : TetcastMapper(vtkTetcastVolumeMapper::New())
+{
+  // ParaView's volume mappers take the opacity as reached over one unit
+  // distance; so does this representation by default.
+  this->TetcastMapper->SetOpacityPerUnitLength(1);
+  this->AddVolumeMapper(kMapperName, this->TetcastMapper);
+  this->Superclass::SetActiveVolumeMapper(kMapperName);
+}
+
+vtkTetcastVolumeRepresentation::~vtkTetcastVolumeRepresentation()
+{
+  this->TetcastMapper->Delete();
+}
+
+void vtkTetcastVolumeRepresentation::SetActiveVolumeMapper(const char*)
+{
+  this->Superclass::SetActiveVolumeMapper(kMapperName);
+}
+
+void vtkTetcastVolumeRepresentation::SetOpacityPerUnitLength(int on)
+{
+  this->TetcastMapper->SetOpacityPerUnitLength(on);
+  this->MarkModified();
+}
+
+int vtkTetcastVolumeRepresentation::GetOpacityPerUnitLength()
+{
+  return this->TetcastMapper->GetOpacityPerUnitLength();
+}
+
+void vtkTetcastVolumeRepresentation::SetNumberOfThreads(int threads)
+{
+  this->TetcastMapper->SetNumberOfThreads(threads);
+  this->MarkModified();
+}
+
+int vtkTetcastVolumeRepresentation::GetNumberOfThreads()
+{
+  return this->TetcastMapper->GetNumberOfThreads();
+}
+
+int vtkTetcastVolumeRepresentation::FillInputPortInformation(int, vtkInformation* info)
+{
+  info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkDataSet");
+  info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkCompositeDataSet");
+  info->Set(vtkAlgorithm::INPUT_IS_OPTIONAL(), 1);
+  return 1;
+}
+
+void vtkTetcastVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "OpacityPerUnitLength: " << this->GetOpacityPerUnitLength() << "\n";
+  os << indent << "NumberOfThreads: " << this->GetNumberOfThreads() << "\n";
+}

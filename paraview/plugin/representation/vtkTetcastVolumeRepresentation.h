@@ -1,0 +1,66 @@
+/**
+ * @class vtkTetcastVolumeRepresentation
+ * @brief ParaView's unstructured-grid volume representation drawn by
+ * vtkTetcastVolumeMapper.
+ *
+ * Everything but the mapper is vtkUnstructuredGridVolumeRepresentation's:
+ * it asks the view for ordered compositing, lets it redistribute the data
+ * over a k-d tree when it runs on several ranks, and hands each rank's
+ * piece to the mapper; IceT then blends the ranks' premultiplied images in
+ * visibility order. The mapper renders its rank's piece only and makes no
+ * MPI calls. Any vtkDataSet is accepted (ParaView's preprocessing splits
+ * it into tetrahedra, as for its own volume mappers).
+ */
+#ifndef vtkTetcastVolumeRepresentation_h
+#define vtkTetcastVolumeRepresentation_h
+
+#include "vtkTetcastParaViewModule.h"  // for the export macro
+#include "vtkUnstructuredGridVolumeRepresentation.h"
+
+class vtkTetcastVolumeMapper;
+
+class VTKTETCASTPARAVIEW_EXPORT vtkTetcastVolumeRepresentation
+  : public vtkUnstructuredGridVolumeRepresentation
+{
+public:
+  static vtkTetcastVolumeRepresentation* New();
+  vtkTypeMacro(vtkTetcastVolumeRepresentation, vtkUnstructuredGridVolumeRepresentation);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  /**
+   * The mapper is always tetcast's, whatever the shared SelectMapper says.
+   */
+  void SetActiveVolumeMapper(const char*) override;
+
+  ///@{
+  /**
+   * Read the scalar opacity as ParaView's other volume mappers do, as the
+   * opacity reached over one unit distance (1, the default), or as an
+   * attenuation per unit distance, as VTK's unstructured ray caster does (0).
+   */
+  void SetOpacityPerUnitLength(int on);
+  int GetOpacityPerUnitLength();
+  ///@}
+
+  ///@{
+  /**
+   * Threads of the ray caster on each rank; 0 (the default) uses all cores.
+   */
+  void SetNumberOfThreads(int threads);
+  int GetNumberOfThreads();
+  ///@}
+
+protected:
+  vtkTetcastVolumeRepresentation();
+  ~vtkTetcastVolumeRepresentation() override;
+
+  int FillInputPortInformation(int port, vtkInformation* info) override;
+
+private:
+  vtkTetcastVolumeRepresentation(const vtkTetcastVolumeRepresentation&) = delete;
+  void operator=(const vtkTetcastVolumeRepresentation&) = delete;
+
+  vtkTetcastVolumeMapper* TetcastMapper;
+};
+
+#endif

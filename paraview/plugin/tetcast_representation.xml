@@ -1,0 +1,105 @@
+<ServerManagerConfiguration>
+  <ProxyGroup name="representations">
+    <!-- ParaView's unstructured-grid volume representation (ordered
+         compositing, k-d tree redistribution, the volume property) with
+         tetcast's mapper. -->
+    <RepresentationProxy name="TetcastVolumeRepresentation"
+                         class="vtkTetcastVolumeRepresentation"
+                         processes="client|renderserver|dataserver"
+                         si_class="vtkSIUnstructuredGridVolumeRepresentationProxy"
+                         base_proxygroup="representations"
+                         base_proxyname="UnstructuredGridVolumeRepresentation">
+      <Documentation>Volume rendering with the tetcast ray caster: each rank
+      renders its piece, ParaView composites the pieces in visibility
+      order.</Documentation>
+      <!-- Any data set, not only unstructured grids (the base's domain). -->
+      <InputProperty command="SetInputConnection"
+                     name="Input"
+                     override="1">
+        <DataTypeDomain composite_data_supported="1"
+                        name="input_type">
+          <DataType value="vtkDataSet" />
+        </DataTypeDomain>
+        <InputArrayDomain name="input_array_any">
+        </InputArrayDomain>
+        <Documentation>The data set to render.</Documentation>
+      </InputProperty>
+      <IntVectorProperty command="SetOpacityPerUnitLength"
+                         default_values="1"
+                         name="TetcastOpacityPerUnitLength"
+                         label="Opacity Per Unit Length"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>On: the scalar opacity is the opacity reached over one
+        unit distance (ParaView's other volume mappers). Off: it is an
+        attenuation per unit distance (VTK's unstructured ray
+        caster).</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty command="SetNumberOfThreads"
+                         default_values="0"
+                         name="TetcastThreads"
+                         label="Threads"
+                         number_of_elements="1">
+        <IntRangeDomain name="range" min="0" />
+        <Documentation>Threads of the ray caster on each rank; 0 uses all
+        cores.</Documentation>
+      </IntVectorProperty>
+    </RepresentationProxy>
+
+    <Extension name="UnstructuredGridRepresentation">
+      <Documentation>Adds the tetcast volume representation.</Documentation>
+      <RepresentationType subproxy="TetcastVolumeRepresentation"
+                          text="tetcast volume" />
+      <SubProxy>
+        <Proxy name="TetcastVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="TetcastVolumeRepresentation" />
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="tetcast">
+            <Property name="TetcastOpacityPerUnitLength" />
+            <Property name="TetcastThreads" panel_visibility="advanced" />
+            <Hints>
+              <PropertyWidgetDecorator type="GenericDecorator"
+                                       mode="visibility"
+                                       property="Representation"
+                                       value="tetcast volume" />
+            </Hints>
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+
+    <Extension name="StructuredGridRepresentation">
+      <Documentation>Adds the tetcast volume representation.</Documentation>
+      <RepresentationType subproxy="TetcastVolumeRepresentation"
+                          text="tetcast volume" />
+      <SubProxy>
+        <Proxy name="TetcastVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="TetcastVolumeRepresentation" />
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="tetcast">
+            <Property name="TetcastOpacityPerUnitLength" />
+            <Property name="TetcastThreads" panel_visibility="advanced" />
+            <Hints>
+              <PropertyWidgetDecorator type="GenericDecorator"
+                                       mode="visibility"
+                                       property="Representation"
+                                       value="tetcast volume" />
+            </Hints>
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+  </ProxyGroup>
+</ServerManagerConfiguration>
