@@ -16,6 +16,14 @@ paraview_plugin_build(
   INSTALL_EXPORT TetcastParaViewPlugins
   CMAKE_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tetcast-paraview
   TARGET tetcast_paraview_plugins)
-set(TETCAST_PARAVIEW_PLUGIN
-    ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/paraview-plugins/TetcastRepresentation/TetcastRepresentation.so
-    PARENT_SCOPE)
+set(TETCAST_PARAVIEW_PLUGIN_FILE
+    ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/paraview-plugins/TetcastRepresentation/TetcastRepresentation.so)
+
+if(TETCAST_BUILD_TESTS)
+  # One rank against two under MPI (IceT's ordered compositing).
+  add_test(NAME paraview_pvbatch_one_vs_two_ranks
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/pvbatch_serial_vs_mpi.sh
+            ${TETCAST_PARAVIEW_PLUGIN_FILE} ${CMAKE_CURRENT_SOURCE_DIR}/tests
+            ${CMAKE_CURRENT_BINARY_DIR}/test_output)
+  set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
+endif()

@@ -36,3 +36,15 @@ if(TETCAST_BUILD_VTK_PYTHON)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/python/__init__.py
                  ${PROJECT_BINARY_DIR}/python/tetcast_vtk/__init__.py COPYONLY)
 endif()
+
+if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
+  # Against VTK's Bunyk ray caster in the same kind of window (off screen,
+  # under xvfb-run).
+  find_program(TETCAST_XVFB_RUN xvfb-run)
+  if(TETCAST_XVFB_RUN)
+    add_test(NAME vtk_mapper_vs_bunyk
+      COMMAND ${TETCAST_XVFB_RUN} -a ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/compare_with_bunyk.py)
+    set_tests_properties(vtk_mapper_vs_bunyk PROPERTIES
+      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 600)
+  endif()
+endif()
