@@ -3,7 +3,8 @@
     pvbatch pvbatch_tetcast.py PLUGIN DATA ARRAY OUT.png [WIDTH HEIGHT [FRAMES]]
     mpirun -np N pvbatch pvbatch_tetcast.py ...
 
-Loads the plug-in, opens DATA with ParaView's reader, colours it by the point
+Loads the plug-in, opens DATA with ParaView's reader (a PLOT3D grid
+NAMExyz.bin with its solution NAMEq.bin beside it), colours it by the point
 array ARRAY (Cool to Warm, a linear opacity ramp, a fixed unit distance), sets
 a perspective camera fixed relative to the data's bounds, and saves the view
 as OUT.png over a black background. With FRAMES > 0 it also renders that
@@ -31,7 +32,19 @@ if hasattr(view, "UseColorPaletteForBackground"):
     view.UseColorPaletteForBackground = 0
 view.Background = [0, 0, 0]
 
-reader = OpenDataFile(data)
+if data.endswith("xyz.bin"):
+    # A PLOT3D grid with its solution beside it (xyz.bin, q.bin), as the
+    # Blunt Fin and Combustion files are: big-endian, one grid, no blanking.
+    from paraview.simple import PLOT3DReader
+    reader = PLOT3DReader(FileName=data, QFileName=[data[:-len("xyz.bin")] + "q.bin"])
+    reader.AutoDetectFormat = 0
+    reader.BinaryFile = 1
+    reader.MultiGrid = 0
+    reader.HasByteCount = 0
+    reader.IBlanking = 0
+    reader.ByteOrder = "BigEndian"
+else:
+    reader = OpenDataFile(data)
 reader.UpdatePipeline()
 display = Show(reader, view)
 display.Representation = "tetcast volume"
