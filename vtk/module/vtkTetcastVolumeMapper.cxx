@@ -101,6 +101,7 @@ class vtkTetcastVolumeMapper::vtkInternals
 {
 public:
   MeshKey Key;
+  MeshKey FailedKey;  // an input that could not be prepared: not retried
   std::shared_ptr<const tetcast::PreparedMesh> Mesh;
   double ScalarRange[2] = {0, 1};
   vtkIdType Tetrahedra = 0;
@@ -301,6 +302,10 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   vtkInternals& in = *this->Internals;
   const int component = std::min(this->VectorComponent, scalars->GetNumberOfComponents() - 1);
   const MeshKey key{ input, input->GetMTime(), scalars, scalars->GetMTime(), cell != 0, component };
+  if (key == in.FailedKey)
+  {
+    return;
+  }
   if (!in.Mesh || !(key == in.Key))
   {
     const auto start = Clock::now();
@@ -317,6 +322,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     {
       in.Mesh.reset();
       in.Key = {};
+      in.FailedKey = key;
       vtkErrorMacro("cannot render the input: " << e.what());
       return;
     }
