@@ -29,7 +29,19 @@ run() {
 }
 
 rm -f "$out/one_rank.png" "$out/two_ranks.png"
-run pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars "$out/one_rank.png" || exit 1
+# The mapper logs each mesh it prepares: under MPI, one per rank, each a
+# part of the whole (ParaView redistributes the data for ordered compositing).
+export TETCAST_VTK_LOG=1
+run pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars "$out/one_rank.png" 2>"$out/one_rank.log" || exit 1
 run mpirun "${mpi_flags[@]}" -np 2 pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars \
-  "$out/two_ranks.png" || exit 1
+  "$out/two_ranks.png" 2>"$out/two_ranks.log" || exit 1
+grep -h "vtkTetcastVolumeMapper: prepared" "$out/one_rank.log" "$out/two_ranks.log"
+whole=$(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/one_rank.log" | tail -n 1)
+pieces=($(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/two_ranks.log"))
+if ((${#pieces[@]} < 2)); then echo "FAILED: under two ranks, ${#pieces[@]} rank(s) rendered"; exit 1; fi
+for piece in "${pieces[@]}"; do
+  if ((piece == 0 || piece >= whole)); then
+    echo "FAILED: a rank rendered $piece tets of $whole: the data was not split between the ranks"; exit 1
+  fi
+done
 exec /usr/bin/python3 "$scripts/compare_images.py" "$out/one_rank.png" "$out/two_ranks.png" 40

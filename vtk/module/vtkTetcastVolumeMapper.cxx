@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -329,6 +331,13 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     scalars->GetRange(in.ScalarRange, component);
     in.Key = key;
     this->LastPrepareSeconds = seconds_since(start);
+    // For tests and diagnosis (e.g. which piece each MPI rank renders).
+    if (std::getenv("TETCAST_VTK_LOG"))
+    {
+      std::fprintf(stderr, "vtkTetcastVolumeMapper: prepared %lld tets from %lld cells in %.3f s\n",
+        static_cast<long long>(in.Tetrahedra), static_cast<long long>(input->GetNumberOfCells()),
+        this->LastPrepareSeconds);
+    }
   }
 
   int w = 0, h = 0, x0 = 0, y0 = 0;
@@ -376,29 +385,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const auto cast_start = Clock::now();
   try
   {
-    try
-    {
-      result = tetcast::render(*in.Mesh, options);
-    }
-    catch (const tetcast::Error& e)
-    {
-      // TEMPORARY, until the library's matrix cameras land: a parallel
-      // camera looking at the bounds' centre as the fitted orthographic view.
-      if (std::string(e.what()).find("not implemented") == std::string::npos)
-        throw;
-      const tetcast::Bounds b = tetcast::mesh_info(*in.Mesh).bounds;
-      const double r = 0.5 * std::sqrt(std::pow(b.hi[0] - b.lo[0], 2) + std::pow(b.hi[1] - b.lo[1], 2) +
-                                       std::pow(b.hi[2] - b.lo[2], 2));
-      double dop[3], up[3];
-      camera->GetDirectionOfProjection(dop);
-      camera->GetViewUp(up);
-      options.camera.matrices.reset();
-      options.camera.view_dir = { dop[0], dop[1], dop[2] };
-      options.camera.up = glm::dvec3{ up[0], up[1], up[2] };
-      options.camera.zoom = r / camera->GetParallelScale();
-      options.depth_limit = {};
-      result = tetcast::render(*in.Mesh, options);
-    }
+    result = tetcast::render(*in.Mesh, options);
   }
   catch (const std::exception& e)
   {
