@@ -1,6 +1,6 @@
 """Frame times of vtkTetcastVolumeMapper against VTK's Bunyk ray caster.
 
-    xvfb-run -a /usr/bin/python3 bench/vtk_mapper_bench.py DATA_DIR [SIZE [FRAMES]]
+    xvfb-run -a /usr/bin/python3 bench/vtk_mapper_bench.py DATA_DIR [SIZE [FRAMES [tetcast]]]
 
 (PYTHONPATH must hold the build's python/ directory.) Blunt Fin (PLOT3D,
 density) is read with vtkMultiBlockPLOT3DReader and split into tetrahedra
@@ -11,7 +11,9 @@ Each mapper renders one frame first (its preparation), then FRAMES frames
 wall-clock time of window.Render() is printed, with tetcast's own split of
 the time (ray casting, whole Render()). Both use all cores: VTK's ray caster
 its vtkMultiThreader threads, tetcast its TBB pool. Orthographic and
-perspective cameras, for both.
+perspective cameras, for both; with the last argument `tetcast`, tetcast
+alone, orthographic and perspective alternating three times (the ratio of
+the two under a varying machine load).
 """
 import statistics
 import sys
@@ -98,18 +100,34 @@ def main():
     data_dir = sys.argv[1]
     size = int(sys.argv[2]) if len(sys.argv) > 2 else 1024
     frames = int(sys.argv[3]) if len(sys.argv) > 3 else 5
+    only_tetcast = len(sys.argv) > 4 and sys.argv[4] == "tetcast"
     tets = blunt_fin(data_dir)
     lo, hi = tets.GetPointData().GetScalars().GetRange()
     prop = volume_property(lo, hi)
     print("Blunt Fin, %d tets, %dx%d, median of %d frames" % (tets.GetNumberOfCells(), size, size, frames))
     results = {}
+    if only_tetcast:
+        ratios = []
+        for _ in range(3):
+            pair = []
+            for perspective in (False, True):
+                ours = vtkTetcastVolumeMapper()
+                first, median = frame_times(tets, ours, prop, size, frames, perspective)
+                pair.append(median)
+                print("%-13s tetcast frame %7.3f s (ray casting %.3f s, %d pixels in the mesh)"
+                      % ("perspective" if perspective else "orthographic", median, ours.GetLastRayCastSeconds(),
+                         ours.GetLastActivePixels()))
+            ratios.append(pair[1] / pair[0])
+        print("tetcast perspective / orthographic: %s" % ", ".join("%.2f" % r for r in ratios))
+        return
     for perspective in (False, True):
         view = "perspective" if perspective else "orthographic"
         ours = vtkTetcastVolumeMapper()
         first, median = frame_times(tets, ours, prop, size, frames, perspective)
         results[("tetcast", view)] = median
-        print("%-13s tetcast  first frame %7.3f s, frame %7.3f s (ray casting %.3f s, Render() %.3f s)"
-              % (view, first, median, ours.GetLastRayCastSeconds(), ours.GetLastFrameSeconds()))
+        print("%-13s tetcast  first frame %7.3f s, frame %7.3f s (ray casting %.3f s, Render() %.3f s, "
+              "%d pixels in the mesh)" % (view, first, median, ours.GetLastRayCastSeconds(),
+                                          ours.GetLastFrameSeconds(), ours.GetLastActivePixels()))
         bunyk = vtkUnstructuredGridVolumeRayCastMapper()
         bunyk.SetRayCastFunction(vtkUnstructuredGridBunykRayCastFunction())
         bunyk.SetRayIntegrator(vtkUnstructuredGridLinearRayIntegrator())

@@ -62,41 +62,6 @@ struct MeshKey {
   bool operator==(const MeshKey&) const = default;
 };
 
-// The control points of both transfer functions, and evenly spaced
-// samples between them when the colours are not interpolated linearly in
-// RGB or the opacity curve has midpoints or sharpness (tetcast's transfer
-// function is piecewise linear in RGB and attenuation).
-std::vector<double> sample_positions(vtkColorTransferFunction* color, vtkPiecewiseFunction* gray,
-                                     vtkPiecewiseFunction* opacity, double lo, double hi) {
-  std::vector<double> xs{lo, hi};
-  bool curved = false;
-  double node[6];
-  if (color) {
-    curved |= color->GetColorSpace() != VTK_CTF_RGB;
-    for (int i = 0; i < color->GetSize(); ++i) {
-      color->GetNodeValue(i, node);
-      xs.push_back(node[0]);
-      curved |= node[4] != 0.5 || node[5] != 0;
-    }
-  }
-  for (vtkPiecewiseFunction* f : {gray, opacity}) {
-    if (!f) continue;
-    for (int i = 0; i < f->GetSize(); ++i) {
-      f->GetNodeValue(i, node);
-      xs.push_back(node[0]);
-      curved |= node[2] != 0.5 || node[3] != 0;
-    }
-  }
-  if (curved) {
-    const int samples = 128;
-    for (int i = 1; i < samples; ++i) xs.push_back(lo + (hi - lo) * i / samples);
-  }
-  std::sort(xs.begin(), xs.end());
-  xs.erase(std::remove_if(xs.begin(), xs.end(), [&](double x) { return !(x >= lo && x <= hi); }), xs.end());
-  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
-  return xs;
-}
-
 }  // namespace
 
 class vtkTetcastVolumeMapper::vtkInternals
@@ -177,32 +142,140 @@ void vtkTetcastVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
 
 namespace {
 
-// The tetcast transfer function over [lo, hi] (mapped to tetcast's
-// normalised [0, 255]) that the volume property gives.
-tetcast::TransferFunction transfer_function(vtkVolumeProperty* property, double lo, double hi,
-                                            bool opacity_per_unit_length) {
-  vtkColorTransferFunction* color =
-    property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr;
-  vtkPiecewiseFunction* gray = color ? nullptr : property->GetGrayTransferFunction(0);
-  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
-  std::vector<tetcast::TransferPoint> points;
-  for (double x : sample_positions(color, gray, opacity, lo, hi))
+// The volume property's colour and attenuation at scalar values.
+class PropertySampler
+{
+public:
+  PropertySampler(vtkVolumeProperty* property, bool opacity_per_unit_length)
+    : Color(property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr)
+    , Gray(this->Color ? nullptr : property->GetGrayTransferFunction(0))
+    , Opacity(property->GetScalarOpacity(0))
+    , PerUnitLength(opacity_per_unit_length)
   {
-    double rgb[3] = {1, 1, 1};
-    if (color)
+  }
+
+  tetcast::ColorAttenuation At(double x) const
+  {
+    double rgb[3] = { 1, 1, 1 };
+    if (this->Color)
     {
-      color->GetColor(x, rgb);
+      this->Color->GetColor(x, rgb);
     }
-    else if (gray)
+    else if (this->Gray)
     {
-      rgb[0] = rgb[1] = rgb[2] = gray->GetValue(x);
+      rgb[0] = rgb[1] = rgb[2] = this->Gray->GetValue(x);
     }
-    double a = std::max(0.0, opacity ? opacity->GetValue(x) : 1.0);
-    if (opacity_per_unit_length)
+    double a = std::max(0.0, this->Opacity ? this->Opacity->GetValue(x) : 1.0);
+    if (this->PerUnitLength)
     {
       a = -std::log(1 - std::min(a, 0.999));
     }
-    points.push_back({255 * (x - lo) / (hi - lo), rgb[0], rgb[1], rgb[2], a});
+    return { rgb[0], rgb[1], rgb[2], a };
+  }
+
+  // The x of every control point of the functions.
+  std::vector<double> Nodes() const
+  {
+    std::vector<double> xs;
+    double node[6];
+    if (this->Color)
+    {
+      for (int i = 0; i < this->Color->GetSize(); ++i)
+      {
+        this->Color->GetNodeValue(i, node);
+        xs.push_back(node[0]);
+      }
+    }
+    for (vtkPiecewiseFunction* f : { this->Gray, this->Opacity })
+    {
+      for (int i = 0; f && i < f->GetSize(); ++i)
+      {
+        f->GetNodeValue(i, node);
+        xs.push_back(node[0]);
+      }
+    }
+    return xs;
+  }
+
+private:
+  vtkColorTransferFunction* Color;
+  vtkPiecewiseFunction* Gray;
+  vtkPiecewiseFunction* Opacity;
+  bool PerUnitLength;
+};
+
+struct Sample
+{
+  double x;
+  tetcast::ColorAttenuation value;
+};
+
+// Adds points strictly between a and b (ascending) until the straight line
+// between neighbours is within the tolerances of the property at the
+// quarter points: tetcast's transfer function is linear in RGB and in
+// attenuation between its points, VTK's colour spaces (Diverging, Lab, HSV),
+// midpoints, sharpness and the opacity-to-attenuation curve are not. Few
+// points matter: the exact integrator splits a segment at every point.
+void refine(const PropertySampler& property, const Sample& a, const Sample& b, double color_tolerance,
+  double attenuation_tolerance, int depth, std::vector<Sample>& out)
+{
+  if (depth == 0)
+  {
+    return;
+  }
+  bool straight = true;
+  for (double t : { 0.25, 0.5, 0.75 })
+  {
+    const tetcast::ColorAttenuation v = property.At(a.x + t * (b.x - a.x));
+    auto off = [&](double va, double vb, double vt) { return std::abs(va + t * (vb - va) - vt); };
+    straight &= off(a.value.r, b.value.r, v.r) <= color_tolerance &&
+      off(a.value.g, b.value.g, v.g) <= color_tolerance && off(a.value.b, b.value.b, v.b) <= color_tolerance &&
+      off(a.value.a, b.value.a, v.a) <= attenuation_tolerance;
+  }
+  if (straight)
+  {
+    return;
+  }
+  const double x = 0.5 * (a.x + b.x);
+  const Sample middle{ x, property.At(x) };
+  refine(property, a, middle, color_tolerance, attenuation_tolerance, depth - 1, out);
+  out.push_back(middle);
+  refine(property, middle, b, color_tolerance, attenuation_tolerance, depth - 1, out);
+}
+
+// The tetcast transfer function over [lo, hi] (mapped to tetcast's
+// normalised [0, 255]) that the volume property gives; values beyond the
+// range clamp to its ends, as VTK's functions do by default.
+tetcast::TransferFunction transfer_function(vtkVolumeProperty* property, double lo, double hi,
+                                            bool opacity_per_unit_length, double tolerance) {
+  const PropertySampler sampler(property, opacity_per_unit_length);
+  std::vector<double> xs = sampler.Nodes();
+  xs.push_back(lo);
+  xs.push_back(hi);
+  std::sort(xs.begin(), xs.end());
+  xs.erase(std::remove_if(xs.begin(), xs.end(), [&](double x) { return !(x >= lo && x <= hi); }), xs.end());
+  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+
+  std::vector<Sample> nodes;
+  double max_attenuation = 0;
+  for (double x : xs)
+  {
+    nodes.push_back({ x, sampler.At(x) });
+    max_attenuation = std::max(max_attenuation, nodes.back().value.a);
+  }
+  const double color_tolerance = tolerance;
+  const double attenuation_tolerance = std::max(1e-6, tolerance * max_attenuation);
+  std::vector<Sample> samples{ nodes.front() };
+  for (size_t i = 1; i < nodes.size(); ++i)
+  {
+    refine(sampler, nodes[i - 1], nodes[i], color_tolerance, attenuation_tolerance, 6, samples);
+    samples.push_back(nodes[i]);
+  }
+
+  std::vector<tetcast::TransferPoint> points;
+  for (const Sample& p : samples)
+  {
+    points.push_back({ 255 * (p.x - lo) / (hi - lo), p.value.r, p.value.g, p.value.b, p.value.a });
   }
   return tetcast::TransferFunction(std::move(points), "vtkVolumeProperty");
 }
@@ -363,7 +436,8 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   transfer_range(property, in.ScalarRange, range);
   try
   {
-    options.transfer = transfer_function(property, range[0], range[1], this->OpacityPerUnitLength);
+    options.transfer = transfer_function(
+      property, range[0], range[1], this->OpacityPerUnitLength, this->TransferFunctionTolerance);
   }
   catch (const std::exception& e)
   {
@@ -394,8 +468,23 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   this->LastRayCastSeconds = seconds_since(cast_start);
 
+  this->LastActivePixels = vtkIdType(result.stats.active_pixels);
+
   in.Draw(window, result.image, x0, y0);
   this->TimeToDraw = this->LastFrameSeconds = seconds_since(frame_start);
+  if (std::getenv("TETCAST_VTK_LOG"))
+  {
+    std::fprintf(stderr,
+      "vtkTetcastVolumeMapper: %dx%d, %lld pixels in the mesh, %llu samples, %s x%d (lane use %.2f), "
+      "%llu pixels redone, %llu by the fallback, %zu transfer function points; ray casting %.4f s, "
+      "Render() %.4f s\n",
+      w, h, static_cast<long long>(this->LastActivePixels),
+      static_cast<unsigned long long>(result.stats.samples), result.stats.isa.c_str(), result.stats.lanes,
+      result.stats.lane_use, static_cast<unsigned long long>(result.stats.redone_pixels),
+      static_cast<unsigned long long>(result.stats.fallback_pixels), options.transfer.points().size(),
+      this->LastRayCastSeconds,
+      this->LastFrameSeconds);
+  }
 }
 
 void vtkTetcastVolumeMapper::vtkInternals::Draw(
@@ -450,5 +539,6 @@ void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "IntermixIntersectingGeometry: " << this->IntermixIntersectingGeometry << "\n";
   os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "TransferFunctionTolerance: " << this->TransferFunctionTolerance << "\n";
   os << indent << "Tetrahedra: " << this->Internals->Tetrahedra << "\n";
 }

@@ -72,6 +72,20 @@ public:
 
   ///@{
   /**
+   * How closely the piecewise-linear transfer function tetcast renders
+   * follows the volume property where VTK's is not linear in RGB and
+   * attenuation (Diverging, Lab or HSV colour spaces, midpoints and
+   * sharpness, opacity per unit length): the largest error in a colour
+   * component, and relative to the largest attenuation. Default 2/255.
+   * Every extra control point costs time in each sample, so a tighter
+   * tolerance renders more slowly.
+   */
+  vtkSetClampMacro(TransferFunctionTolerance, double, 1e-4, 1.0);
+  vtkGetMacro(TransferFunctionTolerance, double);
+  ///@}
+
+  ///@{
+  /**
    * Timings of the last frame, in seconds: the ray casting alone, the whole
    * of Render() (depth read-back, ray casting, drawing the image) and the
    * last preparation of the mesh (conversion, split, connectivity).
@@ -80,6 +94,11 @@ public:
   vtkGetMacro(LastFrameSeconds, double);
   vtkGetMacro(LastPrepareSeconds, double);
   ///@}
+
+  /**
+   * Pixels of the last frame whose rays entered the mesh.
+   */
+  vtkGetMacro(LastActivePixels, vtkIdType);
 
   /**
    * Number of tetrahedra rendered (after the split), 0 before the first frame.
@@ -107,9 +126,11 @@ protected:
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
   int VectorComponent = 0;
+  double TransferFunctionTolerance = 2.0 / 255;
   double LastRayCastSeconds = 0;
   double LastFrameSeconds = 0;
   double LastPrepareSeconds = 0;
+  vtkIdType LastActivePixels = 0;
 
 private:
   vtkTetcastVolumeMapper(const vtkTetcastVolumeMapper&) = delete;
