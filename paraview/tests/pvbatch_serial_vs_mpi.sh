@@ -3,10 +3,13 @@
 #
 # Shows the SPX sample (TETCAST_DATA or ../shared/data beside the source
 # tree) as a tetcast volume in pvbatch, once on one rank and once under
-# `mpirun -np 2`, and requires the two screenshots to agree within 40 dB
-# PSNR. Exit 77 (skipped) without the data, pvbatch, mpirun or xvfb-run.
-# pvbatch under MPI and a shared Xvfb hangs at start-up now and then: each
-# run has a time limit and one retry.
+# `mpirun -np 2`, with a perspective and a parallel camera, and requires
+# the two screenshots to agree within 40 dB PSNR and both ranks to have
+# rendered a part of the mesh. Exit 77 (skipped) without the data, pvbatch, mpirun or xvfb-run.
+# pvbatch under MPI and a shared Xvfb hangs at start-up now and then, and
+# a window now and then loses its display when other Xvfb servers start at
+# the same time: each run has a time limit and two retries, and looks for a
+# free display from a random number on.
 set -u
 plugin=$1 scripts=$2 out=$3
 source_dir=$(cd "$scripts/../.." && pwd)
@@ -21,27 +24,36 @@ mpi_flags=(--oversubscribe)
 
 run() {
   local attempt
-  for attempt in 1 2; do
-    if timeout 240 xvfb-run -a "$@"; then return 0; fi
+  for attempt in 1 2 3; do
+    if timeout 240 xvfb-run -n $((100 + RANDOM % 800)) -a "$@"; then return 0; fi
     echo "run $attempt of: $* failed or timed out"
   done
   return 1
 }
 
-rm -f "$out/one_rank.png" "$out/two_ranks.png"
 # The mapper logs each mesh it prepares: under MPI, one per rank, each a
 # part of the whole (ParaView redistributes the data for ordered compositing).
 export TETCAST_VTK_LOG=1
-run pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars "$out/one_rank.png" 2>"$out/one_rank.log" || exit 1
-run mpirun "${mpi_flags[@]}" -np 2 pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars \
-  "$out/two_ranks.png" 2>"$out/two_ranks.log" || exit 1
-grep -h "vtkTetcastVolumeMapper: prepared" "$out/one_rank.log" "$out/two_ranks.log"
-whole=$(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/one_rank.log" | tail -n 1)
-pieces=($(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/two_ranks.log"))
-if ((${#pieces[@]} < 2)); then echo "FAILED: under two ranks, ${#pieces[@]} rank(s) rendered"; exit 1; fi
-for piece in "${pieces[@]}"; do
-  if ((piece == 0 || piece >= whole)); then
-    echo "FAILED: a rank rendered $piece tets of $whole: the data was not split between the ranks"; exit 1
-  fi
-done
-exec /usr/bin/python3 "$scripts/compare_images.py" "$out/one_rank.png" "$out/two_ranks.png" 40
+compare() {  # PROJECTION
+  local p=$1
+  rm -f "$out/one_rank_$p.png" "$out/two_ranks_$p.png"
+  run pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars "$out/one_rank_$p.png" 400 300 0 "$p" \
+    2>"$out/one_rank_$p.log" || return 1
+  run mpirun "${mpi_flags[@]}" -np 2 pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars \
+    "$out/two_ranks_$p.png" 400 300 0 "$p" 2>"$out/two_ranks_$p.log" || return 1
+  grep -h "vtkTetcastVolumeMapper: prepared" "$out/one_rank_$p.log" "$out/two_ranks_$p.log"
+  local whole pieces piece
+  whole=$(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/one_rank_$p.log" | tail -n 1)
+  pieces=($(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/two_ranks_$p.log"))
+  if ((${#pieces[@]} < 2)); then echo "FAILED ($p): under two ranks, ${#pieces[@]} rank(s) rendered"; return 1; fi
+  for piece in "${pieces[@]}"; do
+    if ((piece == 0 || piece >= whole)); then
+      echo "FAILED ($p): a rank rendered $piece tets of $whole: the data was not split between the ranks"
+      return 1
+    fi
+  done
+  echo "$p projection, one rank against two:"
+  /usr/bin/python3 "$scripts/compare_images.py" "$out/one_rank_$p.png" "$out/two_ranks_$p.png" 40
+}
+compare perspective || exit 1
+compare parallel || exit 1

@@ -1,12 +1,13 @@
 """Shows a data file as a tetcast volume in pvbatch and saves a screenshot.
 
-    pvbatch pvbatch_tetcast.py PLUGIN DATA ARRAY OUT.png [WIDTH HEIGHT [FRAMES]]
+    pvbatch pvbatch_tetcast.py PLUGIN DATA ARRAY OUT.png [WIDTH HEIGHT [FRAMES [parallel]]]
     mpirun -np N pvbatch pvbatch_tetcast.py ...
 
 Loads the plug-in, opens DATA with ParaView's reader (a PLOT3D grid
 NAMExyz.bin with its solution NAMEq.bin beside it), colours it by the point
 array ARRAY (Cool to Warm, a linear opacity ramp, a fixed unit distance), sets
-a perspective camera fixed relative to the data's bounds, and saves the view
+a perspective camera (or with `parallel` an orthographic one) fixed
+relative to the data's bounds, and saves the view
 as OUT.png over a black background. With FRAMES > 0 it also renders that
 many frames, turning the camera by 2 degrees between them, and prints
 "frame_seconds MEAN" (wall-clock time of one Render()).
@@ -21,6 +22,7 @@ plugin, data, array, out = sys.argv[1:5]
 width = int(sys.argv[5]) if len(sys.argv) > 5 else 400
 height = int(sys.argv[6]) if len(sys.argv) > 6 else 300
 frames = int(sys.argv[7]) if len(sys.argv) > 7 else 0
+parallel = len(sys.argv) > 8 and sys.argv[8] == "parallel"
 
 # On the server side: in pvbatch that is every rank.
 LoadPlugin(plugin, remote=True, ns=globals())
@@ -67,6 +69,9 @@ camera.SetFocalPoint(*centre)
 camera.SetPosition(centre[0] + 1.3 * size, centre[1] - 1.1 * size, centre[2] + 0.9 * size)
 camera.SetViewUp(0, 0, 1)
 camera.SetViewAngle(30)
+camera.SetParallelProjection(1 if parallel else 0)
+camera.SetParallelScale(0.6 * size)
+view.CameraParallelProjection = 1 if parallel else 0
 view.CenterOfRotation = centre
 Render(view)
 SaveScreenshot(out, view, ImageResolution=[width, height], TransparentBackground=0)
