@@ -1,5 +1,6 @@
 // Prep.I against independent counts: the formula 4H + 2Q for structured
 // grids split into 5 tets per hex, and the paper's Table 1.
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -75,6 +76,45 @@ TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
     EXPECT_FALSE(a.count(tets[4 * handle_tet(n[h]) + handle_face(n[h])]));
   }
   EXPECT_EQ(boundary, pm->connectivity.boundary_faces.size());
+}
+
+// A double cone of 2m tets around point 0 (the smallest vertex of 6m of
+// their faces, so one bucket far larger than the grids'): 3m interior
+// triangles, 2m on the boundary, 3 neighbours for every tet.
+TEST(Connectivity, LargeBucketOfAFan) {
+  const int m = 40;
+  TetMesh mesh;
+  auto add_point = [&](double x, double y, double z) {
+    mesh.x.push_back(x);
+    mesh.y.push_back(y);
+    mesh.z.push_back(z);
+    mesh.scalar.push_back(z);
+  };
+  add_point(0, 0, 0);
+  add_point(0, 0, 1);
+  add_point(0, 0, -1);
+  for (int i = 0; i < m; ++i) add_point(std::cos(2 * M_PI * i / m), std::sin(2 * M_PI * i / m), 0);
+  for (int i = 0; i < m; ++i) {
+    const uint32_t r0 = 3 + i, r1 = 3 + (i + 1) % m;
+    mesh.tets.insert(mesh.tets.end(), {0, 1, r0, r1});
+    mesh.tets.insert(mesh.tets.end(), {0, 2, r1, r0});
+  }
+  auto pm = prepare(mesh, 2);
+  MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.triangles, uint64_t(5 * m));
+  EXPECT_EQ(info.boundary_triangles, uint64_t(2 * m));
+  EXPECT_EQ(info.components, 1u);
+  const auto& n = pm->connectivity.neighbor;
+  for (uint32_t t = 0; t < 2 * m; ++t) {
+    int linked = 0;
+    for (int f = 0; f < 4; ++f) {
+      const uint32_t h = face_handle(t, f);
+      if (n[h] == kNoNeighbor) continue;
+      ++linked;
+      EXPECT_EQ(n[n[h]], h);
+    }
+    EXPECT_EQ(linked, 3) << "tet " << t;
+  }
 }
 
 TEST(Connectivity, CountsDisconnectedParts) {

@@ -9,6 +9,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "memory/huge_pages.hpp"
 #include "tetcast/error.hpp"
 
 namespace tetcast {
@@ -70,11 +71,23 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
   return state;
 }
 
-// A face in its bucket (keyed by its smallest vertex): the other two
-// vertices in ascending order, and the handle of the tet face.
-struct BucketFace {
-  uint32_t mid, high, handle;
-};
+// The three vertices of a tet face in ascending order.
+void sorted_face(const TetMesh& mesh, uint32_t handle, uint32_t out[3]) {
+  const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(handle))];
+  const int* fv = kFaceVertices[handle_face(handle)];
+  out[0] = v[fv[0]];
+  out[1] = v[fv[1]];
+  out[2] = v[fv[2]];
+  std::sort(out, out + 3);
+}
+
+// The smallest vertex of a tet face: the one it does not hold is vertex f.
+uint32_t lowest_vertex(const uint32_t* v, int f) {
+  uint32_t low = 0xFFFFFFFFu;
+  for (int c = 0; c < 4; ++c)
+    if (c != f) low = std::min(low, v[c]);
+  return low;
+}
 
 // True when the outward order (p,q,r) is an even permutation (a rotation)
 // of the ascending order. The two tets of an interior triangle must see it
@@ -83,9 +96,13 @@ bool even_order(uint32_t p, uint32_t q, uint32_t r) {
   return int(p < q) + int(q < r) + int(r < p) == 2;
 }
 
+// The face handles grouped by their smallest vertex. Only the handle is
+// kept (4 bytes a face, not the 12 of the face's vertices): match_bucket
+// reads the vertices back from the tets, which costs less than the
+// memory of a 12-byte record for every one of the 4n faces.
 struct FaceBuckets {
   std::vector<uint32_t> offset;  // per vertex, prefix sums
-  std::vector<BucketFace> faces;
+  std::vector<uint32_t> handles;
 };
 
 // Counting sort of the 4n faces by smallest vertex, in parallel: the
@@ -95,32 +112,23 @@ FaceBuckets bucket_faces(const TetMesh& mesh) {
   const size_t n = mesh.tet_count();
   FaceBuckets b;
   b.offset.assign(mesh.point_count() + 1, 0);
-  auto sorted_face = [&](size_t t, int f, uint32_t out[3]) {
-    const uint32_t* v = &mesh.tets[4 * t];
-    out[0] = v[kFaceVertices[f][0]];
-    out[1] = v[kFaceVertices[f][1]];
-    out[2] = v[kFaceVertices[f][2]];
-    std::sort(out, out + 3);
-  };
   auto for_faces = [&](auto&& fn) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](auto range) {
-      for (size_t t = range.begin(); t != range.end(); ++t)
-        for (int f = 0; f < 4; ++f) {
-          uint32_t s[3];
-          sorted_face(t, f, s);
-          fn(t, f, s);
-        }
+      for (size_t t = range.begin(); t != range.end(); ++t) {
+        const uint32_t* v = &mesh.tets[4 * t];
+        for (int f = 0; f < 4; ++f) fn(t, f, lowest_vertex(v, f));
+      }
     });
   };
-  for_faces([&](size_t, int, const uint32_t* s) {
-    std::atomic_ref<uint32_t>(b.offset[s[0] + 1]).fetch_add(1, std::memory_order_relaxed);
+  for_faces([&](size_t, int, uint32_t low) {
+    std::atomic_ref<uint32_t>(b.offset[low + 1]).fetch_add(1, std::memory_order_relaxed);
   });
   std::partial_sum(b.offset.begin(), b.offset.end(), b.offset.begin());
   std::vector<uint32_t> cursor(b.offset.begin(), b.offset.end() - 1);
-  b.faces.resize(4 * n);
-  for_faces([&](size_t t, int f, const uint32_t* s) {
-    const uint32_t at = std::atomic_ref<uint32_t>(cursor[s[0]]).fetch_add(1, std::memory_order_relaxed);
-    b.faces[at] = {s[1], s[2], face_handle(uint32_t(t), f)};
+  memory::resize_huge(b.handles, 4 * n);
+  for_faces([&](size_t t, int f, uint32_t low) {
+    const uint32_t at = std::atomic_ref<uint32_t>(cursor[low]).fetch_add(1, std::memory_order_relaxed);
+    b.handles[at] = face_handle(uint32_t(t), f);
   });
   return b;
 }
@@ -138,64 +146,118 @@ struct Links {
   std::string first_non_manifold;
 };
 
+// What matching counts, per range of buckets (added to Links once).
+struct MatchCounts {
+  uint64_t triangles = 0, boundary = 0, non_manifold = 0;
+};
+
+// Links two tet faces that see one triangle, if both tets are kept.
+void link_pair(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t a, uint32_t b,
+               Links& links) {
+  if (state[handle_tet(a)] != kKeep || state[handle_tet(b)] != kKeep) return;
+  auto parity = [&](uint32_t h) {
+    const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(h))];
+    const int* fv = kFaceVertices[handle_face(h)];
+    return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
+  };
+  links.neighbor[a] = b;
+  links.neighbor[b] = a;
+  links.conflict[a] = links.conflict[b] = parity(a) == parity(b);
+}
+
+// A face of a bucket: the other two vertices as one key (mid, high).
+struct KeyedFace {
+  uint64_t key;
+  uint32_t handle;
+};
+
+// Buckets up to this size are paired by scanning (quadratic, but short
+// and well predicted); larger ones, and any with a non-manifold triangle,
+// are sorted.
+constexpr size_t kScanBucket = 48;
+
+// Pairs the faces of a small bucket by scanning for equal keys. Returns
+// false, having linked nothing and counted nothing, when a triangle has
+// three or more faces: the sorted path then names it.
+bool pair_by_scan(const TetMesh& mesh, const std::vector<uint8_t>& state, KeyedFace* faces, size_t k,
+                  Links& links, MatchCounts& counts) {
+  uint32_t partner[kScanBucket];
+  uint8_t taken[kScanBucket] = {};
+  size_t pairs = 0, singles = 0;
+  for (size_t i = 0; i < k; ++i) {
+    if (taken[i]) continue;
+    size_t found = 0;
+    for (size_t j = i + 1; j < k; ++j)
+      if (faces[j].key == faces[i].key) {
+        if (found++) return false;
+        taken[j] = 1;
+        partner[pairs] = uint32_t(i);
+        partner[pairs + 1] = uint32_t(j);
+      }
+    if (found) pairs += 2; else ++singles;
+  }
+  for (size_t p = 0; p < pairs; p += 2)
+    link_pair(mesh, state, faces[partner[p]].handle, faces[partner[p + 1]].handle, links);
+  counts.triangles += pairs / 2 + singles;
+  counts.boundary += singles;
+  return true;
+}
+
 // Matches the faces of one bucket. A triangle of three or more tets (the
 // mesh overlaps itself there) links none of them: it is boundary on every
 // side, so rays leave and the pixel lists take them on again. Returns the
 // description of the first such triangle, or "".
 std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t low,
-                         BucketFace* begin, BucketFace* end, Links& links) {
-  std::sort(begin, end, [](const BucketFace& a, const BucketFace& b) {
-    return a.mid != b.mid ? a.mid < b.mid : a.high != b.high ? a.high < b.high : a.handle < b.handle;
+                         const uint32_t* first_handle, const uint32_t* last_handle,
+                         std::vector<KeyedFace>& faces, Links& links, MatchCounts& counts) {
+  faces.clear();
+  for (const uint32_t* h = first_handle; h != last_handle; ++h) {
+    uint32_t s[3];
+    sorted_face(mesh, *h, s);
+    faces.push_back({uint64_t(s[1]) << 32 | s[2], *h});
+  }
+  if (faces.size() <= kScanBucket && pair_by_scan(mesh, state, faces.data(), faces.size(), links, counts))
+    return "";
+  std::sort(faces.begin(), faces.end(), [](const KeyedFace& a, const KeyedFace& b) {
+    return a.key != b.key ? a.key < b.key : a.handle < b.handle;
   });
-  auto parity = [&](uint32_t h) {
-    const uint32_t* v = &mesh.tets[4 * handle_tet(h)];
-    const int* fv = kFaceVertices[handle_face(h)];
-    return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
-  };
-  uint64_t boundary = 0, triangles = 0, non_manifold = 0;
   std::string first;
-  for (BucketFace* run = begin; run != end;) {
-    BucketFace* stop = run + 1;
-    while (stop != end && stop->mid == run->mid && stop->high == run->high) ++stop;
-    ++triangles;
+  for (auto run = faces.begin(); run != faces.end();) {
+    auto stop = run + 1;
+    while (stop != faces.end() && stop->key == run->key) ++stop;
+    ++counts.triangles;
     const size_t count = size_t(stop - run);
-    boundary += count == 1;
+    counts.boundary += count == 1;
+    if (count == 2) link_pair(mesh, state, run[0].handle, run[1].handle, links);
     if (count > 2) {
-      ++non_manifold;
+      ++counts.non_manifold;
       if (first.empty()) {
         std::string tets;
-        for (BucketFace* f = run; f != stop; ++f)
-          tets += (f == run ? "" : ", ") + std::to_string(handle_tet(f->handle));
-        first = "the triangle (" + face_text(low, run->mid, run->high) + ") is shared by " +
-                std::to_string(count) + " tets (" + tets + ")";
+        for (auto f = run; f != stop; ++f) tets += (f == run ? "" : ", ") + std::to_string(handle_tet(f->handle));
+        first = "the triangle (" + face_text(low, uint32_t(run->key >> 32), uint32_t(run->key)) +
+                ") is shared by " + std::to_string(count) + " tets (" + tets + ")";
       }
-    }
-    if (count == 2 && state[handle_tet(run[0].handle)] == kKeep &&
-        state[handle_tet(run[1].handle)] == kKeep) {
-      uint32_t a = run[0].handle, b = run[1].handle;
-      links.neighbor[a] = b;
-      links.neighbor[b] = a;
-      links.conflict[a] = links.conflict[b] = parity(a) == parity(b);
     }
     run = stop;
   }
-  links.boundary += boundary;
-  links.triangles += triangles;
-  links.non_manifold += non_manifold;
   return first;
 }
 
 void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links) {
   FaceBuckets b = bucket_faces(mesh);
+  memory::reserve_huge(links.neighbor, 4 * mesh.tet_count());
   links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
-  links.conflict.assign(4 * mesh.tet_count(), 0);
+  memory::resize_huge(links.conflict, 4 * mesh.tet_count());
   const uint32_t points = uint32_t(mesh.point_count());
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
   std::mutex first_lock;
   uint32_t first_bucket = points;
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, points, 1024), [&](auto range) {
+    std::vector<KeyedFace> faces;
+    MatchCounts counts;
     for (uint32_t v = range.begin(); v != range.end(); ++v) {
-      std::string bad = match_bucket(mesh, state, v, &b.faces[b.offset[v]], &b.faces[b.offset[v + 1]], links);
+      const uint32_t* h = b.handles.data();
+      std::string bad = match_bucket(mesh, state, v, h + b.offset[v], h + b.offset[v + 1], faces, links, counts);
       if (bad.empty()) continue;
       std::lock_guard<std::mutex> hold(first_lock);
       if (v < first_bucket) {
@@ -203,6 +265,9 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
         links.first_non_manifold = std::move(bad);
       }
     }
+    links.triangles += counts.triangles;
+    links.boundary += counts.boundary;
+    links.non_manifold += counts.non_manifold;
   });
 }
 
@@ -231,32 +296,65 @@ void drop_inverted(const TetMesh& mesh, Links& links, std::vector<uint8_t>& stat
   }
 }
 
-// Keeps the tets marked kKeep, renumbers them and their links.
-void compact(TetMesh& mesh, const std::vector<uint8_t>& state, const Links& links, Connectivity& conn) {
+// Renumbers the kept tets and their links in place: kept tets keep their
+// order, so a tet's new slot is never after its old one and every entry is
+// read before it is overwritten.
+void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, std::vector<uint32_t>& neighbor) {
   const size_t n = mesh.tet_count();
   std::vector<uint32_t> new_index(n, kNoNeighbor);
   uint32_t kept = 0;
   for (size_t t = 0; t < n; ++t)
     if (state[t] == kKeep) new_index[t] = kept++;
-  conn.neighbor.assign(4 * size_t(kept), kNoNeighbor);
   for (size_t t = 0; t < n; ++t) {
     if (state[t] != kKeep) continue;
-    uint32_t nt = new_index[t];
+    const uint32_t nt = new_index[t];
+    uint32_t links[4];
+    for (int f = 0; f < 4; ++f) {
+      const uint32_t other = neighbor[4 * t + f];
+      links[f] = other != kNoNeighbor && state[handle_tet(other)] == kKeep
+                     ? face_handle(new_index[handle_tet(other)], handle_face(other))
+                     : kNoNeighbor;
+    }
+    std::copy_n(links, 4, &neighbor[face_handle(nt, 0)]);
     std::copy_n(&mesh.tets[4 * t], 4, &mesh.tets[4 * size_t(nt)]);
     if (!mesh.cell_scalar.empty()) mesh.cell_scalar[nt] = mesh.cell_scalar[t];
     if (!mesh.tet_cell.empty()) mesh.tet_cell[nt] = mesh.tet_cell[t];
-    for (int f = 0; f < 4; ++f) {
-      uint32_t other = links.neighbor[4 * t + f];
-      if (other != kNoNeighbor && state[handle_tet(other)] == kKeep)
-        conn.neighbor[face_handle(nt, f)] = face_handle(new_index[handle_tet(other)], handle_face(other));
-    }
   }
+  neighbor.resize(4 * size_t(kept));
   mesh.tets.resize(4 * size_t(kept));
   mesh.tets.shrink_to_fit();
   if (!mesh.cell_scalar.empty()) mesh.cell_scalar.resize(kept);
   if (!mesh.tet_cell.empty()) mesh.tet_cell.resize(kept);
-  for (uint32_t h = 0; h < conn.neighbor.size(); ++h)
-    if (conn.neighbor[h] == kNoNeighbor) conn.boundary_faces.push_back(h);
+}
+
+// The handles without a neighbour, ascending, gathered in parallel blocks.
+std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor) {
+  constexpr size_t kBlock = size_t(1) << 16;
+  const size_t blocks = (neighbor.size() + kBlock - 1) / kBlock;
+  std::vector<size_t> start(blocks + 1, 0);
+  auto for_blocks = [&](auto&& fn) {
+    tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+      const size_t end = std::min(neighbor.size(), (b + 1) * kBlock);
+      for (size_t h = b * kBlock; h < end; ++h)
+        if (neighbor[h] == kNoNeighbor) fn(b, uint32_t(h));
+    });
+  };
+  for_blocks([&](size_t b, uint32_t) { ++start[b + 1]; });
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<uint32_t> out(start.back());
+  std::vector<size_t> cursor(start.begin(), start.end() - 1);
+  for_blocks([&](size_t b, uint32_t h) { out[cursor[b]++] = h; });
+  return out;
+}
+
+// Keeps the tets marked kKeep, renumbers them and their links (nothing to
+// do when every tet is kept: the links then already are the result).
+void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn) {
+  const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
+  links.conflict = {};
+  if (!all_kept) compact_in_place(mesh, state, links.neighbor);
+  conn.neighbor = std::move(links.neighbor);
+  conn.boundary_faces = boundary_handles(conn.neighbor);
 }
 
 void report_dropped(const TetMesh& mesh, const std::vector<uint8_t>& state, Connectivity& conn) {
