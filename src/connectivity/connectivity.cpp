@@ -137,10 +137,24 @@ std::string face_text(uint32_t a, uint32_t b, uint32_t c) {
   return "points " + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c);
 }
 
+// True when the two tets of a linked face lie on the same side of it: both
+// see its vertices in an order of the same parity.
+bool conflicting(const TetMesh& mesh, uint32_t a, uint32_t b) {
+  auto parity = [&](uint32_t h) {
+    const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(h))];
+    const int* fv = kFaceVertices[handle_face(h)];
+    return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
+  };
+  return parity(a) == parity(b);
+}
+
 // Links of the input tets, before anything is dropped.
 struct Links {
   std::vector<uint32_t> neighbor;  // 4 per input tet
-  std::vector<uint8_t> conflict;   // 1 where the two tets lie on the same side
+  // Linked faces whose two tets lie on the same side (rare: inverted
+  // tets), in any order.
+  std::vector<uint32_t> conflicts;
+  std::mutex conflicts_lock;
   std::atomic<uint64_t> triangles{0}, boundary{0};
   std::atomic<uint64_t> non_manifold{0};  // triangles of three or more tets
   std::string first_non_manifold;
@@ -151,18 +165,17 @@ struct MatchCounts {
   uint64_t triangles = 0, boundary = 0, non_manifold = 0;
 };
 
-// Links two tet faces that see one triangle, if both tets are kept.
+// Links two tet faces that see one triangle, if both tets are kept, and
+// notes the pair when the tets lie on the same side of it.
 void link_pair(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t a, uint32_t b,
                Links& links) {
   if (state[handle_tet(a)] != kKeep || state[handle_tet(b)] != kKeep) return;
-  auto parity = [&](uint32_t h) {
-    const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(h))];
-    const int* fv = kFaceVertices[handle_face(h)];
-    return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
-  };
   links.neighbor[a] = b;
   links.neighbor[b] = a;
-  links.conflict[a] = links.conflict[b] = parity(a) == parity(b);
+  if (!conflicting(mesh, a, b)) return;
+  std::lock_guard<std::mutex> hold(links.conflicts_lock);
+  links.conflicts.push_back(a);
+  links.conflicts.push_back(b);
 }
 
 // A face of a bucket: the other two vertices as one key (mid, high).
@@ -247,7 +260,6 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
   FaceBuckets b = bucket_faces(mesh);
   memory::reserve_huge(links.neighbor, 4 * mesh.tet_count());
   links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
-  memory::resize_huge(links.conflict, 4 * mesh.tet_count());
   const uint32_t points = uint32_t(mesh.point_count());
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
   std::mutex first_lock;
@@ -275,24 +287,26 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
 // same parity as the neighbour: it is folded over them. Such tets are
 // dropped; a conflict that remains means the fold cannot be located.
 void drop_inverted(const TetMesh& mesh, Links& links, std::vector<uint8_t>& state) {
-  const size_t n = mesh.tet_count();
-  for (size_t t = 0; t < n; ++t) {
-    if (state[t] != kKeep) continue;
-    int conflicts = 0, agreements = 0;
-    for (int f = 0; f < 4; ++f) {
-      if (links.neighbor[4 * t + f] == kNoNeighbor) continue;
-      (links.conflict[4 * t + f] ? conflicts : agreements) += 1;
-    }
-    if (conflicts > agreements) state[t] = kInverted;
+  std::vector<uint32_t>& conflicts = links.conflicts;
+  std::sort(conflicts.begin(), conflicts.end());
+  // Faces of one tet are adjacent in handle order.
+  for (size_t i = 0; i < conflicts.size();) {
+    const uint32_t t = handle_tet(conflicts[i]);
+    size_t stop = i;
+    while (stop < conflicts.size() && handle_tet(conflicts[stop]) == t) ++stop;
+    int linked = 0;
+    for (int f = 0; f < 4; ++f) linked += links.neighbor[face_handle(t, f)] != kNoNeighbor;
+    const int conflicting_faces = int(stop - i);
+    if (conflicting_faces > linked - conflicting_faces) state[t] = kInverted;
+    i = stop;
   }
-  for (size_t h = 0; h < 4 * n; ++h) {
-    uint32_t other = links.neighbor[h];
-    if (other == kNoNeighbor || state[h / 4] != kKeep || state[handle_tet(other)] != kKeep) continue;
-    if (links.conflict[h])
-      throw Error(mesh.source + ": tets " + std::to_string(h / 4) + " and " +
-                  std::to_string(handle_tet(other)) +
-                  " lie on the same side of their shared face: the mesh is folded "
-                  "(inverted tets that cannot be told from their neighbours)");
+  for (uint32_t h : conflicts) {
+    const uint32_t other = links.neighbor[h];
+    if (state[handle_tet(h)] != kKeep || state[handle_tet(other)] != kKeep) continue;
+    throw Error(mesh.source + ": tets " + std::to_string(handle_tet(h)) + " and " +
+                std::to_string(handle_tet(other)) +
+                " lie on the same side of their shared face: the mesh is folded "
+                "(inverted tets that cannot be told from their neighbours)");
   }
 }
 
@@ -351,7 +365,6 @@ std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor) {
 // do when every tet is kept: the links then already are the result).
 void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn) {
   const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
-  links.conflict = {};
   if (!all_kept) compact_in_place(mesh, state, links.neighbor);
   conn.neighbor = std::move(links.neighbor);
   conn.boundary_faces = boundary_handles(conn.neighbor);
