@@ -81,14 +81,6 @@ void sorted_face(const TetMesh& mesh, uint32_t handle, uint32_t out[3]) {
   std::sort(out, out + 3);
 }
 
-// The smallest vertex of a tet face: the one it does not hold is vertex f.
-uint32_t lowest_vertex(const uint32_t* v, int f) {
-  uint32_t low = 0xFFFFFFFFu;
-  for (int c = 0; c < 4; ++c)
-    if (c != f) low = std::min(low, v[c]);
-  return low;
-}
-
 // True when the outward order (p,q,r) is an even permutation (a rotation)
 // of the ascending order. The two tets of an interior triangle must see it
 // with opposite parity, i.e. lie on opposite sides of it.
@@ -108,27 +100,45 @@ struct FaceBuckets {
 // Counting sort of the 4n faces by smallest vertex, in parallel: the
 // slots within a bucket are taken in any order (atomic counters), and
 // match_bucket sorts each bucket, so the result does not depend on it.
+// Of a tet's faces, the three around its smallest vertex go to that
+// vertex's bucket and the fourth to the second smallest's: two counter
+// updates per tet, not four.
 FaceBuckets bucket_faces(const TetMesh& mesh) {
   const size_t n = mesh.tet_count();
   FaceBuckets b;
   b.offset.assign(mesh.point_count() + 1, 0);
-  auto for_faces = [&](auto&& fn) {
+  // fn(tet, corner of the smallest vertex, corner of the second smallest)
+  auto for_tets = [&](auto&& fn) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](auto range) {
       for (size_t t = range.begin(); t != range.end(); ++t) {
         const uint32_t* v = &mesh.tets[4 * t];
-        for (int f = 0; f < 4; ++f) fn(t, f, lowest_vertex(v, f));
+        int low = 0, second = 1;
+        if (v[1] < v[0]) low = 1, second = 0;
+        for (int c = 2; c < 4; ++c) {
+          if (v[c] < v[low]) second = low, low = c;
+          else if (v[c] < v[second]) second = c;
+        }
+        fn(t, low, second);
       }
     });
   };
-  for_faces([&](size_t, int, uint32_t low) {
-    std::atomic_ref<uint32_t>(b.offset[low + 1]).fetch_add(1, std::memory_order_relaxed);
+  auto add = [](uint32_t& counter, uint32_t k) {
+    return std::atomic_ref<uint32_t>(counter).fetch_add(k, std::memory_order_relaxed);
+  };
+  for_tets([&](size_t t, int low, int second) {
+    const uint32_t* v = &mesh.tets[4 * t];
+    add(b.offset[v[low] + 1], 3);
+    add(b.offset[v[second] + 1], 1);
   });
   std::partial_sum(b.offset.begin(), b.offset.end(), b.offset.begin());
   std::vector<uint32_t> cursor(b.offset.begin(), b.offset.end() - 1);
   memory::resize_huge(b.handles, 4 * n);
-  for_faces([&](size_t t, int f, uint32_t low) {
-    const uint32_t at = std::atomic_ref<uint32_t>(cursor[low]).fetch_add(1, std::memory_order_relaxed);
-    b.handles[at] = face_handle(uint32_t(t), f);
+  for_tets([&](size_t t, int low, int second) {
+    const uint32_t* v = &mesh.tets[4 * t];
+    uint32_t at = add(cursor[v[low]], 3);
+    for (int f = 0; f < 4; ++f)
+      if (f != low) b.handles[at++] = face_handle(uint32_t(t), f);
+    b.handles[add(cursor[v[second]], 1)] = face_handle(uint32_t(t), low);
   });
   return b;
 }
