@@ -69,6 +69,7 @@ add_library(tetcast
   src/io/structured_grid.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
+  src/connectivity/curve_order.cpp
   src/view/view_transform.cpp
   src/visibility/visibility.cpp
   src/traversal/walk.cpp

@@ -1,4 +1,6 @@
 // tetcast: the command line. Subcommands info, render, orbit, convert.
+#include <malloc.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -479,6 +481,12 @@ int run_verify(const MeshArgs& m, const verify::VerifyOptions& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Large arrays in their own mappings, so that freeing one returns its
+  // memory at once. glibc's default raises this threshold to the size of
+  // the last large block freed (up to 32 MiB), after which the reader's and
+  // the split's transient arrays stay in the heap and add to the peak
+  // (6.5 M-tet grid: 558 -> 532 MB).
+  mallopt(M_MMAP_THRESHOLD, 8 << 20);
   CLI::App app{"tetcast: ray casting of scalar fields on tetrahedral meshes"};
   app.require_subcommand(1);
 

@@ -351,7 +351,9 @@ void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, std::vec
   if (!mesh.tet_cell.empty()) mesh.tet_cell.resize(kept);
 }
 
-// The handles without a neighbour, ascending, gathered in parallel blocks.
+}  // namespace
+
+// Gathered in parallel blocks.
 std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor) {
   constexpr size_t kBlock = size_t(1) << 16;
   const size_t blocks = (neighbor.size() + kBlock - 1) / kBlock;
@@ -370,6 +372,8 @@ std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor) {
   for_blocks([&](size_t b, uint32_t h) { out[cursor[b]++] = h; });
   return out;
 }
+
+namespace {
 
 // Keeps the tets marked kKeep, renumbers them and their links (nothing to
 // do when every tet is kept: the links then already are the result).
@@ -445,6 +449,10 @@ Connectivity build_connectivity(TetMesh& mesh) {
   report_dropped(mesh, state, conn);
   compact(mesh, state, links, conn);
   conn.components = count_components(conn, mesh.tet_count());
+  // Below this size the whole mesh stays in cache and its order does not
+  // show in the walk (measured on Blunt Fin): not worth Prep.I's time.
+  constexpr size_t kCurveOrderTets = size_t(1) << 20;
+  if (mesh.tet_count() >= kCurveOrderTets) order_along_curve(mesh, conn);
   return conn;
 }
 

@@ -54,4 +54,14 @@ struct Connectivity {
 // to the kept tets.
 Connectivity build_connectivity(TetMesh& mesh);
 
+// Renumbers points and tets along a Morton curve (points by their position,
+// tets by their smallest point), rewriting the tets, their links, the
+// boundary faces and the per-point and per-tet arrays. Walks then touch
+// fewer pages and cache lines on large meshes. The counts and warnings of
+// build_connectivity keep the numbering of the input.
+void order_along_curve(TetMesh& mesh, Connectivity& conn);
+
+// The handles without a neighbour, ascending.
+std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor);
+
 }  // namespace tetcast

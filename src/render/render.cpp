@@ -301,6 +301,9 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
     pm->scalar_max = *hi;
   }
   pm->mesh = std::move(mesh);
+  // The source cells only name cells in messages about cell data: for point
+  // data they are dead weight in every later stage.
+  if (pm->mesh.cell_scalar.empty()) pm->mesh.tet_cell = {};
   make_arena(threads).execute([&] { pm->connectivity = build_connectivity(pm->mesh); });
   pm->prep1_seconds = seconds_since(t0);
   return pm;
