@@ -1,7 +1,9 @@
 // Prep.I against independent counts: the formula 4H + 2Q for structured
 // grids split into 5 tets per hex, and the paper's Table 1.
 #include <cmath>
+#include <array>
 #include <map>
+#include <tuple>
 #include <set>
 
 #include "render/prepared_mesh.hpp"
@@ -114,6 +116,70 @@ TEST(Connectivity, LargeBucketOfAFan) {
       EXPECT_EQ(n[n[h]], h);
     }
     EXPECT_EQ(linked, 3) << "tet " << t;
+  }
+}
+
+// The curve order renumbers points and tets only: the same tets (by their
+// corner coordinates, in the same corner order), the same links between
+// them, the same boundary, and the same image on both render paths.
+TEST(Connectivity, CurveOrderKeepsTheMeshAndTheImage) {
+  TetMesh input = grid_mesh(14, 11, 9);
+  // Points numbered at random, so that the curve has something to do.
+  std::vector<uint32_t> shuffle(input.point_count());
+  for (uint32_t i = 0; i < shuffle.size(); ++i) shuffle[i] = uint32_t((uint64_t(i) * 7919) % shuffle.size());
+  TetMesh m = input;
+  for (size_t p = 0; p < shuffle.size(); ++p) {
+    m.x[shuffle[p]] = input.x[p];
+    m.y[shuffle[p]] = input.y[p];
+    m.z[shuffle[p]] = input.z[p];
+    m.scalar[shuffle[p]] = input.scalar[p];
+  }
+  for (uint32_t& v : m.tets) v = shuffle[v];
+  auto pm = prepare(m, 2);
+  PreparedMesh ordered = *pm;
+  order_along_curve(ordered.mesh, ordered.connectivity);
+  ASSERT_EQ(ordered.mesh.tets.size(), pm->mesh.tets.size());
+  ASSERT_NE(ordered.mesh.tets, pm->mesh.tets);
+  using Corners = std::array<double, 16>;  // x, y, z, s of the 4 corners in order
+  auto corners = [](const TetMesh& mesh, uint32_t t) {
+    Corners c;
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t p = mesh.tets[4 * t + k];
+      c[4 * k] = mesh.x[p], c[4 * k + 1] = mesh.y[p], c[4 * k + 2] = mesh.z[p], c[4 * k + 3] = mesh.scalar[p];
+    }
+    return c;
+  };
+  // Each face's link, described by the corners of both tets and the faces.
+  using Link = std::tuple<Corners, int, Corners, int>;
+  auto links = [&](const PreparedMesh& p) {
+    std::multiset<Link> out;
+    std::multiset<Corners> tets;
+    const auto& n = p.connectivity.neighbor;
+    for (uint32_t h = 0; h < n.size(); ++h) {
+      if (handle_face(h) == 0) tets.insert(corners(p.mesh, handle_tet(h)));
+      Corners none{};
+      out.insert(n[h] == kNoNeighbor ? Link{corners(p.mesh, handle_tet(h)), handle_face(h), none, -1}
+                                     : Link{corners(p.mesh, handle_tet(h)), handle_face(h),
+                                            corners(p.mesh, handle_tet(n[h])), handle_face(n[h])});
+    }
+    return std::pair{tets, out};
+  };
+  EXPECT_EQ(links(*pm), links(ordered));
+  EXPECT_EQ(ordered.connectivity.boundary_faces.size(), pm->connectivity.boundary_faces.size());
+  EXPECT_TRUE(std::is_sorted(ordered.connectivity.boundary_faces.begin(), ordered.connectivity.boundary_faces.end()));
+  for (uint32_t h : ordered.connectivity.boundary_faces) EXPECT_EQ(ordered.connectivity.neighbor[h], kNoNeighbor);
+  for (Isa isa : {Isa::scalar, Isa::automatic}) {
+    RenderOptions o;
+    o.camera.width = 96;
+    o.camera.height = 80;
+    o.camera.view_dir = {-1, -0.4, -0.7};
+    o.isa = isa;
+    RenderResult a = render(*pm, o), b = render(ordered, o);
+    EXPECT_EQ(a.stats.samples, b.stats.samples) << isa_name(isa);
+    ASSERT_EQ(a.image.rgba.size(), b.image.rgba.size());
+    float worst = 0;
+    for (size_t i = 0; i < a.image.rgba.size(); ++i) worst = std::max(worst, std::abs(a.image.rgba[i] - b.image.rgba[i]));
+    EXPECT_LT(worst, 1e-5f) << isa_name(isa);
   }
 }
 
