@@ -449,10 +449,6 @@ Connectivity build_connectivity(TetMesh& mesh) {
   report_dropped(mesh, state, conn);
   compact(mesh, state, links, conn);
   conn.components = count_components(conn, mesh.tet_count());
-  // Below this size the whole mesh stays in cache and its order does not
-  // show in the walk (measured on Blunt Fin): not worth Prep.I's time.
-  constexpr size_t kCurveOrderTets = size_t(1) << 20;
-  if (mesh.tet_count() >= kCurveOrderTets) order_along_curve(mesh, conn);
   return conn;
 }
 

@@ -60,6 +60,11 @@ Connectivity build_connectivity(TetMesh& mesh);
 // fewer pages and cache lines on large meshes. The counts and warnings of
 // build_connectivity keep the numbering of the input.
 void order_along_curve(TetMesh& mesh, Connectivity& conn);
+// Below this size prepare() leaves the order alone: on Blunt Fin (187 k
+// tets) the curve order makes the walk about 8% faster but costs as much
+// time as the rest of Prep.I; on a 6.5 M-tet grid it is 6% and about a
+// third of Prep.I, on 50 M tets the walk is memory-bound and gains more.
+inline constexpr size_t kCurveOrderTets = size_t(1) << 20;
 
 // The handles without a neighbour, ascending.
 std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor);

@@ -304,7 +304,10 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   // The source cells only name cells in messages about cell data: for point
   // data they are dead weight in every later stage.
   if (pm->mesh.cell_scalar.empty()) pm->mesh.tet_cell = {};
-  make_arena(threads).execute([&] { pm->connectivity = build_connectivity(pm->mesh); });
+  make_arena(threads).execute([&] {
+    pm->connectivity = build_connectivity(pm->mesh);
+    if (pm->mesh.tet_count() >= kCurveOrderTets) order_along_curve(pm->mesh, pm->connectivity);
+  });
   pm->prep1_seconds = seconds_since(t0);
   return pm;
 }
