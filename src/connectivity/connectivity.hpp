@@ -61,7 +61,7 @@ Connectivity build_connectivity(TetMesh& mesh);
 // build_connectivity keep the numbering of the input.
 void order_along_curve(TetMesh& mesh, Connectivity& conn);
 // Below this size prepare() leaves the order alone: on Blunt Fin (187 k
-// tets) the curve order makes the walk about 8% faster but costs as much
+// tets) the curve order makes the walk about 11% faster but costs as much
 // time as the rest of Prep.I; on a 6.5 M-tet grid it is 6% and about a
 // third of Prep.I, on 50 M tets the walk is memory-bound and gains more.
 inline constexpr size_t kCurveOrderTets = size_t(1) << 20;
