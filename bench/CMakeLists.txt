@@ -36,3 +36,11 @@ if(VTK_FOUND)
   vtk_module_autoinit(TARGETS tetcast_vtk_compare MODULES ${VTK_LIBRARIES})
   message(STATUS "VTK ${VTK_VERSION} found: building tetcast_vtk_compare")
 endif()
+
+# Plain executables for Prep.I and memory (docs/performance.md, "Prep.I,
+# peak memory and a 50 M-tet mesh").
+foreach(tool prep_stages curve_order_ab)
+  add_executable(tetcast_${tool} ${tool}.cpp)
+  target_include_directories(tetcast_${tool} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+  target_link_libraries(tetcast_${tool} PRIVATE tetcast TBB::tbb)
+endforeach()
