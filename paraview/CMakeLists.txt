@@ -25,5 +25,6 @@ if(TETCAST_BUILD_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/pvbatch_serial_vs_mpi.sh
             ${TETCAST_PARAVIEW_PLUGIN_FILE} ${CMAKE_CURRENT_SOURCE_DIR}/tests
             ${CMAKE_CURRENT_BINARY_DIR}/test_output)
-  set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
+  set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
+                       RESOURCE_LOCK x_display)
 endif()

@@ -21,7 +21,13 @@ foreach(source ${TETCAST_TEST_SOURCES})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE tetcast_test_reference GTest::gtest_main OpenImageIO::OpenImageIO)
   add_dependencies(${name} tetcast_cli)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # Tests that open windows under xvfb-run take turns: Xvfb servers
+  # started side by side now and then lose their connections.
+  set(lock)
+  if(name STREQUAL "test_vtk_bunyk")
+    set(lock RESOURCE_LOCK x_display)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ${lock})
 endforeach()
 
 # The example in docs/ builds against an installed tetcast package.
