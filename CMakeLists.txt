@@ -79,6 +79,7 @@ add_library(tetcast
   src/render/render.cpp
   src/render/first_image.cpp
   src/image/image_output.cpp
+  src/memory/memory_limit.cpp
   simd/dispatch.cpp
   simd/kernels_sse4.cpp
   simd/kernels_avx2.cpp

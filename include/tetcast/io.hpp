@@ -1,5 +1,6 @@
 #pragma once
 // Readers and writers of mesh files, and the built-in demo mesh.
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -20,6 +21,11 @@ struct LoadOptions {
   // to the points first (what ParaView's Cell Data to Point Data does).
   CellDataMode cell_data = CellDataMode::exact;
   int time_step = -1;  // files with time steps: which one; -1 = the last
+  // Bytes reading and preparing the mesh may take; 0 = what the machine has
+  // available. A file whose header declares more (by an estimate made before
+  // allocating: cells, tetrahedra, neighbours, point arrays) is refused with
+  // the estimate in the message.
+  uint64_t max_memory = 0;
 };
 
 // Reads any mesh file tetcast knows, chosen by its content (the extension

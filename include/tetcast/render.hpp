@@ -90,6 +90,11 @@ struct RenderOptions {
   // the ray's accumulated opacity first reaches this value (1 where it
   // never does), so other renderers can composite with the image.
   std::optional<double> depth_opacity;
+  // Bytes a frame may take (image, per-pixel lists, projected points);
+  // 0 = what the machine has available. A frame estimated above it is
+  // refused before allocating; a render that cannot get its memory throws
+  // Error either way, and the prepared mesh stays usable.
+  uint64_t max_memory = 0;
 };
 
 // Premultiplied float RGBA, rows from the top, background composited.

@@ -1,4 +1,6 @@
 // tetcast: the command line. Subcommands info, render, orbit, convert.
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -37,11 +39,38 @@ struct MeshArgs {
   std::string cell_data = "exact";
   int time_step = -1;
   bool demo = false;
+  std::string max_memory;  // --max-memory: empty = what the machine has available
+
+  // --max-memory in bytes: a number with an optional K, M, G or T (powers
+  // of 1024); 0 when not given.
+  uint64_t max_memory_bytes() const {
+    if (max_memory.empty()) return 0;
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(max_memory, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    std::string unit = max_memory.substr(used);
+    if (!unit.empty() && (unit.back() == 'B' || unit.back() == 'b')) unit.pop_back();
+    if (unit.size() == 2 && (unit[1] == 'i' || unit[1] == 'I')) unit.pop_back();
+    double scale = 1;
+    if (unit.size() == 1) {
+      const std::string units = "KMGT";
+      const size_t k = units.find(char(std::toupper(static_cast<unsigned char>(unit[0]))));
+      if (k != std::string::npos) scale = std::pow(1024.0, double(k + 1)), unit.clear();
+    }
+    if (used == 0 || !unit.empty() || !(v > 0) || !std::isfinite(v * scale) || v * scale >= 1.8e19)
+      throw Error("--max-memory: '" + max_memory + "' is not a size (bytes, or a number with K, M, G or T)");
+    return std::max<uint64_t>(1, uint64_t(v * scale));
+  }
 
   LoadOptions load_options() const {
     LoadOptions o{scalar, q_file};
     o.cell_data = cell_data == "average" ? CellDataMode::average : CellDataMode::exact;
     o.time_step = time_step;
+    o.max_memory = max_memory_bytes();
     return o;
   }
 };
@@ -79,6 +108,9 @@ void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
   cmd->add_option("--time-step", m.time_step, "Files with time steps: which one, from 0 (default: the last)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--demo", m.demo, "Use the built-in demo mesh instead of a file");
+  cmd->add_option("--max-memory", m.max_memory,
+                  "Memory reading the mesh and a frame may take, e.g. 8G, 512M or bytes (default: what the "
+                  "machine has available); a file or frame estimated above it is refused before allocating");
 }
 
 void add_view_options(CLI::App* cmd, ViewArgs& v) {
@@ -399,6 +431,7 @@ int run_info(const MeshArgs& m) {
 
 int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, const std::string& stats_path) {
   RenderOptions opt = make_render_options(v);
+  opt.max_memory = m.max_memory_bytes();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
   apply_mesh_defaults(opt, v, lm);
   const PreparedMesh& pm = *lm.prepared;
@@ -422,6 +455,7 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
               const std::string& stats_path) {
   if (frames <= 0) throw Error("--frames must be positive");
   RenderOptions opt = make_render_options(v);
+  opt.max_memory = m.max_memory_bytes();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
   apply_mesh_defaults(opt, v, lm);
   const PreparedMesh& pm = *lm.prepared;

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "io/reader_registry.hpp"
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -467,6 +468,7 @@ class ExodusReader {
     if (init.num_nodes < 0 || uint64_t(init.num_nodes) > UINT32_MAX)
       fail(path_, std::to_string(init.num_nodes) + " nodes: not a count tetcast can hold");
     if (init.num_nodes == 0) return;
+    memory::check_file(path_, uint64_t(init.num_nodes), init.num_elem > 0 ? uint64_t(init.num_elem) : 0, 0);
     if (!has_variable("coordx") && !has_variable("coord")) fail(path_, "the nodes have no coordinates");
     const size_t n = size_t(init.num_nodes);
     mesh_.x.assign(n, 0.0);

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "io/reader_registry.hpp"
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -410,6 +411,7 @@ void MshParser::read_nodes() {
 void MshParser::read_nodes_v2() {
   const uint64_t n = checked_count(integer("the node count"), binary_ ? 28 : 8, "the node count");
   if (binary_) line();  // the rest of the count's line; binary data follow
+  memory::check_file(path_, n, 0, 0);
   node_tags_.reserve(n);
   for (uint64_t i = 0; i < n; ++i) {
     const int64_t tag = binary_ ? bin_int("a node tag") : integer("a node tag");
@@ -425,6 +427,7 @@ void MshParser::read_nodes_v4() {
   const uint64_t total = checked_count(field("the node count", true), b ? 32 : 8, "the node count");
   field("the smallest node tag", true);
   field("the largest node tag", true);
+  memory::check_file(path_, total, 0, 0);
   node_tags_.reserve(total);
   for (uint64_t k = 0; k < blocks; ++k) {
     const int64_t dim = field("the entity dimension");

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <cerrno>
 #include <cstring>
+#include <new>
 #include <string_view>
 
 #include <fcntl.h>
@@ -10,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -82,7 +84,22 @@ void FileContents::read_all(const std::string& path, int fd, size_t max_bytes) {
 }
 
 TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
-  return TetMesh::from_cells(CellMesh(read_cells(path, options)), {options.scalar, options.cell_data});
+  CellMesh cells = read_cells(path, options);
+  // The readers checked their headers; this covers what the cells turned out
+  // to be (structured blocks, polyhedra) before the tetrahedra are made.
+  const uint64_t points = cells.x.size();
+  const uint64_t count = cells.cell_count();
+  const uint64_t connectivity = cells.structured() ? 8 * count : cells.connectivity.size();
+  memory::require(path, memory::mesh_estimate(points, count, connectivity),
+                  std::to_string(points) + " points and " + std::to_string(count) +
+                      " cells: their tetrahedra with neighbours and the point arrays",
+                  options.max_memory);
+  try {
+    return TetMesh::from_cells(std::move(cells), {options.scalar, options.cell_data});
+  } catch (const std::bad_alloc&) {
+    throw Error(path + ": out of memory while splitting the cells into tetrahedra (the limit is " +
+                memory::format_bytes(memory::effective_limit(options.max_memory)) + ")");
+  }
 }
 
 }  // namespace tetcast

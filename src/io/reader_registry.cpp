@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <new>
 
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 
 namespace tetcast::io {
@@ -63,7 +65,16 @@ namespace tetcast {
 
 CellMesh read_cells(const std::string& path, const LoadOptions& options) {
   const io::ReaderEntry& reader = io::choose_reader(path, options);
-  CellMesh mesh = reader.read(path, options);
+  // The readers check their headers' counts against this limit.
+  const memory::ReadLimitScope limit(options.max_memory);
+  CellMesh mesh;
+  try {
+    mesh = reader.read(path, options);
+  } catch (const std::bad_alloc&) {
+    // What the estimate could not foresee (e.g. arrays per cell).
+    throw Error(path + ": out of memory while reading (the limit is " +
+                memory::format_bytes(memory::effective_limit(options.max_memory)) + ")");
+  }
   if (mesh.format.empty()) mesh.format = reader.format;
   mesh.source = path;
   validate_cells(mesh);

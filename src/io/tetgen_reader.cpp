@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "io/reader_registry.hpp"
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -153,6 +154,7 @@ NodeFile read_node_file(const std::string& path, CellMesh& mesh) {
   if (markers != 0 && markers != 1) w.fail("boundary marker flag " + std::to_string(markers) + " (0 or 1)");
   w.count(int64_t(n), uint64_t(2 * (4 + attributes + markers)), "the point count");
   if (n > std::numeric_limits<uint32_t>::max()) w.fail("more than 2^32-1 points");
+  memory::check_file(path, n, 0, 0);
   mesh.x.reserve(n);
   mesh.y.reserve(n);
   mesh.z.reserve(n);
@@ -190,6 +192,7 @@ void read_ele_file(const std::string& path, const NodeFile& nodes, CellMesh& mes
   if (attributes < 0 || attributes > 64) w.fail("attribute count " + std::to_string(attributes) + " (0 to 64 are supported)");
   w.count(int64_t(n), uint64_t(2 * (1 + per + attributes)), "the tet count");
   const uint8_t type = per == 4 ? kTetra : kQuadraticTetra;
+  memory::check_file(path, mesh.point_count(), n, n * uint64_t(per));
   mesh.types.reserve(n);
   mesh.connectivity.reserve(n * uint64_t(per));
   mesh.offsets.reserve(n + 1);

@@ -19,8 +19,9 @@
 #include <string_view>
 #include <vector>
 
-#include "tetcast/error.hpp"
 #include "io/reader_registry.hpp"
+#include "memory/memory_limit.hpp"
+#include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -507,7 +508,9 @@ class VtkReader {
     in_.end_line("POINTS");
     if (n > std::numeric_limits<uint32_t>::max()) fail("POINTS: " + std::to_string(n) + " points are more than 2^32-1");
     const Block b{"POINTS", n, 3, "points"};
-    xyz_.resize(checked_total(b, t));
+    const size_t values = checked_total(b, t);
+    memory::check_file(path_, n, 0, 0);
+    xyz_.resize(values);
     read_reals(b, t, [&](size_t i, double v) {
       if (!std::isfinite(v))
         fail("POINTS: point " + std::to_string(i / 3) + ": coordinate " + "xyz"[i % 3] + " is " +
@@ -564,6 +567,7 @@ class VtkReader {
     const size_t first = count_on_line("CELLS", "the cell count");
     const size_t second = count_on_line("CELLS", "the size of the cell list");
     in_.end_line("CELLS");
+    memory::check_file(path_, points_.value_or(0), first, second);
     if (in_.next_is("OFFSETS", true)) read_cells_51(first, second);
     else read_cells_legacy(first, second);
   }

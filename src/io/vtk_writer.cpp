@@ -1,5 +1,8 @@
-// Binary legacy VTK writer. The file is written under a temporary name
-// beside the target and renamed, so readers never see half a file.
+// Binary legacy VTK writer: the points, the tets and the rendered array
+// (point data, or cell data when it is rendered exactly), all as written in
+// memory (doubles, so they read back bit for bit). The file is written under
+// a temporary name beside the target and renamed, so readers never see half
+// a file.
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
@@ -88,9 +91,19 @@ void write_body(const TetMesh& mesh, BigEndianWriter& out) {
   }
   out.text("\nCELL_TYPES " + std::to_string(cells) + "\n");
   for (size_t t = 0; t < cells; ++t) out.int32(10);
-  out.text("\nPOINT_DATA " + std::to_string(n) + "\nSCALARS " + format_name(mesh.scalar_name) +
-           " double 1\nLOOKUP_TABLE default\n");
-  for (size_t i = 0; i < n; ++i) out.float64(mesh.scalar[i]);
+  if (!mesh.cell_scalar.empty()) {
+    // Cell data rendered exactly: the value of every tet, as cell data, so
+    // that the file reads back to the same per-tet values. The point values
+    // (their average, unused by an exact render) are not written: a point
+    // array beside it would be chosen first when the file is read back.
+    out.text("\nCELL_DATA " + std::to_string(cells) + "\nSCALARS " + format_name(mesh.scalar_name) +
+             " double 1\nLOOKUP_TABLE default\n");
+    for (size_t t = 0; t < cells; ++t) out.float64(mesh.cell_scalar[t]);
+  } else {
+    out.text("\nPOINT_DATA " + std::to_string(n) + "\nSCALARS " + format_name(mesh.scalar_name) +
+             " double 1\nLOOKUP_TABLE default\n");
+    for (size_t i = 0; i < n; ++i) out.float64(mesh.scalar[i]);
+  }
   out.text("\n");
 }
 

@@ -23,6 +23,7 @@
 
 #include "io/reader_registry.hpp"
 #include "io/vtk_xml_arrays.hpp"
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -445,6 +446,7 @@ CellMesh read_unstructured_piece(const XmlFile& f, pugi::xml_node piece, const s
   const uint64_t npoints = count_attribute(f, piece, "NumberOfPoints", where);
   const uint64_t ncells = count_attribute(f, piece, "NumberOfCells", where);
   if (npoints > std::numeric_limits<uint32_t>::max()) f.fail(where + ": NumberOfPoints=" + str(npoints) + " is more than 2^32-1");
+  memory::check_file(f.path, npoints, ncells, 0);
   if (npoints > 0) {
     const pugi::xml_node points = piece.child("Points");
     if (!points) f.fail(where + " has NumberOfPoints=" + str(npoints) + " but no <Points>");
@@ -548,6 +550,7 @@ CellMesh read_structured_piece(const XmlFile& f, pugi::xml_node grid, pugi::xml_
   m.source = f.path;
   const Extent x = read_extent(f, piece, "Extent", where);
   const uint64_t npoints = extent_points(f, x, where);
+  memory::check_file(f.path, npoints, extent_cells(x), 8 * extent_cells(x));
   // The arrays first: their sizes are checked against the file's bytes, so
   // they vouch for an extent that image and rectilinear points (made here,
   // not read) would otherwise take on trust.

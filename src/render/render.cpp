@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <new>
+#include <stdexcept>
 #include <type_traits>
 
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "memory/memory_limit.hpp"
 #include "render/prepared_mesh.hpp"
 #include "simd/packet_kernels.hpp"
 #include "tetcast/error.hpp"
@@ -353,8 +356,45 @@ uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
   return bytes;
 }
 
+namespace {
+
+// The frame's memory, estimated before anything is allocated: the image
+// (and output depth), the per-pixel list offsets with about one entry per
+// pixel, and the projected points with their scalars.
+void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
+  const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
+  const uint64_t per_pixel = 16 + 4 + sizeof(PixelEntry) + (opt.depth_opacity ? 4 : 0);
+  const uint64_t points = pm.mesh.point_count();
+  const uint64_t estimate = (pixels > UINT64_MAX / per_pixel ? UINT64_MAX : pixels * per_pixel) + points * 4 * sizeof(double);
+  memory::require("render", estimate,
+                  "a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+                      " image, its pixel lists and " + std::to_string(points) + " projected points",
+                  opt.max_memory);
+}
+
+RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt);
+
+}  // namespace
+
 RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   check_options(opt);
+  check_frame_memory(pm, opt);
+  // Nothing of the prepared mesh changes during a render: whatever it could
+  // not allocate, the mesh stays as it was for the next call.
+  try {
+    return render_frame(pm, opt);
+  } catch (const std::bad_alloc&) {
+    throw Error("render: out of memory for a " + std::to_string(opt.camera.width) + " x " +
+                std::to_string(opt.camera.height) + " frame");
+  } catch (const std::length_error&) {
+    throw Error("render: a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+                " frame is larger than an array can be");
+  }
+}
+
+namespace {
+
+RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt) {
   auto t_total = Clock::now();
   ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
   RenderResult result;
@@ -394,5 +434,7 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   st.total_s = seconds_since(t_total);
   return result;
 }
+
+}  // namespace
 
 }  // namespace tetcast

@@ -1,0 +1,84 @@
+#include "memory/memory_limit.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <string>
+
+#include "tetcast/error.hpp"
+
+namespace tetcast::memory {
+
+namespace {
+
+thread_local uint64_t t_read_limit = 0;
+
+// Saturating arithmetic: header counts can be anything up to 2^64.
+uint64_t add(uint64_t a, uint64_t b) { return a > UINT64_MAX - b ? UINT64_MAX : a + b; }
+uint64_t mul(uint64_t a, uint64_t b) { return b && a > UINT64_MAX / b ? UINT64_MAX : a * b; }
+
+}  // namespace
+
+uint64_t available_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  uint64_t value = 0, available = 0, swap_free = 0;
+  bool found = false;
+  while (in >> key >> value) {
+    if (key == "MemAvailable:") available = value, found = true;
+    else if (key == "SwapFree:") swap_free = value;
+    in.ignore(1 << 10, '\n');
+  }
+  return found ? mul(add(available, swap_free), 1024) : 0;
+}
+
+std::string format_bytes(uint64_t bytes) {
+  static const char* const units[] = {"KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  if (bytes < 1024) return std::to_string(bytes) + " bytes";
+  double v = double(bytes) / 1024;
+  int u = 0;
+  while (v >= 1024 && u < 5) v /= 1024, ++u;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, v < 10 ? "%.1f %s" : "%.0f %s", v, units[u]);
+  return buf;
+}
+
+uint64_t effective_limit(uint64_t limit) {
+  if (limit) return limit;
+  const uint64_t available = available_bytes();
+  return available ? available : UINT64_MAX;
+}
+
+void require(const std::string& what, uint64_t estimate, const std::string& why, uint64_t limit) {
+  const uint64_t in_force = effective_limit(limit);
+  if (estimate <= in_force) return;
+  throw Error(what + ": needs about " + format_bytes(estimate) + " (" + why + "); the limit is " +
+              format_bytes(in_force) + (limit ? " (max memory)" : " (the memory this machine has available)"));
+}
+
+uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity) {
+  // Cells as read: a type, an offset, the connectivity (4 bytes each).
+  const uint64_t cells_read = add(mul(cells, 9), mul(connectivity, 4));
+  // Tetrahedra: a hexahedron (8 points) gives 5 or 6, a tetrahedron 1; about
+  // 3/4 of the connectivity is a fair upper figure, never below the cells.
+  uint64_t tets = connectivity / 4 * 3;
+  if (tets < cells) tets = cells;
+  // Per tet: 4 indices, the source cell, 4 neighbours (4 bytes each).
+  const uint64_t tet_bytes = mul(tets, 36);
+  // Per point: x, y, z as read and as tets (moved, not copied) and a scalar.
+  const uint64_t point_bytes = mul(points, 32);
+  return add(add(cells_read, tet_bytes), point_bytes);
+}
+
+ReadLimitScope::ReadLimitScope(uint64_t limit) : previous_(t_read_limit) { t_read_limit = limit; }
+ReadLimitScope::~ReadLimitScope() { t_read_limit = previous_; }
+
+void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity) {
+  const uint64_t estimate = mesh_estimate(points, cells, connectivity);
+  require(path, estimate,
+          "the header declares " + std::to_string(points) + " points and " + std::to_string(cells) +
+              " cells: the cells as read, their tetrahedra with neighbours and the point arrays",
+          t_read_limit);
+}
+
+}  // namespace tetcast::memory
