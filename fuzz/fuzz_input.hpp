@@ -36,7 +36,11 @@ class ScratchFile {
 };
 
 // Reads `path` as a user's `tetcast render` would, refusals allowed.
-inline void read_and_split(const std::string& path, const LoadOptions& options = {}) {
+// The memory limit is well under libFuzzer's -rss_limit_mb, so that a
+// header asking for more is refused by the estimate (an Error) rather than
+// stopping the run.
+inline void read_and_split(const std::string& path, LoadOptions options = {}) {
+  if (!options.max_memory) options.max_memory = uint64_t(1) << 30;
   try {
     (void)load_mesh(path, options);
   } catch (const Error&) {

@@ -1,55 +1,102 @@
 #!/usr/bin/env bash
 # Sanitizer and fuzz runs.
-#   bash scripts/check.sh asan          the whole test suite built with ASan + UBSan
-#   bash scripts/check.sh tsan          the threaded tests and a concurrent-render stress under TSan
-#   bash scripts/check.sh fuzz SECONDS  every reader's libFuzzer target for SECONDS each,
-#                                       seeded from fuzz/corpus/<reader>/ (clang, ASan + UBSan)
-# Each mode builds in its own folder (build-asan, build-tsan, build-fuzz) and
-# exits non-zero on any finding. Run scripts/setup.sh first (packages).
+#   bash scripts/check.sh asan          the C++ test suite built with ASan + UBSan (clang, -O1)
+#   bash scripts/check.sh tsan          the threaded tests and the concurrent-render stress under TSan
+#   bash scripts/check.sh fuzz SECONDS  every libFuzzer target for SECONDS each, seeded from
+#                                       fuzz/corpus/<target>/ (the asan build's library)
+# asan and fuzz share one build folder (build-asan: the library is compiled
+# once, with ASan, UBSan and the fuzzer's coverage); tsan has build-tsan.
+# Each mode exits non-zero on any finding. Run scripts/setup.sh first (packages).
+# TETCAST_CHECK_JOBS sets the build and test parallelism (default: the cores).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 mode=${1:-}
-jobs=$(nproc)
+jobs=${TETCAST_CHECK_JOBS:-$(nproc)}
 
-configure() {  # folder, extra cmake arguments...
-  local dir=$1
-  shift
-  # No Python module: an instrumented extension cannot load into a plain interpreter.
-  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTETCAST_BUILD_BENCH=OFF -DTETCAST_BUILD_PYTHON=OFF "$@" >/dev/null
+# The tests worth instrumenting: readers, splitting, connectivity, walking,
+# rendering, the references, the command line. Left out: the comparison with
+# VTK's renderer (test_vtk_bunyk: its time is VTK's, under xvfb), the
+# benchmarks and the Python module (an instrumented extension cannot load
+# into a plain interpreter).
+asan_tests=(
+  test_bad_input test_connectivity test_convert test_edge_function test_embree_visibility
+  test_exodus_reader test_first_image test_gmsh_reader test_hostile test_integrators
+  test_legacy_vtk_reader test_memory_limits test_packets test_plot3d_multiblock test_readers
+  test_render test_samples test_soak test_stress test_tetgen_reader test_tetrahedralize
+  test_verify test_vtk_xml_reader test_walk_bruteforce
+)
+# The threaded ones: every test of these whose name says threads, and the stress.
+tsan_tests=(test_render test_packets test_connectivity test_stress)
+tsan_filter='Thread|Concurrent|Stress'
+
+fuzz_targets() { (cd fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//'); }
+
+# -O1: the sanitizers' reports stay exact and the build is about half as
+# long as at -O2; assertions stay on.
+configure_asan() {
+  CXX=clang++ CC=clang cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DTETCAST_BUILD_BENCH=OFF -DTETCAST_BUILD_PYTHON=OFF -DTETCAST_BUILD_FUZZ=ON -DTETCAST_BUILD_TESTS=ON \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+    -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+    >/dev/null
 }
+
+seconds_since() { echo $(($(date +%s) - $1)); }
 
 case "$mode" in
   asan)
-    configure build-asan \
-      -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-    cmake --build build-asan -j"$jobs"
-    # The installed-package example links a plain (uninstrumented) program.
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --test-dir build-asan --output-on-failure -j"$jobs" -E installed_package_example
+    start=$(date +%s)
+    configure_asan
+    cmake --build build-asan -j"$jobs" --target tetcast_cli "${asan_tests[@]}"
+    echo "check.sh: asan build $(seconds_since "$start") s"
+    start=$(date +%s)
+    # Only the tests of the executables built here (ctest lists the others
+    # as not built). allocator_may_return_null: an allocation that cannot be
+    # served throws std::bad_alloc, as without ASan, for the memory-limit tests.
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1 \
+      UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir build-asan --output-on-failure -j"$jobs" -E 'installed_package_example|_NOT_BUILT'
+    echo "check.sh: asan tests $(seconds_since "$start") s"
     ;;
   tsan)
-    configure build-tsan -DCMAKE_CXX_FLAGS="-fsanitize=thread -fno-omit-frame-pointer"
-    cmake --build build-tsan -j"$jobs"
-    TSAN_OPTIONS="halt_on_error=1 suppressions=$PWD/scripts/tsan.supp" \
-      ctest --test-dir build-tsan --output-on-failure -j"$jobs" \
-      -R 'Thread|Concurrent|Parallel|Render\.|Packets?\.'
+    start=$(date +%s)
+    CXX=clang++ CC=clang cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DTETCAST_BUILD_BENCH=OFF -DTETCAST_BUILD_PYTHON=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+      -DCMAKE_CXX_FLAGS="-fsanitize=thread -fno-omit-frame-pointer" >/dev/null
+    cmake --build build-tsan -j"$jobs" --target "${tsan_tests[@]}"
+    echo "check.sh: tsan build $(seconds_since "$start") s"
+    start=$(date +%s)
+    # 1. Renders on one prepared mesh from 8 threads, each render on its own
+    # thread only (threads = 1: no pool thread is involved): every access is
+    # seen by TSan, so this runs without any suppression.
+    TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1" TETCAST_STRESS_RENDERS=800 \
+      build-tsan/tests/test_stress --gtest_filter='Stress.*SerialRenders*'
+    # 2. The tests that render in TBB's pool. libtbb is not instrumented: its
+    # hand-offs between pool threads are invisible to TSan, so reports whose
+    # stacks run through libtbb are suppressed (scripts/tsan.supp). Races
+    # between tetcast's own threads stay reported.
+    TSAN_OPTIONS="halt_on_error=1:suppressions=$PWD/scripts/tsan.supp" TETCAST_STRESS_RENDERS=400 \
+      ctest --test-dir build-tsan --output-on-failure -j"$jobs" -R "$tsan_filter" -E '_NOT_BUILT'
+    echo "check.sh: tsan tests $(seconds_since "$start") s"
     ;;
   fuzz)
     seconds=${2:-60}
-    CXX=clang++ CC=clang configure build-fuzz -DTETCAST_BUILD_FUZZ=ON -DTETCAST_BUILD_TESTS=OFF \
-      -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined"
-    cmake --build build-fuzz -j"$jobs" --target $(cd fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
-    for source in fuzz/fuzz_*.cpp; do
-      name=$(basename "$source" .cpp)
-      corpus=build-fuzz/corpus/${name#fuzz_}
+    start=$(date +%s)
+    configure_asan
+    mapfile -t targets < <(fuzz_targets)
+    cmake --build build-asan -j"$jobs" --target "${targets[@]}"
+    echo "check.sh: fuzz build $(seconds_since "$start") s"
+    for name in "${targets[@]}"; do
+      corpus=build-asan/corpus/${name#fuzz_}
       mkdir -p "$corpus"
       cp -r "fuzz/corpus/${name#fuzz_}/." "$corpus/" 2>/dev/null || true
+      rm -f "build-asan/$name-"*
       echo "check.sh: $name for ${seconds}s"
-      ASAN_OPTIONS=detect_leaks=1 "build-fuzz/fuzz/$name" -max_total_time="$seconds" -rss_limit_mb=4096 \
-        -timeout=20 -print_final_stats=1 -artifact_prefix="build-fuzz/$name-" "$corpus" 2>&1 |
+      ASAN_OPTIONS=detect_leaks=1 "build-asan/fuzz/$name" -max_total_time="$seconds" -rss_limit_mb=4096 \
+        -timeout=20 -print_final_stats=1 -artifact_prefix="build-asan/$name-" "$corpus" 2>&1 |
         grep -E "^(#[0-9]+ +DONE|==[0-9]+==ERROR|SUMMARY|stat::number_of_executed_units|stat::peak_rss)" || true
-      if ls "build-fuzz/$name-"* >/dev/null 2>&1; then
-        echo "check.sh: $name found a failing input: $(ls build-fuzz/$name-*)" >&2
+      if ls "build-asan/$name-"* >/dev/null 2>&1; then
+        echo "check.sh: $name found a failing input: $(ls build-asan/$name-*)" >&2
         exit 1
       fi
     done

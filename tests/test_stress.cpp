@@ -33,7 +33,9 @@ long resident_kib() {
   return 0;
 }
 
-RenderOptions view(int k) {
+// View k of the run; `serial`: every render on its calling thread only
+// (threads = 1), else alternately 1 and 2 of the pool's threads.
+RenderOptions view(int k, bool serial) {
   RenderOptions o;
   std::mt19937 rng(uint32_t(1000 + k));
   std::uniform_real_distribution<double> u(-1, 1);
@@ -44,23 +46,23 @@ RenderOptions view(int k) {
   o.camera.zoom = 0.8 + 0.6 * (u(rng) + 1);
   o.isa = k % 3 == 0 ? Isa::scalar : Isa::automatic;
   o.integrator = k % 2 ? Integrator::paper : Integrator::exact;
-  o.threads = 1 + k % 2;
+  o.threads = serial ? 1 : 1 + k % 2;
   return o;
 }
 
-TEST(Stress, ManyRendersFromEightThreadsOnOnePreparedMesh) {
+void run_stress(bool serial) {
   const char* env = std::getenv("TETCAST_STRESS_RENDERS");
   const int renders = env ? std::max(80, std::atoi(env)) : 400;
   constexpr int kViews = 16, kThreads = 8;
   auto pm = prepare(test::cavity_grid());
   std::vector<RenderResult> expected;
-  for (int k = 0; k < kViews; ++k) expected.push_back(render(*pm, view(k)));
+  for (int k = 0; k < kViews; ++k) expected.push_back(render(*pm, view(k, serial)));
 
   std::atomic<int> next{0}, mismatches{0};
   long rss_after_warmup = 0;
   auto work = [&] {
     for (int k; (k = next++) < renders;) {
-      const RenderResult r = render(*pm, view(k % kViews));
+      const RenderResult r = render(*pm, view(k % kViews, serial));
       if (r.image.rgba != expected[k % kViews].image.rgba || r.stats.samples != expected[k % kViews].stats.samples)
         ++mismatches;
     }
@@ -72,7 +74,7 @@ TEST(Stress, ManyRendersFromEightThreadsOnOnePreparedMesh) {
     std::vector<std::thread> pool;
     for (int t = 0; t < kThreads; ++t)
       pool.emplace_back([&] {
-        for (int k; (k = done++) < warmup;) (void)render(*pm, view(k % kViews));
+        for (int k; (k = done++) < warmup;) (void)render(*pm, view(k % kViews, serial));
       });
     for (auto& t : pool) t.join();
   }
@@ -81,12 +83,18 @@ TEST(Stress, ManyRendersFromEightThreadsOnOnePreparedMesh) {
   for (int t = 0; t < kThreads; ++t) pool.emplace_back(work);
   for (auto& t : pool) t.join();
   const long rss_end = resident_kib();
-  std::cout << "[stress] " << renders << " renders from " << kThreads << " threads: " << mismatches
+  std::cout << "[stress] " << (serial ? "serial " : "") << renders << " renders from " << kThreads << " threads: " << mismatches
             << " mismatches, RSS after warm-up " << rss_after_warmup << " KiB, at the end " << rss_end << " KiB\n";
   EXPECT_EQ(mismatches, 0);
   // Allocator caches may settle a little; a leak per render would not.
   EXPECT_LT(rss_end, rss_after_warmup + 16 * 1024);
 }
+
+TEST(Stress, ManyRendersFromEightThreadsOnOnePreparedMesh) { run_stress(false); }
+
+// The same with no pool thread involved, for ThreadSanitizer without
+// suppressions (scripts/check.sh tsan): every access it sees.
+TEST(Stress, ManySerialRendersFromEightThreadsOnOnePreparedMesh) { run_stress(true); }
 
 }  // namespace
 }  // namespace tetcast
