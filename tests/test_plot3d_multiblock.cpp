@@ -121,7 +121,8 @@ const DataArray* find(const CellMesh& m, const std::string& name) {
 
 // Boundary quads of a structured block, as sorted corner coordinates.
 void add_boundary_quads(const Block& b, std::map<std::array<Key, 4>, int>& quads) {
-  const auto [ni, nj, nk] = b.dims;
+  // Plain variables: lambdas cannot capture structured bindings before clang 16.
+  const int ni = b.dims[0], nj = b.dims[1], nk = b.dims[2];
   auto at = [&](int i, int j, int k) { return b.points[size_t(i + ni * (j + nj * k))]; };
   auto add = [&](Key a, Key c, Key d, Key e) {
     std::array<Key, 4> q{a, c, d, e};

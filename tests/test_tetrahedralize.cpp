@@ -237,8 +237,11 @@ TEST(Tetrahedralize, EachCellTypeConformsForAnyNumbering) {
   const std::pair<const char*, Add> kinds[] = {{"wedges", &add_two_wedges}, {"voxels", &add_voxel},
                                                {"polyhedra", &add_hex_polyhedron}};
   std::mt19937 rng(13);
-  for (auto [name, add] : kinds)
+  for (const auto& kind : kinds)
     for (int trial = 0; trial < 20; ++trial) {
+      // Not a structured binding: lambdas cannot capture one before clang 16.
+      const char* name = kind.first;
+      const Add add = kind.second;
       CellMesh m = grid_cells(3, [add](CellMesh& mesh, int, int, int, const uint32_t* h) { add(mesh, h); }, name);
       shuffle_points(m, rng);
       const SplitFacts f = split_and_prepare(m);
