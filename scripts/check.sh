@@ -14,17 +14,22 @@ mode=${1:-}
 jobs=${TETCAST_CHECK_JOBS:-$(nproc)}
 
 # The tests worth instrumenting: readers, splitting, connectivity, walking,
-# rendering, the references, the command line. Left out: the comparison with
-# VTK's renderer (test_vtk_bunyk: its time is VTK's, under xvfb), the
+# rendering, the memory limits, the command line, verify. Left out (they run
+# in the plain suite): the sample files through the command line and the
+# first image (their time is 512 x 512 renders in instrumented processes),
+# the comparisons with VTK's renderer and with Embree's visibility, the
 # benchmarks and the Python module (an instrumented extension cannot load
 # into a plain interpreter).
 asan_tests=(
-  test_bad_input test_connectivity test_convert test_edge_function test_embree_visibility
-  test_exodus_reader test_first_image test_gmsh_reader test_hostile test_integrators
-  test_legacy_vtk_reader test_memory_limits test_packets test_plot3d_multiblock test_readers
-  test_render test_samples test_soak test_stress test_tetgen_reader test_tetrahedralize
-  test_verify test_vtk_xml_reader test_walk_bruteforce
+  test_bad_input test_connectivity test_convert test_edge_function test_exodus_reader
+  test_gmsh_reader test_hostile test_integrators test_legacy_vtk_reader test_memory_limits
+  test_packets test_plot3d_multiblock test_readers test_render test_soak test_stress
+  test_tetgen_reader test_tetrahedralize test_verify test_vtk_xml_reader test_walk_bruteforce
 )
+# Within them, the cases whose time is size, not new code paths: the Blunt
+# Fin renders of every instruction set, the sample files' round trips
+# through the command line, every encoding of SPX.
+asan_exclude='*BluntFin*:Files/ConvertRoundTrip.*:*EveryEncodingOfSpx*'
 # The threaded ones: every test of these whose name says threads, and the stress.
 tsan_tests=(test_render test_packets test_connectivity test_stress)
 tsan_filter='Thread|Concurrent|Stress'
@@ -50,12 +55,25 @@ case "$mode" in
     cmake --build build-asan -j"$jobs" --target tetcast_cli "${asan_tests[@]}"
     echo "check.sh: asan build $(seconds_since "$start") s"
     start=$(date +%s)
-    # Only the tests of the executables built here (ctest lists the others
-    # as not built). allocator_may_return_null: an allocation that cannot be
-    # served throws std::bad_alloc, as without ASan, for the memory-limit tests.
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1 \
-      UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir build-asan --output-on-failure -j"$jobs" -E 'installed_package_example|_NOT_BUILT'
+    # One process per test executable (an instrumented process takes seconds
+    # to start; ctest would start one per test), two at a time. An
+    # allocation that cannot be served throws std::bad_alloc, as without
+    # ASan (allocator_may_return_null), for the memory-limit tests.
+    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1
+    export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    mkdir -p build-asan/logs
+    run_one() {
+      if (cd build-asan/tests && "./$1" --gtest_filter="-$asan_exclude" >"../logs/$1.log" 2>&1); then
+        echo "check.sh: $1 passed ($(grep -Eo '[0-9]+ tests? from [0-9]+ test suites? ran' "build-asan/logs/$1.log"))"
+      else
+        echo "check.sh: $1 FAILED (build-asan/logs/$1.log):" >&2
+        grep -E "FAILED|ERROR|runtime error|SUMMARY" "build-asan/logs/$1.log" | head -20 >&2
+        return 1
+      fi
+    }
+    export -f run_one
+    export asan_exclude
+    printf '%s\n' "${asan_tests[@]}" | xargs -P "$jobs" -I{} bash -c 'run_one {}'
     echo "check.sh: asan tests $(seconds_since "$start") s"
     ;;
   tsan)

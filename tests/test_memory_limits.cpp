@@ -22,14 +22,6 @@
 #include "tetcast/render.hpp"
 #include "test_util.hpp"
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define TETCAST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define TETCAST_SANITIZED 1
-#endif
-#endif
-
 namespace tetcast {
 namespace {
 
@@ -174,7 +166,7 @@ TEST(MemoryLimits, AFrameAboveTheLimitIsRefusedAndTheMeshStaysUsable) {
 // process, no estimate in the way) throws Error, not std::bad_alloc or a
 // crash, and the prepared mesh then renders the image it rendered before.
 TEST(MemoryLimits, ARenderThatCannotGetItsMemoryThrowsErrorAndTheMeshStaysUsable) {
-#ifdef TETCAST_SANITIZED
+#ifdef TETCAST_TEST_SANITIZED
   GTEST_SKIP() << "the sanitizers reserve more address space than the limit leaves";
 #else
   // Everything in the child: the thread pool does not survive a fork.

@@ -14,6 +14,7 @@
 
 #include "reference/meshes.hpp"
 #include "tetcast/render.hpp"
+#include "test_util.hpp"
 
 namespace tetcast {
 namespace {
@@ -87,7 +88,11 @@ void run_stress(bool serial) {
             << " mismatches, RSS after warm-up " << rss_after_warmup << " KiB, at the end " << rss_end << " KiB\n";
   EXPECT_EQ(mismatches, 0);
   // Allocator caches may settle a little; a leak per render would not.
+  // (Under the sanitizers the quarantine of freed memory grows the resident
+  // set by design; LeakSanitizer checks for leaks there instead.)
+#ifndef TETCAST_TEST_SANITIZED
   EXPECT_LT(rss_end, rss_after_warmup + 16 * 1024);
+#endif
 }
 
 TEST(Stress, ManyRendersFromEightThreadsOnOnePreparedMesh) { run_stress(false); }

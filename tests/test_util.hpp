@@ -12,6 +12,17 @@
 
 #include <gtest/gtest.h>
 
+// Defined in builds with AddressSanitizer or ThreadSanitizer, whose
+// quarantine and shadow memory make resident-memory and address-space
+// figures meaningless.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TETCAST_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define TETCAST_TEST_SANITIZED 1
+#endif
+#endif
+
 namespace tetcast::test {
 
 // TETCAST_DATA, else ../shared/data beside the source tree.

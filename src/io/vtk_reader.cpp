@@ -567,7 +567,6 @@ class VtkReader {
     const size_t first = count_on_line("CELLS", "the cell count");
     const size_t second = count_on_line("CELLS", "the size of the cell list");
     in_.end_line("CELLS");
-    memory::check_file(path_, points_.value_or(0), first, second);
     if (in_.next_is("OFFSETS", true)) read_cells_51(first, second);
     else read_cells_legacy(first, second);
   }
@@ -591,6 +590,8 @@ class VtkReader {
     const Block b{"CELLS", size, 1, "values in the cell list"};
     const DataType t{Kind::signed_int, 4};
     checked_total(b, t);
+    // After the byte check: a count the file cannot hold is refused as such.
+    memory::check_file(path_, points_.value_or(0), cells, size - cells);
     offsets_.reserve(cells + 1);
     offsets_.push_back(0);
     connectivity_.reserve(size - cells);
@@ -618,7 +619,10 @@ class VtkReader {
     const DataType offset_type = type_on_line("OFFSETS");
     in_.end_line("OFFSETS");
     const Block ob{"OFFSETS", offset_count, 1, "offsets"};
-    offsets_.resize(checked_total(ob, offset_type));
+    const size_t offsets = checked_total(ob, offset_type);
+    // After the byte check: a count the file cannot hold is refused as such.
+    memory::check_file(path_, points_.value_or(0), offset_count ? offset_count - 1 : 0, connectivity_size);
+    offsets_.resize(offsets);
     read_integers(ob, offset_type, [&](size_t i, int64_t v) {
       const int64_t previous = i == 0 ? 0 : int64_t(offsets_[i - 1]);
       if (v < previous || uint64_t(v) > connectivity_size || (i == 0 && v != 0))

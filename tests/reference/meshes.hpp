@@ -220,7 +220,9 @@ inline TetMesh shuffled_points(const TetMesh& m, uint64_t seed) {
   std::vector<uint32_t> new_index(m.point_count());
   for (uint32_t i = 0; i < new_index.size(); ++i) new_index[i] = i;
   for (size_t i = new_index.size(); i > 1; --i)  // Fisher-Yates with hash_unit
-    std::swap(new_index[i - 1], new_index[size_t(hash_unit(seed * 1000003 + i) * i) % i]);
+    // hash_unit is in [-1, 1): shifted to [0, 1) (a negative double cast
+    // to size_t is undefined).
+    std::swap(new_index[i - 1], new_index[size_t((hash_unit(seed * 1000003 + i) + 1) / 2 * double(i)) % i]);
   TetMesh out = m;
   for (size_t p = 0; p < new_index.size(); ++p) {
     out.x[new_index[p]] = m.x[p];
