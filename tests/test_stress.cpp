@@ -87,11 +87,12 @@ void run_stress(bool serial) {
   std::cout << "[stress] " << (serial ? "serial " : "") << renders << " renders from " << kThreads << " threads: " << mismatches
             << " mismatches, RSS after warm-up " << rss_after_warmup << " KiB, at the end " << rss_end << " KiB\n";
   EXPECT_EQ(mismatches, 0);
-  // Allocator caches may settle a little; a leak per render would not.
-  // (Under the sanitizers the quarantine of freed memory grows the resident
-  // set by design; LeakSanitizer checks for leaks there instead.)
+  // Allocator caches may settle a little; memory kept per render would not
+  // (an arena per render once kept about 7 KiB each: 1.4 MiB over the
+  // suite's 400). Under the sanitizers the quarantine of freed memory grows
+  // the resident set by design; LeakSanitizer checks for leaks there.
 #ifndef TETCAST_TEST_SANITIZED
-  EXPECT_LT(rss_end, rss_after_warmup + 16 * 1024);
+  EXPECT_LT(rss_end, rss_after_warmup + 1024);
 #endif
 }
 

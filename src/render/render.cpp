@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <type_traits>
@@ -29,9 +31,17 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-tbb::task_arena make_arena(int threads) {
+// One arena per calling thread and thread count, kept for the thread's
+// lifetime: oneTBB (2021.8) does not give back all of an arena's memory when
+// it is destroyed, so an arena per render grew a long-running program by
+// about 7 KiB a render (tests/test_stress.cpp).
+tbb::task_arena& make_arena(int threads) {
   if (threads < 0) throw Error("thread count must be 0 (all cores) or positive");
-  return tbb::task_arena(threads == 0 ? tbb::info::default_concurrency() : threads);
+  const int concurrency = threads == 0 ? tbb::info::default_concurrency() : threads;
+  thread_local std::map<int, std::unique_ptr<tbb::task_arena>> arenas;
+  std::unique_ptr<tbb::task_arena>& arena = arenas[concurrency];
+  if (!arena) arena = std::make_unique<tbb::task_arena>(concurrency);
+  return *arena;
 }
 
 template <class T>
