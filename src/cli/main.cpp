@@ -225,6 +225,7 @@ struct LoadedMesh {
 };
 
 TetMesh read_mesh(const MeshArgs& m) {
+  (void)m.max_memory_bytes();  // a bad --max-memory is refused with --demo too
   if (m.demo) {
     if (!m.path.empty()) throw Error("give either a mesh file or --demo, not both");
     return make_demo_mesh();

@@ -76,8 +76,9 @@ ReadLimitScope::~ReadLimitScope() { t_read_limit = previous_; }
 void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity) {
   const uint64_t estimate = mesh_estimate(points, cells, connectivity);
   require(path, estimate,
-          "the header declares " + std::to_string(points) + " points and " + std::to_string(cells) +
-              " cells: the cells as read, their tetrahedra with neighbours and the point arrays",
+          "the header declares " + std::to_string(points) + " points" +
+              (cells ? " and " + std::to_string(cells) + " cells" : std::string()) +
+              ": the cells as read, their tetrahedra with neighbours and the point arrays",
           t_read_limit);
 }
 
