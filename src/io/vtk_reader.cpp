@@ -19,8 +19,9 @@
 #include <string_view>
 #include <vector>
 
-#include "tetcast/error.hpp"
 #include "io/reader_registry.hpp"
+#include "memory/memory_limit.hpp"
+#include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -507,7 +508,9 @@ class VtkReader {
     in_.end_line("POINTS");
     if (n > std::numeric_limits<uint32_t>::max()) fail("POINTS: " + std::to_string(n) + " points are more than 2^32-1");
     const Block b{"POINTS", n, 3, "points"};
-    xyz_.resize(checked_total(b, t));
+    const size_t values = checked_total(b, t);
+    memory::check_file(path_, n, 0, 0);
+    xyz_.resize(values);
     read_reals(b, t, [&](size_t i, double v) {
       if (!std::isfinite(v))
         fail("POINTS: point " + std::to_string(i / 3) + ": coordinate " + "xyz"[i % 3] + " is " +
@@ -587,6 +590,8 @@ class VtkReader {
     const Block b{"CELLS", size, 1, "values in the cell list"};
     const DataType t{Kind::signed_int, 4};
     checked_total(b, t);
+    // After the byte check: a count the file cannot hold is refused as such.
+    memory::check_file(path_, points_.value_or(0), cells, size - cells);
     offsets_.reserve(cells + 1);
     offsets_.push_back(0);
     connectivity_.reserve(size - cells);
@@ -614,7 +619,10 @@ class VtkReader {
     const DataType offset_type = type_on_line("OFFSETS");
     in_.end_line("OFFSETS");
     const Block ob{"OFFSETS", offset_count, 1, "offsets"};
-    offsets_.resize(checked_total(ob, offset_type));
+    const size_t offsets = checked_total(ob, offset_type);
+    // After the byte check: a count the file cannot hold is refused as such.
+    memory::check_file(path_, points_.value_or(0), offset_count ? offset_count - 1 : 0, connectivity_size);
+    offsets_.resize(offsets);
     read_integers(ob, offset_type, [&](size_t i, int64_t v) {
       const int64_t previous = i == 0 ? 0 : int64_t(offsets_[i - 1]);
       if (v < previous || uint64_t(v) > connectivity_size || (i == 0 && v != 0))
