@@ -21,7 +21,7 @@ jobs=${TETCAST_CHECK_JOBS:-$(nproc)}
 # benchmarks and the Python module (an instrumented extension cannot load
 # into a plain interpreter).
 asan_tests=(
-  test_bad_input test_connectivity test_convert test_edge_function test_exodus_reader
+  test_bad_input test_cameras test_connectivity test_convert test_edge_function test_exodus_reader
   test_gmsh_reader test_hostile test_integrators test_legacy_vtk_reader test_memory_limits
   test_packets test_plot3d_multiblock test_readers test_render test_soak test_stress
   test_tetgen_reader test_tetrahedralize test_verify test_vtk_xml_reader test_walk_bruteforce
