@@ -23,9 +23,10 @@ packages=(
   xvfb xauth libgl1-mesa-dri
   # vtk/ and paraview/: the VTK module and the ParaView plug-in build against
   # ParaView's bundled VTK (paraview-dev), whose CMake package also wants
-  # MPI's C headers (its VTK::mpi) and GLEW's (VTK::glew); the plug-in's
+  # MPI's C headers (its VTK::mpi), GLEW's (VTK::glew) and FreeType's
+  # (VTK::freetype); the plug-in's
   # parallel test runs mpirun -np 2 pvbatch
-  paraview-dev libopenmpi-dev openmpi-bin libglew-dev
+  paraview-dev libopenmpi-dev libfreetype-dev openmpi-bin libglew-dev
   # the Python module (pybind11, for Debian's /usr/bin/python3) and its docs example
   pybind11-dev python3-dev python3-matplotlib
   # sanitizers and fuzzing
