@@ -41,6 +41,16 @@ compare() {  # PROJECTION
     2>"$out/one_rank_$p.log" || return 1
   run mpirun "${mpi_flags[@]}" -np 2 pvbatch "$scripts/pvbatch_tetcast.py" "$plugin" "$data" scalars \
     "$out/two_ranks_$p.png" 400 300 0 "$p" 2>"$out/two_ranks_$p.log" || return 1
+  # ParaView 5.11 passes data between ranks as XML, which Debian 12's
+  # expat security updates (2.5.0-1+deb12u5 and later) no longer parse
+  # ("junk after document element"; VTK issue 19258): the ranks then never
+  # get their pieces. That is the system's defect, not the plug-in's: say
+  # so and skip, rather than compare an image ParaView could not make.
+  if grep -q "Error parsing XML in stream" "$out/two_ranks_$p.log"; then
+    echo "skipped: this system's expat breaks ParaView's passing of data between ranks:"
+    grep -m1 "Error parsing XML in stream" "$out/two_ranks_$p.log"
+    exit 77
+  fi
   grep -h "vtkTetcastVolumeMapper: prepared" "$out/one_rank_$p.log" "$out/two_ranks_$p.log"
   local whole pieces piece
   whole=$(sed -n 's/.*prepared \([0-9]*\) tets.*/\1/p' "$out/one_rank_$p.log" | tail -n 1)
