@@ -26,6 +26,20 @@ Vec sub(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 Vec cross(Vec a, Vec b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
+// The normal of face f (the one opposite v[f]), from its vertices in
+// ascending global order so the two tets sharing the face get the same
+// numbers; `base` is its lowest vertex. Not oriented.
+template <class Point>
+Vec face_normal(Point&& point, const uint32_t* v, int f, uint32_t& base) {
+  uint32_t w[3], k = 0;
+  for (int i = 0; i < 4; ++i)
+    if (i != f) w[k++] = v[i];
+  std::sort(w, w + 3);
+  base = w[0];
+  const Vec a = point(w[0]);
+  return cross(sub(point(w[1]), a), sub(point(w[2]), a));
+}
+
 // The gradient of the field s (at the tet's points v) that is linear over
 // the tet p0..p3, by Cramer's rule: rows e_k = p_k - p_0.
 void linear_gradient(Vec p0, Vec p1, Vec p2, Vec p3, const std::vector<double>& s, const uint32_t* v,
@@ -105,17 +119,14 @@ BruteForce::Tet BruteForce::make_tet(const uint32_t* v) const {
     t.ymax = std::max(t.ymax, y_[v[k]] + tolerance_);
   }
   for (int f = 0; f < 4; ++f) {
-    uint32_t w[3], k = 0;
-    for (int i = 0; i < 4; ++i)
-      if (i != f) w[k++] = v[i];
-    std::sort(w, w + 3);
-    Vec a = point(w[0]);
-    Vec nrm = cross(sub(point(w[1]), a), sub(point(w[2]), a));
+    uint32_t base;
+    Vec nrm = face_normal(point, v, f, base);
+    Vec a = point(base);
     // Outward: away from the vertex opposite the face (the tet's own
     // orientation is not trusted here).
     double opposite = dot(nrm, sub(point(v[f]), a));
     double slack = tolerance_ * std::sqrt(dot(nrm, nrm));
-    t.face[f] = {nrm.x, nrm.y, nrm.z, slack, w[0], opposite > 0 ? -1.0 : 1.0};
+    t.face[f] = {nrm.x, nrm.y, nrm.z, slack, base, opposite > 0 ? -1.0 : 1.0};
   }
   linear_gradient(point(v[0]), point(v[1]), point(v[2]), point(v[3]), s_, v, t.grad);
   t.v0 = v[0];
@@ -188,12 +199,9 @@ BruteForce::WorldTet BruteForce::make_world_tet(const PreparedMesh& pm, const ui
     t.xmax = t.ymax = std::numeric_limits<double>::infinity();
   }
   for (int f = 0; f < 4; ++f) {
-    uint32_t w[3], k = 0;
-    for (int i = 0; i < 4; ++i)
-      if (i != f) w[k++] = v[i];
-    std::sort(w, w + 3);
-    Vec a = point(w[0]);
-    Vec nrm = cross(sub(point(w[1]), a), sub(point(w[2]), a));
+    uint32_t base;
+    Vec nrm = face_normal(point, v, f, base);
+    const Vec a = point(base);
     if (dot(nrm, sub(point(v[f]), a)) > 0) nrm = {-nrm.x, -nrm.y, -nrm.z};
     t.normal[f][0] = nrm.x;
     t.normal[f][1] = nrm.y;
