@@ -512,6 +512,7 @@ py::dict stats_of(const RenderStats& s, const MeshInfo& info, double unit_distan
   d["lost_pixels"] = s.lost_pixels;
   d["redone_pixels"] = s.redone_pixels;
   d["near_zone_pixels"] = s.near_zone_pixels;
+  d["overlapping_pixels"] = s.overlapping_pixels;
   d["isa"] = s.isa;
   d["lanes"] = s.lanes;
   d["lane_use"] = s.lane_use;

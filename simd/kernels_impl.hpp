@@ -221,16 +221,6 @@ void points_in_triangle(const ScreenF& sp, uint32_t u, uint32_t v, uint32_t w, c
 // d->b negative; cyclically for b and c. Exactly one holds for consistent
 // signs; a lane where none holds is redone on the double-precision path.
 
-// kFace[f][k] for a vector of faces f.
-template <int W>
-inline typename Pack<W>::I face_vertex(typename Pack<W>::I f, int k) {
-  using I = typename Pack<W>::I;
-  I r = splat<I>(kFace[0][k]);
-  r = f == 1 ? splat<I>(kFace[1][k]) : r;
-  r = f == 2 ? splat<I>(kFace[2][k]) : r;
-  return f == 3 ? splat<I>(kFace[3][k]) : r;
-}
-
 // The transfer function per lane (the packet `paper` integrator).
 template <int W>
 struct TransferPack {
@@ -348,10 +338,12 @@ struct Lanes {
   F value{}, z_end{}, k{}, depth{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at s (paper integrator)
-  // The entry face's points, in the tet's outward order up to rotation:
-  // the previous exit face, or the list entry's face (see step()).
+  // The entry face's points in three slots, in the tet's outward order up
+  // to rotation: the previous exit face, or the list entry's face (see
+  // step()). entry_e[j] is the edge value at the pixel of the edge between
+  // the other two slots, slot j+1 -> slot j+2 (negative on entry).
   I entry_id[3]{};
-  F entry_x[3]{}, entry_y[3]{}, entry_z[3]{}, entry_s[3]{};
+  F entry_x[3]{}, entry_y[3]{}, entry_z[3]{}, entry_s[3]{}, entry_e[3]{};
   uint32_t cursor[W], end[W];
   int pixel[W];
   uint8_t flags[W];
@@ -475,6 +467,7 @@ class TileWalker {
     for (int n = 0; n < 3; ++n) {
       const uint32_t a = v[(n + 1) % 3], b = v[(n + 2) % 3];
       w[n] = edge_value(a, sp.x[a], sp.y[a], b, sp.x[b], sp.y[b], px, py);
+      L.entry_e[n][k] = w[n];
       if (w[n] == 0) L.flags[k] |= kPixelDegenerate;
     }
     const float sum = w[0] + w[1] + w[2];
@@ -501,6 +494,16 @@ class TileWalker {
     if (out_.depth) out_.depth[local] = L.depth[k];
   }
 
+  // Lane k left the mesh, and its next entry lies before where it left:
+  // parts of the mesh overlap in space. Parts touching along a face
+  // (duplicated points) meet again at the same depth up to rounding, so
+  // only a deeper overlap counts.
+  bool overlaps(const Lanes<W>& L, int k) const {
+    const float scale = __builtin_fmaxf(__builtin_fabsf(L.entry_z[0][k]),
+                                        __builtin_fmaxf(__builtin_fabsf(L.entry_z[1][k]), __builtin_fabsf(L.entry_z[2][k])));
+    return float(in_.entries[L.cursor[k]].depth) < L.z[k] - 1e-5f * scale;
+  }
+
   void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
@@ -509,58 +512,64 @@ class TileWalker {
 template <int W, class Scalars>
 void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const ScreenF& sp = in_.screen;
-  const I base = L.tet << 2;
-  const I la = face_vertex<W>(L.face, 0), lb = face_vertex<W>(L.face, 1), lc = face_vertex<W>(L.face, 2);
-  // The entry face's points are carried from the previous step (a face
-  // shared by two tets has the same points in opposite orders), so only
-  // the new point d and the entry face's first point a are read: a says
-  // which rotation of the carried face is (a, b, c).
-  const I first = gather<W>(in_.tets, base + la), id = gather<W>(in_.tets, base + L.face);
-  const I rot0 = first == L.entry_id[0], rot1 = first == L.entry_id[1];
-  const I consistent = rot0 | rot1 | (first == L.entry_id[2]);
-  auto rotated = [&](const auto* v, int k) {
-    return rot0 ? v[k] : rot1 ? v[(k + 1) % 3] : v[(k + 2) % 3];
-  };
-  const I ia = rotated(L.entry_id, 0), ib = rotated(L.entry_id, 1), ic = rotated(L.entry_id, 2);
-  const F xa = rotated(L.entry_x, 0), ya = rotated(L.entry_y, 0);
-  const F xb = rotated(L.entry_x, 1), yb = rotated(L.entry_y, 1);
-  const F xc = rotated(L.entry_x, 2), yc = rotated(L.entry_y, 2);
-  const F xd = gather<W>(sp.x, id), yd = gather<W>(sp.y, id);
-  const Edge<W> da = directed_edge<W>(id, xd, yd, ia, xa, ya, L.px, L.py);
-  const Edge<W> db = directed_edge<W>(id, xd, yd, ib, xb, yb, L.px, L.py);
-  const Edge<W> dc = directed_edge<W>(id, xd, yd, ic, xc, yc, L.px, L.py);
-  const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg;  // else the face opposite c
-  const I exit_c = db.pos & da.neg;
+  // A tet's four points and its four neighbours are read as rows (one
+  // 16-byte load per lane each, cheaper than gathers). The entry face's
+  // points are carried from the previous step in three slots (a face
+  // shared by two tets has the same points in opposite orders), so the
+  // only new point is d, opposite the entry face.
+  I v[4], nb[4];
+  load_rows4<W>(in_.tets, L.tet, v);
+  load_rows4<W>(in_.neighbor, L.tet, nb);
+  const I f0 = L.face == 0, f1 = L.face == 1, f2 = L.face == 2;
+  const I id = f0 ? v[0] : f1 ? v[1] : f2 ? v[2] : v[3];
+  // The entry face's first point (kFace[face][0]) must be in a slot, or the
+  // neighbour table led somewhere else.
+  const I first = f0 ? v[1] : v[0];
+  const I consistent = (first == L.entry_id[0]) | (first == L.entry_id[1]) | (first == L.entry_id[2]);
+  F d4[4];
+  load_rows4<W>(sp.rows, id, d4);
+  const F xd = d4[0], yd = d4[1], zd = d4[2], sd = d4[3];
+  const Edge<W> da = directed_edge<W>(id, xd, yd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
+  const Edge<W> db = directed_edge<W>(id, xd, yd, L.entry_id[1], L.entry_x[1], L.entry_y[1], L.px, L.py);
+  const Edge<W> dc = directed_edge<W>(id, xd, yd, L.entry_id[2], L.entry_x[2], L.entry_y[2], L.px, L.py);
+  // Slots a, b, c = 0, 1, 2. The exit is the face opposite slot j's point;
+  // the next tet is the neighbour across from that point.
+  const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg, exit_c = db.pos & da.neg;
   const I found = L.live & consistent & (exit_a | exit_b | exit_c);
+  const I opposite = exit_a ? L.entry_id[0] : exit_b ? L.entry_id[1] : L.entry_id[2];
+  const I next = opposite == v[0] ? nb[0] : opposite == v[1] ? nb[1] : opposite == v[2] ? nb[2] : nb[3];
 
-  // The exit face is (d, P, Q): opposite a, P = c and Q = b; opposite b,
-  // P = a, Q = c; opposite c, P = b, Q = a. Its barycentric weights are
-  // the edge values P->Q (for d), -(d->Q) (for P) and d->P (for Q), of
-  // one sign by the tests above (up to rounding where a sign came from
-  // the exact test), so the interpolation is convex.
-  const I ip = exit_a ? ic : exit_b ? ia : ib, iq = exit_a ? ib : exit_b ? ic : ia;
-  const F xp = exit_a ? xc : exit_b ? xa : xb, yp = exit_a ? yc : exit_b ? ya : yb;
-  const F xq = exit_a ? xb : exit_b ? xc : xa, yq = exit_a ? yb : exit_b ? yc : ya;
-  const F e_dp = exit_a ? dc.value : exit_b ? da.value : db.value;
-  const F e_dq = exit_a ? db.value : exit_b ? dc.value : da.value;
-  const F len2 = vmax(exit_a ? dc.len2 : exit_b ? da.len2 : db.len2,
-                      exit_a ? db.len2 : exit_b ? dc.len2 : da.len2);
-  const Edge<W> pq = directed_edge<W>(ip, xp, yp, iq, xq, yq, L.px, L.py);
-  const F wd = pq.value, wp = -e_dq, wq = e_dp;
-  const F sum = wd + wp + wq;
+  // The exit face is the entry face with d in slot j: the next tet's entry
+  // face, in its outward order up to rotation. Its edge values at the pixel
+  // (slot k+1 -> k+2) are the old one opposite j and two edges through d;
+  // minus them are the exit face's barycentric weights, of one sign by the
+  // tests above (up to rounding where a sign came from the exact test), so
+  // the interpolation is convex.
+  const I exits[3] = {exit_a, exit_b, exit_c};
+  const F e0 = exit_a ? L.entry_e[0] : exit_c ? -db.value : dc.value;
+  const F e1 = exit_b ? L.entry_e[1] : exit_a ? -dc.value : da.value;
+  const F e2 = exit_c ? L.entry_e[2] : exit_b ? -da.value : db.value;
+  const F len2 = exit_a ? vmax(db.len2, dc.len2) : exit_b ? vmax(dc.len2, da.len2) : vmax(da.len2, db.len2);
+  for (int j = 0; j < 3; ++j) {
+    L.entry_id[j] = exits[j] ? id : L.entry_id[j];
+    L.entry_x[j] = exits[j] ? xd : L.entry_x[j];
+    L.entry_y[j] = exits[j] ? yd : L.entry_y[j];
+    L.entry_z[j] = exits[j] ? zd : L.entry_z[j];
+    L.entry_s[j] = exits[j] ? sd : L.entry_s[j];
+  }
+  L.entry_e[0] = e0;
+  L.entry_e[1] = e1;
+  L.entry_e[2] = e2;
+  const F sum = e0 + e1 + e2;
   // Seen edge-on (projected area at rounding level): the ray lies in the
   // face's plane, so it leaves where it is.
   // A lane whose weights overflowed (absurd coordinates) is redone in double.
   const I ok = found & ((sum - sum) == 0);
-  const I edge_on = ~(sum > 4e-6f * len2);
+  const I edge_on = ~(-sum > 4e-6f * len2);
   const F inv = 1.0f / (edge_on ? splat<F>(1.0f) : sum);
-  const F za = rotated(L.entry_z, 0), zb = rotated(L.entry_z, 1), zc = rotated(L.entry_z, 2);
-  const F sa = rotated(L.entry_s, 0), sb = rotated(L.entry_s, 1), sc = rotated(L.entry_s, 2);
-  const F zd = gather<W>(sp.z, id), sd = gather<W>(sp.s, id);
-  const F zp = exit_a ? zc : exit_b ? za : zb, zq = exit_a ? zb : exit_b ? zc : za;
-  const F s_p = exit_a ? sc : exit_b ? sa : sb, s_q = exit_a ? sb : exit_b ? sc : sa;
-  F z_exit = edge_on ? L.z : vmax(L.z, (wd * zd + wp * zp + wq * zq) * inv);
-  F s_exit = edge_on ? L.s : (wd * sd + wp * s_p + wq * s_q) * inv;
+  F z_exit = edge_on ? L.z
+                     : vmax(L.z, (e0 * L.entry_z[0] + e1 * L.entry_z[1] + e2 * L.entry_z[2]) * inv);
+  F s_exit = edge_on ? L.s : (e0 * L.entry_s[0] + e1 * L.entry_s[1] + e2 * L.entry_s[2]) * inv;
   // A ray that ends inside this tet (far plane, opaque geometry) stops
   // there; the screen scalar is linear in Z along the ray.
   const I ends = ok & (z_exit >= L.z_end);
@@ -572,8 +581,6 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
     z_exit = ends ? z_stop : z_exit;
   }
   if constexpr (Scalars::kPerCell) s_exit = L.s = L.value = gather<W>(in_.cell_s, L.tet);
-  const I exit_local = exit_a ? la : exit_b ? lb : lc;
-  const I next = gather<W>(in_.neighbor, base + exit_local);
 
   // Perspective: s = (s/h) h and the length k (h1 - h0), h = -1/Z.
   F value_exit = s_exit, length = z_exit - L.z;
@@ -589,7 +596,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   }
   L.samples -= ok;  // a true mask is -1
   out_.lane_steps += W;
-  uint32_t degenerate = mask_bits<W>(ok & ((wd == 0) | (wp == 0) | (wq == 0)));
+  uint32_t degenerate = mask_bits<W>(ok & ((e0 == 0) | (e1 == 0) | (e2 == 0)));
   while (degenerate) {
     L.flags[__builtin_ctz(degenerate)] |= kPixelDegenerate;
     degenerate &= degenerate - 1;
@@ -598,17 +605,6 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   L.z = ok ? z_exit : L.z;
   L.s = ok ? s_exit : L.s;
   L.value = ok ? value_exit : L.value;
-  // The exit face (d, P, Q) is the next tet's entry face as (d, Q, P).
-  const I next_id[3] = {id, iq, ip};
-  const F next_x[3] = {xd, xq, xp}, next_y[3] = {yd, yq, yp};
-  const F next_z[3] = {zd, zq, zp}, next_s[3] = {sd, s_q, s_p};
-  for (int n = 0; n < 3; ++n) {
-    L.entry_id[n] = ok ? next_id[n] : L.entry_id[n];
-    L.entry_x[n] = ok ? next_x[n] : L.entry_x[n];
-    L.entry_y[n] = ok ? next_y[n] : L.entry_y[n];
-    L.entry_z[n] = ok ? next_z[n] : L.entry_z[n];
-    L.entry_s[n] = ok ? next_s[n] : L.entry_s[n];
-  }
   // A near tet ahead: the near zone's walk redoes this ray.
   I enters_near{};
   if (in_.near_tets) {
@@ -651,6 +647,10 @@ void TileWalker<W, Scalars>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I
       finish_pixel(L, k);
       start_pixel(L, k);
     } else if (stop[k] || ++L.cursor[k] == L.end[k]) {
+      finish_pixel(L, k);
+      start_pixel(L, k);
+    } else if (leave[k] && overlaps(L, k)) {
+      L.flags[k] |= kPixelRedo;  // the scalar path cuts the overlap
       finish_pixel(L, k);
       start_pixel(L, k);
     } else if (leave[k]) {

@@ -22,6 +22,10 @@ enum class Isa : int { scalar = 0, sse4 = 1, avx2 = 2, avx512 = 3 };
 // Screen space in float (see view/view_transform.hpp for the frame).
 struct ScreenF {
   const float *x, *y, *z, *s;
+  // The same values side by side, x, y, z, s of point i at rows[4 i ..
+  // 4 i + 3]: the walk reads a new point with one 16-byte load per lane
+  // (walk_tile needs them; visibility does not).
+  const float* rows = nullptr;
 };
 
 // An entry of a pixel's list: where its ray enters the mesh.

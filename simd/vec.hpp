@@ -62,6 +62,61 @@ inline typename Pack<W>::I gather(const uint32_t* base, typename Pack<W>::I idx)
   else return typename Pack<W>::I{b[idx[0]], b[idx[1]], b[idx[2]], b[idx[3]]};
 }
 
+// Four consecutive floats per lane, rows[4 idx[k] + c] for c = 0..3, as
+// four vectors: one 16-byte load per lane and a transpose, which is
+// cheaper than four gathers (a 16-lane gather costs about 20 cycles of
+// throughput on Zen 5).
+template <int W>
+inline void load_rows4(const float* rows, typename Pack<W>::I idx, typename Pack<W>::F out[4]) {
+  using F = typename Pack<W>::F;
+  // Through memory: 16 scalar loads are cheaper than extracting lanes.
+  alignas(64) int32_t at[W];
+  if constexpr (W == 16) _mm512_store_si512(at, __m512i(idx));
+  else if constexpr (W == 8) _mm256_store_si256(reinterpret_cast<__m256i*>(at), __m256i(idx));
+  else _mm_store_si128(reinterpret_cast<__m128i*>(at), __m128i(idx));
+  asm("" : "+m"(at));  // keeps GCC from turning the loads back into extracts
+  if constexpr (W == 16) {
+    __m512 t[4];
+    for (int k = 0; k < 4; ++k) {
+      t[k] = _mm512_zextps128_ps512(_mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k]))));
+      t[k] = _mm512_insertf32x4(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 4]))), 1);
+      t[k] = _mm512_insertf32x4(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 8]))), 2);
+      t[k] = _mm512_insertf32x4(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 12]))), 3);
+    }
+    // (the maskz forms: GCC 12 warns about the plain ones' undefined source)
+    const __m512 u0 = _mm512_maskz_unpacklo_ps(0xFFFF, t[0], t[1]), u1 = _mm512_maskz_unpackhi_ps(0xFFFF, t[0], t[1]);
+    const __m512 u2 = _mm512_maskz_unpacklo_ps(0xFFFF, t[2], t[3]), u3 = _mm512_maskz_unpackhi_ps(0xFFFF, t[2], t[3]);
+    out[0] = F(_mm512_shuffle_ps(u0, u2, 0x44));
+    out[1] = F(_mm512_shuffle_ps(u0, u2, 0xEE));
+    out[2] = F(_mm512_shuffle_ps(u1, u3, 0x44));
+    out[3] = F(_mm512_shuffle_ps(u1, u3, 0xEE));
+  } else if constexpr (W == 8) {
+    __m256 t[4];
+    for (int k = 0; k < 4; ++k) {
+      t[k] = _mm256_zextps128_ps256(_mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k]))));
+      t[k] = _mm256_insertf128_ps(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 4]))), 1);
+    }
+    const __m256 u0 = _mm256_unpacklo_ps(t[0], t[1]), u1 = _mm256_unpackhi_ps(t[0], t[1]);
+    const __m256 u2 = _mm256_unpacklo_ps(t[2], t[3]), u3 = _mm256_unpackhi_ps(t[2], t[3]);
+    out[0] = F(_mm256_shuffle_ps(u0, u2, 0x44));
+    out[1] = F(_mm256_shuffle_ps(u0, u2, 0xEE));
+    out[2] = F(_mm256_shuffle_ps(u1, u3, 0x44));
+    out[3] = F(_mm256_shuffle_ps(u1, u3, 0xEE));
+  } else {
+    __m128 t[4];
+    for (int k = 0; k < 4; ++k) t[k] = _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k])));
+    _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);
+    for (int c = 0; c < 4; ++c) out[c] = F(t[c]);
+  }
+}
+
+template <int W>
+inline void load_rows4(const uint32_t* rows, typename Pack<W>::I idx, typename Pack<W>::I out[4]) {
+  typename Pack<W>::F f[4];
+  load_rows4<W>(reinterpret_cast<const float*>(rows), idx, f);
+  for (int c = 0; c < 4; ++c) out[c] = typename Pack<W>::I(f[c]);
+}
+
 // A small table (n entries) read per lane: from a register by a permute
 // where it fits one vector, else by a gather.
 template <int W>

@@ -18,7 +18,7 @@ namespace {
 
 struct Outcome {
   double worst = 0;  // largest channel difference from the reference, over all views and paths
-  uint64_t lost = 0, active = 0;
+  uint64_t lost = 0, active = 0, overlapping = 0;
 };
 
 // Several views, both paths, both integrators, against the reference.
@@ -41,6 +41,7 @@ Outcome render_against_reference(const PreparedMesh& pm, double unit_distance, d
       out.worst = std::max(out.worst, worst);
       out.lost += r.stats.lost_pixels;
       out.active += r.stats.active_pixels;
+      out.overlapping += r.stats.overlapping_pixels;
     }
   EXPECT_EQ(out.lost, 0u);
   EXPECT_GT(out.active, 0u);
@@ -114,7 +115,38 @@ TEST(Hostile, DuplicatePointsAlongAFace) {
   test::set_smooth_scalar(m);
   auto pm = prepare(std::move(m));
   EXPECT_EQ(mesh_info(*pm).components, 2u);
-  render_against_reference(*pm, 0.5);
+  EXPECT_EQ(render_against_reference(*pm, 0.5).overlapping, 0u);  // touching is not overlapping
+}
+
+// Parts of one mesh that overlap in space (blocks never merged, a part
+// folded over another): each stretch of a ray is integrated once, as the
+// reference does, and the rays are counted. One cube through another, and
+// a small cube wholly inside a larger one. The field is linear, so both
+// parts interpolate it alike where they overlap (the reference takes each
+// stretch from the tet it met first, the walk from the part).
+TEST(Hostile, OverlappingParts) {
+  const TetMesh a = test::rectilinear_mesh(test::linspace(0, 1, 4), test::linspace(0, 1, 4), test::linspace(0, 1, 4));
+  auto two_parts = [&](double scale, glm::dvec3 shift) {
+    TetMesh m = a;
+    const uint32_t n = uint32_t(a.point_count());
+    for (size_t p = 0; p < n; ++p) {
+      m.x.push_back(a.x[p] * scale + shift.x);
+      m.y.push_back(a.y[p] * scale + shift.y);
+      m.z.push_back(a.z[p] * scale + shift.z);
+    }
+    for (uint32_t v : a.tets) m.tets.push_back(v + n);
+    m.scalar.resize(m.point_count());
+    for (size_t p = 0; p < m.point_count(); ++p) m.scalar[p] = m.x[p] + 2 * m.y[p] - 0.5 * m.z[p];
+    return prepare(std::move(m));
+  };
+  for (auto [scale, shift] : {std::pair{1.0, glm::dvec3(0.4, 0.3, 0.35)}, std::pair{0.3, glm::dvec3(0.33, 0.35, 0.31)}}) {
+    auto pm = two_parts(scale, shift);
+    EXPECT_EQ(mesh_info(*pm).components, 2u);
+    const Outcome o = render_against_reference(*pm, 0.5);
+    EXPECT_GT(o.overlapping, 0u);
+    std::cout << "[hostile] overlapping parts, scale " << scale << ": " << o.overlapping << " of " << o.active
+              << " rays overlapped, largest difference " << o.worst << "\n";
+  }
 }
 
 // Hanging nodes: one coarse hexahedron beside four fine ones, whose

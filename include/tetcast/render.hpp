@@ -115,6 +115,9 @@ struct RenderStats {
                                    // followed: filled with their neighbours' mean
   uint64_t near_zone_pixels = 0;   // rays walked in world space from the near plane
                                    // (a camera close to or inside the mesh)
+  uint64_t overlapping_pixels = 0; // rays through parts of the mesh that overlap in
+                                   // space: each stretch integrated once, from the
+                                   // part entered first
   double prep1_s = 0, prep2_s = 0, visibility_s = 0, raycast_s = 0, total_s = 0;
   uint64_t frame_bytes = 0;        // per-frame data: screen points + pixel lists
   std::string isa;                 // the kernels that ran ("scalar", "avx512", ...)

@@ -25,7 +25,7 @@ mpi_flags=(--oversubscribe)
 run() {
   local attempt
   for attempt in 1 2 3; do
-    if timeout 240 xvfb-run -n $((100 + RANDOM % 800)) -a "$@"; then return 0; fi
+    if timeout 120 xvfb-run -n $((100 + RANDOM % 800)) -a "$@"; then return 0; fi
     echo "run $attempt of: $* failed or timed out"
   done
   return 1

@@ -433,6 +433,7 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, double unit_d
     << indent << "  \"lost_pixels\": " << s.lost_pixels << ",\n"
     << indent << "  \"redone_pixels\": " << s.redone_pixels << ",\n"
     << indent << "  \"near_zone_pixels\": " << s.near_zone_pixels << ",\n"
+    << indent << "  \"overlapping_pixels\": " << s.overlapping_pixels << ",\n"
     << indent << "  \"isa\": \"" << s.isa << "\",\n"
     << indent << "  \"lanes\": " << s.lanes << ",\n"
     << indent << "  \"lane_use\": " << json_number(s.lane_use) << ",\n"

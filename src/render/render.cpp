@@ -55,7 +55,7 @@ uint64_t vector_bytes(const std::vector<T>& v) {
 
 // Per-tile counters, summed in tile order after the parallel loop.
 struct TileCounts {
-  uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0, lost = 0;
+  uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0, lost = 0, overlapped = 0;
   uint64_t lane_steps = 0;  // packet path: steps x lanes
 };
 
@@ -66,6 +66,7 @@ void add_counts(const std::vector<TileCounts>& counts, RenderStats& stats) {
     stats.degenerate_pixels += c.degenerate;
     stats.fallback_pixels += c.fallback;
     stats.lost_pixels += c.lost;
+    stats.overlapping_pixels += c.overlapped;
   }
 }
 
@@ -177,7 +178,9 @@ template <class T>
 struct FrameData {
   ScreenArrays<T> screen;
   PixelLists lists;
-  uint64_t bytes() const { return vector_bytes(screen.x) * 4 + vector_bytes(screen.cell_s) + lists.bytes(); }
+  uint64_t bytes() const {
+    return vector_bytes(screen.x) * 4 + vector_bytes(screen.rows) + vector_bytes(screen.cell_s) + lists.bytes();
+  }
 };
 
 template <class T>
@@ -244,6 +247,7 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
             c.samples += o.samples;
             c.degenerate += o.degenerate;
             c.fallback += o.fallback;
+            c.overlapped += o.overlapped;
             lost[size_t(j) * lists.width + i] = o.lost;
             c.lost += o.lost;
           }

@@ -51,7 +51,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   append_cubics(detail::erfcx, [](double x, double f) { return 2 * x * f - 1.1283791670955126; },
                 special_);
   append_cubics(detail::dawson, [](double x, double f) { return 1 - 2 * x * f; }, special_);
-  inputs_ = {{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()},
+  inputs_ = {{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data(), sp.rows.data()},
              pm.mesh.tets.data(),
              pm.connectivity.neighbor.data(),
              lists.offset.data(),

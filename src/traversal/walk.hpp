@@ -38,6 +38,7 @@ struct RayOutcome {
   bool degenerate = false; // crossed an edge or vertex exactly
   bool fallback = false;   // needed the last-resort exit search
   bool lost = false;       // even that failed: part of the ray is missing
+  bool overlapped = false; // entered a part of the mesh inside a stretch already crossed
   double depth_z = std::numeric_limits<double>::infinity();  // see RayDepth
   uint32_t stop_face = 0xFFFFFFFFu;  // see walk_ray with may_enter
   double stop_z = 0;  // where it stopped there, or last left the mesh

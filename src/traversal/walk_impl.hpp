@@ -82,6 +82,12 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
   RayOutcome out;
   const TetMesh& mesh = pm.mesh;
   const uint64_t step_limit = mesh.tet_count() + 16;
+  // Parts of a mesh may overlap in space (blocks never merged, a mesh
+  // folded onto itself): each stretch of the ray is integrated once, from
+  // the part entered first, as the reference does. `covered` is where the
+  // ray last left the mesh; a part entered before it is walked, and its
+  // segments are cut to what lies beyond.
+  double covered = -std::numeric_limits<double>::infinity();
   for (const PixelEntry& entry : entries) {
     uint32_t tet = handle_tet(entry.face);
     int in_face = handle_face(entry.face);
@@ -121,11 +127,26 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
         z_back = std::max(z, face_interpolate(ex, sp.z, v, exit));
         s_back = face_interpolate(ex, sp.s, v, exit);
       }
-      ++out.samples;
-      if (!visit(Segment{tet, z, z_back, s, s_back})) return out;
+      if (z_back > covered) {
+        Segment seg{tet, z, z_back, s, s_back};
+        if (z < covered) {
+          seg.s_front = s + (s_back - s) * ((covered - z) / (z_back - z));
+          seg.z_front = covered;
+        }
+        ++out.samples;
+        if (!visit(seg)) return out;
+      }
       uint32_t next = pm.connectivity.neighbor[face_handle(tet, exit)];
       if (next == kNoNeighbor) {  // left this part of the mesh
         out.stop_z = z_back;
+        covered = std::max(covered, z_back);
+        // Parts touching along a face (duplicated points) meet again at
+        // this depth up to rounding: only a deeper overlap counts.
+        if (&entry != &entries.back()) {
+          const double scale = std::max({std::abs(sp.z[v[fv[0]]]), std::abs(sp.z[v[fv[1]]]),
+                                         std::abs(sp.z[v[fv[2]]])});
+          out.overlapped |= (&entry)[1].depth < covered - 1e-9 * scale;
+        }
         break;
       }
       if (!may_enter(handle_tet(next))) {

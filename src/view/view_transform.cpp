@@ -266,6 +266,14 @@ T to_screen(double v) {
   else return v;
 }
 
+void copy_row(ScreenArrays<float>& out, size_t i) {
+  float* row = out.rows.data() + 4 * i;
+  row[0] = out.x[i];
+  row[1] = out.y[i];
+  row[2] = out.z[i];
+  row[3] = out.s[i];
+}
+
 template <class T>
 void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
                          ScreenArrays<T>& out) {
@@ -274,6 +282,8 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
   out.y.resize(n);
   out.z.resize(n);
   out.s.resize(n);
+  constexpr bool kRows = std::is_same_v<T, float>;
+  if constexpr (kRows) out.rows.resize(4 * n);
   const double inv = 1 / f.pixel_size, inv_x = 1 / f.pixel_width;
   const double half_w = 0.5 * f.width, half_h = 0.5 * f.height;
   const double scale = hi > lo ? 255 / (hi - lo) : 0;
@@ -290,6 +300,7 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
         out.y[i] = to_screen<T>(seen ? glm::dot(f.row_y, q) / h : 0);
         out.z[i] = to_screen<T>(seen ? -1 / h : 1e30);
         out.s[i] = to_screen<T>(seen ? s / h : 0);
+        if constexpr (kRows) copy_row(out, i);
         continue;
       }
       glm::dvec3 d(mesh.x[i] - f.centre.x, mesh.y[i] - f.centre.y, mesh.z[i] - f.centre.z);
@@ -297,6 +308,7 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
       out.y[i] = to_screen<T>(half_h - glm::dot(d, f.up) * inv);
       out.z[i] = to_screen<T>(glm::dot(d, f.depth_axis));
       out.s[i] = to_screen<T>(s);
+      if constexpr (kRows) copy_row(out, i);
     }
   });
   out.cell_s.resize(mesh.cell_scalar.size());

@@ -96,6 +96,10 @@ ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
 template <class T>
 struct ScreenArrays {
   std::vector<T> x, y, z, s;
+  // Float frames only: the same values side by side, x, y, z, s of point i
+  // at rows[4 i .. 4 i + 3], for the packet walk (one 16-byte load per
+  // point instead of four gathers).
+  std::vector<T> rows;
   // Cell data rendered exactly: the normalised scalar of every tet (the
   // walk then uses it in place of s); empty for point data.
   std::vector<T> cell_s;
