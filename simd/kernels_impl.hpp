@@ -80,6 +80,45 @@ inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typ
   return {flip ? -e : e, dx * dx + dy * dy, flip ? neg : pos, flip ? pos : neg};
 }
 
+// The walk's edge from the new point d to a carried point q, both given
+// relative to the pixel centre p: the value is (d - p) x (q - p), equal to
+// the canonical form's in exact arithmetic, with Shewchuk's error bound
+// for exactly this expression. The signs are exact either way (lanes
+// within the bound are computed exactly, exact zeros by the tie rule on
+// the canonical order), so every tet around an edge sees the same signs,
+// and the carried differences save the canonical form's per-lane swaps.
+template <int W>
+inline Edge<W> walk_edge(const ScreenF& sp, typename Pack<W>::I id, typename Pack<W>::F dx,
+                         typename Pack<W>::F dy, typename Pack<W>::I iq, typename Pack<W>::F qx,
+                         typename Pack<W>::F qy, typename Pack<W>::F px, typename Pack<W>::F py) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const F left = dx * qy, right = dy * qx;
+  Edge<W> e;
+  e.value = left - right;
+  const F bound = 1.8e-7f * (F(I(left) & 0x7FFFFFFF) + F(I(right) & 0x7FFFFFFF));
+  e.pos = e.value > bound;
+  e.neg = e.value < -bound;
+  const F ex = qx - dx, ey = qy - dy;
+  e.len2 = ex * ex + ey * ey;
+  uint32_t unsure = mask_bits<W>(~(e.pos | e.neg));
+  while (unsure) [[unlikely]] {
+    const int k = __builtin_ctz(unsure);
+    unsure &= unsure - 1;
+    const bool flip = id[k] > iq[k];  // d -> q runs from the higher index
+    const uint32_t lo = uint32_t(flip ? iq[k] : id[k]), hi = uint32_t(flip ? id[k] : iq[k]);
+    int sign = exact::float_edge_sign(sp.x[lo], sp.y[lo], sp.x[hi], sp.y[hi], px[k], py[k]);
+    if (sign == 0) {
+      e.value[k] = 0;
+      sign = exact::tie_sign(sp.x[lo], sp.y[lo], sp.x[hi], sp.y[hi]);
+    }
+    if (flip) sign = -sign;
+    e.pos[k] = sign > 0 ? -1 : 0;
+    e.neg[k] = sign < 0 ? -1 : 0;
+  }
+  return e;
+}
+
 // The scalar form for one lane's bookkeeping (interpolation at an entry
 // face): values only, so it needs no tie rule.
 inline float edge_value(uint32_t ia, float ax, float ay, uint32_t ib, float bx, float by, float px,
@@ -343,6 +382,7 @@ struct Lanes {
   // step()). entry_e[j] is the edge value at the pixel of the edge between
   // the other two slots, slot j+1 -> slot j+2 (negative on entry).
   I entry_id[3]{};
+  // entry_x and entry_y relative to the pixel centre (see walk_edge).
   F entry_x[3]{}, entry_y[3]{}, entry_z[3]{}, entry_s[3]{}, entry_e[3]{};
   uint32_t cursor[W], end[W];
   int pixel[W];
@@ -458,8 +498,8 @@ class TileWalker {
     for (int n = 0; n < 3; ++n) {
       v[n] = in_.tets[4 * tet + kFace[f][n]];
       L.entry_id[n][k] = int32_t(v[n]);
-      L.entry_x[n][k] = sp.x[v[n]];
-      L.entry_y[n][k] = sp.y[v[n]];
+      L.entry_x[n][k] = sp.x[v[n]] - px;
+      L.entry_y[n][k] = sp.y[v[n]] - py;
       L.entry_z[n][k] = sp.z[v[n]];
       L.entry_s[n][k] = sp.s[v[n]];
     }
@@ -529,9 +569,10 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   F d4[4];
   load_rows4<W>(sp.rows, id, d4);
   const F xd = d4[0], yd = d4[1], zd = d4[2], sd = d4[3];
-  const Edge<W> da = directed_edge<W>(id, xd, yd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
-  const Edge<W> db = directed_edge<W>(id, xd, yd, L.entry_id[1], L.entry_x[1], L.entry_y[1], L.px, L.py);
-  const Edge<W> dc = directed_edge<W>(id, xd, yd, L.entry_id[2], L.entry_x[2], L.entry_y[2], L.px, L.py);
+  const F rxd = xd - L.px, ryd = yd - L.py;
+  const Edge<W> da = walk_edge<W>(sp, id, rxd, ryd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
+  const Edge<W> db = walk_edge<W>(sp, id, rxd, ryd, L.entry_id[1], L.entry_x[1], L.entry_y[1], L.px, L.py);
+  const Edge<W> dc = walk_edge<W>(sp, id, rxd, ryd, L.entry_id[2], L.entry_x[2], L.entry_y[2], L.px, L.py);
   // Slots a, b, c = 0, 1, 2. The exit is the face opposite slot j's point;
   // the next tet is the neighbour across from that point.
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg, exit_c = db.pos & da.neg;
@@ -552,8 +593,8 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const F len2 = exit_a ? vmax(db.len2, dc.len2) : exit_b ? vmax(dc.len2, da.len2) : vmax(da.len2, db.len2);
   for (int j = 0; j < 3; ++j) {
     L.entry_id[j] = exits[j] ? id : L.entry_id[j];
-    L.entry_x[j] = exits[j] ? xd : L.entry_x[j];
-    L.entry_y[j] = exits[j] ? yd : L.entry_y[j];
+    L.entry_x[j] = exits[j] ? rxd : L.entry_x[j];
+    L.entry_y[j] = exits[j] ? ryd : L.entry_y[j];
     L.entry_z[j] = exits[j] ? zd : L.entry_z[j];
     L.entry_s[j] = exits[j] ? sd : L.entry_s[j];
   }
