@@ -21,7 +21,7 @@ inline typename Pack<W>::F exp_nonpositive(typename Pack<W>::F x) {
   const F r = (x - kf * 0.693145752f) - kf * 1.42860677e-6f;  // ln 2 in two parts
   F p = splat<F>(1.0f / 40320);
   const float inv_fact[8] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 0.5f, 1, 1};
-  for (float c : inv_fact) p = p * r + c;
+  for (float c : inv_fact) p = vfma<W>(p, r, splat<F>(c));
   return in_range ? p * F((k + 127) << 23) : F{};  // times 2^k, built in the exponent bits
 }
 
@@ -32,7 +32,7 @@ template <int W>
 inline typename Pack<W>::F one_minus_exp(typename Pack<W>::F d, typename Pack<W>::F exp_d) {
   using F = typename Pack<W>::F;
   F p = splat<F>(1.0f);
-  for (int n = 8; n >= 2; --n) p = 1.0f - d * (1.0f / float(n)) * p;
+  for (int n = 8; n >= 2; --n) p = vfma<W>(d * (-1.0f / float(n)), p, splat<F>(1.0f));
   const F series = d * p;  // d - d^2/2 + d^3/6 - ...
   return d < 0.25f ? series : 1.0f - exp_d;
 }
@@ -84,8 +84,8 @@ inline typename Pack<W>::F psi_minus_one_series(typename Pack<W>::F a, typename 
   F sum{};
   for (int k = S.rows - 1; k >= 0; --k) {
     F p = splat<F>(S.c[k][S.degree[k]]);
-    for (int j = S.degree[k] - 1; j >= 0; --j) p = p * na + S.c[k][j];
-    sum = sum * nb + p;
+    for (int j = S.degree[k] - 1; j >= 0; --j) p = vfma<W>(p, na, splat<F>(S.c[k][j]));
+    sum = vfma<W>(sum, nb, p);
   }
   return sum;
 }
@@ -103,9 +103,9 @@ inline typename Pack<W>::F special_function(const WalkInputs& in, typename Pack<
   const F t = u - __builtin_convertvector(cell, F);
   const I at = cell + which * in.special_intervals;
   F p = gather<W>(in.special[3], at);
-  p = p * t + gather<W>(in.special[2], at);
-  p = p * t + gather<W>(in.special[1], at);
-  p = p * t + gather<W>(in.special[0], at);
+  p = vfma<W>(p, t, gather<W>(in.special[2], at));
+  p = vfma<W>(p, t, gather<W>(in.special[1], at));
+  p = vfma<W>(p, t, gather<W>(in.special[0], at));
   // Beyond the table: erfcx ~ (1 - w + 3w^2 - 15w^3) / (x sqrt(pi)),
   // D ~ (1 + w + 3w^2 + 15w^3) / (2x), w = 1 / (2x^2).
   const I far = x >= end;
@@ -158,6 +158,6 @@ inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
   // Only the lanes in `mask` change (the others may hold inf or NaN).
   const F visible = 1.0f - color[3];
   const F wf = visible * one_minus_psi, wb = visible * psi_minus_zeta;
-  for (int c = 0; c < 3; ++c) color[c] = mask ? color[c] + (wf * front[c] + wb * back[c]) : color[c];
+  for (int c = 0; c < 3; ++c) color[c] = mask ? color[c] + vfma<W>(wf, front[c], wb * back[c]) : color[c];
   color[3] = mask ? color[3] + visible * one_minus_zeta : color[3];
 }

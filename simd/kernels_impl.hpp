@@ -303,10 +303,10 @@ struct TransferPack {
   void value(typename Pack<W>::I k, typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
     s = vmin(vmax(s, splat<typename Pack<W>::F>(first)), splat<typename Pack<W>::F>(last));
     const typename Pack<W>::F t = s - lo[k];
-    out[0] = r[k] + t * dr[k];
-    out[1] = g[k] + t * dg[k];
-    out[2] = b[k] + t * db[k];
-    out[3] = a[k] + t * da[k];
+    out[0] = vfma<W>(t, dr[k], r[k]);
+    out[1] = vfma<W>(t, dg[k], g[k]);
+    out[2] = vfma<W>(t, db[k], b[k]);
+    out[3] = vfma<W>(t, da[k], a[k]);
   }
   // TransferFunction::at: at a control point, the segment above it.
   void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {

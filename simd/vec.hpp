@@ -140,6 +140,16 @@ struct SmallTable {
   }
 };
 
+// a * b + c in one rounding where the instruction set has it. The library
+// is built without contraction (-ffp-contract=off: the exact predicates
+// need every product rounded), so the polynomial chains ask for it here.
+template <int W>
+inline typename Pack<W>::F vfma(typename Pack<W>::F a, typename Pack<W>::F b, typename Pack<W>::F c) {
+  if constexpr (W == 16) return typename Pack<W>::F(_mm512_fmadd_ps(__m512(a), __m512(b), __m512(c)));
+  else if constexpr (W == 8) return typename Pack<W>::F(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c)));
+  else return a * b + c;
+}
+
 template <int W>
 inline typename Pack<W>::F vsqrt(typename Pack<W>::F x) {
   if constexpr (W == 16) return typename Pack<W>::F(_mm512_maskz_sqrt_ps(0xFFFF, __m512(x)));
