@@ -88,9 +88,10 @@ inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typ
 // the canonical order), so every tet around an edge sees the same signs,
 // and the carried differences save the canonical form's per-lane swaps.
 template <int W>
-inline Edge<W> walk_edge(const ScreenF& sp, typename Pack<W>::I id, typename Pack<W>::F dx,
-                         typename Pack<W>::F dy, typename Pack<W>::I iq, typename Pack<W>::F qx,
-                         typename Pack<W>::F qy, typename Pack<W>::F px, typename Pack<W>::F py) {
+inline Edge<W> walk_edge(const ScreenF& sp, typename Pack<W>::I live, typename Pack<W>::I id,
+                         typename Pack<W>::F dx, typename Pack<W>::F dy, typename Pack<W>::I iq,
+                         typename Pack<W>::F qx, typename Pack<W>::F qy, typename Pack<W>::F px,
+                         typename Pack<W>::F py) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   const F left = dx * qy, right = dy * qx;
@@ -101,7 +102,8 @@ inline Edge<W> walk_edge(const ScreenF& sp, typename Pack<W>::I id, typename Pac
   e.neg = e.value < -bound;
   const F ex = qx - dx, ey = qy - dy;
   e.len2 = ex * ex + ey * ey;
-  uint32_t unsure = mask_bits<W>(~(e.pos | e.neg));
+  // Retired lanes hold stale points (often all equal): never exact work.
+  uint32_t unsure = mask_bits<W>(live & ~(e.pos | e.neg));
   while (unsure) [[unlikely]] {
     const int k = __builtin_ctz(unsure);
     unsure &= unsure - 1;
@@ -266,8 +268,9 @@ struct TransferPack {
   SmallTable<W> lo, r, g, b, a, dr, dg, db, da;
   int points = 0;
   float first = 0, last = 0;
+  const TransferTable* table = nullptr;
 
-  explicit TransferPack(const TransferTable& t) {
+  explicit TransferPack(const TransferTable& t) : table(&t) {
     lo = {t.lo, t.points};
     const float* values[8] = {t.r, t.g, t.b, t.a, t.dr, t.dg, t.db, t.da};
     SmallTable<W>* tables[8] = {&r, &g, &b, &a, &dr, &dg, &db, &da};
@@ -311,6 +314,18 @@ struct TransferPack {
   // TransferFunction::at: at a control point, the segment above it.
   void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
     value(clamp_segment(count_below(s, false) - 1), s, out);
+  }
+  // The same for one value (a lane entering the mesh), in scalar code.
+  void at(float s, float out[4]) const {
+    const TransferTable& t = *table;
+    int k = 0;
+    while (k + 1 < t.points && s >= t.lo[k + 1]) ++k;
+    s = __builtin_fminf(__builtin_fmaxf(s, first), last);
+    const float d = s - t.lo[k];
+    out[0] = __builtin_fmaf(d, t.dr[k], t.r[k]);
+    out[1] = __builtin_fmaf(d, t.dg[k], t.g[k]);
+    out[2] = __builtin_fmaf(d, t.db[k], t.b[k]);
+    out[3] = __builtin_fmaf(d, t.da[k], t.a[k]);
   }
 };
 
@@ -519,9 +534,9 @@ class TileWalker {
     const float value = in_.perspective && !Scalars::kPerCell ? s / -L.z[k] : s;
     L.value[k] = value;
     if (!in_.exact) {  // the paper integrator carries the front values
-      F tf[4];  // the packet lookup, for this one lane
-      transfer_.at(splat<F>(value), tf);
-      for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c][0];
+      float tf[4];
+      transfer_.at(value, tf);
+      for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
     }
   }
 
@@ -570,9 +585,9 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   load_rows4<W>(sp.rows, id, d4);
   const F xd = d4[0], yd = d4[1], zd = d4[2], sd = d4[3];
   const F rxd = xd - L.px, ryd = yd - L.py;
-  const Edge<W> da = walk_edge<W>(sp, id, rxd, ryd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
-  const Edge<W> db = walk_edge<W>(sp, id, rxd, ryd, L.entry_id[1], L.entry_x[1], L.entry_y[1], L.px, L.py);
-  const Edge<W> dc = walk_edge<W>(sp, id, rxd, ryd, L.entry_id[2], L.entry_x[2], L.entry_y[2], L.px, L.py);
+  const Edge<W> da = walk_edge<W>(sp, L.live, id, rxd, ryd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
+  const Edge<W> db = walk_edge<W>(sp, L.live, id, rxd, ryd, L.entry_id[1], L.entry_x[1], L.entry_y[1], L.px, L.py);
+  const Edge<W> dc = walk_edge<W>(sp, L.live, id, rxd, ryd, L.entry_id[2], L.entry_x[2], L.entry_y[2], L.px, L.py);
   // Slots a, b, c = 0, 1, 2. The exit is the face opposite slot j's point;
   // the next tet is the neighbour across from that point.
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg, exit_c = db.pos & da.neg;
