@@ -165,13 +165,20 @@ void BM_packet_frame(benchmark::State& state, const std::string& name, Isa isa, 
   state.counters["frame_ms"] = benchmark::Counter(frame * 1e3, benchmark::Counter::kAvgIterations);
 }
 
+// automatic: the first image's transfer function (`tetcast render`
+// without --tf: cool-to-warm colours, opacity from the histogram), else
+// the library's default one.
 void BM_packet_walk(benchmark::State& state, const std::string& name, const simd::PacketKernels* k,
-                    Integrator integrator) {
+                    Integrator integrator, bool automatic) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
   const PacketView& v = packet_view(name);
   RenderOptions opt = view_options();
   opt.integrator = integrator;
+  if (automatic) {
+    opt.transfer = mesh_transfer_function(*pm, builtin_colormap("cool-to-warm"));
+    opt.unit_distance = mesh_unit_distance(*pm);
+  }
   const PacketWalk walk(*pm, v.screen, v.lists, opt);
   std::vector<float> rgba(4 * simd::kTilePixels);
   std::vector<uint8_t> flags(simd::kTilePixels);
@@ -193,6 +200,7 @@ void BM_packet_walk(benchmark::State& state, const std::string& name, const simd
   cost.report(state, "sample");
   state.counters["lane_use"] = steps ? double(samples) / double(steps) : 0;
   state.counters["redone"] = double(redo);
+  state.counters["tf_points"] = double(opt.transfer.points().size());
 }
 
 }  // namespace
@@ -224,11 +232,14 @@ void register_packet_benchmarks() {
             BM_packet_frame, mesh_name, public_isa, threads)
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
-      for (Integrator integ : {Integrator::paper, Integrator::exact})
-        benchmark::RegisterBenchmark(
-            ("BM_packet_walk/" + mesh_name + "_" + tag + (integ == Integrator::paper ? "_paper" : "_exact")).c_str(),
-            BM_packet_walk, mesh_name, k, integ)
-            ->Unit(benchmark::kMillisecond);
+      for (bool automatic : {false, true})
+        for (Integrator integ : {Integrator::paper, Integrator::exact})
+          benchmark::RegisterBenchmark(("BM_packet_walk/" + mesh_name + "_" + tag +
+                                        (integ == Integrator::paper ? "_paper" : "_exact") +
+                                        (automatic ? "_auto_tf" : ""))
+                                           .c_str(),
+                                       BM_packet_walk, mesh_name, k, integ, automatic)
+              ->Unit(benchmark::kMillisecond);
     }
   }
 }

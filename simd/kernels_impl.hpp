@@ -12,9 +12,10 @@ namespace {
 constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
 
 // Packets walked together per tile (measured on Blunt Fin, paper
-// integrator, AVX-512: 29 cycles per sample with 1, 21 with 2, 29 with 3,
-// 26 with 4; more packets spill registers and leave lanes idle at the end
-// of a tile).
+// integrator, AVX-512: with gathers 29 cycles per sample with 1, 21 with 2,
+// 29 with 3, 26 with 4; with the row loads 13.0 with 1, 12.7 with 2, 22
+// with 3: more packets spill registers and leave lanes idle at the end of
+// a tile).
 constexpr int kGroups = 2;
 
 // Local vertices of face f of a tet in outward order; f is the opposite
@@ -390,6 +391,10 @@ struct Lanes {
   // (perspective), and the screen Z where the opacity reached the
   // threshold of the output depth.
   F value{}, z_end{}, k{}, depth{};
+  // Where the ray last left the mesh: parts overlapping in space are
+  // integrated only beyond it (each stretch once, from the part entered
+  // first, as the scalar path and the reference).
+  F covered{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at s (paper integrator)
   // The entry face's points in three slots, in the tet's outward order up
@@ -424,7 +429,7 @@ class TileWalker {
       : in_(in), rect_(rect), out_(out), transfer_(in.transfer) {}
 
   // kGroups packets in flight, stepped in turn: the walk is a chain of
-  // dependent gathers (neighbour -> points -> coordinates), and the other
+  // dependent loads (neighbour -> points -> coordinates), and the other
   // packets' chains fill each one's wait.
   void run() {
     queue_pixels();
@@ -471,7 +476,7 @@ class TileWalker {
   void start_pixel(Lanes<W>& L, int k) {
     if (next_ == queued_) {
       L.live[k] = 0;
-      L.tet[k] = 0;  // keeps the retired lane's gathers in bounds
+      L.tet[k] = 0;  // keeps the retired lane's loads in bounds
       L.face[k] = 0;
       return;
     }
@@ -488,6 +493,7 @@ class TileWalker {
     L.samples[k] = 0;
     L.z_end[k] = in_.z_end ? in_.z_end[p] : in_.z_far;
     L.depth[k] = __builtin_inff();
+    L.covered[k] = -__builtin_inff();
     if (in_.perspective) {
       const float* m = in_.ray_matrix;
       const float x = L.px[k], y = L.py[k];
@@ -556,7 +562,27 @@ class TileWalker {
   bool overlaps(const Lanes<W>& L, int k) const {
     const float scale = __builtin_fmaxf(__builtin_fabsf(L.entry_z[0][k]),
                                         __builtin_fmaxf(__builtin_fabsf(L.entry_z[1][k]), __builtin_fabsf(L.entry_z[2][k])));
-    return float(in_.entries[L.cursor[k]].depth) < L.z[k] - 1e-5f * scale;
+    return float(in_.entries[L.cursor[k]].depth) < L.covered[k] - 1e-5f * scale;
+  }
+
+  // Lanes in `behind` start this segment before `covered`: their front
+  // moves to it (or to the exit, when all of the segment is covered), so
+  // only the rest is integrated. The screen scalar is linear in Z.
+  void skip_covered(Lanes<W>& L, I behind, F z_exit, F s_exit) const {
+    const F z_front = vmin(L.covered, z_exit);
+    const F run = z_exit - L.z;
+    const F part = run > 0 ? (z_front - L.z) / (run > 0 ? run : splat<F>(1.0f)) : F{};
+    L.s = behind ? L.s + (s_exit - L.s) * part : L.s;
+    L.z = behind ? z_front : L.z;
+    if constexpr (!Scalars::kPerCell) {
+      const F value = in_.perspective ? L.s / -L.z : L.s;
+      L.value = behind ? value : L.value;
+      if (!in_.exact) {
+        F front[4];
+        transfer_.at(L.value, front);
+        for (int c = 0; c < 4; ++c) L.front[c] = behind ? front[c] : L.front[c];
+      }
+    }
   }
 
   void step(Lanes<W>& L);
@@ -638,6 +664,11 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   }
   if constexpr (Scalars::kPerCell) s_exit = L.s = L.value = gather<W>(in_.cell_s, L.tet);
 
+  // A part entered before where the ray left another: skip what is
+  // covered (rare, so out of line).
+  const I behind = ok & (L.z < L.covered);
+  if (mask_bits<W>(behind)) [[unlikely]] skip_covered(L, behind, z_exit, s_exit);
+
   // Perspective: s = (s/h) h and the length k (h1 - h0), h = -1/Z.
   F value_exit = s_exit, length = z_exit - L.z;
   if (in_.perspective) {
@@ -705,11 +736,9 @@ void TileWalker<W, Scalars>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I
     } else if (stop[k] || ++L.cursor[k] == L.end[k]) {
       finish_pixel(L, k);
       start_pixel(L, k);
-    } else if (leave[k] && overlaps(L, k)) {
-      L.flags[k] |= kPixelRedo;  // the scalar path cuts the overlap
-      finish_pixel(L, k);
-      start_pixel(L, k);
     } else if (leave[k]) {
+      L.covered[k] = __builtin_fmaxf(L.covered[k], L.z[k]);
+      if (overlaps(L, k)) L.flags[k] |= kPixelOverlap;
       enter(L, k);  // the next entry of the pixel's list
     }
   }

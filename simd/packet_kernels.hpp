@@ -112,6 +112,7 @@ enum PixelFlag : uint8_t {
   kPixelActive = 1,      // the ray entered the mesh
   kPixelDegenerate = 2,  // it crossed an edge or vertex exactly (tie rule used)
   kPixelRedo = 4,        // the packet walk could not follow it: redo it in double
+  kPixelOverlap = 8,     // it entered a part of the mesh before where it left another
 };
 
 struct WalkTileOutput {

@@ -117,24 +117,38 @@ inline void load_rows4(const uint32_t* rows, typename Pack<W>::I idx, typename P
   for (int c = 0; c < 4; ++c) out[c] = typename Pack<W>::I(f[c]);
 }
 
-// A small table (n entries) read per lane: from a register by a permute
-// where it fits one vector, else by a gather.
+// A small table (n entries) read per lane: from registers by permutes
+// where it fits 32 entries (two vectors of 16, four of 8: a transfer
+// function of a ParaView colour map has 10 to 30 points), else by a
+// gather.
 template <int W>
 struct SmallTable {
-  typename Pack<W>::F reg{};
+  static constexpr int kRegisters = W == 16 ? 2 : W == 8 ? 4 : 0;
+  typename Pack<W>::F reg[kRegisters > 0 ? kRegisters : 1]{};
   const float* data = nullptr;
-  bool in_register = false;
+  int registers = 0;  // in use; 0: read by gathers
 
   SmallTable() = default;
-  SmallTable(const float* table, int n) : data(table), in_register(n <= W && W >= 8) {
-    if (in_register)
-      for (int k = 0; k < n; ++k) reg[k] = table[k];
+  SmallTable(const float* table, int n) : data(table) {
+    if (n > kRegisters * W) return;
+    registers = (n + W - 1) / W;
+    for (int k = 0; k < n; ++k) reg[k / W][k % W] = table[k];
   }
   typename Pack<W>::F operator[](typename Pack<W>::I idx) const {
+    using F = typename Pack<W>::F;
     if constexpr (W == 16) {
-      if (in_register) return typename Pack<W>::F(_mm512_maskz_permutexvar_ps(0xFFFF, __m512i(idx), __m512(reg)));
+      if (registers == 1) return F(_mm512_maskz_permutexvar_ps(0xFFFF, __m512i(idx), __m512(reg[0])));
+      if (registers == 2)  // bit 4 of the index picks the vector
+        return F(_mm512_maskz_permutex2var_ps(0xFFFF, __m512(reg[0]), __m512i(idx), __m512(reg[1])));
     } else if constexpr (W == 8) {
-      if (in_register) return typename Pack<W>::F(_mm256_permutevar8x32_ps(__m256(reg), __m256i(idx)));
+      if (registers > 0) {
+        F r = F(_mm256_permutevar8x32_ps(__m256(reg[0]), __m256i(idx)));
+        for (int k = 1; k < registers; ++k) {
+          const F part = F(_mm256_permutevar8x32_ps(__m256(reg[k]), __m256i(idx)));
+          r = (idx >> 3) == k ? part : r;
+        }
+        return r;
+      }
     }
     return gather<W>(data, idx);
   }

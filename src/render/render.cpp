@@ -296,6 +296,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
           if (!zone.pixel.empty() && zone.pixel[size_t(j) * grid.width + i]) continue;
           c.active += (f & simd::kPixelActive) != 0;
           c.degenerate += (f & simd::kPixelDegenerate) != 0;
+          c.overlapped += (f & simd::kPixelOverlap) != 0;
           const float* p = &rgba[4 * local];
           compositor.store(image, i, j, p[0], p[1], p[2], p[3]);
           depth.set(size_t(j) * grid.width + i, tile_depth[local]);
@@ -463,6 +464,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
             continue;
           }
           tile_counts[t].degenerate += (flags[local] & simd::kPixelDegenerate) != 0;
+          tile_counts[t].overlapped += (flags[local] & simd::kPixelOverlap) != 0;
           tile_counts[t].samples += start_samples[p];
           ++tile_counts[t].active;
           const float* c = &rgba[4 * local];
