@@ -25,16 +25,26 @@ inline typename Pack<W>::F exp_nonpositive(typename Pack<W>::F x) {
   return in_range ? p * F((k + 127) << 23) : F{};  // times 2^k, built in the exponent bits
 }
 
-// 1 - exp(-d) for d >= 0 (given exp_d = exp(-d)), without the
+// zeta = exp(-d) and 1 - zeta for d >= 0, the latter without the
 // cancellation of 1 - exp for thin pieces: its series below d = 1/4
-// (relative error under 1e-9).
+// (relative error under 1e-9). When every lane in `mask` is that thin
+// (most pieces of a fine mesh), zeta is 1 minus the series and exp is not
+// evaluated.
 template <int W>
-inline typename Pack<W>::F one_minus_exp(typename Pack<W>::F d, typename Pack<W>::F exp_d) {
+inline void transmittance(typename Pack<W>::I mask, typename Pack<W>::F d, typename Pack<W>::F& zeta,
+                          typename Pack<W>::F& one_minus_zeta) {
   using F = typename Pack<W>::F;
   F p = splat<F>(1.0f);
   for (int n = 8; n >= 2; --n) p = vfma<W>(d * (-1.0f / float(n)), p, splat<F>(1.0f));
   const F series = d * p;  // d - d^2/2 + d^3/6 - ...
-  return d < 0.25f ? series : 1.0f - exp_d;
+  const typename Pack<W>::I thin = d < 0.25f;
+  if (mask_bits<W>(mask & ~thin) == 0) {
+    zeta = 1.0f - series;
+    one_minus_zeta = series;
+    return;
+  }
+  zeta = exp_nonpositive<W>(-d);
+  one_minus_zeta = thin ? series : 1.0f - zeta;
 }
 
 // Psi = \int_0^1 exp(-(a u + b u^2)) du near a = b = 0:
@@ -130,8 +140,8 @@ inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
   using I = typename Pack<W>::I;
   const F a = length * front[3], b = 0.5f * length * (back[3] - front[3]);
   const F depth = a + b;
-  const F zeta = exp_nonpositive<W>(-depth);
-  const F one_minus_zeta = one_minus_exp<W>(depth, zeta);
+  F zeta, one_minus_zeta;
+  transmittance<W>(mask, depth, zeta, one_minus_zeta);
   // Psi by the series, by (1 - zeta) / a for b = 0, or in closed form.
   auto inside = [&](const SeriesCoefficients& c) { return (a <= c.max_a) & (b <= c.max_b) & (b >= -c.max_b); };
   const I series = inside(kLargeSeries);
