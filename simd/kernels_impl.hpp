@@ -339,11 +339,14 @@ inline void integrate_paper(const typename Pack<W>::F front[4], const typename P
                             typename Pack<W>::F length, typename Pack<W>::F color[4]) {
   using F = typename Pack<W>::F;
   const F k1 = 0.5f * (1.0f - color[3]) * length, k2 = length * length * (1.0f / 24);
-  for (int c = 0; c < 3; ++c)
-    color[c] += k1 * (front[c] + back[c]) -
-                k2 * (3.0f * front[c] * front[3] + 5.0f * back[c] * front[3] + front[c] * back[3] +
-                      3.0f * back[c] * back[3]);
-  color[3] = vmin(splat<F>(1.0f), color[3] + 0.5f * (front[3] + back[3]) * length);
+  // 3 f t_f + 5 b t_f + f t_b + 3 b t_b = f (3 t_f + t_b) + b (5 t_f + 3 t_b)
+  const F p = vfma<W>(splat<F>(3.0f), front[3], back[3]);
+  const F q = vfma<W>(splat<F>(5.0f), front[3], 3.0f * back[3]);
+  for (int c = 0; c < 3; ++c) {
+    const F second = vfma<W>(front[c], p, back[c] * q);
+    color[c] = vfma<W>(k1, front[c] + back[c], vfma<W>(-k2, second, color[c]));
+  }
+  color[3] = vmin(splat<F>(1.0f), vfma<W>(0.5f * (front[3] + back[3]), length, color[3]));
 }
 
 // The `exact` model over one segment per lane, s0 -> s1 over `length`:
