@@ -35,6 +35,7 @@ struct Edge {
   typename Pack<W>::F value;  // twice the signed area of (a, b, p), direction a -> b
   typename Pack<W>::F len2;   // squared projected length of the edge
   typename Pack<W>::I pos, neg;  // sign masks (both 0 for a zero-length edge)
+  uint32_t zeros = 0;  // walk_edge: lanes whose value is an exact zero
 };
 
 // The signs of the edge lo -> hi (lower point index first) at p, and its
@@ -113,6 +114,7 @@ inline Edge<W> walk_edge(const ScreenF& sp, typename Pack<W>::I live, typename P
     int sign = exact::float_edge_sign(sp.x[lo], sp.y[lo], sp.x[hi], sp.y[hi], px[k], py[k]);
     if (sign == 0) {
       e.value[k] = 0;
+      e.zeros |= 1u << k;
       sign = exact::tie_sign(sp.x[lo], sp.y[lo], sp.x[hi], sp.y[hi]);
     }
     if (flip) sign = -sign;
@@ -686,15 +688,22 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   }
   L.samples -= ok;  // a true mask is -1
   out_.lane_steps += W;
-  uint32_t degenerate = mask_bits<W>(ok & ((e0 == 0) | (e1 == 0) | (e2 == 0)));
-  while (degenerate) {
-    L.flags[__builtin_ctz(degenerate)] |= kPixelDegenerate;
-    degenerate &= degenerate - 1;
+  // An exact zero among the exit face's values: the ray crossed its edge
+  // or a vertex. New ones come only from walk_edge's exact path (outside
+  // its bound a value is not zero); the kept one was flagged when made.
+  if (da.zeros | db.zeros | dc.zeros) [[unlikely]] {
+    uint32_t degenerate = mask_bits<W>(ok & ((e0 == 0) | (e1 == 0) | (e2 == 0)));
+    while (degenerate) {
+      L.flags[__builtin_ctz(degenerate)] |= kPixelDegenerate;
+      degenerate &= degenerate - 1;
+    }
   }
 
-  L.z = ok ? z_exit : L.z;
-  L.s = ok ? s_exit : L.s;
-  L.value = ok ? value_exit : L.value;
+  // A lane that is not ok is retired below (or was already): what it
+  // carries no longer matters, so no blends.
+  L.z = z_exit;
+  L.s = s_exit;
+  L.value = value_exit;
   // A near tet ahead: the near zone's walk redoes this ray.
   I enters_near{};
   if (in_.near_tets) {
@@ -723,7 +732,7 @@ void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   // Per cell, the front of the segment has the cell's value too.
   const F* front = Scalars::kPerCell ? back : L.front;
   integrate_paper<W>(front, back, length, L.color);
-  for (int c = 0; c < 4; ++c) L.front[c] = ok ? back[c] : L.front[c];
+  for (int c = 0; c < 4; ++c) L.front[c] = back[c];  // lanes not ok are retired
 }
 
 // Lanes that finished a ray, left a part of the mesh, or could not go on.
