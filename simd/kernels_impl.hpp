@@ -25,11 +25,12 @@ constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 // ---------------------------------------------------------------------------
 // The edge test, W pixels at a time.
 //
-// The same canonical evaluation as the scalar reference: from the lower
-// point index to the higher one, negated for the other direction, exact
-// zeros decided by the symbolic tie rule. Every caller (visibility, walk,
-// the test kernel) goes through this one function, so two triangles that
-// share an edge always see bitwise-opposite values and signs.
+// Visibility and the test kernel use the same canonical evaluation as the
+// scalar reference: from the lower point index to the higher one, negated
+// for the other direction, exact zeros decided by the symbolic tie rule,
+// so two triangles that share an edge see bitwise-opposite values and
+// signs. The walk evaluates its edges in another form (walk_edge) with the
+// same exact signs.
 template <int W>
 struct Edge {
   typename Pack<W>::F value;  // twice the signed area of (a, b, p), direction a -> b
@@ -63,23 +64,6 @@ inline void canonical_edge(typename Pack<W>::F lx, typename Pack<W>::F ly, typen
     pos[k] = sign > 0 ? -1 : 0;
     neg[k] = sign < 0 ? -1 : 0;
   }
-}
-
-// The edge a -> b, each lane with its own points (the walk).
-template <int W>
-inline Edge<W> directed_edge(typename Pack<W>::I ia, typename Pack<W>::F ax, typename Pack<W>::F ay,
-                             typename Pack<W>::I ib, typename Pack<W>::F bx, typename Pack<W>::F by,
-                             typename Pack<W>::F px, typename Pack<W>::F py) {
-  using F = typename Pack<W>::F;
-  using I = typename Pack<W>::I;
-  const I flip = ia > ib;
-  const F lx = flip ? bx : ax, ly = flip ? by : ay;
-  const F hx = flip ? ax : bx, hy = flip ? ay : by;
-  const F dx = hx - lx, dy = hy - ly;
-  F e;
-  I pos, neg;
-  canonical_edge<W>(lx, ly, hx, hy, dx, dy, px, py, e, pos, neg);
-  return {flip ? -e : e, dx * dx + dy * dy, flip ? neg : pos, flip ? pos : neg};
 }
 
 // The walk's edge from the new point d to a carried point q, both given
@@ -135,8 +119,7 @@ inline float edge_value(uint32_t ia, float ax, float ay, uint32_t ib, float bx, 
 }
 
 // A triangle's three edges, ordered canonically once (lower point index
-// first) and broadcast to all lanes: the same values as directed_edge
-// computes per lane, without its per-lane selects.
+// first) and broadcast to all lanes.
 template <int W>
 struct TrianglePack {
   typename Pack<W>::F lx[3], ly[3], hx[3], hy[3], dx[3], dy[3];

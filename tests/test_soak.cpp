@@ -8,6 +8,7 @@
 //
 //   test_soak                 the short run of the suite
 //   test_soak --minutes N     runs cases for N minutes and prints the counts
+//   test_soak --seed N        runs the one case N (to look at a mismatch again)
 #include <chrono>
 #include <cstring>
 #include <iostream>
@@ -25,6 +26,7 @@ namespace tetcast {
 namespace {
 
 double g_minutes = 0;  // 0: the short run
+uint64_t g_seed = 0;    // not 0: only this case
 
 constexpr double kReferenceTolerance = 1e-5;  // scalar path against brute force (as test_walk_bruteforce)
 constexpr double kPacketTolerance = 1e-3;     // float packets against the double scalar path
@@ -175,8 +177,9 @@ TEST(Soak, RandomMeshesAndCamerasAgreeWithTheReferences) {
   auto elapsed_minutes = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 60;
   };
-  for (uint64_t seed = 1;; ++seed) {
+  for (uint64_t seed = g_seed ? g_seed : 1;; ++seed) {
     run_case(seed, counts);
+    if (g_seed) break;
     if (g_minutes > 0 ? elapsed_minutes() >= g_minutes : seed >= 60) break;
   }
   std::cout << "[soak] " << counts.cases << " cases, " << counts.images << " images, " << counts.pixels
@@ -193,5 +196,6 @@ int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   for (int k = 1; k + 1 < argc; ++k)
     if (std::strcmp(argv[k], "--minutes") == 0) tetcast::g_minutes = std::atof(argv[k + 1]);
+    else if (std::strcmp(argv[k], "--seed") == 0) tetcast::g_seed = std::strtoull(argv[k + 1], nullptr, 10);
   return RUN_ALL_TESTS();
 }
