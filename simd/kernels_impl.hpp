@@ -553,14 +553,19 @@ class TileWalker {
     return float(in_.entries[L.cursor[k]].depth) < L.covered[k] - 1e-5f * scale;
   }
 
+  // How far z_cut lies along the segment z0 -> z1 (0 for an empty one):
+  // where a cut segment's screen scalar is, the scalar being linear in Z.
+  static F fraction_to(F z0, F z1, F z_cut) {
+    const F run = z1 - z0;
+    return run > 0 ? (z_cut - z0) / (run > 0 ? run : splat<F>(1.0f)) : F{};
+  }
+
   // Lanes in `behind` start this segment before `covered`: their front
   // moves to it (or to the exit, when all of the segment is covered), so
   // only the rest is integrated. The screen scalar is linear in Z.
   void skip_covered(Lanes<W>& L, I behind, F z_exit, F s_exit) const {
     const F z_front = vmin(L.covered, z_exit);
-    const F run = z_exit - L.z;
-    const F part = run > 0 ? (z_front - L.z) / (run > 0 ? run : splat<F>(1.0f)) : F{};
-    L.s = behind ? L.s + (s_exit - L.s) * part : L.s;
+    L.s = behind ? L.s + (s_exit - L.s) * fraction_to(L.z, z_exit, z_front) : L.s;
     L.z = behind ? z_front : L.z;
     if constexpr (!Scalars::kPerCell) {
       const F value = in_.perspective ? L.s / -L.z : L.s;
@@ -645,9 +650,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const I ends = ok & (z_exit >= L.z_end);
   if (mask_bits<W>(ends)) {
     const F z_stop = vmax(L.z, L.z_end);
-    const F run = z_exit - L.z;
-    const F part = run > 0 ? (z_stop - L.z) / (run > 0 ? run : splat<F>(1.0f)) : F{};
-    s_exit = ends ? L.s + (s_exit - L.s) * part : s_exit;
+    s_exit = ends ? L.s + (s_exit - L.s) * fraction_to(L.z, z_exit, z_stop) : s_exit;
     z_exit = ends ? z_stop : z_exit;
   }
   if constexpr (Scalars::kPerCell) s_exit = L.s = L.value = gather<W>(in_.cell_s, L.tet);
