@@ -11,7 +11,9 @@
 //   test_soak --seed N        runs the one case N (to look at a mismatch again)
 #include <chrono>
 #include <cstring>
+#include <array>
 #include <iostream>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -31,38 +33,67 @@ uint64_t g_seed = 0;    // not 0: only this case
 constexpr double kReferenceTolerance = 1e-5;  // scalar path against brute force (as test_walk_bruteforce)
 constexpr double kPacketTolerance = 1e-3;     // float packets against the double scalar path
 
+// True when the mesh folds over itself somewhere: two tets on one face whose
+// far points lie on the same side of it. Such a mesh covers some points
+// twice, with two different interpolations of the field there, so it is no
+// valid mesh (folded meshes are the hostile tests' business, not the soak's).
+bool folds(const TetMesh& m) {
+  auto side = [&](const std::array<uint32_t, 3>& f, uint32_t d) {
+    const glm::dvec3 a(m.x[f[0]], m.y[f[0]], m.z[f[0]]), b(m.x[f[1]], m.y[f[1]], m.z[f[1]]),
+        c(m.x[f[2]], m.y[f[2]], m.z[f[2]]), p(m.x[d], m.y[d], m.z[d]);
+    const double v = glm::dot(glm::cross(b - a, c - a), p - a);
+    return v > 0 ? 1 : v < 0 ? -1 : 0;
+  };
+  std::map<std::array<uint32_t, 3>, int> first_side;
+  for (size_t t = 0; t < m.tet_count(); ++t)
+    for (int skip = 0; skip < 4; ++skip) {
+      std::array<uint32_t, 3> f;
+      for (int k = 0, n = 0; k < 4; ++k)
+        if (k != skip) f[n++] = m.tets[4 * t + k];
+      std::sort(f.begin(), f.end());
+      const int s = side(f, m.tets[4 * t + skip]);
+      if (s == 0) return true;
+      auto [it, inserted] = first_side.emplace(f, s);
+      if (!inserted && it->second == s) return true;
+    }
+  return false;
+}
+
 // A grid of ni x nj x nk hexahedra with random jitter and random point
 // numbering, split by the tetrahedralisation stage; some hexes left out
-// (cavities, or two components when a whole layer goes).
+// (cavities, or two components when a whole layer goes). A jitter that
+// folds the grid is drawn again.
 TetMesh random_hex_mesh(std::mt19937& rng) {
   std::uniform_int_distribution<int> size(2, 6);
   const int ni = size(rng), nj = size(rng), nk = size(rng);
   std::uniform_real_distribution<double> jitter(-0.22, 0.22), unit(0, 1);
-  CellMesh m;
-  m.source = "random hexahedra";
   auto id = [&](int i, int j, int k) { return uint32_t(i + (ni + 1) * (j + (nj + 1) * k)); };
-  for (int k = 0; k <= nk; ++k)
-    for (int j = 0; j <= nj; ++j)
-      for (int i = 0; i <= ni; ++i) m.add_point(i + jitter(rng), j + jitter(rng), k + jitter(rng));
   const double holes = unit(rng) < 0.5 ? 0.0 : 0.25;
   const int cut_layer = unit(rng) < 0.3 && nk > 2 ? 1 + int(rng() % uint32_t(nk - 2)) : -1;
+  std::vector<std::array<uint32_t, 8>> hexes;
   for (int k = 0; k < nk; ++k)
     for (int j = 0; j < nj; ++j)
       for (int i = 0; i < ni; ++i) {
         if (k == cut_layer || unit(rng) < holes) continue;
-        const uint32_t h[8] = {id(i, j, k),     id(i + 1, j, k),     id(i + 1, j + 1, k),     id(i, j + 1, k),
-                               id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
-        m.add_cell(kHexahedron, h);
+        hexes.push_back({id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k), id(i, j, k + 1),
+                         id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)});
       }
-  if (m.types.empty()) {
-    const uint32_t h[8] = {id(0, 0, 0), id(1, 0, 0), id(1, 1, 0), id(0, 1, 0),
-                           id(0, 0, 1), id(1, 0, 1), id(1, 1, 1), id(0, 1, 1)};
-    m.add_cell(kHexahedron, h);
+  if (hexes.empty())
+    hexes.push_back({id(0, 0, 0), id(1, 0, 0), id(1, 1, 0), id(0, 1, 0), id(0, 0, 1), id(1, 0, 1), id(1, 1, 1),
+                     id(0, 1, 1)});
+  for (;;) {
+    CellMesh m;
+    m.source = "random hexahedra";
+    for (int k = 0; k <= nk; ++k)
+      for (int j = 0; j <= nj; ++j)
+        for (int i = 0; i <= ni; ++i) m.add_point(i + jitter(rng), j + jitter(rng), k + jitter(rng));
+    for (const auto& h : hexes) m.add_cell(kHexahedron, h);
+    DataArray field{"field", 1, {}};
+    for (size_t p = 0; p < m.point_count(); ++p) field.values.push_back(test::smooth_scalar(m.x[p], m.y[p], m.z[p]));
+    m.point_data.push_back(std::move(field));
+    TetMesh tets = TetMesh::from_cells(m);
+    if (!folds(tets)) return tets;
   }
-  DataArray field{"field", 1, {}};
-  for (size_t p = 0; p < m.point_count(); ++p) field.values.push_back(test::smooth_scalar(m.x[p], m.y[p], m.z[p]));
-  m.point_data.push_back(std::move(field));
-  return TetMesh::from_cells(m);
 }
 
 struct Case {
@@ -153,10 +184,12 @@ void run_case(uint64_t seed, Counts& counts) {
   ++counts.cases;
   ++counts.images;
   counts.pixels += scalar.stats.active_pixels;
-  if (d > kReferenceTolerance || scalar.stats.lost_pixels) {
+  // The meshes are valid (no folds, no overlapping parts), so no ray may
+  // find itself inside the mesh twice over.
+  if (d > kReferenceTolerance || scalar.stats.lost_pixels || scalar.stats.overlapping_pixels) {
     ++counts.mismatches;
     ADD_FAILURE() << "seed " << seed << " (" << c.name << "): scalar path against brute force differs by " << d
-                  << ", lost " << scalar.stats.lost_pixels;
+                  << ", lost " << scalar.stats.lost_pixels << ", overlapping " << scalar.stats.overlapping_pixels;
   }
   for (Isa isa : {Isa::sse4, Isa::avx2, Isa::avx512}) {
     if (!isa_supported(isa)) continue;
