@@ -8,7 +8,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -280,6 +282,45 @@ TEST(AutoTransferFunction, TransparentWhereTheMassIsOpaqueInTheTails) {
   for (double v : values) mean += tf.at(255 * v).a / values.size();
   EXPECT_GT(mean * 20, 0.5);
   EXPECT_LT(mean * 20, 3);
+}
+
+// The 130 histogram points are thinned to at most 32 (docs/formats.md):
+// the thinned function must still follow the documented opacity formula,
+// evaluated here bin by bin.
+TEST(AutoTransferFunction, ThinnedToThirtyTwoPointsThatFollowTheHistogram) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> bulk(0.3, 0.08), tail(0.75, 0.05);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::vector<double> values;
+  for (int i = 0; i < 20000; ++i) values.push_back(std::clamp(unit(rng) < 0.8 ? bulk(rng) : tail(rng), 0.0, 1.0));
+  const double path_units = 10;
+  const ColorMap gray = builtin_colormap("gray");
+  const TransferFunction tf = auto_transfer_function(values, 0, 1, gray, path_units);
+  EXPECT_LE(tf.points().size(), 32u);
+  EXPECT_GE(tf.points().size(), 8u);  // a two-bump histogram needs more than a few lines
+
+  // The formula: counts in 128 bins, smoothed [1 2 1], w = max(0.03, 1 - sqrt(m / m_max)),
+  // attenuation 1.5 w / (mean w * path_units), capped at 4.
+  constexpr int kBins = 128;
+  std::vector<double> count(kBins), mass(kBins), weight(kBins);
+  for (double v : values) count[std::min(int(v * kBins), kBins - 1)] += 1;
+  for (int i = 0; i < kBins; ++i)
+    mass[i] = (2 * count[i] + count[std::max(i - 1, 0)] + count[std::min(i + 1, kBins - 1)]) / 4;
+  const double peak = *std::max_element(mass.begin(), mass.end());
+  double mean = 0;
+  for (int i = 0; i < kBins; ++i) {
+    weight[i] = std::max(0.03, 1 - std::sqrt(mass[i] / peak));
+    mean += weight[i] * count[i] / double(values.size());
+  }
+  double full = 0, worst = 0;
+  for (int i = 0; i < kBins; ++i) full = std::max(full, std::min(4.0, 1.5 * weight[i] / (mean * path_units)));
+  for (int i = 0; i < kBins; ++i) {
+    const double s = 255.0 * (i + 0.5) / kBins;
+    const double expected = std::min(4.0, 1.5 * weight[i] / (mean * path_units));
+    worst = std::max(worst, std::abs(tf.at(s).a - expected) / full);
+  }
+  std::cout << "[thinned] " << tf.points().size() << " points, attenuation within " << worst << " of the largest\n";
+  EXPECT_LT(worst, 0.05) << "attenuation off the histogram's by this fraction of its largest";
 }
 
 TEST(AutoTransferFunction, ConstantAndEmptyInputGiveAValidFunction) {

@@ -508,12 +508,60 @@ TransferFunction TransferFunction::from_colormap(const ColorMap& map) {
 }
 
 // ----------------------------------------------------- automatic ramp
+namespace {
+
+// How far a point lies from the straight line between two others, in
+// colour (absolute) and in attenuation (as a fraction of `full_attenuation`).
+double line_error(const TransferPoint& a, const TransferPoint& b, const TransferPoint& m, double full_attenuation) {
+  const double t = (m.s - a.s) / (b.s - a.s);
+  auto lerp = [t](double u, double v) { return u + t * (v - u); };
+  return std::max({std::abs(m.r - lerp(a.r, b.r)), std::abs(m.g - lerp(a.g, b.g)), std::abs(m.b - lerp(a.b, b.b)),
+                   std::abs(m.a - lerp(a.a, b.a)) / full_attenuation});
+}
+
+// The fewest of `points` (greedily, first and last kept) that follow all
+// of them to within `tolerance`.
+std::vector<TransferPoint> follow_within(const std::vector<TransferPoint>& points, double tolerance,
+                                         double full_attenuation) {
+  std::vector<TransferPoint> out{points.front()};
+  for (size_t i = 0; i + 1 < points.size();) {
+    size_t j = i + 1;
+    auto fits = [&](size_t end) {
+      for (size_t k = i + 1; k < end; ++k)
+        if (line_error(points[i], points[end], points[k], full_attenuation) > tolerance) return false;
+      return true;
+    };
+    while (j + 1 < points.size() && fits(j + 1)) ++j;
+    out.push_back(points[j]);
+    i = j;
+  }
+  return out;
+}
+
+// The exact integrator splits a segment at every control point it crosses,
+// and the packet kernels keep tables of up to 32 points in registers, so
+// the histogram's points are thinned to at most that many: the smallest
+// tolerance (from 1/256) at which straight lines between fewer points
+// still follow them all.
+std::vector<TransferPoint> thin_to(std::vector<TransferPoint> points, size_t max_points) {
+  double full_attenuation = 0;
+  for (const TransferPoint& p : points) full_attenuation = std::max(full_attenuation, p.a);
+  if (points.size() <= max_points || !(full_attenuation > 0)) return points;
+  for (double tolerance = 1.0 / 256;; tolerance *= 1.25) {
+    std::vector<TransferPoint> out = follow_within(points, tolerance, full_attenuation);
+    if (out.size() <= max_points) return out;
+  }
+}
+
+}  // namespace
+
 TransferFunction auto_transfer_function(std::span<const double> scalars, double lo, double hi,
                                         const ColorMap& colors, double path_units) {
   constexpr int kBins = 128;
   constexpr double kFloor = 0.03;      // the bulk keeps a trace of opacity
   constexpr double kDepth = 1.5;       // optical depth of a typical ray
   constexpr double kMaxAttenuation = 4;
+  constexpr size_t kMaxPoints = 32;
   std::array<double, kBins> count{};
   const double width = hi > lo ? (hi - lo) / kBins : 0;
   double total = 0;
@@ -566,7 +614,7 @@ TransferFunction auto_transfer_function(std::span<const double> scalars, double 
   add(0, weight[0]);
   for (int i = 0; i < kBins; ++i) add(255.0 * (i + 0.5) / kBins, weight[i]);
   add(255, weight[kBins - 1]);
-  return TransferFunction(std::move(points), "<automatic transfer function (" + colors.name + ")>");
+  return TransferFunction(thin_to(std::move(points), kMaxPoints), "<automatic transfer function (" + colors.name + ")>");
 }
 
 double default_unit_distance(const Bounds& b, uint64_t cells) {
