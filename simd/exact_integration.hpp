@@ -34,8 +34,14 @@ template <int W>
 inline void transmittance(typename Pack<W>::I mask, typename Pack<W>::F d, typename Pack<W>::F& zeta,
                           typename Pack<W>::F& one_minus_zeta) {
   using F = typename Pack<W>::F;
-  F p = splat<F>(1.0f);
-  for (int n = 8; n >= 2; --n) p = vfma<W>(d * (-1.0f / float(n)), p, splat<F>(1.0f));
+  // d (1 - d/2! + d^2/3! - ... - d^7/8!), by Estrin's scheme: the colour
+  // of a piece waits on this, and Horner's chain of 7 FMAs was the
+  // longest wait of the exact step.
+  const F d2 = d * d, d4 = d2 * d2;
+  const F q0 = vfma<W>(d, splat<F>(-1.0f / 2), splat<F>(1.0f)), q1 = vfma<W>(d, splat<F>(-1.0f / 24), splat<F>(1.0f / 6));
+  const F q2 = vfma<W>(d, splat<F>(-1.0f / 720), splat<F>(1.0f / 120));
+  const F q3 = vfma<W>(d, splat<F>(-1.0f / 40320), splat<F>(1.0f / 5040));
+  const F p = vfma<W>(vfma<W>(q3, d2, q2), d4, vfma<W>(q1, d2, q0));
   const F series = d * p;  // d - d^2/2 + d^3/6 - ...
   const typename Pack<W>::I thin = d < 0.25f;
   if (mask_bits<W>(mask & ~thin) == 0) {
@@ -87,17 +93,24 @@ inline constexpr SeriesCoefficients kLargeSeries = series_coefficients(0.5, 0.25
 static_assert(kLargeSeries.degree[0] < kSeriesJ - 1 && kLargeSeries.rows < kSeriesK,
               "the series tables are too small for their region");
 
+// Row k of the series by Horner's rule in -a, c[k][j] + (-a) (c[k][j+1] + ...),
+// unrolled at compile time: every coefficient is a constant operand.
+template <int W, const SeriesCoefficients& S, int K, int J = 0>
+inline typename Pack<W>::F series_row(typename Pack<W>::F na) {
+  using F = typename Pack<W>::F;
+  static_assert(S.degree[K] >= 0, "a row of the series with no term below its last");
+  if constexpr (J == S.degree[K]) return splat<F>(S.c[K][J]);
+  else return vfma<W>(series_row<W, S, K, J + 1>(na), na, splat<F>(S.c[K][J]));
+}
+// Rows k >= K by Horner's rule in -b.
+template <int W, const SeriesCoefficients& S, int K = 0>
+inline typename Pack<W>::F series_rows(typename Pack<W>::F na, typename Pack<W>::F nb) {
+  if constexpr (K == S.rows - 1) return series_row<W, S, K>(na);
+  else return vfma<W>(series_rows<W, S, K + 1>(na, nb), nb, series_row<W, S, K>(na));
+}
 template <int W, const SeriesCoefficients& S>
 inline typename Pack<W>::F psi_minus_one_series(typename Pack<W>::F a, typename Pack<W>::F b) {
-  using F = typename Pack<W>::F;
-  const F na = -a, nb = -b;
-  F sum{};
-  for (int k = S.rows - 1; k >= 0; --k) {
-    F p = splat<F>(S.c[k][S.degree[k]]);
-    for (int j = S.degree[k] - 1; j >= 0; --j) p = vfma<W>(p, na, splat<F>(S.c[k][j]));
-    sum = vfma<W>(sum, nb, p);
-  }
-  return sum;
+  return series_rows<W, S>(-a, -b);
 }
 
 // erfcx(x) (which = 0) or D(x) (which = 1) for x >= 0.

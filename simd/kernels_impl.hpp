@@ -254,9 +254,11 @@ struct TransferPack {
   SmallTable<W> lo, r, g, b, a, dr, dg, db, da;
   int points = 0;
   float first = 0, last = 0;
+  bool steps = false;  // two control points at one s: a jump there
   const TransferTable* table = nullptr;
 
   explicit TransferPack(const TransferTable& t) : table(&t) {
+    for (int p = 0; p + 1 < t.points; ++p) steps |= t.lo[p] == t.lo[p + 1];
     lo = {t.lo, t.points};
     const float* values[8] = {t.r, t.g, t.b, t.a, t.dr, t.dg, t.db, t.da};
     SmallTable<W>* tables[8] = {&r, &g, &b, &a, &dr, &dg, &db, &da};
@@ -266,12 +268,18 @@ struct TransferPack {
     last = t.lo[t.points - 1];
   }
 
-  // How many control points are <= s (or < s when `strict`).
+  // How many control points are <= s (or < s when `strict`). Up to 32,
+  // compared with every point (independent compares; a binary search is a
+  // chain of dependent table reads, slower here).
   typename Pack<W>::I count_below(typename Pack<W>::F s, bool strict) const {
     using I = typename Pack<W>::I;
     I c{};
     if (points <= 32) {
-      for (int p = 0; p < points; ++p) c -= strict ? s > lo.data[p] : s >= lo.data[p];  // true is -1
+#pragma GCC unroll 32
+      for (int p = 0; p < 32; ++p) {
+        if (p == points) break;
+        c -= strict ? s > lo.data[p] : s >= lo.data[p];  // true is -1
+      }
       return c;
     }
     int step = 1;
@@ -283,6 +291,19 @@ struct TransferPack {
       c = (cand <= points) & (strict ? v < s : v <= s) ? cand : c;
     }
     return c;
+  }
+  // Both counts. Without steps, the points < s are those <= s but one
+  // that equals s: one table read instead of a second pass, which pays
+  // from about 8 points.
+  void count_below(typename Pack<W>::F s, typename Pack<W>::I& le, typename Pack<W>::I& lt) const {
+    using I = typename Pack<W>::I;
+    le = count_below(s, false);
+    if (steps || points <= 8) {
+      lt = count_below(s, true);
+      return;
+    }
+    const I below = le - 1;
+    lt = (le > 0) & (lo[vmax(below, I{})] == s) ? below : le;
   }
   typename Pack<W>::I clamp_segment(typename Pack<W>::I k) const {
     using I = typename Pack<W>::I;
@@ -336,11 +357,14 @@ inline void integrate_paper(const typename Pack<W>::F front[4], const typename P
 
 // The `exact` model over one segment per lane, s0 -> s1 over `length`:
 // piece by piece between the control points that s crosses (the lanes
-// loop together until the one with the most pieces is done).
+// loop together until the one with the most pieces is done). `front`
+// holds the transfer function at s0 and is left at s1: a segment starts
+// where the last one ended, so each piece looks up only its back (unless
+// the function has steps, where the two sides differ).
 template <int W>
 void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
                      typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
-                     typename Pack<W>::F color[4]) {
+                     typename Pack<W>::F front[4], typename Pack<W>::F color[4]) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   const I up = s1 > s0, flat = s1 == s0;
@@ -348,7 +372,8 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
   const float inf = __builtin_inff();
   F s = s0;
   while (mask_bits<W>(todo)) {
-    const I le = tf.count_below(s, false), lt = tf.count_below(s, true);
+    I le, lt;
+    tf.count_below(s, le, lt);
     const I k = tf.clamp_segment(up | flat ? le - 1 : lt - 1);
     // The next control point in the direction of travel.
     const I next = up ? le : lt - 1;
@@ -356,11 +381,16 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
     const F point = tf.lo[vmin(vmax(next, I{}), splat<I>(tf.points - 1))];
     const F bound = has_next ? point : (up ? splat<F>(inf) : splat<F>(-inf));
     const F e = flat ? s1 : up ? vmin(s1, bound) : vmax(s1, bound);
-    F front[4], back[4];
-    tf.value(k, s, front);
-    tf.value(k, e, back);
+    // Where the function jumps, the front takes the value of this piece.
+    if (tf.steps) tf.value(k, s, front);
+    // A piece ending on a control point takes the point's own values (from
+    // the piece beyond, at its start), as a fresh lookup there would.
+    const I k_back = up & has_next & (e == bound) ? next : k;
+    F back[4];
+    tf.value(k_back, e, back);
     const F piece = flat ? length : (e - s) * scale;
     integrate_piece<W>(in, todo, front, back, piece, color);
+    for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
     s = e;
     // Done at s1, or with no control point left in the direction of
     // travel (then this piece ended at s1; also ends NaN lanes).
@@ -384,7 +414,7 @@ struct Lanes {
   // first, as the scalar path and the reference).
   F covered{};
   F color[4]{};  // premultiplied, front to back
-  F front[4]{};  // transfer function at s (paper integrator)
+  F front[4]{};  // transfer function at value
   // The entry face's points in three slots, in the tet's outward order up
   // to rotation: the previous exit face, or the list entry's face (see
   // step()). entry_e[j] is the edge value at the pixel of the edge between
@@ -527,11 +557,9 @@ class TileWalker {
     // Perspective: the screen scalar is s/h, with h = -1/Z.
     const float value = in_.perspective && !Scalars::kPerCell ? s / -L.z[k] : s;
     L.value[k] = value;
-    if (!in_.exact) {  // the paper integrator carries the front values
-      float tf[4];
-      transfer_.at(value, tf);
-      for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
-    }
+    float tf[4];  // carried from segment to segment
+    transfer_.at(value, tf);
+    for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
   }
 
   // Samples of rays redone on the scalar path are counted there.
@@ -570,11 +598,9 @@ class TileWalker {
     if constexpr (!Scalars::kPerCell) {
       const F value = in_.perspective ? L.s / -L.z : L.s;
       L.value = behind ? value : L.value;
-      if (!in_.exact) {
-        F front[4];
-        transfer_.at(L.value, front);
-        for (int c = 0; c < 4; ++c) L.front[c] = behind ? front[c] : L.front[c];
-      }
+      F front[4];
+      transfer_.at(L.value, front);
+      for (int c = 0; c < 4; ++c) L.front[c] = behind ? front[c] : L.front[c];
     }
   }
 
@@ -710,7 +736,9 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
 template <int W, class Scalars>
 void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   if (in_.exact) {
-    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.color);
+    // Per cell, the segment is flat at the cell's value.
+    if constexpr (Scalars::kPerCell) transfer_.at(s_back, L.front);
+    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color);
     return;
   }
   F back[4];
@@ -759,11 +787,12 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
       todo[k] = -1;
       for (int c = 0; c < 4; ++c) color[c][k] = rgba[4 * (first + k) + c];
     }
+    F f[4];
+    tf.at(front, f);
     if (in.exact) {
-      integrate_exact<W>(in, tf, todo, front, back, len, color);
+      integrate_exact<W>(in, tf, todo, front, back, len, f, color);
     } else {
-      F f[4], b[4];
-      tf.at(front, f);
+      F b[4];
       tf.at(back, b);
       integrate_paper<W>(f, b, len, color);
     }

@@ -433,19 +433,19 @@ namespace {
 // points, step transfer functions, and colour already in front.
 // Many control points, as a ParaView colour map or the automatic opacity
 // has: the kernels read up to 32 from registers, more from memory.
-TransferFunction many_points(int n) {
+TransferFunction many_points(int n, bool with_step = true) {
   std::vector<TransferPoint> p;
   for (int k = 0; k < n; ++k) {
     const double t = double(k) / (n - 1);
     p.push_back({255 * t, 0.5 + 0.5 * std::sin(7 * t), t, 1 - t, 2 * (0.6 + 0.5 * std::cos(11 * t))});
   }
-  p[n / 2].s = p[n / 2 + 1].s;  // a step
+  if (with_step) p[n / 2].s = p[n / 2 + 1].s;
   return TransferFunction(std::move(p));
 }
 
 TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
   const TransferFunction functions[] = {
-      many_points(24), many_points(32), many_points(130),
+      many_points(24), many_points(32), many_points(130), many_points(30, false), many_points(90, false),
       TransferFunction::default_function(),
       TransferFunction({{0, 0.1, 0.2, 0.9, 0.0}, {40, 0.1, 0.9, 0.7, 3.0}, {40, 0.9, 0.1, 0.1, 0.5},
                         {128, 0.9, 0.9, 0.1, 0.5}, {200, 0.2, 0.3, 0.1, 8.0}, {255, 1, 1, 1, 0.0}}),
