@@ -130,12 +130,13 @@ void BM_highway_point_in_triangle(benchmark::State& state, const simd::PacketKer
 }
 #endif
 
+// threads: 1, or 0 for all cores (the stage's scaling).
 void BM_packet_visibility(benchmark::State& state, const std::string& name,
-                          const simd::PacketKernels* k) {
+                          const simd::PacketKernels* k, int threads) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
   const PacketView& v = packet_view(name);
-  tbb::task_arena arena(1);
+  tbb::task_arena arena(threads ? threads : tbb::task_arena::automatic);
   CostCounter cost;
   size_t entries = 0;
   for (auto _ : state) {
@@ -221,10 +222,12 @@ void register_packet_benchmarks() {
 #endif
     for (const char* m : meshes) {
       const std::string mesh_name = m;
-      benchmark::RegisterBenchmark(("BM_packet_visibility/" + mesh_name + "_" + tag).c_str(),
-                                   BM_packet_visibility, mesh_name, k)
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
+        for (int threads : {1, 0})
+        benchmark::RegisterBenchmark(
+            ("BM_packet_visibility/" + mesh_name + "_" + tag + (threads ? "" : "_all_threads")).c_str(),
+            BM_packet_visibility, mesh_name, k, threads)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
       const Isa public_isa = isa == simd::Isa::sse4 ? Isa::sse4 : isa == simd::Isa::avx2 ? Isa::avx2 : Isa::avx512;
       for (int threads : {1, 0})
         benchmark::RegisterBenchmark(

@@ -20,33 +20,52 @@ using simd::TriangleCandidate;
 // hair (more for far coordinates) so that a centre the edge tests accept
 // is never outside it.
 template <class T>
+bool front_candidate(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
+                     std::span<const uint8_t> left_out, uint32_t handle, TriangleCandidate& out) {
+  const uint32_t* t = &pm.mesh.tets[4 * handle_tet(handle)];
+  const int* fv = kFaceVertices[handle_face(handle)];
+  const uint32_t u = t[fv[0]], v = t[fv[1]], w = t[fv[2]];
+  if (!left_out.empty() && (left_out[u] | left_out[v] | left_out[w])) return false;
+  double xs[3] = {sp.x[u], sp.x[v], sp.x[w]}, ys[3] = {sp.y[u], sp.y[v], sp.y[w]};
+  double minx = std::min({xs[0], xs[1], xs[2]}), maxx = std::max({xs[0], xs[1], xs[2]});
+  double miny = std::min({ys[0], ys[1], ys[2]}), maxy = std::max({ys[0], ys[1], ys[2]});
+  double area2 = simd::edge_value(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2]);
+  double extent = std::max(maxx - minx, maxy - miny);
+  if (area2 > 1e-5 * extent * extent) return false;
+  if (minx > width || maxx < 0 || miny > height || maxy < 0) return false;
+  // Float edge tests round in proportion to the coordinates' size.
+  const double far = std::max({std::abs(minx), std::abs(maxx), std::abs(miny), std::abs(maxy)});
+  const double hair = 1e-3 + 1e-6 * far;  // pixels
+  // Pixel centres c = i + 1/2 inside [min, max].
+  int i0 = std::max(0, int(std::ceil(minx - 0.5 - hair)));
+  int i1 = std::min(width - 1, int(std::floor(maxx - 0.5 + hair)));
+  int j0 = std::max(0, int(std::ceil(miny - 0.5 - hair)));
+  int j1 = std::min(height - 1, int(std::floor(maxy - 0.5 + hair)));
+  if (i0 > i1 || j0 > j1) return false;
+  out = {handle, u, v, w, i0, i1, j0, j1};
+  return true;
+}
+
+// In parallel over fixed chunks of the boundary, joined in chunk order, so
+// the candidates (and everything after them) do not depend on threads.
+template <class T>
 std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp,
                                                 int width, int height,
                                                 std::span<const uint8_t> left_out) {
+  constexpr size_t kChunk = 4096;
+  const std::vector<uint32_t>& faces = pm.connectivity.boundary_faces;
+  std::vector<std::vector<TriangleCandidate>> chunks((faces.size() + kChunk - 1) / kChunk);
+  tbb::parallel_for(size_t(0), chunks.size(), [&](size_t c) {
+    const size_t end = std::min(faces.size(), (c + 1) * kChunk);
+    TriangleCandidate cand;
+    for (size_t f = c * kChunk; f < end; ++f)
+      if (front_candidate(pm, sp, width, height, left_out, faces[f], cand)) chunks[c].push_back(cand);
+  });
+  size_t total = 0;
+  for (const auto& c : chunks) total += c.size();
   std::vector<TriangleCandidate> out;
-  for (uint32_t handle : pm.connectivity.boundary_faces) {
-    const uint32_t* t = &pm.mesh.tets[4 * handle_tet(handle)];
-    const int* fv = kFaceVertices[handle_face(handle)];
-    const uint32_t u = t[fv[0]], v = t[fv[1]], w = t[fv[2]];
-    if (!left_out.empty() && (left_out[u] | left_out[v] | left_out[w])) continue;
-    double xs[3] = {sp.x[u], sp.x[v], sp.x[w]}, ys[3] = {sp.y[u], sp.y[v], sp.y[w]};
-    double minx = std::min({xs[0], xs[1], xs[2]}), maxx = std::max({xs[0], xs[1], xs[2]});
-    double miny = std::min({ys[0], ys[1], ys[2]}), maxy = std::max({ys[0], ys[1], ys[2]});
-    double area2 = simd::edge_value(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2]);
-    double extent = std::max(maxx - minx, maxy - miny);
-    if (area2 > 1e-5 * extent * extent) continue;
-    if (minx > width || maxx < 0 || miny > height || maxy < 0) continue;
-    // Float edge tests round in proportion to the coordinates' size.
-    const double far = std::max({std::abs(minx), std::abs(maxx), std::abs(miny), std::abs(maxy)});
-    const double hair = 1e-3 + 1e-6 * far;  // pixels
-    // Pixel centres c = i + 1/2 inside [min, max].
-    int i0 = std::max(0, int(std::ceil(minx - 0.5 - hair)));
-    int i1 = std::min(width - 1, int(std::floor(maxx - 0.5 + hair)));
-    int j0 = std::max(0, int(std::ceil(miny - 0.5 - hair)));
-    int j1 = std::min(height - 1, int(std::floor(maxy - 0.5 + hair)));
-    if (i0 > i1 || j0 > j1) continue;
-    out.push_back({handle, u, v, w, i0, i1, j0, j1});
-  }
+  out.reserve(total);
+  for (const auto& c : chunks) out.insert(out.end(), c.begin(), c.end());
   return out;
 }
 
