@@ -303,7 +303,7 @@ struct TransferPack {
       return;
     }
     const I below = le - 1;
-    lt = (le > 0) & (lo[vmax(below, I{})] == s) ? below : le;
+    lt = ((le > 0) & (lo[vmax(below, I{})] == s)) ? below : le;
   }
   typename Pack<W>::I clamp_segment(typename Pack<W>::I k) const {
     using I = typename Pack<W>::I;
@@ -385,7 +385,7 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
     if (tf.steps) tf.value(k, s, front);
     // A piece ending on a control point takes the point's own values (from
     // the piece beyond, at its start), as a fresh lookup there would.
-    const I k_back = up & has_next & (e == bound) ? next : k;
+    const I k_back = (up & has_next & (e == bound)) ? next : k;
     F back[4];
     tf.value(k_back, e, back);
     const F piece = flat ? length : (e - s) * scale;

@@ -431,6 +431,51 @@ TEST(ExodusReader, Hdf5LibraryCrashIsAnError) {
   EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
 }
 
+// A CDF-1 header, built byte by byte: dimensions (name, length), then one
+// variable over `var_dims` of value type `type`, its data after the header.
+std::string classic_file(const std::vector<std::pair<std::string, uint32_t>>& dims, const std::string& var,
+                         const std::vector<uint32_t>& var_dims, uint32_t type) {
+  std::string out("CDF\x01", 4);
+  auto word = [&](uint32_t v) {
+    for (int k = 3; k >= 0; --k) out.push_back(char((v >> (8 * k)) & 0xFF));
+  };
+  auto name = [&](const std::string& n) {
+    word(uint32_t(n.size()));
+    out += n;
+    out.append((4 - n.size() % 4) % 4, '\0');
+  };
+  word(0);  // records
+  word(0x0A), word(uint32_t(dims.size()));
+  for (const auto& [n, length] : dims) name(n), word(length);
+  word(0), word(0);  // no global attributes
+  word(0x0B), word(1);
+  name(var);
+  word(uint32_t(var_dims.size()));
+  for (uint32_t d : var_dims) word(d);
+  word(0), word(0);  // no attributes
+  word(type);
+  word(24);  // vsize
+  word(uint32_t(out.size() + 4));  // begin: right after this word
+  out.append(64, '\0');
+  return out;
+}
+
+// A value type a classic file cannot hold (12, a string): the netCDF
+// library sizes it as 0 and divides by that inside nc_open (SIGFPE, found
+// by fuzzing). Refused before the library sees it; the record dimension
+// out of place, which the library reports itself, still reads as an error.
+TEST(ExodusReader, ValueTypesAClassicFileCannotHoldAreRefused) {
+  const fs::path path = scratch() / "bad_type.exo";
+  write_file(path, classic_file({{"num_nodes", 3}}, "coordx", {0}, 12));
+  std::string message = error_of(path.string());
+  EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
+  EXPECT_NE(message.find("value type 12"), std::string::npos) << message;
+
+  write_file(path, classic_file({{"time_step", 0}, {"num_nodes", 3}, {"num_dim", 3}}, "vals", {1, 0, 2}, 6));
+  message = error_of(path.string());
+  EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
+}
+
 TEST(ExodusReader, TruncatedFileIsAnErrorNamingIt) {
   TETCAST_REQUIRE_DATA("samples/box-noglom.ex2");
   const std::string whole = file_bytes(sample("box-noglom.ex2"));

@@ -234,7 +234,7 @@ class ClassicHeader {
         if (values > (unsigned __int128)(1) << 80) bad("variable \"" + e.name + "\" is impossibly large");
       }
       skip_attributes();
-      e.size = values * type_size(nc_type(word()));
+      e.size = values * type_size(value_type("variable \"" + e.name + "\""));
       (void)count();                             // vsize: computed above instead (it saturates)
       e.begin = version_ == 1 ? word() : word64();
       extents.push_back(std::move(e));
@@ -296,11 +296,23 @@ class ClassicHeader {
     return s;
   }
   void skip_name() { (void)name(); }
+  // A value type the container can hold: byte to double (1-6), and in CDF-5
+  // also the unsigned and 64-bit ones (7-11). The library sizes others as
+  // 0 and then divides by that size (found by fuzzing: SIGFPE in its
+  // NC_check_vlen on a variable of type 12, a string).
+  nc_type value_type(const std::string& of) {
+    const uint32_t type = word();
+    const uint32_t last = version_ == 5 ? NC_UINT64 : NC_DOUBLE;
+    if (type < NC_BYTE || type > last)
+      bad(of + " has value type " + std::to_string(type) + ", which a CDF-" + std::to_string(version_) +
+          " file cannot hold");
+    return nc_type(type);
+  }
   void skip_attributes() {
     const uint64_t n = list(kAttributeTag, 12);
     for (uint64_t a = 0; a < n; ++a) {
-      skip_name();
-      const size_t size = type_size(nc_type(word()));
+      const std::string attribute = name();
+      const size_t size = type_size(value_type("attribute \"" + attribute + "\""));
       const uint64_t values = count();
       if (values > bytes_.size() / size) bad("an attribute of " + std::to_string(values) + " values does not fit the file");
       skip_padded(values * size);
