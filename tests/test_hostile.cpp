@@ -124,21 +124,26 @@ TEST(Hostile, DuplicatePointsAlongAFace) {
 // a small cube wholly inside a larger one. The field is linear, so both
 // parts interpolate it alike where they overlap (the reference takes each
 // stretch from the tet it met first, the walk from the part).
-TEST(Hostile, OverlappingParts) {
+// A unit cube of tets and a copy of it scaled and shifted, sharing no
+// points; the field is linear, so both parts give the same values where
+// they overlap.
+std::shared_ptr<const PreparedMesh> two_overlapping_cubes(double scale, glm::dvec3 shift) {
   const TetMesh a = test::rectilinear_mesh(test::linspace(0, 1, 4), test::linspace(0, 1, 4), test::linspace(0, 1, 4));
-  auto two_parts = [&](double scale, glm::dvec3 shift) {
-    TetMesh m = a;
-    const uint32_t n = uint32_t(a.point_count());
-    for (size_t p = 0; p < n; ++p) {
-      m.x.push_back(a.x[p] * scale + shift.x);
-      m.y.push_back(a.y[p] * scale + shift.y);
-      m.z.push_back(a.z[p] * scale + shift.z);
-    }
-    for (uint32_t v : a.tets) m.tets.push_back(v + n);
-    m.scalar.resize(m.point_count());
-    for (size_t p = 0; p < m.point_count(); ++p) m.scalar[p] = m.x[p] + 2 * m.y[p] - 0.5 * m.z[p];
-    return prepare(std::move(m));
-  };
+  TetMesh m = a;
+  const uint32_t n = uint32_t(a.point_count());
+  for (size_t p = 0; p < n; ++p) {
+    m.x.push_back(a.x[p] * scale + shift.x);
+    m.y.push_back(a.y[p] * scale + shift.y);
+    m.z.push_back(a.z[p] * scale + shift.z);
+  }
+  for (uint32_t v : a.tets) m.tets.push_back(v + n);
+  m.scalar.resize(m.point_count());
+  for (size_t p = 0; p < m.point_count(); ++p) m.scalar[p] = m.x[p] + 2 * m.y[p] - 0.5 * m.z[p];
+  return prepare(std::move(m));
+}
+
+TEST(Hostile, OverlappingParts) {
+  auto two_parts = two_overlapping_cubes;
   for (auto [scale, shift] : {std::pair{1.0, glm::dvec3(0.4, 0.3, 0.35)}, std::pair{0.3, glm::dvec3(0.33, 0.35, 0.31)}}) {
     auto pm = two_parts(scale, shift);
     EXPECT_EQ(mesh_info(*pm).components, 2u);
@@ -147,6 +152,41 @@ TEST(Hostile, OverlappingParts) {
     std::cout << "[hostile] overlapping parts, scale " << scale << ": " << o.overlapping << " of " << o.active
               << " rays overlapped, largest difference " << o.worst << "\n";
   }
+}
+
+// The same from a camera inside the first cube (the near zone's walk
+// starts the rays), looking through the second.
+TEST(Hostile, OverlappingPartsSeenFromInside) {
+  auto pm = two_overlapping_cubes(1.0, glm::dvec3(0.4, 0.3, 0.35));
+  for (glm::dvec3 position : {glm::dvec3(0.2, 0.15, 0.1), glm::dvec3(0.6, 0.5, 0.5)})
+    for (Isa isa : {Isa::scalar, Isa::automatic}) {
+      RenderOptions o;
+      SceneCamera c;
+      c.position = position;
+      c.focal_point = glm::dvec3(1.2, 1.1, 1.0);
+      c.view_up = glm::dvec3(0, 0, 1);
+      c.view_angle = 50;
+      c.clipping_range = std::make_pair(0.01, 10.0);
+      o.camera.scene = c;
+      o.camera.width = 48;
+      o.camera.height = 40;
+      o.isa = isa;
+      o.unit_distance = 0.5;
+      const RenderResult r = render(*pm, o);
+      const test::ReferenceImage ref = test::reference_render(*pm, o);
+      double worst = 0, opacity = 0;
+      for (size_t k = 0; k < r.image.rgba.size(); ++k)
+        worst = std::max(worst, double(std::abs(r.image.rgba[k] - ref.image.rgba[k])));
+      for (size_t k = 3; k < r.image.rgba.size(); k += 4) opacity += r.image.rgba[k] / double(r.image.rgba.size() / 4);
+      EXPECT_GT(opacity, 0.2) << "mean opacity";  // not an empty image
+      EXPECT_GT(r.stats.near_zone_pixels, 0u);
+      EXPECT_EQ(r.stats.lost_pixels, 0u);
+      EXPECT_LT(worst, isa == Isa::scalar ? 1e-4 : 1e-3) << isa_name(isa) << " from " << position.x;
+      std::cout << "[hostile] overlapping parts from inside (" << position.x << ", " << position.y << ", "
+                << position.z << "), " << isa_name(isa) << ": " << r.stats.near_zone_pixels << " near-zone rays, "
+                << r.stats.overlapping_pixels << " overlapping, mean opacity " << opacity << ", largest difference "
+                << worst << "\n";
+    }
 }
 
 // Hanging nodes: one coarse hexahedron beside four fine ones, whose

@@ -347,6 +347,7 @@ void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZo
       c.samples += o.samples;
       c.fallback += o.fallback;
       c.lost += o.lost;
+      c.overlapped += o.overlapped;
       lost[p] = o.lost;
       compositor.store(image, i, j, o.color.r, o.color.g, o.color.b, o.color.a);
       depth.set(p, o.depth_z);
@@ -378,6 +379,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   std::vector<PixelEntry> handover(pixels);
   std::vector<float> initial(4 * pixels, 0.0f);
   std::vector<uint32_t> start_samples(pixels, 0);
+  std::vector<uint8_t> start_overlapped(pixels, 0);
   std::vector<TileCounts> counts(h);
   tbb::parallel_for(0, h, [&](int j) {
     for (int i = 0; i < w; ++i) {
@@ -390,6 +392,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
       }
       const RayColor& c = r.outcome.color;
       if (r.kind == RayStart::done) {
+        counts[j].overlapped += r.outcome.overlapped;
         counts[j].samples += r.outcome.samples;
         counts[j].active += r.outcome.samples > 0;
         compositor.store(image, i, j, c.r, c.g, c.b, c.a);
@@ -399,6 +402,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
       mode[p] = 1;
       handover[p] = r.entry;
       start_samples[p] = uint32_t(r.outcome.samples);
+      start_overlapped[p] = r.outcome.overlapped;
       const float rgba[4] = {float(c.r), float(c.g), float(c.b), float(c.a)};
       std::copy(rgba, rgba + 4, &initial[4 * p]);
     }
@@ -464,7 +468,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
             continue;
           }
           tile_counts[t].degenerate += (flags[local] & simd::kPixelDegenerate) != 0;
-          tile_counts[t].overlapped += (flags[local] & simd::kPixelOverlap) != 0;
+          tile_counts[t].overlapped += (flags[local] & simd::kPixelOverlap) != 0 || start_overlapped[p];
           tile_counts[t].samples += start_samples[p];
           ++tile_counts[t].active;
           const float* c = &rgba[4 * local];

@@ -143,6 +143,13 @@ class HybridRay {
   RayIntegrator& integrator() { return integrator_; }
   double t_end() const { return t_end_; }
 
+  // Parts of a mesh may overlap in space: as on the screen walk, each
+  // stretch is integrated once, from the part entered first. `covered` is
+  // where the ray last left the mesh; what lies before it is walked, not
+  // integrated again.
+  double covered() const { return covered_; }
+  void left_at(double t) { covered_ = std::max(covered_, t); }
+
  private:
   const WorldRayInputs& in_;
   const TetMesh& m_;
@@ -152,6 +159,7 @@ class HybridRay {
   const RayDepth& depth_;
   RayIntegrator integrator_;
   double t_end_;
+  double covered_ = -kInf;
   uint64_t step_limit_, steps_ = 0;
   RayOutcome out_;
 
@@ -197,10 +205,14 @@ class HybridRay {
       t_exit = std::max(t_exit, t);
       const bool last = t_exit >= t_end_;
       const double t_back = std::min(t_exit, t_end_);
-      ++out_.samples;
-      if (!integrator_.integrate(scalar(tet, t), scalar(tet, t_back), t_back - t, f_.screen_z(X_, Y_, t_back)) ||
-          last)
-        return {Stop::done};
+      if (t_back > covered_) {
+        const double t_front = std::max(t, covered_);
+        ++out_.samples;
+        if (!integrator_.integrate(scalar(tet, t_front), scalar(tet, t_back), t_back - t_front,
+                                   f_.screen_z(X_, Y_, t_back)))
+          return {Stop::done};
+      }
+      if (last) return {Stop::done};
       const uint32_t next = in_.mesh->connectivity.neighbor[face_handle(tet, exit)];
       if (next == kNoNeighbor) return {Stop::left, 0, t_exit};
       if (screen_takes(next)) return {Stop::enter, next, t_exit};
@@ -215,7 +227,16 @@ class HybridRay {
   Stop screen_walk(uint32_t face, double t) {
     const PixelEntry entry{f_.screen_z(X_, Y_, t), face};
     bool done = false;
-    auto visit = [&](const Segment& s) {
+    const bool cut = covered_ > -kInf;
+    const double z_covered = cut ? f_.screen_z(X_, Y_, covered_) : 0;
+    auto visit = [&](Segment s) {
+      if (cut) {  // the screen scalar is linear in screen Z
+        if (s.z_back <= z_covered) return true;
+        if (s.z_front < z_covered) {
+          s.s_front += (s.s_back - s.s_front) * ((z_covered - s.z_front) / (s.z_back - s.z_front));
+          s.z_front = z_covered;
+        }
+      }
       const bool go = integrator_.screen_segment(s);
       done = !go;
       return go;
@@ -251,6 +272,8 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
   // a near tet, and a depth already output cannot be carried over: such
   // rays are cast whole here.
   auto handover = [&](double t, PixelEntry entry) {
+    // The kernels would integrate a covered stretch again.
+    if (t < ray.covered()) return result(RayStart::whole);
     for (const Entry& e : entries)
       if (e.t > t && std::binary_search(in.zone->boundary_faces.begin(), in.zone->boundary_faces.end(), e.face))
         return result(RayStart::whole);
@@ -258,15 +281,34 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
     return result(RayStart::handover, entry);
   };
   Stop stop{Stop::left, 0, t_start};
-  const uint32_t start = in.zone->start_tet[size_t(j) * f.width + i];
-  if (start != kNoTet && t_start < ray.t_end()) stop = ray.walk(start, -1, t_start, until_handover);
+  const size_t pixel = size_t(j) * f.width + i;
+  const uint32_t start = in.zone->start_tet[pixel];
+  // More than one tet holds the start (overlapping parts, or a start on a
+  // shared face): each is walked from the start in turn, what the first
+  // covered not again; such rays stay here whole.
+  const auto more = in.zone->more_starts_of(pixel);
+  if (!more.empty() && until_handover) return result(RayStart::whole);
+  if (start != kNoTet && t_start < ray.t_end()) {
+    stop = ray.walk(start, -1, t_start, until_handover);
+    for (const auto& [p, tet] : more) {
+      if (stop.kind == Stop::done) break;
+      ray.left_at(stop.t);
+      const uint64_t samples = ray.outcome().samples;
+      stop = ray.walk(tet, -1, t_start);
+      if (ray.outcome().samples > samples) ray.outcome().overlapped = true;  // another part reached further
+    }
+  }
   size_t next = 0;
   for (;;) {
     if (stop.kind == Stop::done) return result(RayStart::done);
     if (stop.kind == Stop::enter) return handover(stop.t, PixelEntry{f.screen_z(X, Y, stop.t), stop.face});
-    while (next < entries.size() && entries[next].t < stop.t) ++next;  // behind the start or walked
+    ray.left_at(stop.t);
+    while (next < entries.size() && entries[next].t < t_start) ++next;  // behind the start
     if (next == entries.size() || entries[next].t >= ray.t_end()) return result(RayStart::done);
     const Entry& e = entries[next++];
+    // Entered before where the ray left: parts overlap (touching parts
+    // meet again at the same depth up to rounding).
+    if (e.t < ray.covered() - 1e-9 * std::max(1.0, std::abs(ray.covered()))) ray.outcome().overlapped = true;
     stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t, until_handover);
     // Handed over at a list entry itself: keep its own depth, so the
     // kernels' list (this entry, then the deeper ones) has it once.

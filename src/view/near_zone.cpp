@@ -185,10 +185,14 @@ NearZone build_near_zone(const PreparedMesh& pm, const ViewFrame& f) {
       for (int i = i0; i <= i1; ++i) {
         const size_t p = size_t(j) * f.width + i;
         zone.pixel[p] = 1;
-        if (zone.start_tet[p] == kNoTet && section_contains(s, i + 0.5, j + 0.5))
-          zone.start_tet[p] = uint32_t(t);
+        if (!section_contains(s, i + 0.5, j + 0.5)) continue;
+        if (zone.start_tet[p] == kNoTet) zone.start_tet[p] = uint32_t(t);
+        else zone.more_starts.emplace_back(uint32_t(p), uint32_t(t));
       }
   }
+  // Found in tet order: sorting by pixel keeps that order within a pixel.
+  std::stable_sort(zone.more_starts.begin(), zone.more_starts.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   for (uint32_t handle : pm.connectivity.boundary_faces) {
     const uint32_t* v = &m.tets[4 * handle_tet(handle)];
     const int* fv = kFaceVertices[handle_face(handle)];
