@@ -155,10 +155,13 @@ TEST(Hostile, OverlappingParts) {
 }
 
 // The same from a camera inside the first cube (the near zone's walk
-// starts the rays), looking through the second.
+// starts the rays), looking through the second: from inside the first
+// only, from just outside the second (its entry lies among the near tets
+// of the first, before the packet kernels could take over), and from
+// inside both.
 TEST(Hostile, OverlappingPartsSeenFromInside) {
   auto pm = two_overlapping_cubes(1.0, glm::dvec3(0.4, 0.3, 0.35));
-  for (glm::dvec3 position : {glm::dvec3(0.2, 0.15, 0.1), glm::dvec3(0.6, 0.5, 0.5)})
+  for (glm::dvec3 position : {glm::dvec3(0.2, 0.15, 0.1), glm::dvec3(0.35, 0.25, 0.3), glm::dvec3(0.6, 0.5, 0.5)})
     for (Isa isa : {Isa::scalar, Isa::automatic}) {
       RenderOptions o;
       SceneCamera c;

@@ -126,6 +126,7 @@ class HybridRay {
   // From tet (entered through face, -1 at the ray's start point) at depth
   // t; with `until_handover`, only until the screen walk could take over.
   Stop walk(uint32_t tet, int face, double t, bool until_handover = false) {
+    steps_ = 0;  // the bound holds per walk: a ray may walk a part more than once
     Stop stop{Stop::enter, face_handle(tet, face < 0 ? 0 : face), t};
     bool start = face < 0;
     while (stop.kind == Stop::enter) {
@@ -149,6 +150,10 @@ class HybridRay {
   // integrated again.
   double covered() const { return covered_; }
   void left_at(double t) { covered_ = std::max(covered_, t); }
+  // Before the covered stretch's end by more than rounding: the list's
+  // depths come from float tests on the packet path, and parts touching
+  // along a face meet again there.
+  bool inside_covered(double t) const { return t < covered_ - 1e-5 * std::abs(covered_); }
 
  private:
   const WorldRayInputs& in_;
@@ -237,13 +242,13 @@ class HybridRay {
           s.z_front = z_covered;
         }
       }
+      ++out_.samples;
       const bool go = integrator_.screen_segment(s);
       done = !go;
       return go;
     };
     auto may_enter = [&](uint32_t tet) { return !in_.zone->near_tet(&m_.tets[4 * tet]); };
     const RayOutcome o = walk_ray(*in_.mesh, *in_.screen, X_, Y_, std::span(&entry, 1), visit, may_enter);
-    out_.samples += o.samples;
     out_.degenerate |= o.degenerate;
     out_.fallback |= o.fallback;
     out_.lost |= o.lost;
@@ -271,9 +276,13 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
   // A cut boundary face beyond the hand-over would take the kernels into
   // a near tet, and a depth already output cannot be carried over: such
   // rays are cast whole here.
+  size_t next = 0;  // the first entry not yet walked
   auto handover = [&](double t, PixelEntry entry) {
-    // The kernels would integrate a covered stretch again.
-    if (t < ray.covered()) return result(RayStart::whole);
+    // The kernels would integrate a covered stretch again, or miss a part
+    // entered before t (their list holds only the entries beyond it).
+    if (ray.inside_covered(t)) return result(RayStart::whole);
+    for (size_t k = next; k < entries.size() && entries[k].t < t; ++k)
+      if (entries[k].t >= t_start) return result(RayStart::whole);
     for (const Entry& e : entries)
       if (e.t > t && std::binary_search(in.zone->boundary_faces.begin(), in.zone->boundary_faces.end(), e.face))
         return result(RayStart::whole);
@@ -293,12 +302,13 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
     for (const auto& [p, tet] : more) {
       if (stop.kind == Stop::done) break;
       ray.left_at(stop.t);
-      const uint64_t samples = ray.outcome().samples;
+      const double before = ray.covered();
       stop = ray.walk(tet, -1, t_start);
-      if (ray.outcome().samples > samples) ray.outcome().overlapped = true;  // another part reached further
+      // Another part, reaching further (a second start in the same part
+      // retraces the covered stretch).
+      if (stop.kind == Stop::left && stop.t > before + 1e-5 * std::abs(before)) ray.outcome().overlapped = true;
     }
   }
-  size_t next = 0;
   for (;;) {
     if (stop.kind == Stop::done) return result(RayStart::done);
     if (stop.kind == Stop::enter) return handover(stop.t, PixelEntry{f.screen_z(X, Y, stop.t), stop.face});
@@ -308,7 +318,7 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
     const Entry& e = entries[next++];
     // Entered before where the ray left: parts overlap (touching parts
     // meet again at the same depth up to rounding).
-    if (e.t < ray.covered() - 1e-9 * std::max(1.0, std::abs(ray.covered()))) ray.outcome().overlapped = true;
+    if (ray.inside_covered(e.t)) ray.outcome().overlapped = true;
     stop = ray.walk(handle_tet(e.face), int(handle_face(e.face)), e.t, until_handover);
     // Handed over at a list entry itself: keep its own depth, so the
     // kernels' list (this entry, then the deeper ones) has it once.
