@@ -143,9 +143,8 @@ std::shared_ptr<const PreparedMesh> two_overlapping_cubes(double scale, glm::dve
 }
 
 TEST(Hostile, OverlappingParts) {
-  auto two_parts = two_overlapping_cubes;
   for (auto [scale, shift] : {std::pair{1.0, glm::dvec3(0.4, 0.3, 0.35)}, std::pair{0.3, glm::dvec3(0.33, 0.35, 0.31)}}) {
-    auto pm = two_parts(scale, shift);
+    auto pm = two_overlapping_cubes(scale, shift);
     EXPECT_EQ(mesh_info(*pm).components, 2u);
     const Outcome o = render_against_reference(*pm, 0.5);
     EXPECT_GT(o.overlapping, 0u);
