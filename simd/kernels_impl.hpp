@@ -482,11 +482,12 @@ class TileWalker {
       for (int i = rect_.x0; i < rect_.x1; ++i) {
         const int local = (j - rect_.y0) * kTileSize + (i - rect_.x0);
         const size_t p = size_t(j) * in_.image_width + i;
+        const uint64_t q = list_slot(i, j, in_.image_width);
         out_.flags[local] = 0;
         for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = 0;
         if (out_.depth) out_.depth[local] = __builtin_inff();
         if (in_.skip && in_.skip[p]) continue;
-        if (in_.list_offset[p + 1] > in_.list_offset[p]) queue_[queued_++] = uint16_t(local);
+        if (in_.list_offset[q + 1] > in_.list_offset[q]) queue_[queued_++] = uint16_t(local);
       }
   }
 
@@ -503,8 +504,9 @@ class TileWalker {
     L.live[k] = -1;
     L.pixel[k] = local;
     L.flags[k] = kPixelActive;
-    L.cursor[k] = in_.list_offset[p];
-    L.end[k] = in_.list_offset[p + 1];
+    const uint64_t q = list_slot(rect_.x0, rect_.y0, in_.image_width) + local;
+    L.cursor[k] = in_.list_offset[q];
+    L.end[k] = in_.list_offset[q + 1];
     L.px[k] = float(rect_.x0 + local % kTileSize) + 0.5f;
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
     for (int c = 0; c < 4; ++c) L.color[c][k] = in_.initial_rgba ? in_.initial_rgba[4 * p + c] : 0.0f;

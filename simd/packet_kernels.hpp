@@ -42,6 +42,16 @@ struct TileRect {
   int x0, y0, x1, y1;  // pixels [x0, x1) x [y0, y1)
 };
 
+// Pixel lists are stored tile by tile (kTilePixels slots per tile, tiles in
+// row order, a tile's pixels in row order; the slots of an edge tile past
+// the image stay empty), so each tile's lists are one contiguous range that
+// the thread building or walking that tile owns.
+inline int tiles_across(int width) { return (width + kTileSize - 1) / kTileSize; }
+inline uint64_t list_slot(int i, int j, int width) {
+  const uint64_t tile = uint64_t(j / kTileSize) * tiles_across(width) + i / kTileSize;
+  return tile * kTilePixels + (j % kTileSize) * kTileSize + i % kTileSize;
+}
+
 // A front-facing boundary triangle (outward order u, v, w) and the
 // inclusive pixel range whose centres may lie inside it.
 struct TriangleCandidate {
@@ -72,7 +82,7 @@ struct WalkInputs {
   ScreenF screen;
   const uint32_t* tets;        // 4 point indices per tet, positively oriented
   const uint32_t* neighbor;    // 4 face handles per tet, or 0xFFFFFFFF
-  const uint32_t* list_offset; // pixel lists: prefix sums, one per pixel + 1
+  const uint32_t* list_offset; // pixel lists: prefix sums, one per list slot + 1
   const PixelEntry* entries;
   int image_width;
   TransferTable transfer;

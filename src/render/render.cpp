@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <new>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -414,21 +415,20 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   PixelLists rest;
   rest.width = w;
   rest.height = h;
-  rest.offset.assign(pixels + 1, 0);
+  rest.offset.assign(rest.slots() + 1, 0);
   for (size_t p = 0; p < pixels; ++p) {
-    uint32_t n = 0;
-    if (mode[p] == 1) {
-      n = 1;
-      for (const PixelEntry& e : lists.at(int(p % w), int(p / w))) n += beyond(e, handover[p]);
-    }
-    rest.offset[p + 1] = rest.offset[p] + n;
+    if (mode[p] != 1) continue;
+    uint32_t n = 1;
+    for (const PixelEntry& e : lists.at(int(p % w), int(p / w))) n += beyond(e, handover[p]);
+    rest.offset[simd::list_slot(int(p % w), int(p / w), w) + 1] = n;
   }
-  rest.entries.resize(rest.offset[pixels]);
+  std::partial_sum(rest.offset.begin(), rest.offset.end(), rest.offset.begin());
+  rest.entries.resize(rest.offset.back());
   std::vector<uint8_t> skip(pixels, 1);
   for (size_t p = 0; p < pixels; ++p) {
     if (mode[p] != 1) continue;
     skip[p] = 0;
-    PixelEntry* out = &rest.entries[rest.offset[p]];
+    PixelEntry* out = &rest.entries[rest.offset[simd::list_slot(int(p % w), int(p / w), w)]];
     *out++ = handover[p];
     for (const PixelEntry& e : lists.at(int(p % w), int(p / w)))
       if (beyond(e, handover[p])) *out++ = e;

@@ -61,11 +61,11 @@ std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const Sc
     for (size_t f = c * kChunk; f < end; ++f)
       if (front_candidate(pm, sp, width, height, left_out, faces[f], cand)) chunks[c].push_back(cand);
   });
-  size_t total = 0;
-  for (const auto& c : chunks) total += c.size();
-  std::vector<TriangleCandidate> out;
-  out.reserve(total);
-  for (const auto& c : chunks) out.insert(out.end(), c.begin(), c.end());
+  std::vector<size_t> start(chunks.size() + 1, 0);
+  for (size_t c = 0; c < chunks.size(); ++c) start[c + 1] = start[c] + chunks[c].size();
+  std::vector<TriangleCandidate> out(start.back());
+  tbb::parallel_for(size_t(0), chunks.size(),
+                    [&](size_t c) { std::copy(chunks[c].begin(), chunks[c].end(), out.begin() + start[c]); });
   return out;
 }
 
@@ -76,21 +76,46 @@ struct TileBins {
   std::vector<uint32_t> items;  // indices into the candidate array
 };
 
+// Each tile's items in candidate order. The candidates are cut into a fixed
+// number of blocks (not one per thread, so nothing depends on threads),
+// counted per block and tile in parallel, then filled in parallel, each
+// block from where the blocks before it end in each tile.
 TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, int height) {
   TileBins bins;
-  bins.tiles_x = (width + kTileSize - 1) / kTileSize;
-  bins.tiles_y = (height + kTileSize - 1) / kTileSize;
-  bins.offset.assign(size_t(bins.tiles_x) * bins.tiles_y + 1, 0);
+  bins.tiles_x = simd::tiles_across(width);
+  bins.tiles_y = simd::tiles_across(height);
+  const size_t tiles = size_t(bins.tiles_x) * bins.tiles_y;
+  const size_t blocks = std::clamp<size_t>(cands.size() / 2048, 1, 16);
+  auto block_range = [&](size_t b) {
+    return std::pair{cands.size() * b / blocks, cands.size() * (b + 1) / blocks};
+  };
   auto for_tiles = [&](const TriangleCandidate& c, auto&& fn) {
     for (int ty = c.j0 / kTileSize; ty <= c.j1 / kTileSize; ++ty)
       for (int tx = c.i0 / kTileSize; tx <= c.i1 / kTileSize; ++tx) fn(size_t(ty) * bins.tiles_x + tx);
   };
-  for (const TriangleCandidate& c : cands) for_tiles(c, [&](size_t t) { ++bins.offset[t + 1]; });
-  for (size_t t = 1; t < bins.offset.size(); ++t) bins.offset[t] += bins.offset[t - 1];
-  std::vector<uint32_t> cursor(bins.offset.begin(), bins.offset.end() - 1);
+  // cursor[b * tiles + t]: first a count, then where block b writes in tile t.
+  std::vector<uint32_t> cursor(blocks * tiles, 0);
+  tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+    uint32_t* count = &cursor[b * tiles];
+    const auto [begin, end] = block_range(b);
+    for (size_t k = begin; k < end; ++k) for_tiles(cands[k], [&](size_t t) { ++count[t]; });
+  });
+  bins.offset.assign(tiles + 1, 0);
+  for (size_t t = 0; t < tiles; ++t) {
+    uint32_t at = bins.offset[t];
+    for (size_t b = 0; b < blocks; ++b) {
+      const uint32_t n = cursor[b * tiles + t];
+      cursor[b * tiles + t] = at;
+      at += n;
+    }
+    bins.offset[t + 1] = at;
+  }
   bins.items.resize(bins.offset.back());
-  for (uint32_t k = 0; k < cands.size(); ++k)
-    for_tiles(cands[k], [&](size_t t) { bins.items[cursor[t]++] = k; });
+  tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+    uint32_t* at = &cursor[b * tiles];
+    const auto [begin, end] = block_range(b);
+    for (size_t k = begin; k < end; ++k) for_tiles(cands[k], [&](size_t t) { bins.items[at[t]++] = uint32_t(k); });
+  });
   return bins;
 }
 
@@ -115,59 +140,67 @@ void scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, 
   }
 }
 
+// A pixel's list by depth, the face handle breaking ties so the order is
+// fixed. Most lists hold one to three entries: insertion sort.
+void sort_by_depth(PixelEntry* first, PixelEntry* last) {
+  for (PixelEntry* a = first + (first != last); a < last; ++a) {
+    const PixelEntry e = *a;
+    PixelEntry* b = a;
+    for (; b > first && (e.depth < b[-1].depth || (e.depth == b[-1].depth && e.face < b[-1].face)); --b)
+      *b = b[-1];
+    *b = e;
+  }
+}
+
 // Both passes over the tiles, in parallel, with `tile_hits` doing the
-// point-in-triangle tests: pass 1 counts every pixel's hits (each tile
-// owns its pixels), prefix sums make the offsets, pass 2 fills in depth
-// and face and sorts each list by depth (the face handle breaks ties, so
-// the order is fixed).
+// point-in-triangle tests. Pass 1 counts every pixel's hits and makes the
+// tile's prefix sums (each tile owns its slots); the tiles' totals, added
+// up, place each tile in the entries; pass 2 moves its offsets there, fills
+// in depth and face and sorts each list by depth.
 template <class T, class TileHits>
 void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
                  TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out) {
   lists.width = width;
   lists.height = height;
-  const size_t pixels = size_t(width) * height;
   const std::vector<TriangleCandidate> cands = front_candidates(pm, sp, width, height, left_out);
   const TileBins bins = bin_to_tiles(cands, width, height);
+  const int tiles = bins.tiles_x * bins.tiles_y;
   auto for_each_tile = [&](auto&& fn) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, bins.tiles_x * bins.tiles_y, 1), [&](auto range) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
       for (int t = range.begin(); t != range.end(); ++t) {
         const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
         simd::VisibilityTile tile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
                                   cands.data(), bins.items.data() + bins.offset[t],
                                   bins.offset[t + 1] - bins.offset[t]};
-        fn(tile);
+        // Slots 1 .. kTilePixels past the tile's first: its lists' ends.
+        fn(tile, &lists.offset[size_t(t) * simd::kTilePixels + 1]);
       }
     });
   };
-  auto for_each_pixel = [](const simd::TileRect& r, auto&& fn) {
-    for (int j = r.y0; j < r.y1; ++j)
-      for (int i = r.x0; i < r.x1; ++i) fn(i, j, (j - r.y0) * kTileSize + (i - r.x0));
-  };
 
-  lists.offset.assign(pixels + 1, 0);
-  for_each_tile([&](const simd::VisibilityTile& tile) {
+  lists.offset.resize(size_t(tiles) * simd::kTilePixels + 1);
+  lists.offset[0] = 0;
+  for_each_tile([&](const simd::VisibilityTile& tile, uint32_t* ends) {
     uint32_t hits[simd::kTilePixels] = {};
     tile_hits(sp, tile, hits, nullptr, nullptr);
-    for_each_pixel(tile.rect, [&](int i, int j, int local) {
-      lists.offset[size_t(j) * width + i + 1] = hits[local];
-    });
+    uint32_t sum = 0;
+    for (int local = 0; local < simd::kTilePixels; ++local) ends[local] = sum += hits[local];
   });
-  for (size_t p = 0; p < pixels; ++p) lists.offset[p + 1] += lists.offset[p];
-  lists.entries.resize(lists.offset[pixels]);
+  std::vector<uint32_t> tile_start(size_t(tiles) + 1, 0);
+  for (int t = 0; t < tiles; ++t)
+    tile_start[t + 1] = tile_start[t] + lists.offset[size_t(t + 1) * simd::kTilePixels];
+  lists.entries.resize(tile_start.back());
 
-  for_each_tile([&](const simd::VisibilityTile& tile) {
+  for_each_tile([&](const simd::VisibilityTile& tile, uint32_t* ends) {
+    const uint32_t start = tile_start[(tile.rect.y0 / kTileSize) * bins.tiles_x + tile.rect.x0 / kTileSize];
     uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
-    for_each_pixel(tile.rect, [&](int i, int j, int local) {
-      cursor[local] = lists.offset[size_t(j) * width + i];
-    });
+    for (int local = 0, before = start; local < simd::kTilePixels; ++local) {
+      cursor[local] = before;
+      before = ends[local] += start;
+    }
     tile_hits(sp, tile, hits, lists.entries.data(), cursor);
-    for_each_pixel(tile.rect, [&](int i, int j, int) {
-      const size_t p = size_t(j) * width + i;
-      std::sort(lists.entries.begin() + lists.offset[p], lists.entries.begin() + lists.offset[p + 1],
-                [](const PixelEntry& a, const PixelEntry& b) {
-                  return a.depth != b.depth ? a.depth < b.depth : a.face < b.face;
-                });
-    });
+    for (int local = 0; local < simd::kTilePixels; ++local)
+      sort_by_depth(lists.entries.data() + (local ? ends[local - 1] : start), lists.entries.data() + ends[local]);
   });
 }
 

@@ -2,12 +2,15 @@
 // Visibility: for every pixel, the boundary triangles where its ray enters
 // the mesh, sorted by the depth at which the ray crosses each of them.
 //
-// Layout: counts turned into prefix sums (offset, one per pixel plus one)
-// and one array of entries, so a pixel's list is entries[offset[p] ..
-// offset[p+1]). Built tile by tile in parallel; the result does not depend
-// on the number of threads.
+// Layout: counts turned into prefix sums (offset, one per list slot plus
+// one) and one array of entries, so a pixel's list is entries[offset[q] ..
+// offset[q+1]) with q = list_slot(i, j, width): tile by tile (see
+// simd/packet_kernels.hpp), so every tile's lists are contiguous. Built tile
+// by tile in parallel; the result does not depend on the number of threads.
 #include <cstdint>
+#include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "simd/packet_kernels.hpp"
@@ -19,14 +22,34 @@ class PreparedMesh;
 
 using simd::PixelEntry;
 
+// A vector whose resize leaves new elements uninitialised: the lists are
+// written in full in parallel, so zeroing them first would be serial work.
+template <class T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
 struct PixelLists {
   int width = 0, height = 0;
-  std::vector<uint32_t> offset;
-  std::vector<PixelEntry> entries;
+  std::vector<uint32_t, UninitialisedAllocator<uint32_t>> offset;
+  std::vector<PixelEntry, UninitialisedAllocator<PixelEntry>> entries;
 
+  // Slots: whole tiles, so at least width x height.
+  size_t slots() const { return size_t(simd::tiles_across(width)) * simd::tiles_across(height) * simd::kTilePixels; }
   std::span<const PixelEntry> at(int i, int j) const {
-    size_t p = size_t(j) * width + i;
-    return {entries.data() + offset[p], entries.data() + offset[p + 1]};
+    const uint64_t q = simd::list_slot(i, j, width);
+    return {entries.data() + offset[q], entries.data() + offset[q + 1]};
   }
   uint64_t bytes() const {
     return offset.capacity() * sizeof(uint32_t) + entries.capacity() * sizeof(PixelEntry);
