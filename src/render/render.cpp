@@ -627,13 +627,16 @@ uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
 namespace {
 
 // The frame's memory, estimated before anything is allocated: the image
-// (and output depth), the per-pixel list offsets with about one entry per
-// pixel, and the projected points with their scalars.
+// (and output depth), the list offsets (one per slot) with about one entry
+// per pixel, and the projected points with their scalars.
 void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
   const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
-  const uint64_t per_pixel = 16 + 4 + sizeof(PixelEntry) + (opt.depth_opacity ? 4 : 0);
+  const uint64_t per_pixel = 16 + sizeof(PixelEntry) + (opt.depth_opacity ? 4 : 0);
+  // The offsets are per list slot: whole tiles.
+  auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
+  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height);
   const uint64_t points = pm.mesh.point_count();
-  const uint64_t estimate = (pixels > UINT64_MAX / per_pixel ? UINT64_MAX : pixels * per_pixel) + points * 4 * sizeof(double);
+  const uint64_t estimate = (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
   memory::require("render", estimate,
                   "a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
                       " image, its pixel lists and " + std::to_string(points) + " projected points",
