@@ -32,6 +32,33 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads, Isa
   state.SetLabel(last.isa);
 }
 
+// Two threads against one, stage by stage: every iteration renders the
+// frame on one thread and then on all, so a machine whose speed drifts
+// (another tenant on the host) slows both alike; the counters are each
+// stage's milliseconds on one thread and on all, and their ratio.
+void BM_frame_scaling(benchmark::State& state, const std::string& name) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  double one[3] = {}, all[3] = {};
+  for (auto _ : state)
+    for (int threads : {1, 0}) {
+      RenderOptions opt = view_options(kImageSize, threads);
+      RenderResult r = render(*pm, opt);
+      benchmark::DoNotOptimize(r.image.rgba.data());
+      double* sum = threads ? one : all;
+      sum[0] += r.stats.prep2_s;
+      sum[1] += r.stats.visibility_s;
+      sum[2] += r.stats.raycast_s;
+    }
+  using benchmark::Counter;
+  const char* stages[3] = {"prep2", "visibility", "raycast"};
+  for (int k = 0; k < 3; ++k) {
+    state.counters[std::string(stages[k]) + "_1_ms"] = Counter(one[k] * 1e3, Counter::kAvgIterations);
+    state.counters[std::string(stages[k]) + "_all_ms"] = Counter(all[k] * 1e3, Counter::kAvgIterations);
+    state.counters[std::string(stages[k]) + "_speedup"] = all[k] > 0 ? one[k] / all[k] : 0;
+  }
+}
+
 // The packet kernels (the widest this CPU has) and the scalar reference.
 #define TETCAST_FRAME_BENCH(dataset)                                              \
   BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1, Isa::automatic)    \
@@ -44,6 +71,9 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads, Isa
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime();                                                            \
   BENCHMARK_CAPTURE(BM_frame, dataset##_scalar_all_threads, #dataset, 0, Isa::scalar) \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime();                                                            \
+  BENCHMARK_CAPTURE(BM_frame_scaling, dataset, #dataset)                          \
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime()
 
