@@ -325,7 +325,7 @@ std::optional<TetMesh> tets_directly(const py::array& points, const py::array& c
   o.format = "numpy arrays";
   o.cells = mesh.tet_count();
   o.cell_types = {{kTetra, o.cells}};
-  o.mean_cell_size = mesh.tet_count() ? std::cbrt(total_volume(mesh) / double(mesh.tet_count())) : 0;
+  // o.mean_cell_size: measured by Prep.I (prepare()).
   return mesh;
 }
 

@@ -38,7 +38,7 @@ struct MeshOrigin {
   std::string scalar_component;  // "", "magnitude", "x", "y", "z" or a number
   bool cell_scalar = false;      // the scalar is cell data
   CellDataMode cell_data = CellDataMode::exact;
-  double mean_cell_size = 0;     // cube root of the mean cell volume
+  double mean_cell_size = 0;     // cube root of the mean cell volume (0: prepare() measures it)
   std::vector<std::string> warnings;
 };
 

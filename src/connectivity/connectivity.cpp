@@ -50,14 +50,20 @@ enum TetState : uint8_t { kKeep, kFlat, kInverted };
 
 // Orients tets positively in place and marks flat ones.
 std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
+  constexpr size_t kChunk = 4096;
   const size_t n = mesh.tet_count();
   std::vector<uint8_t> state(n, kKeep);
   std::atomic<uint64_t> flipped{0};
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](auto range) {
+  // The volume by fixed chunks, added in order: the same sum on any
+  // number of threads.
+  std::vector<double> volume6((n + kChunk - 1) / kChunk, 0.0);
+  tbb::parallel_for(size_t(0), volume6.size(), [&](size_t c) {
     uint64_t local = 0;
-    for (size_t t = range.begin(); t != range.end(); ++t) {
+    double sum = 0;
+    for (size_t t = c * kChunk; t < std::min(n, (c + 1) * kChunk); ++t) {
       uint32_t* v = &mesh.tets[4 * t];
       TetShape shape = tet_shape(mesh, v);
+      sum += std::abs(shape.volume6);
       if (!(std::abs(shape.volume6) > kDegenerateRelativeVolume * shape.scale3)) {
         state[t] = kFlat;
       } else if (shape.volume6 < 0) {
@@ -66,8 +72,10 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
       }
     }
     flipped += local;
+    volume6[c] = sum;
   });
   conn.reoriented = flipped.load();
+  conn.input_volume = std::accumulate(volume6.begin(), volume6.end(), 0.0) / 6;
   return state;
 }
 

@@ -36,6 +36,7 @@ struct Connectivity {
   uint64_t dropped_inverted = 0;     // tets folded over their neighbours
   uint64_t reoriented = 0;           // negative tets whose vertices were swapped
   uint64_t components = 0;           // connected parts of the kept tets
+  double input_volume = 0;           // the input tets' unsigned volumes, summed
   std::vector<std::string> warnings;
 };
 

@@ -572,6 +572,11 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
     pm->connectivity = build_connectivity(pm->mesh);
     if (pm->mesh.tet_count() >= kCurveOrderTets) order_along_curve(pm->mesh, pm->connectivity);
   });
+  // Tets given as they are (no cells to split) leave the mean cell size to
+  // Prep.I, whose orientation pass has every tet's volume anyway.
+  MeshOrigin& origin = pm->mesh.origin;
+  if (origin.mean_cell_size == 0 && origin.cells > origin.skipped_cells)
+    origin.mean_cell_size = std::cbrt(pm->connectivity.input_volume / double(origin.cells - origin.skipped_cells));
   pm->prep1_seconds = seconds_since(t0);
   return pm;
 }
