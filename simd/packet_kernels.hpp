@@ -139,7 +139,9 @@ struct PacketKernels {
   const char* name;
   // Visibility of one tile. Counts the hits of every tile pixel into
   // hits[] (tile-local, row-major); when entries is not null, also writes
-  // {depth, face} to entries[cursor[p]++].
+  // {depth, face} to entries[cursor[p]++]. A candidate is tested only at
+  // the pixel centres of its range clipped to the tile, so a pixel has at
+  // most as many hits as candidates whose clipped range holds it.
   void (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, uint32_t* hits,
                     PixelEntry* entries, uint32_t* cursor);
   // Ray casting of one tile, lanes refilled from the tile's pixels.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "render/prepared_mesh.hpp"
@@ -152,11 +153,62 @@ void sort_by_depth(PixelEntry* first, PixelEntry* last) {
   }
 }
 
-// Both passes over the tiles, in parallel, with `tile_hits` doing the
-// point-in-triangle tests. Pass 1 counts every pixel's hits and makes the
-// tile's prefix sums (each tile owns its slots); the tiles' totals, added
-// up, place each tile in the entries; pass 2 moves its offsets there, fills
-// in depth and face and sorts each list by depth.
+using EntryBuffer = std::vector<PixelEntry, UninitialisedAllocator<PixelEntry>>;
+
+// For every tile pixel, how many of the tile's candidates hold it in their
+// pixel range clipped to the tile: a bound on its hits (see tile_hits).
+// Row by row, +1 where a range starts and -1 past its end, then running sums.
+void hit_bounds(const simd::VisibilityTile& tile, uint32_t bound[simd::kTilePixels]) {
+  const simd::TileRect& r = tile.rect;
+  int32_t step[kTileSize][kTileSize + 1] = {};
+  for (uint32_t n = 0; n < tile.count; ++n) {
+    const TriangleCandidate& c = tile.candidates[tile.items[n]];
+    const int i0 = std::max(c.i0, r.x0) - r.x0, i1 = std::min(c.i1, r.x1 - 1) - r.x0;
+    const int j0 = std::max(c.j0, r.y0) - r.y0, j1 = std::min(c.j1, r.y1 - 1) - r.y0;
+    for (int j = j0; j <= j1; ++j) {
+      ++step[j][i0];
+      --step[j][i1 + 1];
+    }
+  }
+  for (int j = 0; j < kTileSize; ++j)
+    for (int i = 0, run = 0; i < kTileSize; ++i) bound[j * kTileSize + i] = uint32_t(run += step[j][i]);
+}
+
+// One tile's lists, made in the calling thread's buffer: the hits written
+// at room reserved by hit_bounds, then moved together and sorted. `ends`
+// gets the tile-relative end of every pixel's list; returns where in
+// `buffer` the tile's entries start.
+template <class TileHits, class T>
+size_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
+                  EntryBuffer& buffer, uint32_t* ends) {
+  uint32_t bound[simd::kTilePixels], room[simd::kTilePixels], cursor[simd::kTilePixels];
+  uint32_t hits[simd::kTilePixels] = {};
+  hit_bounds(tile, bound);
+  uint32_t total = 0;
+  for (int local = 0; local < simd::kTilePixels; ++local) {
+    room[local] = cursor[local] = total;
+    total += bound[local];
+  }
+  const size_t base = buffer.size();
+  buffer.resize(base + total);
+  PixelEntry* entries = buffer.data() + base;
+  tile_hits(sp, tile, hits, entries, cursor);
+  uint32_t end = 0;
+  for (int local = 0; local < simd::kTilePixels; ++local) {
+    // room[local] >= end: the moves go forwards.
+    std::copy(entries + room[local], entries + room[local] + hits[local], entries + end);
+    sort_by_depth(entries + end, entries + end + hits[local]);
+    ends[local] = end += hits[local];
+  }
+  buffer.resize(base + end);
+  return base;
+}
+
+// One pass over the tiles, in parallel, with `tile_hits` doing the
+// point-in-triangle tests: each tile's lists are made in its thread's
+// buffer (each tile owns its slots of the offsets). Then the tiles'
+// totals, added up, place every tile in the entry array, and the tiles
+// are copied there in parallel.
 template <class T, class TileHits>
 void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
                  TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out) {
@@ -165,42 +217,34 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   const std::vector<TriangleCandidate> cands = front_candidates(pm, sp, width, height, left_out);
   const TileBins bins = bin_to_tiles(cands, width, height);
   const int tiles = bins.tiles_x * bins.tiles_y;
-  auto for_each_tile = [&](auto&& fn) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
-      for (int t = range.begin(); t != range.end(); ++t) {
-        const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
-        simd::VisibilityTile tile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
-                                  cands.data(), bins.items.data() + bins.offset[t],
-                                  bins.offset[t + 1] - bins.offset[t]};
-        // Slots 1 .. kTilePixels past the tile's first: its lists' ends.
-        fn(tile, &lists.offset[size_t(t) * simd::kTilePixels + 1]);
-      }
-    });
-  };
-
+  // Slots t * kTilePixels + 1 .. (t + 1) * kTilePixels: the ends of tile t's lists.
+  auto ends_of = [&](int t) { return &lists.offset[size_t(t) * simd::kTilePixels + 1]; };
   lists.offset.resize(size_t(tiles) * simd::kTilePixels + 1);
   lists.offset[0] = 0;
-  for_each_tile([&](const simd::VisibilityTile& tile, uint32_t* ends) {
-    uint32_t hits[simd::kTilePixels] = {};
-    tile_hits(sp, tile, hits, nullptr, nullptr);
-    uint32_t sum = 0;
-    for (int local = 0; local < simd::kTilePixels; ++local) ends[local] = sum += hits[local];
-  });
-  std::vector<uint32_t> tile_start(size_t(tiles) + 1, 0);
-  for (int t = 0; t < tiles; ++t)
-    tile_start[t + 1] = tile_start[t] + lists.offset[size_t(t + 1) * simd::kTilePixels];
-  lists.entries.resize(tile_start.back());
 
-  for_each_tile([&](const simd::VisibilityTile& tile, uint32_t* ends) {
-    const uint32_t start = tile_start[(tile.rect.y0 / kTileSize) * bins.tiles_x + tile.rect.x0 / kTileSize];
-    uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
-    for (int local = 0, before = start; local < simd::kTilePixels; ++local) {
-      cursor[local] = before;
-      before = ends[local] += start;
+  tbb::enumerable_thread_specific<EntryBuffer> buffers;
+  std::vector<std::pair<const EntryBuffer*, size_t>> made(tiles);  // where each tile's entries are
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
+    EntryBuffer& buffer = buffers.local();
+    for (int t = range.begin(); t != range.end(); ++t) {
+      const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
+      const simd::VisibilityTile tile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
+                                      cands.data(), bins.items.data() + bins.offset[t],
+                                      bins.offset[t + 1] - bins.offset[t]};
+      made[t] = {&buffer, tile_lists(sp, tile, tile_hits, buffer, ends_of(t))};
     }
-    tile_hits(sp, tile, hits, lists.entries.data(), cursor);
-    for (int local = 0; local < simd::kTilePixels; ++local)
-      sort_by_depth(lists.entries.data() + (local ? ends[local - 1] : start), lists.entries.data() + ends[local]);
+  });
+
+  std::vector<uint32_t> tile_start(size_t(tiles) + 1, 0);
+  for (int t = 0; t < tiles; ++t) tile_start[t + 1] = tile_start[t] + ends_of(t)[simd::kTilePixels - 1];
+  lists.entries.resize(tile_start.back());
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
+    for (int t = range.begin(); t != range.end(); ++t) {
+      const PixelEntry* from = made[t].first->data() + made[t].second;
+      std::copy(from, from + (tile_start[t + 1] - tile_start[t]), lists.entries.data() + tile_start[t]);
+      uint32_t* ends = ends_of(t);
+      for (int local = 0; local < simd::kTilePixels; ++local) ends[local] += tile_start[t];
+    }
   });
 }
 
