@@ -32,7 +32,7 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads, Isa
   state.SetLabel(last.isa);
 }
 
-// Two threads against one, stage by stage: every iteration renders the
+// All threads against one, stage by stage: every iteration renders the
 // frame on one thread and then on all, so a machine whose speed drifts
 // (another tenant on the host) slows both alike; the counters are each
 // stage's milliseconds on one thread and on all, and their ratio.

@@ -144,7 +144,9 @@ struct PacketKernels {
   // most as many hits as candidates whose clipped range holds it.
   void (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, uint32_t* hits,
                     PixelEntry* entries, uint32_t* cursor);
-  // Ray casting of one tile, lanes refilled from the tile's pixels.
+  // Ray casting of one tile, lanes refilled from the tile's pixels. The
+  // rect is a tile of the grid (x0 and y0 multiples of kTileSize): its
+  // lists are the tile's slots.
   void (*walk_tile)(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out);
   // The packet point-in-triangle test alone (tests and benchmarks):
   // inside[k] = 1 when (px[k], py[k]) is inside triangle (u, v, w) with

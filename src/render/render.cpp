@@ -637,7 +637,8 @@ namespace {
 // then copied in place), and the projected points with their scalars.
 void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
   const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
-  const uint64_t per_pixel = 16 + 2 * sizeof(PixelEntry) + (opt.depth_opacity ? 4 : 0);
+  // (+1: binning's cursors, at most 16 blocks x 4 bytes per 256-pixel tile)
+  const uint64_t per_pixel = 16 + 2 * sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
   // The offsets are per list slot: whole tiles.
   auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
   const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height);
