@@ -195,10 +195,16 @@ size_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, T
   tile_hits(sp, tile, hits, entries, cursor);
   uint32_t end = 0;
   for (int local = 0; local < simd::kTilePixels; ++local) {
-    // room[local] >= end: the moves go forwards.
-    std::copy(entries + room[local], entries + room[local] + hits[local], entries + end);
-    sort_by_depth(entries + end, entries + end + hits[local]);
-    ends[local] = end += hits[local];
+    // room[local] >= end: the moves go forwards. Most lists hold one entry
+    // or none (a library call per pixel would cost more than the move).
+    const uint32_t n = hits[local];
+    if (n == 1) {
+      entries[end] = entries[room[local]];
+    } else if (n > 1) {
+      std::copy(entries + room[local], entries + room[local] + n, entries + end);
+      sort_by_depth(entries + end, entries + end + n);
+    }
+    ends[local] = end += n;
   }
   buffer.resize(base + end);
   return base;
