@@ -153,7 +153,7 @@ void sort_by_depth(PixelEntry* first, PixelEntry* last) {
   }
 }
 
-using EntryBuffer = std::vector<PixelEntry, UninitialisedAllocator<PixelEntry>>;
+using EntryBuffer = std::vector<PixelEntry>;
 
 // For every tile pixel, how many of the tile's candidates hold it in their
 // pixel range clipped to the tile: a bound on its hits (see tile_hits).
