@@ -173,14 +173,15 @@ struct BlockShape {
 };
 
 template <int W>
-void tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits, PixelEntry* entries,
-               uint32_t* cursor) {
+uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits, PixelEntry* entries,
+                   uint16_t* pixels) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   using Shape = BlockShape<W>;
   const I lane = lane_index<I>();
   const I ox = lane & (Shape::width - 1), oy = lane >> Shape::shift;
   const TileRect& r = tile.rect;
+  uint32_t appended = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
     const TriangleCandidate& c = tile.candidates[tile.items[n]];
     const int i0 = c.i0 > r.x0 ? c.i0 : r.x0, i1 = c.i1 < r.x1 - 1 ? c.i1 : r.x1 - 1;
@@ -196,23 +197,22 @@ void tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits, Pi
         const I inside = front_inside<W>(t, px, py, e) & (pi <= i1) & (pj <= j1);
         uint32_t bits = mask_bits<W>(inside);
         if (!bits) continue;
-        F depth{};
-        if (entries) {
-          // Barycentric weights from the edge values, as the scalar path.
-          const F sum = e[0] + e[1] + e[2];
-          const F interpolated = (e[1] * zu + e[2] * zv + e[0] * zw) /
-                                 (sum == 0 ? splat<F>(1.0f) : sum);
-          depth = sum == 0 ? splat<F>((zu + zv + zw) / 3) : interpolated;
-        }
+        // Barycentric weights from the edge values, as the scalar path.
+        const F sum = e[0] + e[1] + e[2];
+        const F interpolated = (e[1] * zu + e[2] * zv + e[0] * zw) /
+                               (sum == 0 ? splat<F>(1.0f) : sum);
+        const F depth = sum == 0 ? splat<F>((zu + zv + zw) / 3) : interpolated;
         while (bits) {
           const int k = __builtin_ctz(bits);
           bits &= bits - 1;
           const int local = (pj[k] - r.y0) * kTileSize + (pi[k] - r.x0);
           ++hits[local];
-          if (entries) entries[cursor[local]++] = {double(depth[k]), c.face};
+          entries[appended] = {double(depth[k]), c.face};
+          pixels[appended++] = uint16_t(local);
         }
       }
   }
+  return appended;
 }
 
 template <int W>

@@ -138,12 +138,13 @@ struct PacketKernels {
   int lanes;
   const char* name;
   // Visibility of one tile. Counts the hits of every tile pixel into
-  // hits[] (tile-local, row-major); when entries is not null, also writes
-  // {depth, face} to entries[cursor[p]++]. A candidate is tested only at
-  // the pixel centres of its range clipped to the tile, so a pixel has at
-  // most as many hits as candidates whose clipped range holds it.
-  void (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, uint32_t* hits,
-                    PixelEntry* entries, uint32_t* cursor);
+  // hits[] (tile-local, row-major) and appends each hit, {depth, face} to
+  // entries[] and its tile-local pixel to pixels[], in the order of the
+  // candidates; returns how many. A candidate is tested only at the pixel
+  // centres of its range clipped to the tile, so there are at most as many
+  // hits as those centres, summed over the candidates (the room needed).
+  uint32_t (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, uint32_t* hits,
+                        PixelEntry* entries, uint16_t* pixels);
   // Ray casting of one tile, lanes refilled from the tile's pixels. The
   // rect is a tile of the grid (x0 and y0 multiples of kTileSize): its
   // lists are the tile's slots.

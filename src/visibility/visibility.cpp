@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -122,9 +123,10 @@ TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, in
 
 // The scalar reference of PacketKernels::tile_hits: the same contract,
 // one pixel at a time in double precision.
-void scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, uint32_t* hits,
-                      PixelEntry* entries, uint32_t* cursor) {
+uint32_t scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, uint32_t* hits,
+                          PixelEntry* entries, uint16_t* pixels) {
   const simd::TileRect& r = tile.rect;
+  uint32_t appended = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
     const TriangleCandidate& c = tile.candidates[tile.items[n]];
     const int i0 = std::max(c.i0, r.x0), i1 = std::min(c.i1, r.x1 - 1);
@@ -136,9 +138,11 @@ void scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, 
         if (t.side() != -1) continue;
         const int local = (j - r.y0) * kTileSize + (i - r.x0);
         ++hits[local];
-        if (entries) entries[cursor[local]++] = {t.interpolate(sp.z[c.u], sp.z[c.v], sp.z[c.w]), c.face};
+        entries[appended] = {t.interpolate(sp.z[c.u], sp.z[c.v], sp.z[c.w]), c.face};
+        pixels[appended++] = uint16_t(local);
       }
   }
+  return appended;
 }
 
 // A pixel's list by depth, the face handle breaking ties so the order is
@@ -155,58 +159,55 @@ void sort_by_depth(PixelEntry* first, PixelEntry* last) {
 
 using EntryBuffer = std::vector<PixelEntry>;
 
-// For every tile pixel, how many of the tile's candidates hold it in their
-// pixel range clipped to the tile: a bound on its hits (see tile_hits).
-// Row by row, +1 where a range starts and -1 past its end, then running sums.
-void hit_bounds(const simd::VisibilityTile& tile, uint32_t bound[simd::kTilePixels]) {
+// A thread's room for one tile's hits as the tests find them, reused from
+// tile to tile (so it stays in cache), grown without being filled first.
+struct HitScratch {
+  std::unique_ptr<PixelEntry[]> entries;
+  std::unique_ptr<uint16_t[]> pixels;
+  size_t capacity = 0;
+  void reserve(size_t n) {
+    if (n <= capacity) return;
+    capacity = std::max(n, 2 * capacity);
+    entries.reset(new PixelEntry[capacity]);
+    pixels.reset(new uint16_t[capacity]);
+  }
+};
+
+// The most hits a tile can have: its candidates' pixel centres in the tile.
+size_t hit_room(const simd::VisibilityTile& tile) {
   const simd::TileRect& r = tile.rect;
-  int32_t step[kTileSize][kTileSize + 1] = {};
+  size_t room = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
     const TriangleCandidate& c = tile.candidates[tile.items[n]];
-    const int i0 = std::max(c.i0, r.x0) - r.x0, i1 = std::min(c.i1, r.x1 - 1) - r.x0;
-    const int j0 = std::max(c.j0, r.y0) - r.y0, j1 = std::min(c.j1, r.y1 - 1) - r.y0;
-    for (int j = j0; j <= j1; ++j) {
-      ++step[j][i0];
-      --step[j][i1 + 1];
-    }
+    const int i0 = std::max(c.i0, r.x0), i1 = std::min(c.i1, r.x1 - 1);
+    const int j0 = std::max(c.j0, r.y0), j1 = std::min(c.j1, r.y1 - 1);
+    room += size_t(std::max(0, i1 - i0 + 1)) * size_t(std::max(0, j1 - j0 + 1));
   }
-  for (int j = 0; j < kTileSize; ++j)
-    for (int i = 0, run = 0; i < kTileSize; ++i) bound[j * kTileSize + i] = uint32_t(run += step[j][i]);
+  return room;
 }
 
-// One tile's lists, made in the calling thread's buffer: the hits written
-// at room reserved by hit_bounds, then moved together and sorted. `ends`
-// gets the tile-relative end of every pixel's list; returns where in
+// One tile's lists, appended to the calling thread's buffer: the hits in
+// the order found, put in pixel order by a counting sort (which keeps the
+// order found within a pixel), then each pixel's list sorted by depth.
+// `ends` gets the tile-relative end of every pixel's list; returns where in
 // `buffer` the tile's entries start.
 template <class TileHits, class T>
 size_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
-                  EntryBuffer& buffer, uint32_t* ends) {
-  uint32_t bound[simd::kTilePixels], room[simd::kTilePixels], cursor[simd::kTilePixels];
-  uint32_t hits[simd::kTilePixels] = {};
-  hit_bounds(tile, bound);
-  uint32_t total = 0;
-  for (int local = 0; local < simd::kTilePixels; ++local) {
-    room[local] = cursor[local] = total;
-    total += bound[local];
-  }
-  const size_t base = buffer.size();
-  buffer.resize(base + total);
-  PixelEntry* entries = buffer.data() + base;
-  tile_hits(sp, tile, hits, entries, cursor);
+                  HitScratch& scratch, EntryBuffer& buffer, uint32_t* ends) {
+  uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
+  scratch.reserve(hit_room(tile));
+  const uint32_t found = tile_hits(sp, tile, hits, scratch.entries.get(), scratch.pixels.get());
   uint32_t end = 0;
   for (int local = 0; local < simd::kTilePixels; ++local) {
-    // room[local] >= end: the moves go forwards. Most lists hold one entry
-    // or none (a library call per pixel would cost more than the move).
-    const uint32_t n = hits[local];
-    if (n == 1) {
-      entries[end] = entries[room[local]];
-    } else if (n > 1) {
-      std::copy(entries + room[local], entries + room[local] + n, entries + end);
-      sort_by_depth(entries + end, entries + end + n);
-    }
-    ends[local] = end += n;
+    cursor[local] = end;
+    ends[local] = end += hits[local];
   }
-  buffer.resize(base + end);
+  const size_t base = buffer.size();
+  buffer.resize(base + found);
+  PixelEntry* entries = buffer.data() + base;
+  for (uint32_t n = 0; n < found; ++n) entries[cursor[scratch.pixels[n]]++] = scratch.entries[n];
+  for (int local = 0; local < simd::kTilePixels; ++local)
+    if (hits[local] > 1) sort_by_depth(entries + ends[local] - hits[local], entries + ends[local]);
   return base;
 }
 
@@ -229,15 +230,17 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   lists.offset[0] = 0;
 
   tbb::enumerable_thread_specific<EntryBuffer> buffers;
+  tbb::enumerable_thread_specific<HitScratch> scratches;
   std::vector<std::pair<const EntryBuffer*, size_t>> made(tiles);  // where each tile's entries are
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
     EntryBuffer& buffer = buffers.local();
+    HitScratch& scratch = scratches.local();
     for (int t = range.begin(); t != range.end(); ++t) {
       const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
       const simd::VisibilityTile tile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
                                       cands.data(), bins.items.data() + bins.offset[t],
                                       bins.offset[t + 1] - bins.offset[t]};
-      made[t] = {&buffer, tile_lists(sp, tile, tile_hits, buffer, ends_of(t))};
+      made[t] = {&buffer, tile_lists(sp, tile, tile_hits, scratch, buffer, ends_of(t))};
     }
   });
 
@@ -267,8 +270,8 @@ void build_pixel_lists(const PreparedMesh& pm, const ScreenPointsF& sp,
   const simd::ScreenF screen{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()};
   build_lists(pm, sp, width, height,
               [&](const ScreenPointsF&, const simd::VisibilityTile& tile, uint32_t* hits,
-                  PixelEntry* entries, uint32_t* cursor) {
-                kernels.tile_hits(screen, tile, hits, entries, cursor);
+                  PixelEntry* entries, uint16_t* pixels) {
+                return kernels.tile_hits(screen, tile, hits, entries, pixels);
               },
               lists, left_out);
 }
