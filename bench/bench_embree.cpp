@@ -177,7 +177,7 @@ void BM_pixel_lists(benchmark::State& state, const std::string& name, int thread
     benchmark::DoNotOptimize(lists.entries.data());
   }
   cost.report(state, "active_px");
-  state.counters["entries"] = double(v.lists.entries.size());
+  state.counters["entries"] = double(v.lists.used);
 }
 
 #define TETCAST_VISIBILITY_BENCH(dataset)                                         \

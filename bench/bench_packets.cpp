@@ -144,7 +144,7 @@ void BM_packet_visibility(benchmark::State& state, const std::string& name,
     cost.start();
     arena.execute([&] { build_pixel_lists(*pm, v.screen, *k, v.width, v.height, lists); });
     cost.stop(v.active);
-    entries = lists.entries.size();
+    entries = lists.used;
     benchmark::DoNotOptimize(lists.entries.data());
   }
   cost.report(state, "active_px");

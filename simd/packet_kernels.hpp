@@ -42,14 +42,17 @@ struct TileRect {
   int x0, y0, x1, y1;  // pixels [x0, x1) x [y0, y1)
 };
 
-// Pixel lists are stored tile by tile (kTilePixels slots per tile, tiles in
-// row order, a tile's pixels in row order; the slots of an edge tile past
-// the image stay empty), so each tile's lists are one contiguous range that
-// the thread building or walking that tile owns.
+// Pixel lists are stored tile by tile: kTileSlots offsets per tile (tiles
+// in row order, a tile's pixels in row order, then one more for the end of
+// its last list), the list of slot q being entries[offset[q] ..
+// offset[q+1]). So a tile's lists are one range of the entries that can lie
+// anywhere, and the thread building or walking a tile owns all of it. The
+// slots of an edge tile past the image stay empty.
+inline constexpr int kTileSlots = kTilePixels + 1;
 inline int tiles_across(int width) { return (width + kTileSize - 1) / kTileSize; }
 inline uint64_t list_slot(int i, int j, int width) {
   const uint64_t tile = uint64_t(j / kTileSize) * tiles_across(width) + i / kTileSize;
-  return tile * kTilePixels + (j % kTileSize) * kTileSize + i % kTileSize;
+  return tile * kTileSlots + (j % kTileSize) * kTileSize + i % kTileSize;
 }
 
 // A front-facing boundary triangle (outward order u, v, w) and the

@@ -424,6 +424,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   }
   std::partial_sum(rest.offset.begin(), rest.offset.end(), rest.offset.begin());
   rest.entries.resize(rest.offset.back());
+  rest.used = rest.offset.back();
   std::vector<uint8_t> skip(pixels, 1);
   for (size_t p = 0; p < pixels; ++p) {
     if (mode[p] != 1) continue;

@@ -2,13 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <numeric>
+#include <string>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "render/prepared_mesh.hpp"
 #include "simd/edge_function.hpp"
+#include "tetcast/error.hpp"
 
 namespace tetcast {
 namespace {
@@ -157,8 +161,6 @@ void sort_by_depth(PixelEntry* first, PixelEntry* last) {
   }
 }
 
-using EntryBuffer = std::vector<PixelEntry>;
-
 // A thread's room for one tile's hits as the tests find them, reused from
 // tile to tile (so it stays in cache), grown without being filled first.
 struct HitScratch {
@@ -174,48 +176,46 @@ struct HitScratch {
 };
 
 // The most hits a tile can have: its candidates' pixel centres in the tile.
-size_t hit_room(const simd::VisibilityTile& tile) {
+uint64_t hit_room(const simd::VisibilityTile& tile) {
   const simd::TileRect& r = tile.rect;
-  size_t room = 0;
+  uint64_t room = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
     const TriangleCandidate& c = tile.candidates[tile.items[n]];
     const int i0 = std::max(c.i0, r.x0), i1 = std::min(c.i1, r.x1 - 1);
     const int j0 = std::max(c.j0, r.y0), j1 = std::min(c.j1, r.y1 - 1);
-    room += size_t(std::max(0, i1 - i0 + 1)) * size_t(std::max(0, j1 - j0 + 1));
+    room += uint64_t(std::max(0, i1 - i0 + 1)) * uint64_t(std::max(0, j1 - j0 + 1));
   }
   return room;
 }
 
-// One tile's lists, appended to the calling thread's buffer: the hits in
-// the order found, put in pixel order by a counting sort (which keeps the
-// order found within a pixel), then each pixel's list sorted by depth.
-// `ends` gets the tile-relative end of every pixel's list; returns where in
-// `buffer` the tile's entries start.
+// One tile's lists, written at `out`: the hits in the order found, put in
+// pixel order by a counting sort (which keeps the order found within a
+// pixel), then each pixel's list sorted by depth. `offset` gets the tile's
+// kTileSlots offsets, from `first` (the index of out[0]). Returns the
+// number of entries.
 template <class TileHits, class T>
-size_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
-                  HitScratch& scratch, EntryBuffer& buffer, uint32_t* ends) {
+uint32_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
+                    HitScratch& scratch, uint64_t room, PixelEntry* out, uint32_t first, uint32_t* offset) {
   uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
-  scratch.reserve(hit_room(tile));
+  scratch.reserve(room);
   const uint32_t found = tile_hits(sp, tile, hits, scratch.entries.get(), scratch.pixels.get());
   uint32_t end = 0;
   for (int local = 0; local < simd::kTilePixels; ++local) {
+    offset[local] = first + end;
     cursor[local] = end;
-    ends[local] = end += hits[local];
+    end += hits[local];
   }
-  const size_t base = buffer.size();
-  buffer.resize(base + found);
-  PixelEntry* entries = buffer.data() + base;
-  for (uint32_t n = 0; n < found; ++n) entries[cursor[scratch.pixels[n]]++] = scratch.entries[n];
+  offset[simd::kTilePixels] = first + end;
+  for (uint32_t n = 0; n < found; ++n) out[cursor[scratch.pixels[n]]++] = scratch.entries[n];
   for (int local = 0; local < simd::kTilePixels; ++local)
-    if (hits[local] > 1) sort_by_depth(entries + ends[local] - hits[local], entries + ends[local]);
-  return base;
+    if (hits[local] > 1) sort_by_depth(out + cursor[local] - hits[local], out + cursor[local]);
+  return found;
 }
 
 // One pass over the tiles, in parallel, with `tile_hits` doing the
-// point-in-triangle tests: each tile's lists are made in its thread's
-// buffer (each tile owns its slots of the offsets). Then the tiles'
-// totals, added up, place every tile in the entry array, and the tiles
-// are copied there in parallel.
+// point-in-triangle tests. Every tile has room in the entries for the most
+// hits it can have (added up over the tiles first) and writes its lists
+// and offsets there.
 template <class T, class TileHits>
 void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
                  TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out) {
@@ -224,37 +224,33 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   const std::vector<TriangleCandidate> cands = front_candidates(pm, sp, width, height, left_out);
   const TileBins bins = bin_to_tiles(cands, width, height);
   const int tiles = bins.tiles_x * bins.tiles_y;
-  // Slots t * kTilePixels + 1 .. (t + 1) * kTilePixels: the ends of tile t's lists.
-  auto ends_of = [&](int t) { return &lists.offset[size_t(t) * simd::kTilePixels + 1]; };
-  lists.offset.resize(size_t(tiles) * simd::kTilePixels + 1);
-  lists.offset[0] = 0;
+  auto tile_at = [&](int t) {
+    const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
+    return simd::VisibilityTile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
+                                cands.data(), bins.items.data() + bins.offset[t],
+                                bins.offset[t + 1] - bins.offset[t]};
+  };
+  std::vector<uint64_t> room_start(size_t(tiles) + 1, 0);
+  tbb::parallel_for(0, tiles, [&](int t) { room_start[t + 1] = hit_room(tile_at(t)); });
+  for (int t = 0; t < tiles; ++t) room_start[t + 1] += room_start[t];
+  if (room_start.back() > std::numeric_limits<uint32_t>::max())
+    throw Error("visibility: the pixel lists of a " + std::to_string(width) + " x " + std::to_string(height) +
+                " image would need room for more than 2^32 entries; render a smaller image");
+  // Not filled first: only what the tiles write is paged in.
+  lists.entries.resize(room_start.back());
+  lists.offset.resize(size_t(tiles) * simd::kTileSlots);
 
-  tbb::enumerable_thread_specific<EntryBuffer> buffers;
   tbb::enumerable_thread_specific<HitScratch> scratches;
-  std::vector<std::pair<const EntryBuffer*, size_t>> made(tiles);  // where each tile's entries are
+  std::vector<uint32_t> used(tiles);
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
-    EntryBuffer& buffer = buffers.local();
     HitScratch& scratch = scratches.local();
     for (int t = range.begin(); t != range.end(); ++t) {
-      const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
-      const simd::VisibilityTile tile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
-                                      cands.data(), bins.items.data() + bins.offset[t],
-                                      bins.offset[t + 1] - bins.offset[t]};
-      made[t] = {&buffer, tile_lists(sp, tile, tile_hits, scratch, buffer, ends_of(t))};
+      const uint32_t first = uint32_t(room_start[t]);
+      used[t] = tile_lists(sp, tile_at(t), tile_hits, scratch, room_start[t + 1] - room_start[t],
+                           lists.entries.data() + first, first, &lists.offset[size_t(t) * simd::kTileSlots]);
     }
   });
-
-  std::vector<uint32_t> tile_start(size_t(tiles) + 1, 0);
-  for (int t = 0; t < tiles; ++t) tile_start[t + 1] = tile_start[t] + ends_of(t)[simd::kTilePixels - 1];
-  lists.entries.resize(tile_start.back());
-  tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
-    for (int t = range.begin(); t != range.end(); ++t) {
-      const PixelEntry* from = made[t].first->data() + made[t].second;
-      std::copy(from, from + (tile_start[t + 1] - tile_start[t]), lists.entries.data() + tile_start[t]);
-      uint32_t* ends = ends_of(t);
-      for (int local = 0; local < simd::kTilePixels; ++local) ends[local] += tile_start[t];
-    }
-  });
+  lists.used = std::accumulate(used.begin(), used.end(), uint64_t(0));
 }
 
 }  // namespace

@@ -2,11 +2,14 @@
 // Visibility: for every pixel, the boundary triangles where its ray enters
 // the mesh, sorted by the depth at which the ray crosses each of them.
 //
-// Layout: counts turned into prefix sums (offset, one per list slot plus
-// one) and one array of entries, so a pixel's list is entries[offset[q] ..
+// Layout: counts turned into prefix sums (offset, kTileSlots per tile) and
+// one array of entries, so a pixel's list is entries[offset[q] ..
 // offset[q+1]) with q = list_slot(i, j, width): tile by tile (see
-// simd/packet_kernels.hpp), so every tile's lists are contiguous. Built tile
-// by tile in parallel; the result does not depend on the number of threads.
+// simd/packet_kernels.hpp). Each tile's lists are one range of `entries`,
+// placed at room reserved for the most hits the tile can have, so tiles are
+// built independently, in parallel; the room a tile does not use is never
+// written (nor, being fresh memory, paged in). The lists do not depend on
+// the number of threads.
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -45,15 +48,16 @@ struct PixelLists {
   std::vector<uint32_t, UninitialisedAllocator<uint32_t>> offset;
   std::vector<PixelEntry, UninitialisedAllocator<PixelEntry>> entries;
 
-  // Slots: whole tiles, so at least width x height.
-  size_t slots() const { return size_t(simd::tiles_across(width)) * simd::tiles_across(height) * simd::kTilePixels; }
+  uint64_t used = 0;  // entries written (the rest is unused room)
+
+  // Slots: whole tiles and one more per tile (offset has slots() values).
+  size_t slots() const { return size_t(simd::tiles_across(width)) * simd::tiles_across(height) * simd::kTileSlots; }
   std::span<const PixelEntry> at(int i, int j) const {
     const uint64_t q = simd::list_slot(i, j, width);
     return {entries.data() + offset[q], entries.data() + offset[q + 1]};
   }
-  uint64_t bytes() const {
-    return offset.capacity() * sizeof(uint32_t) + entries.capacity() * sizeof(PixelEntry);
-  }
+  // What the lists occupy (not the room left unused).
+  uint64_t bytes() const { return offset.capacity() * sizeof(uint32_t) + used * sizeof(PixelEntry); }
 };
 
 // Square screen tiles: the unit of parallel work in visibility and ray casting.
