@@ -634,15 +634,15 @@ namespace {
 
 // The frame's memory, estimated before anything is allocated: the image
 // (and output depth), the list offsets (one per slot) with about one entry
-// per pixel, twice (each tile's lists are made in its thread's buffer and
-// then copied in place), and the projected points with their scalars.
+// per pixel (the room the lists leave unused is never paged in), and the
+// projected points with their scalars.
 void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
   const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
   // (+1: binning's cursors, at most 16 blocks x 4 bytes per 256-pixel tile)
-  const uint64_t per_pixel = 16 + 2 * sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
+  const uint64_t per_pixel = 16 + sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
   // The offsets are per list slot: whole tiles.
   auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
-  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height);
+  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
   const uint64_t points = pm.mesh.point_count();
   const uint64_t estimate = (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
   memory::require("render", estimate,
