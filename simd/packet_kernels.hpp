@@ -48,9 +48,11 @@ struct TileRect {
 // offset[q+1]). So a tile's lists are one range of the entries that can lie
 // anywhere, and the thread building or walking a tile owns all of it. The
 // slots of an edge tile past the image stay empty.
+// (static: each file gets its own copy, compiled for its own instruction
+// set, so no copy built for a wider one can stand in for the generic code's)
 inline constexpr int kTileSlots = kTilePixels + 1;
-inline int tiles_across(int width) { return (width + kTileSize - 1) / kTileSize; }
-inline uint64_t list_slot(int i, int j, int width) {
+static constexpr int tiles_across(int width) { return (width + kTileSize - 1) / kTileSize; }
+static constexpr uint64_t list_slot(int i, int j, int width) {
   const uint64_t tile = uint64_t(j / kTileSize) * tiles_across(width) + i / kTileSize;
   return tile * kTileSlots + (j % kTileSize) * kTileSize + i % kTileSize;
 }

@@ -125,6 +125,15 @@ TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, in
   return bins;
 }
 
+// A candidate's pixel range clipped to a tile, inclusive (empty where
+// i0 > i1 or j0 > j1): the pixel centres tile_hits tests.
+struct PixelRange {
+  int i0, i1, j0, j1;
+};
+PixelRange clipped(const TriangleCandidate& c, const simd::TileRect& r) {
+  return {std::max(c.i0, r.x0), std::min(c.i1, r.x1 - 1), std::max(c.j0, r.y0), std::min(c.j1, r.y1 - 1)};
+}
+
 // The scalar reference of PacketKernels::tile_hits: the same contract,
 // one pixel at a time in double precision.
 uint32_t scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, uint32_t* hits,
@@ -133,10 +142,9 @@ uint32_t scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& ti
   uint32_t appended = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
     const TriangleCandidate& c = tile.candidates[tile.items[n]];
-    const int i0 = std::max(c.i0, r.x0), i1 = std::min(c.i1, r.x1 - 1);
-    const int j0 = std::max(c.j0, r.y0), j1 = std::min(c.j1, r.y1 - 1);
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) {
+    const PixelRange p = clipped(c, r);
+    for (int j = p.j0; j <= p.j1; ++j)
+      for (int i = p.i0; i <= p.i1; ++i) {
         simd::TriangleTest t =
             simd::triangle_test(sp.x.data(), sp.y.data(), c.u, c.v, c.w, i + 0.5, j + 0.5);
         if (t.side() != -1) continue;
@@ -177,13 +185,10 @@ struct HitScratch {
 
 // The most hits a tile can have: its candidates' pixel centres in the tile.
 uint64_t hit_room(const simd::VisibilityTile& tile) {
-  const simd::TileRect& r = tile.rect;
   uint64_t room = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
-    const TriangleCandidate& c = tile.candidates[tile.items[n]];
-    const int i0 = std::max(c.i0, r.x0), i1 = std::min(c.i1, r.x1 - 1);
-    const int j0 = std::max(c.j0, r.y0), j1 = std::min(c.j1, r.y1 - 1);
-    room += uint64_t(std::max(0, i1 - i0 + 1)) * uint64_t(std::max(0, j1 - j0 + 1));
+    const PixelRange p = clipped(tile.candidates[tile.items[n]], tile.rect);
+    room += uint64_t(std::max(0, p.i1 - p.i0 + 1)) * uint64_t(std::max(0, p.j1 - p.j0 + 1));
   }
   return room;
 }
