@@ -99,7 +99,8 @@ const PacketView& packet_view(const std::string& name) {
   v->height = scalar.frame.height;
   transform_points(pm->mesh, scalar.frame, pm->scalar_min, pm->scalar_max, v->screen);
   build_pixel_lists(*pm, v->screen, *simd::packet_kernels(simd::best_isa()), v->width, v->height, v->lists);
-  for (size_t p = 0; p + 1 < v->lists.offset.size(); ++p) v->active += v->lists.offset[p + 1] > v->lists.offset[p];
+  for (int j = 0; j < v->height; ++j)
+    for (int i = 0; i < v->width; ++i) v->active += !v->lists.at(i, j).empty();
   return *v;
 }
 
