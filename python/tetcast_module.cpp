@@ -22,6 +22,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
 #include "memory/huge_pages.hpp"
 #include "render/prepared_mesh.hpp"
@@ -122,14 +123,30 @@ std::vector<Out> integers(const py::array& a, uint64_t limit, const std::string&
     const T* p = c.data();
     const size_t n = c.size(), cols = a.ndim() == 2 ? size_t(a.shape(1)) : 0;
     // Checked in one pass, converted in another: constructing from the
-    // range writes each entry once, without zeroing the vector first.
-    for (size_t i = 0; i < n; ++i) {
-      const T v = p[i];
-      if (v < 0 || uint64_t(v) >= limit) {
-        const std::string at = cols ? std::to_string(i / cols) + ", " + std::to_string(i % cols) : std::to_string(i);
-        throw py::value_error(what + "[" + at + "] = " + std::to_string(v) + " is out of range (" + range_text + ")");
+    // range writes each entry once, without zeroing the vector first. The
+    // check is the smallest and largest value, in parallel (a reduction
+    // the compiler vectorises); only a bad array is searched entry by
+    // entry, for the first bad one.
+    using Range = std::pair<T, T>;
+    const Range range = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, n, size_t(1) << 16), n ? Range{p[0], p[0]} : Range{},
+        [&](const tbb::blocked_range<size_t>& r, Range m) {
+          T lo = m.first, hi = m.second;
+          for (size_t i = r.begin(); i != r.end(); ++i) {
+            lo = std::min(lo, p[i]);
+            hi = std::max(hi, p[i]);
+          }
+          return Range{lo, hi};
+        },
+        [](Range a, Range b) { return Range{std::min(a.first, b.first), std::max(a.second, b.second)}; });
+    if (n && (range.first < 0 || uint64_t(range.second) >= limit))
+      for (size_t i = 0; i < n; ++i) {
+        const T v = p[i];
+        if (v < 0 || uint64_t(v) >= limit) {
+          const std::string at = cols ? std::to_string(i / cols) + ", " + std::to_string(i % cols) : std::to_string(i);
+          throw py::value_error(what + "[" + at + "] = " + std::to_string(v) + " is out of range (" + range_text + ")");
+        }
       }
-    }
     memory::reserve_huge(out, n);
     out.assign(p, p + n);
   };
