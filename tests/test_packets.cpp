@@ -23,6 +23,8 @@
 #include "traversal/packet_walk.hpp"
 #include "tetcast/render.hpp"
 #include "test_util.hpp"
+#include "view/view_transform.hpp"
+#include "visibility/visibility.hpp"
 
 namespace tetcast::test {
 namespace {
@@ -388,6 +390,45 @@ TEST_P(PacketTest, SameImageForAnyThreadCount) {
     const RenderResult r = render(*pm, o);
     EXPECT_EQ(r.image.rgba, one.image.rgba) << threads << " threads";
     EXPECT_EQ(r.stats.samples, one.stats.samples) << threads << " threads";
+  }
+}
+
+// The packet kernels' pixel lists against the double-precision reference
+// (itself checked against Embree), at sizes that leave part tiles on both
+// edges: the same entry depths, up to float rounding, at all but the pixels
+// whose centre lies within float rounding of a silhouette edge.
+TEST_P(PacketTest, PixelListsMatchTheReference) {
+  const std::pair<int, int> sizes[] = {{1, 1}, {17, 33}, {100, 77}, {257, 130}};
+  for (auto mesh : {demo_mesh(), jittered_grid()}) {
+    auto pm = prepare(std::move(mesh));
+    for (auto [w, h] : sizes) {
+      Camera c;
+      c.width = w;
+      c.height = h;
+      c.view_dir = {-1, -0.6, -0.35};
+      const ViewFrame f = make_view_frame(c, pm->bounds);
+      ScreenPoints sd;
+      ScreenPointsF sf;
+      transform_points(pm->mesh, f, pm->scalar_min, pm->scalar_max, sd);
+      transform_points(pm->mesh, f, pm->scalar_min, pm->scalar_max, sf);
+      PixelLists ref, got;
+      build_pixel_lists(*pm, sd, w, h, ref);
+      build_pixel_lists(*pm, sf, kernels(), w, h, got);
+      size_t active = 0, differ = 0;
+      for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+          const auto a = ref.at(i, j), b = got.at(i, j);
+          active += !a.empty();
+          // Where a centre lies on the edge two boundary triangles share,
+          // float and double may give it to either (same depth, other face).
+          bool same = a.size() == b.size();
+          for (size_t k = 0; same && k < a.size(); ++k)
+            same = std::abs(b[k].depth - a[k].depth) <= 1e-4 * (1 + std::abs(a[k].depth));
+          differ += !same;
+        }
+      if (w * h >= 100) EXPECT_GT(active, size_t(w * h) / 20) << w << "x" << h;
+      EXPECT_LE(differ, size_t(w * h) / 500 + 1) << w << "x" << h;
+    }
   }
 }
 
