@@ -173,8 +173,7 @@ struct BlockShape {
 };
 
 template <int W>
-uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits, PixelEntry* entries,
-                   uint16_t* pixels) {
+uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, PixelEntry* entries, uint16_t* pixels) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   using Shape = BlockShape<W>;
@@ -205,10 +204,8 @@ uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, uint32_t* hits
         while (bits) {
           const int k = __builtin_ctz(bits);
           bits &= bits - 1;
-          const int local = (pj[k] - r.y0) * kTileSize + (pi[k] - r.x0);
-          ++hits[local];
           entries[appended] = {double(depth[k]), c.face};
-          pixels[appended++] = uint16_t(local);
+          pixels[appended++] = uint16_t((pj[k] - r.y0) * kTileSize + (pi[k] - r.x0));
         }
       }
   }

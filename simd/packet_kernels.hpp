@@ -142,14 +142,13 @@ struct PacketKernels {
   Isa isa;
   int lanes;
   const char* name;
-  // Visibility of one tile. Counts the hits of every tile pixel into
-  // hits[] (tile-local, row-major) and appends each hit, {depth, face} to
-  // entries[] and its tile-local pixel to pixels[], in the order of the
+  // Visibility of one tile. Appends each hit, {depth, face} to entries[]
+  // and its tile-local pixel (row-major) to pixels[], in the order of the
   // candidates; returns how many. A candidate is tested only at the pixel
   // centres of its range clipped to the tile, so there are at most as many
   // hits as those centres, summed over the candidates (the room needed).
-  uint32_t (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, uint32_t* hits,
-                        PixelEntry* entries, uint16_t* pixels);
+  uint32_t (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, PixelEntry* entries,
+                        uint16_t* pixels);
   // Ray casting of one tile, lanes refilled from the tile's pixels. The
   // rect is a tile of the grid (x0 and y0 multiples of kTileSize): its
   // lists are the tile's slots.

@@ -118,8 +118,7 @@ struct Compositor {
 struct TileGrid {
   int width, height, tiles_x, tiles_y;
   TileGrid(int w, int h)
-      : width(w), height(h), tiles_x((w + kTileSize - 1) / kTileSize),
-        tiles_y((h + kTileSize - 1) / kTileSize) {}
+      : width(w), height(h), tiles_x(simd::tiles_across(w)), tiles_y(simd::tiles_across(h)) {}
   int count() const { return tiles_x * tiles_y; }
   simd::TileRect rect(int t) const {
     const int x0 = (t % tiles_x) * kTileSize, y0 = (t / tiles_x) * kTileSize;

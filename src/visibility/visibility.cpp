@@ -136,8 +136,8 @@ PixelRange clipped(const TriangleCandidate& c, const simd::TileRect& r) {
 
 // The scalar reference of PacketKernels::tile_hits: the same contract,
 // one pixel at a time in double precision.
-uint32_t scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, uint32_t* hits,
-                          PixelEntry* entries, uint16_t* pixels) {
+uint32_t scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& tile, PixelEntry* entries,
+                          uint16_t* pixels) {
   const simd::TileRect& r = tile.rect;
   uint32_t appended = 0;
   for (uint32_t n = 0; n < tile.count; ++n) {
@@ -148,10 +148,8 @@ uint32_t scalar_tile_hits(const ScreenPoints& sp, const simd::VisibilityTile& ti
         simd::TriangleTest t =
             simd::triangle_test(sp.x.data(), sp.y.data(), c.u, c.v, c.w, i + 0.5, j + 0.5);
         if (t.side() != -1) continue;
-        const int local = (j - r.y0) * kTileSize + (i - r.x0);
-        ++hits[local];
         entries[appended] = {t.interpolate(sp.z[c.u], sp.z[c.v], sp.z[c.w]), c.face};
-        pixels[appended++] = uint16_t(local);
+        pixels[appended++] = uint16_t((j - r.y0) * kTileSize + (i - r.x0));
       }
   }
   return appended;
@@ -201,9 +199,10 @@ uint64_t hit_room(const simd::VisibilityTile& tile) {
 template <class TileHits, class T>
 uint32_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
                     HitScratch& scratch, uint64_t room, PixelEntry* out, uint32_t first, uint32_t* offset) {
-  uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
   scratch.reserve(room);
-  const uint32_t found = tile_hits(sp, tile, hits, scratch.entries.get(), scratch.pixels.get());
+  const uint32_t found = tile_hits(sp, tile, scratch.entries.get(), scratch.pixels.get());
+  uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
+  for (uint32_t n = 0; n < found; ++n) ++hits[scratch.pixels[n]];
   uint32_t end = 0;
   for (int local = 0; local < simd::kTilePixels; ++local) {
     offset[local] = first + end;
@@ -270,9 +269,9 @@ void build_pixel_lists(const PreparedMesh& pm, const ScreenPointsF& sp,
                        PixelLists& lists, std::span<const uint8_t> left_out) {
   const simd::ScreenF screen{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()};
   build_lists(pm, sp, width, height,
-              [&](const ScreenPointsF&, const simd::VisibilityTile& tile, uint32_t* hits,
-                  PixelEntry* entries, uint16_t* pixels) {
-                return kernels.tile_hits(screen, tile, hits, entries, pixels);
+              [&](const ScreenPointsF&, const simd::VisibilityTile& tile, PixelEntry* entries,
+                  uint16_t* pixels) {
+                return kernels.tile_hits(screen, tile, entries, pixels);
               },
               lists, left_out);
 }
