@@ -319,6 +319,13 @@ struct TransferPack {
   void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
     value(clamp_segment(count_below(s, false) - 1), s, out);
   }
+  // How many control points are <= s, for one value (a lane entering the
+  // mesh), in scalar code.
+  int count_below(float s) const {
+    int c = 0;
+    while (c < points && lo.data[c] <= s) ++c;
+    return c;
+  }
   // The same for one value (a lane entering the mesh), in scalar code.
   void at(float s, float out[4]) const {
     const TransferTable& t = *table;
@@ -357,20 +364,26 @@ inline void integrate_paper(const typename Pack<W>::F front[4], const typename P
 // loop together until the one with the most pieces is done). `front`
 // holds the transfer function at s0 and is left at s1: a segment starts
 // where the last one ended, so each piece looks up only its back (unless
-// the function has steps, where the two sides differ).
+// the function has steps, where the two sides differ). Likewise `below`,
+// how many control points are <= s0, is left at the count for s1: the
+// pieces cross the points one by one, so without steps the counts follow
+// from it without comparing s with every point.
 template <int W>
 void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
                      typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
-                     typename Pack<W>::F front[4], typename Pack<W>::F color[4]) {
+                     typename Pack<W>::F front[4], typename Pack<W>::F color[4],
+                     typename Pack<W>::I& below) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   const I up = s1 > s0, flat = s1 == s0;
   const F scale = length / (flat ? splat<F>(1.0f) : s1 - s0);
   const float inf = __builtin_inff();
   F s = s0;
+  I le = below;  // points <= s
   while (mask_bits<W>(todo)) {
-    I le, lt;
-    tf.count_below(s, le, lt);
+    I lt;  // points < s: those <= s but one equal to s (points ascend strictly)
+    if (tf.steps) tf.count_below(s, le, lt);
+    else lt = (le > 0) & (tf.lo[vmax(le - 1, I{})] == s) ? le - 1 : le;
     const I k = tf.clamp_segment(up | flat ? le - 1 : lt - 1);
     // The next control point in the direction of travel.
     const I next = up ? le : lt - 1;
@@ -389,10 +402,14 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
     integrate_piece<W>(in, todo, front, back, piece, color);
     for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
     s = e;
+    // Up, a piece ending on the next point counts it; down, the points
+    // <= e are those < s (e is the one below s, or above it).
+    le = todo & ~up & ~flat ? lt : le - (todo & up & has_next & (e == bound));  // true is -1
     // Done at s1, or with no control point left in the direction of
     // travel (then this piece ended at s1; also ends NaN lanes).
     todo &= ~(flat | (e == s1) | ~has_next);
   }
+  below = tf.steps ? tf.count_below(s1, false) : le;
 }
 
 template <int W>
@@ -412,6 +429,7 @@ struct Lanes {
   F covered{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at value
+  I below{};     // how many transfer function control points are <= value
   // The entry face's points in three slots, in the tet's outward order up
   // to rotation: the previous exit face, or the list entry's face (see
   // step()). entry_e[j] is the edge value at the pixel of the edge between
@@ -558,6 +576,7 @@ class TileWalker {
     L.value[k] = value;
     float tf[4];  // carried from segment to segment
     transfer_.at(value, tf);
+    L.below[k] = transfer_.count_below(value);
     for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
   }
 
@@ -597,6 +616,7 @@ class TileWalker {
     if constexpr (!Scalars::kPerCell) {
       const F value = in_.perspective ? L.s / -L.z : L.s;
       L.value = behind ? value : L.value;
+      L.below = behind ? transfer_.count_below(L.value, false) : L.below;
       F front[4];
       transfer_.at(L.value, front);
       for (int c = 0; c < 4; ++c) L.front[c] = behind ? front[c] : L.front[c];
@@ -736,8 +756,11 @@ template <int W, class Scalars>
 void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   if (in_.exact) {
     // Per cell, the segment is flat at the cell's value.
-    if constexpr (Scalars::kPerCell) transfer_.at(s_back, L.front);
-    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color);
+    if constexpr (Scalars::kPerCell) {
+      transfer_.at(s_back, L.front);
+      L.below = transfer_.count_below(s_back, false);
+    }
+    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color, L.below);
     return;
   }
   F back[4];
@@ -789,7 +812,8 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
     F f[4];
     tf.at(front, f);
     if (in.exact) {
-      integrate_exact<W>(in, tf, todo, front, back, len, f, color);
+      I below = tf.count_below(front, false);
+      integrate_exact<W>(in, tf, todo, front, back, len, f, color, below);
     } else {
       F b[4];
       tf.at(back, b);
