@@ -637,8 +637,9 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   // shared by two tets has the same points in opposite orders), so the
   // only new point is d, opposite the entry face.
   I v[4], nb[4];
-  load_rows4<W>(in_.tets, L.tet, v);
-  load_rows4<W>(in_.neighbor, L.tet, nb);
+  const RowIndex<W> tet(L.tet);
+  load_rows4<W>(in_.tets, tet, v);
+  load_rows4<W>(in_.neighbor, tet, nb);
   const I f0 = L.face == 0, f1 = L.face == 1, f2 = L.face == 2;
   const I id = f0 ? v[0] : f1 ? v[1] : f2 ? v[2] : v[3];
   // The entry face's first point (kFace[face][0]) must be in a slot, or the
@@ -646,7 +647,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const I first = f0 ? v[1] : v[0];
   const I consistent = (first == L.entry_id[0]) | (first == L.entry_id[1]) | (first == L.entry_id[2]);
   F d4[4];
-  load_rows4<W>(sp.rows, id, d4);
+  load_rows4<W>(sp.rows, RowIndex<W>(id), d4);
   const F xd = d4[0], yd = d4[1], zd = d4[2], sd = d4[3];
   const F rxd = xd - L.px, ryd = yd - L.py;
   const Edge<W> da = walk_edge<W>(sp, L.live, id, rxd, ryd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);

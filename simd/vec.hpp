@@ -62,19 +62,28 @@ inline typename Pack<W>::I gather(const uint32_t* base, typename Pack<W>::I idx)
   else return typename Pack<W>::I{b[idx[0]], b[idx[1]], b[idx[2]], b[idx[3]]};
 }
 
+// The row numbers of load_rows4, one per lane, taken out of the vector
+// once for every table read at them. Through memory: 16 scalar loads are
+// cheaper than extracting lanes.
+template <int W>
+struct RowIndex {
+  alignas(64) int32_t at[W];
+  explicit RowIndex(typename Pack<W>::I idx) {
+    if constexpr (W == 16) _mm512_store_si512(at, __m512i(idx));
+    else if constexpr (W == 8) _mm256_store_si256(reinterpret_cast<__m256i*>(at), __m256i(idx));
+    else _mm_store_si128(reinterpret_cast<__m128i*>(at), __m128i(idx));
+    asm("" : "+m"(at));  // keeps GCC from turning the loads back into extracts
+  }
+};
+
 // Four consecutive floats per lane, rows[4 idx[k] + c] for c = 0..3, as
 // four vectors: one 16-byte load per lane and a transpose, which is
 // cheaper than four gathers (a 16-lane gather costs about 20 cycles of
 // throughput on Zen 5).
 template <int W>
-inline void load_rows4(const float* rows, typename Pack<W>::I idx, typename Pack<W>::F out[4]) {
+inline void load_rows4(const float* rows, const RowIndex<W>& index, typename Pack<W>::F out[4]) {
   using F = typename Pack<W>::F;
-  // Through memory: 16 scalar loads are cheaper than extracting lanes.
-  alignas(64) int32_t at[W];
-  if constexpr (W == 16) _mm512_store_si512(at, __m512i(idx));
-  else if constexpr (W == 8) _mm256_store_si256(reinterpret_cast<__m256i*>(at), __m256i(idx));
-  else _mm_store_si128(reinterpret_cast<__m128i*>(at), __m128i(idx));
-  asm("" : "+m"(at));  // keeps GCC from turning the loads back into extracts
+  const int32_t* at = index.at;
   if constexpr (W == 16) {
     __m512 t[4];
     for (int k = 0; k < 4; ++k) {
@@ -111,9 +120,9 @@ inline void load_rows4(const float* rows, typename Pack<W>::I idx, typename Pack
 }
 
 template <int W>
-inline void load_rows4(const uint32_t* rows, typename Pack<W>::I idx, typename Pack<W>::I out[4]) {
+inline void load_rows4(const uint32_t* rows, const RowIndex<W>& index, typename Pack<W>::I out[4]) {
   typename Pack<W>::F f[4];
-  load_rows4<W>(reinterpret_cast<const float*>(rows), idx, f);
+  load_rows4<W>(reinterpret_cast<const float*>(rows), index, f);
   for (int c = 0; c < 4; ++c) out[c] = typename Pack<W>::I(f[c]);
 }
 
