@@ -430,6 +430,7 @@ struct Lanes {
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at value
   I below{};     // how many transfer function control points are <= value
+  RowIndex<W> tet_rows;  // tet, taken out of the vector (see prefetch())
   // The entry face's points in three slots, in the tet's outward order up
   // to rotation: the previous exit face, or the list entry's face (see
   // step()). entry_e[j] is the edge value at the pixel of the edge between
@@ -466,8 +467,10 @@ class TileWalker {
   // packets' chains fill each one's wait.
   void run() {
     queue_pixels();
-    for (Lanes<W>& L : groups_)
+    for (Lanes<W>& L : groups_) {
       for (int k = 0; k < W; ++k) start_pixel(L, k);
+      prefetch(L);
+    }
     for (bool any = true; any;) {
       any = false;
       for (Lanes<W>& L : groups_)
@@ -623,6 +626,17 @@ class TileWalker {
     }
   }
 
+  // Asks for the rows of the lanes' next tets as soon as they are known:
+  // a prefetch does not hold up the instructions behind it as a load
+  // would, so the other packets' steps run while the rows come.
+  void prefetch(Lanes<W>& L) const {
+    L.tet_rows = RowIndex<W>(L.tet);
+    for (int k = 0; k < W; ++k) {
+      const size_t row = 4 * size_t(uint32_t(L.tet_rows.at[k]));
+      __builtin_prefetch(in_.tets + row);
+      __builtin_prefetch(in_.neighbor + row);
+    }
+  }
   void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
@@ -637,9 +651,8 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   // shared by two tets has the same points in opposite orders), so the
   // only new point is d, opposite the entry face.
   I v[4], nb[4];
-  const RowIndex<W> tet(L.tet);
-  load_rows4<W>(in_.tets, tet, v);
-  load_rows4<W>(in_.neighbor, tet, nb);
+  load_rows4<W>(in_.tets, L.tet_rows, v);
+  load_rows4<W>(in_.neighbor, L.tet_rows, nb);
   const I f0 = L.face == 0, f1 = L.face == 1, f2 = L.face == 2;
   const I id = f0 ? v[0] : f1 ? v[1] : f2 ? v[2] : v[3];
   // The entry face's first point (kFace[face][0]) must be in a slot, or the
@@ -751,6 +764,7 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   const I overrun = (L.live & (L.steps > int32_t(in_.step_limit))) | enters_near;
   const uint32_t attention = mask_bits<W>((L.live & ~ok) | leave | stop | overrun);
   if (attention) attend(L, attention, ok, leave, stop, overrun);
+  prefetch(L);
 }
 
 template <int W, class Scalars>

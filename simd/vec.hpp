@@ -68,6 +68,7 @@ inline typename Pack<W>::I gather(const uint32_t* base, typename Pack<W>::I idx)
 template <int W>
 struct RowIndex {
   alignas(64) int32_t at[W];
+  RowIndex() = default;
   explicit RowIndex(typename Pack<W>::I idx) {
     if constexpr (W == 16) _mm512_store_si512(at, __m512i(idx));
     else if constexpr (W == 8) _mm256_store_si256(reinterpret_cast<__m256i*>(at), __m256i(idx));
