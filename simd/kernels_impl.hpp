@@ -409,6 +409,8 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
     // travel (then this piece ended at s1; also ends NaN lanes).
     todo &= ~(flat | (e == s1) | ~has_next);
   }
+  // (A lane whose s0 is NaN comes back with 0: its colour is NaN by then,
+  // so the count no longer matters.)
   below = tf.steps ? tf.count_below(s1, false) : le;
 }
 
