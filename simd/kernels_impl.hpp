@@ -316,21 +316,20 @@ struct TransferPack {
     out[3] = vfma<W>(t, da[k], a[k]);
   }
   // TransferFunction::at: at a control point, the segment above it.
-  void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const {
-    value(clamp_segment(count_below(s, false) - 1), s, out);
+  // `below` is count_below(s, false) when the caller has it.
+  void at(typename Pack<W>::F s, typename Pack<W>::I below, typename Pack<W>::F out[4]) const {
+    value(clamp_segment(below - 1), s, out);
   }
-  // How many control points are <= s, for one value (a lane entering the
-  // mesh), in scalar code.
+  void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const { at(s, count_below(s, false), out); }
+  // The same for one value (a lane entering the mesh), in scalar code.
   int count_below(float s) const {
     int c = 0;
     while (c < points && lo.data[c] <= s) ++c;
     return c;
   }
-  // The same for one value (a lane entering the mesh), in scalar code.
-  void at(float s, float out[4]) const {
+  void at(float s, int below, float out[4]) const {
     const TransferTable& t = *table;
-    int k = 0;
-    while (k + 1 < t.points && s >= t.lo[k + 1]) ++k;
+    const int k = below < 1 ? 0 : below > points ? points - 1 : below - 1;
     s = __builtin_fminf(__builtin_fmaxf(s, first), last);
     const float d = s - t.lo[k];
     out[0] = __builtin_fmaf(d, t.dr[k], t.r[k]);
@@ -580,8 +579,8 @@ class TileWalker {
     const float value = in_.perspective && !Scalars::kPerCell ? s / -L.z[k] : s;
     L.value[k] = value;
     float tf[4];  // carried from segment to segment
-    transfer_.at(value, tf);
     L.below[k] = transfer_.count_below(value);
+    transfer_.at(value, L.below[k], tf);
     for (int c = 0; c < 4; ++c) L.front[c][k] = tf[c];
   }
 
@@ -622,8 +621,8 @@ class TileWalker {
       const F value = in_.perspective ? L.s / -L.z : L.s;
       L.value = behind ? value : L.value;
       L.below = behind ? transfer_.count_below(L.value, false) : L.below;
-      F front[4];
-      transfer_.at(L.value, front);
+      F front[4];  // (the lanes not behind keep theirs)
+      transfer_.at(L.value, L.below, front);
       for (int c = 0; c < 4; ++c) L.front[c] = behind ? front[c] : L.front[c];
     }
   }
@@ -774,8 +773,8 @@ void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
   if (in_.exact) {
     // Per cell, the segment is flat at the cell's value.
     if constexpr (Scalars::kPerCell) {
-      transfer_.at(s_back, L.front);
       L.below = transfer_.count_below(s_back, false);
+      transfer_.at(s_back, L.below, L.front);
     }
     integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color, L.below);
     return;
