@@ -358,6 +358,49 @@ inline void integrate_paper(const typename Pack<W>::F front[4], const typename P
   color[3] = vmin(splat<F>(1.0f), vfma<W>(0.5f * (front[3] + back[3]), length, color[3]));
 }
 
+// Whether every lane in `todo` goes from s0 to s1 without reaching a
+// control point: both strictly between the points around s0 (`le` of them
+// are <= s0). NaN lanes fail, and take the general path.
+template <int W>
+inline bool one_piece(const TransferPack<W>& tf, typename Pack<W>::I todo, typename Pack<W>::F s0,
+                      typename Pack<W>::F s1, typename Pack<W>::I le) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  const float inf = __builtin_inff();
+  const F below = le > 0 ? tf.lo[vmax(le - 1, I{})] : splat<F>(-inf);
+  const F above = le < tf.points ? tf.lo[vmin(le, splat<I>(tf.points - 1))] : splat<F>(inf);
+  const I inside = (below < s0) & (below < s1) & (s0 < above) & (s1 < above);
+  return mask_bits<W>(todo & ~inside) == 0;
+}
+
+// Whether the one-piece check of integrate_exact is worth making: it pays
+// where most packets cross no control point (fine meshes, few points) and
+// costs a mispredicted branch where most do cross (many points). A
+// saturating score of recent calls: +2 for a call of one piece, -3 for
+// more, so the check runs while more than 3 in 5 calls are one piece.
+struct OnePieceOdds {
+  int score = 15;
+  bool worth_checking() const { return score >= 8; }
+  void record(bool one_piece) {
+    score = one_piece ? (score > 13 ? 15 : score + 2) : (score < 3 ? 0 : score - 3);
+  }
+};
+
+// Most segments of a fine mesh cross no control point: one piece, and
+// `below` stays. (Out of line: inlined into integrate_exact, it took
+// registers from the general path, and transfer functions of many points
+// ran slower.)
+template <int W>
+[[gnu::noinline]] void integrate_one_piece(const WalkInputs& in, const TransferPack<W>& tf,
+                                           typename Pack<W>::I todo, typename Pack<W>::F s1,
+                                           typename Pack<W>::F length, typename Pack<W>::F front[4],
+                                           typename Pack<W>::F color[4], typename Pack<W>::I below) {
+  typename Pack<W>::F back[4];
+  tf.value(tf.clamp_segment(below - 1), s1, back);
+  integrate_piece<W>(in, todo, front, back, length, color);
+  for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
+}
+
 // The `exact` model over one segment per lane, s0 -> s1 over `length`:
 // piece by piece between the control points that s crosses (the lanes
 // loop together until the one with the most pieces is done). `front`
@@ -371,46 +414,57 @@ template <int W>
 void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
                      typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
                      typename Pack<W>::F front[4], typename Pack<W>::F color[4],
-                     typename Pack<W>::I& below) {
+                     typename Pack<W>::I& below, OnePieceOdds& odds) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
-  const I up = s1 > s0, flat = s1 == s0;
+  if (!tf.steps && odds.worth_checking() && one_piece(tf, todo, s0, s1, below)) {
+    integrate_one_piece<W>(in, tf, todo, s1, length, front, color, below);
+    odds.record(true);
+    return;
+  }
+  // A lane goes up (or stays: flat) or down. n counts the control points
+  // behind it: those <= s going up, those < s going down (points ascend,
+  // strictly but at steps). The piece's segment is then n - 1 either way,
+  // and the next point ahead is n up, n - 1 down.
+  const I up = s1 >= s0, flat = s1 == s0;
+  const I ahead = up ? I{} : splat<I>(-1);  // next point: n + ahead
+  const I onward = up ? splat<I>(1) : splat<I>(-1);
   const F scale = length / (flat ? splat<F>(1.0f) : s1 - s0);
-  const float inf = __builtin_inff();
   F s = s0;
-  I le = below;  // points <= s
+  int pieces = 0;
+  I n;
+  if (tf.steps) n = up ? below : tf.count_below(s0, true);
+  else n = below - (~up & (below > 0) & (tf.lo[vmax(below - 1, I{})] == s0));  // true is -1
   while (mask_bits<W>(todo)) {
-    I lt;  // points < s: those <= s but one equal to s (points ascend strictly)
-    if (tf.steps) tf.count_below(s, le, lt);
-    else lt = (le > 0) & (tf.lo[vmax(le - 1, I{})] == s) ? le - 1 : le;
-    const I k = tf.clamp_segment(up | flat ? le - 1 : lt - 1);
-    // The next control point in the direction of travel.
-    const I next = up ? le : lt - 1;
-    const I has_next = up ? le < tf.points : lt > 0;
-    const F point = tf.lo[vmin(vmax(next, I{}), splat<I>(tf.points - 1))];
-    const F bound = has_next ? point : (up ? splat<F>(inf) : splat<F>(-inf));
-    const F e = flat ? s1 : up ? vmin(s1, bound) : vmax(s1, bound);
+    ++pieces;
+    const I k = tf.clamp_segment(n - 1);
+    const I next = n + ahead;
+    const I has_next = (next >= 0) & (next < tf.points);
+    const F point = tf.lo[tf.clamp_segment(next)];
+    const F e = has_next ? (up ? vmin(s1, point) : vmax(s1, point)) : s1;
+    const I reached = has_next & (e == point);
     // Where the function jumps, the front takes the value of this piece.
     if (tf.steps) tf.value(k, s, front);
     // A piece ending on a control point takes the point's own values (from
-    // the piece beyond, at its start), as a fresh lookup there would.
-    const I k_back = (up & has_next & (e == bound)) ? next : k;
+    // the piece beyond it going up, from this piece going down, where
+    // next == k), as a fresh lookup there would.
     F back[4];
-    tf.value(k_back, e, back);
+    tf.value(reached ? next : k, e, back);
     const F piece = flat ? length : (e - s) * scale;
     integrate_piece<W>(in, todo, front, back, piece, color);
     for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
     s = e;
-    // Up, a piece ending on the next point counts it; down, the points
-    // <= e are those < s (e is the one below s, or above it).
-    le = todo & ~up & ~flat ? lt : le - (todo & up & has_next & (e == bound));  // true is -1
+    n += todo & reached & onward;
     // Done at s1, or with no control point left in the direction of
     // travel (then this piece ended at s1; also ends NaN lanes).
-    todo &= ~(flat | (e == s1) | ~has_next);
+    todo &= ~((e == s1) | ~has_next);
   }
-  // (A lane whose s0 is NaN comes back with 0: its colour is NaN by then,
-  // so the count no longer matters.)
-  below = tf.steps ? tf.count_below(s1, false) : le;
+  // Going down, n counts the points < s1; below counts those <= s1.
+  // (A lane whose s0 is NaN comes back with a count the colour no longer
+  // needs: its colour is NaN by then.)
+  if (tf.steps) below = tf.count_below(s1, false);
+  else below = up ? n : n - ((n < tf.points) & (tf.lo[tf.clamp_segment(n)] == s1));
+  odds.record(pieces <= 1);
 }
 
 template <int W>
@@ -490,6 +544,7 @@ class TileWalker {
   Lanes<W> groups_[kGroups];
   uint16_t queue_[kTilePixels];
   int queued_ = 0, next_ = 0;
+  OnePieceOdds odds_;  // of this tile's exact integration
 
   size_t image_index(int local) const {
     return size_t(rect_.y0 + local / kTileSize) * in_.image_width + rect_.x0 + local % kTileSize;
@@ -776,7 +831,7 @@ void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
       L.below = transfer_.count_below(s_back, false);
       transfer_.at(s_back, L.below, L.front);
     }
-    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color, L.below);
+    integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color, L.below, odds_);
     return;
   }
   F back[4];
@@ -829,7 +884,8 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
     tf.at(front, f);
     if (in.exact) {
       I below = tf.count_below(front, false);
-      integrate_exact<W>(in, tf, todo, front, back, len, f, color, below);
+      OnePieceOdds odds;
+      integrate_exact<W>(in, tf, todo, front, back, len, f, color, below, odds);
     } else {
       F b[4];
       tf.at(back, b);
