@@ -144,9 +144,11 @@ inline typename Pack<W>::F special_function(const WalkInputs& in, typename Pack<
 }
 
 // One linear piece behind what is in front: colour c_f -> c_b,
-// attenuation tau_f -> tau_b (front[3], back[3]) over `length`.
+// attenuation tau_f -> tau_b (front[3], back[3]) over `length`. Always
+// inlined: GCC otherwise makes it a call from its two callers, and the
+// call's arguments through memory cost 3-5% of the exact walk.
 template <int W>
-inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
+[[gnu::always_inline]] inline void integrate_piece(const WalkInputs& in, typename Pack<W>::I mask,
                             const typename Pack<W>::F front[4], const typename Pack<W>::F back[4],
                             typename Pack<W>::F length, typename Pack<W>::F color[4]) {
   using F = typename Pack<W>::F;
