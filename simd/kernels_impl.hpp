@@ -411,17 +411,13 @@ template <int W>
 // pieces cross the points one by one, so without steps the counts follow
 // from it without comparing s with every point.
 template <int W>
-void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
-                     typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
-                     typename Pack<W>::F front[4], typename Pack<W>::F color[4],
-                     typename Pack<W>::I& below, OnePieceOdds& odds) {
+[[gnu::noinline]] void integrate_pieces(const WalkInputs& in, const TransferPack<W>& tf,
+                                        typename Pack<W>::I todo, typename Pack<W>::F s0,
+                                        typename Pack<W>::F s1, typename Pack<W>::F length,
+                                        typename Pack<W>::F front[4], typename Pack<W>::F color[4],
+                                        typename Pack<W>::I& below, OnePieceOdds& odds) {
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
-  if (!tf.steps && odds.worth_checking() && one_piece(tf, todo, s0, s1, below)) {
-    integrate_one_piece<W>(in, tf, todo, s1, length, front, color, below);
-    odds.record(true);
-    return;
-  }
   // A lane goes up (or stays: flat) or down. n counts the control points
   // behind it: those <= s going up, those < s going down (points ascend,
   // strictly but at steps). The piece's segment is then n - 1 either way,
@@ -465,6 +461,19 @@ void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename P
   if (tf.steps) below = tf.count_below(s1, false);
   else below = up ? n : n - ((n < tf.points) & (tf.lo[tf.clamp_segment(n)] == s1));
   odds.record(pieces <= 1);
+}
+
+template <int W>
+inline void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
+                            typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
+                            typename Pack<W>::F front[4], typename Pack<W>::F color[4],
+                            typename Pack<W>::I& below, OnePieceOdds& odds) {
+  if (!tf.steps && odds.worth_checking() && one_piece(tf, todo, s0, s1, below)) {
+    integrate_one_piece<W>(in, tf, todo, s1, length, front, color, below);
+    odds.record(true);
+  } else {
+    integrate_pieces<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
+  }
 }
 
 template <int W>
