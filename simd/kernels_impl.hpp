@@ -387,9 +387,8 @@ struct OnePieceOdds {
 };
 
 // Most segments of a fine mesh cross no control point: one piece, and
-// `below` stays. (Out of line: inlined into integrate_exact, it took
-// registers from the general path, and transfer functions of many points
-// ran slower.)
+// `below` stays. (Out of line: inlined into the walk's step, it took the
+// step's registers, and the paper integrator's walk ran 6% slower.)
 template <int W>
 [[gnu::noinline]] void integrate_one_piece(const WalkInputs& in, const TransferPack<W>& tf,
                                            typename Pack<W>::I todo, typename Pack<W>::F s1,
@@ -430,7 +429,7 @@ template <int W>
   int pieces = 0;
   I n;
   if (tf.steps) n = up ? below : tf.count_below(s0, true);
-  else n = below - (~up & (below > 0) & (tf.lo[vmax(below - 1, I{})] == s0));  // true is -1
+  else n = below + (~up & (below > 0) & (tf.lo[vmax(below - 1, I{})] == s0));  // true is -1
   while (mask_bits<W>(todo)) {
     ++pieces;
     const I k = tf.clamp_segment(n - 1);
@@ -463,6 +462,8 @@ template <int W>
   odds.record(pieces <= 1);
 }
 
+// The `exact` model over one segment per lane: one piece when no lane
+// reaches a control point (while that is likely), else piece by piece.
 template <int W>
 inline void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
                             typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,

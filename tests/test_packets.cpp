@@ -495,7 +495,13 @@ TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
                         {240, 0.2, 0.3, 0.1, 4.0}, {240, 1, 1, 1, 0.2}})};
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> scalar(-10, 265), unit(0, 1);
-  for (const TransferFunction& tf : functions)
+  for (const TransferFunction& tf : functions) {
+    // Segments that start or end exactly on a control point, both ways
+    // (those a float holds exactly, so that both sides see the same point).
+    std::vector<double> on_points;
+    for (const TransferPoint& p : tf.points())
+      if (double(float(p.s)) == p.s) on_points.push_back(p.s);
+    auto some_point = [&] { return float(on_points[size_t(unit(rng) * double(on_points.size())) % on_points.size()]); };
     for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
       RenderOptions o;
       o.transfer = tf;
@@ -508,6 +514,8 @@ TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
       for (size_t k = 0; k < n; ++k) {
         s0[k] = float(scalar(rng));
         s1[k] = k % 7 == 0 ? s0[k] : float(scalar(rng));
+        if (!on_points.empty() && k % 5 == 1) s0[k] = some_point();
+        if (!on_points.empty() && k % 5 == 2) s1[k] = some_point();
         // Optical depths (times attenuation up to 8) to 800 for the exact
         // model, to 2 for the paper's, whose formulas only hold for thin
         // segments (beyond, colour grows without bound and cancels).
@@ -547,6 +555,7 @@ TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
                 << (integrator == Integrator::exact ? "exact" : "paper") << " integrator: worst error " << worst
                 << " over " << n << " segments\n";
     }
+  }
 }
 
 }  // namespace
