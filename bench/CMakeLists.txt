@@ -35,6 +35,12 @@ if(VTK_FOUND)
   target_link_libraries(tetcast_vtk_compare PRIVATE tetcast ${VTK_LIBRARIES})
   vtk_module_autoinit(TARGETS tetcast_vtk_compare MODULES ${VTK_LIBRARIES})
   message(STATUS "VTK ${VTK_VERSION} found: building tetcast_vtk_compare")
+  # ParaView's bundled VTK (what the set-up installs) is a Debug build,
+  # about 3x slower than Debian's libvtk9-dev: the tool says so when it
+  # runs, so that its ratios are not taken for the Release ones.
+  if(VTK_DIR MATCHES "paraview")
+    target_compile_definitions(tetcast_vtk_compare PRIVATE TETCAST_VTK_FROM_PARAVIEW=1)
+  endif()
 endif()
 
 # Plain executables for Prep.I and memory (docs/performance.md, "Prep.I,

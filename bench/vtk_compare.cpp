@@ -30,6 +30,7 @@
 #include <vtkUnstructuredGridLinearRayIntegrator.h>
 #include <vtkUnstructuredGridReader.h>
 #include <vtkUnstructuredGridVolumeRayCastMapper.h>
+#include <vtkVersion.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
 
@@ -179,6 +180,13 @@ int main(int argc, char** argv) {
     VtkRun vtk = render_vtk(a, frame, opt.transfer, info.scalar_min, info.scalar_max);
     if (!a.vtk_image.empty()) tetcast::write_image(vtk.image, a.vtk_image);
 
+#ifdef TETCAST_VTK_FROM_PARAVIEW
+    const char* vtk_build = " (ParaView's bundled build, a Debug build about 3x slower than a Release VTK "
+                            "such as Debian's libvtk9-dev: the ratios below overstate those against a Release VTK)";
+#else
+    const char* vtk_build = "";
+#endif
+    std::printf("VTK %s%s\n", vtkVersion::GetVTKVersion(), vtk_build);
     std::printf("mesh %s: %llu tets, %dx%d, view %g,%g,%g, one thread each\n", a.mesh.c_str(),
                 (unsigned long long)info.tets, a.size, a.size, a.view[0], a.view[1], a.view[2]);
     std::printf("%-34s %12s %12s\n", "renderer", "median s", "first s");

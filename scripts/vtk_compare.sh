@@ -2,9 +2,13 @@
 # tetcast beside VTK's implementation of the same algorithm
 # (vtkUnstructuredGridBunykRayCastFunction, linear integrator), one thread
 # each, Blunt Fin and Combustion at 512^2 and 1024^2, the same mesh (via
-# tetcast convert), view, size and transfer function. Optional: needs VTK,
-# which the project's set-up does not install:
-#   apt-get install libvtk9-dev xvfb xauth && bash scripts/setup.sh
+# tetcast convert), view, size and transfer function. Built against the VTK
+# the build finds: with the set-up's packages that is ParaView's bundled
+# VTK, a Debug build about 3x slower than Debian's libvtk9-dev (Release),
+# and the tool says so. Debian's libvtk9-dev cannot be installed beside the
+# ParaView packages; for the Release comparison build in a Debian 12 root
+# with libvtk9-dev instead of ParaView (docs/performance.md, "Beside VTK"),
+# then:
 #   bash scripts/vtk_compare.sh
 set -euo pipefail
 [[ -n ${TETCAST_DATA:-} ]] && TETCAST_DATA=$(realpath -m "$TETCAST_DATA")
