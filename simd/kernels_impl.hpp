@@ -367,8 +367,8 @@ inline bool one_piece(const TransferPack<W>& tf, typename Pack<W>::I todo, typen
   using F = typename Pack<W>::F;
   using I = typename Pack<W>::I;
   const float inf = __builtin_inff();
-  const F below = le > 0 ? tf.lo[vmax(le - 1, I{})] : splat<F>(-inf);
-  const F above = le < tf.points ? tf.lo[vmin(le, splat<I>(tf.points - 1))] : splat<F>(inf);
+  const F below = le > 0 ? tf.lo[tf.clamp_segment(le - 1)] : splat<F>(-inf);
+  const F above = le < tf.points ? tf.lo[tf.clamp_segment(le)] : splat<F>(inf);
   const I inside = (below < s0) & (below < s1) & (s0 < above) & (s1 < above);
   return mask_bits<W>(todo & ~inside) == 0;
 }
@@ -429,7 +429,7 @@ template <int W>
   int pieces = 0;
   I n;
   if (tf.steps) n = up ? below : tf.count_below(s0, true);
-  else n = below + (~up & (below > 0) & (tf.lo[vmax(below - 1, I{})] == s0));  // true is -1
+  else n = below + (~up & (below > 0) & (tf.lo[tf.clamp_segment(below - 1)] == s0));  // true is -1
   while (mask_bits<W>(todo)) {
     ++pieces;
     const I k = tf.clamp_segment(n - 1);

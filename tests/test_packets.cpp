@@ -501,7 +501,9 @@ TEST_P(PacketTest, IntegratorsMatchTheScalarOnes) {
     std::vector<double> on_points;
     for (const TransferPoint& p : tf.points())
       if (double(float(p.s)) == p.s) on_points.push_back(p.s);
-    auto some_point = [&] { return float(on_points[size_t(unit(rng) * double(on_points.size())) % on_points.size()]); };
+    auto some_point = [&] {
+      return float(on_points[size_t(unit(rng) * double(on_points.size())) % on_points.size()]);
+    };
     for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
       RenderOptions o;
       o.transfer = tf;
