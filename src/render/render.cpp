@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <memory>
@@ -101,17 +102,30 @@ void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
 
 namespace {
 
-// Premultiplied colour over the background, clamped, into the image.
+// Premultiplied colour over the background, clamped, into the image. In
+// float, as the image is: a tile's row at a time, so the loop vectorises.
 struct Compositor {
-  double background[4];  // premultiplied
+  float background[4];  // premultiplied
   explicit Compositor(const glm::dvec4& bg)
-      : background{bg.r * bg.a, bg.g * bg.a, bg.b * bg.a, bg.a} {}
+      : background{float(bg.r * bg.a), float(bg.g * bg.a), float(bg.b * bg.a), float(bg.a)} {}
   void store(Image& image, int i, int j, double r, double g, double b, double a) const {
-    a = std::clamp(a, 0.0, 1.0);
-    const double rgb[3] = {std::clamp(r, 0.0, 1.0), std::clamp(g, 0.0, 1.0), std::clamp(b, 0.0, 1.0)};
-    float* px = &image.rgba[4 * (size_t(j) * image.width + i)];
-    for (int k = 0; k < 3; ++k) px[k] = float(rgb[k] + (1 - a) * background[k]);
-    px[3] = float(a + (1 - a) * background[3]);
+    const float rgba[4] = {float(r), float(g), float(b), float(a)};
+    store_row(image, i, j, rgba, 1);
+  }
+  // n pixels from (i, j) rightwards, rgba four floats each.
+  void store_row(Image& image, int i, int j, const float* rgba, int n) const {
+    using Float4 = float __attribute__((vector_size(16)));
+    Float4 bg;
+    std::memcpy(&bg, background, sizeof bg);
+    float* out = &image.rgba[4 * (size_t(j) * image.width + i)];
+    for (int k = 0; k < n; ++k) {
+      Float4 v;
+      std::memcpy(&v, rgba + 4 * k, sizeof v);
+      v = v < 0 ? Float4{} : v;  // (NaN stays NaN, as with std::clamp)
+      v = v > 1 ? Float4{} + 1 : v;
+      v += (1 - v[3]) * bg;
+      std::memcpy(out + 4 * k, &v, sizeof v);
+    }
   }
 };
 
@@ -274,6 +288,8 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
                              zone.pixel.empty() ? nullptr : zone.pixel.data(), ends.everywhere};
   const PacketWalk walk(pm, sp, lists, opt, walk_frame);
   const Compositor compositor(opt.background);
+  const uint8_t* zone_pixel = zone.pixel.empty() ? nullptr : zone.pixel.data();
+  double* depth_out = depth.z.empty() ? nullptr : depth.z.data();
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
     float rgba[4 * simd::kTilePixels];
     uint8_t flags[simd::kTilePixels];
@@ -285,7 +301,10 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
       TileCounts& c = counts[t];
       c.samples = out.samples;
       c.lane_steps = out.lane_steps;
-      for (int j = r.y0; j < r.y1; ++j)
+      for (int j = r.y0; j < r.y1; ++j) {
+        // Every pixel of the row: those redone or on the near zone's walk
+        // are stored again by that walk.
+        compositor.store_row(image, r.x0, j, &rgba[4 * (j - r.y0) * kTileSize], r.x1 - r.x0);
         for (int i = r.x0; i < r.x1; ++i) {
           const int local = (j - r.y0) * kTileSize + (i - r.x0);
           const uint8_t f = flags[local];
@@ -293,14 +312,13 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
             redo[size_t(j) * grid.width + i] = 1;
             continue;
           }
-          if (!zone.pixel.empty() && zone.pixel[size_t(j) * grid.width + i]) continue;
+          if (zone_pixel && zone_pixel[size_t(j) * grid.width + i]) continue;
           c.active += (f & simd::kPixelActive) != 0;
           c.degenerate += (f & simd::kPixelDegenerate) != 0;
           c.overlapped += (f & simd::kPixelOverlap) != 0;
-          const float* p = &rgba[4 * local];
-          compositor.store(image, i, j, p[0], p[1], p[2], p[3]);
-          depth.set(size_t(j) * grid.width + i, tile_depth[local]);
+          if (depth_out) depth_out[size_t(j) * grid.width + i] = tile_depth[local];
         }
+      }
     }
   });
   uint64_t steps = 0;
