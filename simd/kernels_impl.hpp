@@ -694,9 +694,11 @@ class TileWalker {
 
   // Asks for the rows of the lanes' next tets as soon as they are known:
   // a prefetch does not hold up the instructions behind it as a load
-  // would, so the other packets' steps run while the rows come.
+  // would, so the other packets' steps run while the rows come. (Where the
+  // rows are in the cache anyway, the prefetches are only instructions.)
   void prefetch(Lanes<W>& L) const {
     L.tet_rows = RowIndex<W>(L.tet);
+    if (!in_.prefetch) return;
     for (int k = 0; k < W; ++k) {
       const size_t row = 4 * size_t(uint32_t(L.tet_rows.at[k]));
       __builtin_prefetch(in_.tets + row);

@@ -11,6 +11,14 @@ namespace {
 
 constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 
+// The walk prefetches its next rows only where the tets' points and
+// neighbours and the screen points take more than this. Measured on Zen 5
+// (32 MB of L3), one thread, the walk without prefetches against the walk
+// with them: 4-10% faster with 6.6 MB (Blunt Fin, Combustion), 12 MB and
+// 25 MB of rows, 2% slower with 37 MB, 22-24% slower with 230 MB
+// (docs/performance.md, speed round 7).
+constexpr size_t kPrefetchAboveBytes = size_t(32) << 20;
+
 // Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
 // functions and their derivatives (erfcx' = 2x erfcx - 2/sqrt(pi),
 // D' = 1 - 2x D): error below about 5e-7 (h^4/384 |f''''|, largest at x = 0).
@@ -75,6 +83,8 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   inputs_.z_far = std::isfinite(wf.z_far) ? float(std::clamp(wf.z_far, -1e30, 1e30)) : float(wf.z_far);
   inputs_.skip = wf.skip;
   if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
+  const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
+  inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
 }
 
 }  // namespace tetcast
