@@ -58,7 +58,7 @@ template <class T>
 std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp,
                                                 int width, int height,
                                                 std::span<const uint8_t> left_out) {
-  constexpr size_t kChunk = 4096;
+  constexpr size_t kChunk = 1024;  // (Blunt Fin: 14 chunks; 4 were too few to share)
   const std::vector<uint32_t>& faces = pm.connectivity.boundary_faces;
   std::vector<std::vector<TriangleCandidate>> chunks((faces.size() + kChunk - 1) / kChunk);
   tbb::parallel_for(size_t(0), chunks.size(), [&](size_t c) {
