@@ -330,7 +330,8 @@ struct TransferPack {
   void at(float s, int below, float out[4]) const {
     const TransferTable& t = *table;
     const int k = below < 1 ? 0 : below > points ? points - 1 : below - 1;
-    s = __builtin_fminf(__builtin_fmaxf(s, first), last);
+    s = s > first ? s : first;  // (NaN -> first, as fmaxf: which GCC makes a library call)
+    s = s < last ? s : last;
     const float d = s - t.lo[k];
     out[0] = __builtin_fmaf(d, t.dr[k], t.r[k]);
     out[1] = __builtin_fmaf(d, t.dg[k], t.g[k]);
