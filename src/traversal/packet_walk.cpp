@@ -13,9 +13,9 @@ constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 
 // The walk prefetches its next rows only where the tets' points and
 // neighbours and the screen points take more than this. Measured on Zen 5
-// (32 MB of L3), one thread, the walk without prefetches against the walk
-// with them: 4-10% faster with 6.6 MB (Blunt Fin, Combustion), 12 MB and
-// 25 MB of rows, 2% slower with 37 MB, 22-24% slower with 230 MB
+// (32 MB of L3 per CCD), one thread, the walk without prefetches against the walk
+// with them: 4-13% faster with 6.6-7.6 MB (Blunt Fin, Combustion), 10.5 MB
+// and 21 MB of rows, 2% slower with 38 MB, 22-24% slower with 228 MB
 // (docs/performance.md, speed round 7).
 constexpr size_t kPrefetchAboveBytes = size_t(32) << 20;
 
