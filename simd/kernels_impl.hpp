@@ -330,7 +330,9 @@ struct TransferPack {
   void at(float s, int below, float out[4]) const {
     const TransferTable& t = *table;
     const int k = below < 1 ? 0 : below > points ? points - 1 : below - 1;
-    s = s > first ? s : first;  // (NaN -> first, as fmaxf: which GCC makes a library call)
+    // Compared, not fmaxf and fminf: GCC makes those library calls. NaN
+    // goes to `first`, as with fmaxf (and as value() does on packets).
+    s = s > first ? s : first;
     s = s < last ? s : last;
     const float d = s - t.lo[k];
     out[0] = __builtin_fmaf(d, t.dr[k], t.r[k]);

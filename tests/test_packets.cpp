@@ -393,6 +393,45 @@ TEST_P(PacketTest, SameImageForAnyThreadCount) {
   }
 }
 
+// The walk's prefetches are hints: walking with them (as on meshes whose
+// rows exceed the cache, WalkInputs::prefetch) gives the same tiles, bit
+// for bit, as without (the test meshes are far below the threshold).
+TEST_P(PacketTest, PrefetchingWalkGivesTheSameTiles) {
+  auto pm = prepare(demo_mesh());
+  Camera c;
+  c.width = 100, c.height = 70;  // part tiles on both edges
+  const RenderOptions o = options(c, *pm, kSettings[0], GetParam());
+  const ViewFrame f = make_view_frame(c, pm->bounds);
+  ScreenPointsF screen;
+  transform_points(pm->mesh, f, pm->scalar_min, pm->scalar_max, screen);
+  PixelLists lists;
+  build_pixel_lists(*pm, screen, kernels(), c.width, c.height, lists);
+  const PacketWalk walk(*pm, screen, lists, o);
+  ASSERT_FALSE(walk.inputs().prefetch);
+  simd::WalkInputs prefetching = walk.inputs();
+  prefetching.prefetch = true;
+  uint32_t active = 0;
+  for (int y = 0; y < c.height; y += simd::kTileSize)
+    for (int x = 0; x < c.width; x += simd::kTileSize) {
+      const simd::TileRect r{x, y, std::min(c.width, x + simd::kTileSize), std::min(c.height, y + simd::kTileSize)};
+      std::vector<float> rgba[2];
+      std::vector<uint8_t> flags[2];
+      uint64_t samples[2];
+      for (int k = 0; k < 2; ++k) {
+        rgba[k].assign(4 * simd::kTilePixels, -1.0f);
+        flags[k].assign(simd::kTilePixels, 0xFF);
+        simd::WalkTileOutput out{rgba[k].data(), flags[k].data(), 0, 0};
+        kernels().walk_tile(k ? prefetching : walk.inputs(), r, out);
+        samples[k] = out.samples;
+      }
+      EXPECT_EQ(rgba[0], rgba[1]) << "tile at " << x << ", " << y;
+      EXPECT_EQ(flags[0], flags[1]) << "tile at " << x << ", " << y;
+      EXPECT_EQ(samples[0], samples[1]) << "tile at " << x << ", " << y;
+      for (uint8_t fl : flags[0]) active += (fl & simd::kPixelActive) != 0;
+    }
+  EXPECT_GT(active, 1000u);
+}
+
 // The packet kernels' pixel lists against the double-precision reference
 // (itself checked against Embree), at sizes that leave part tiles on both
 // edges: the same entry depths, up to float rounding, at all but the pixels

@@ -222,6 +222,17 @@ RayDepth ray_depth(const ViewFrame& f, const RayEnds& ends, const RenderOptions&
   return d;
 }
 
+// Pixels whose ray was lost, filled from their neighbours once every walk
+// of the frame has stored its pixels: a neighbour may be one that a later
+// walk casts (the scalar redo, the near zone's).
+struct LostPixels {
+  std::vector<uint8_t> mask;  // empty: none
+  void add(const std::vector<uint8_t>& lost) {
+    if (mask.empty()) mask.assign(lost.size(), 0);
+    for (size_t p = 0; p < lost.size(); ++p) mask[p] |= lost[p];
+  }
+};
+
 // The output depth: screen Z of the opacity threshold, or infinity (never).
 struct DepthOut {
   std::vector<double> z;  // empty: not wanted
@@ -232,11 +243,12 @@ struct DepthOut {
 
 // The scalar reference: one ray at a time, in double precision. Casts the
 // pixels for which `wanted(i, j)` holds, in parallel over tiles, adds their
-// counts to the statistics and fills the rays it lost.
+// counts to the statistics and marks the rays it lost.
 template <class Wanted>
 void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelLists& lists,
                  const RenderOptions& opt, const ViewFrame& frame, const RayEnds& ends,
-                 Wanted&& wanted, Image& image, RenderStats& stats, DepthOut& depth) {
+                 Wanted&& wanted, Image& image, RenderStats& stats, DepthOut& depth,
+                 LostPixels& lost_pixels) {
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> lost(size_t(lists.width) * lists.height, 0);
@@ -271,7 +283,7 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
   });
   const uint64_t lost_before = stats.lost_pixels;
   add_counts(counts, stats);
-  if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
+  if (stats.lost_pixels > lost_before) lost_pixels.add(lost);
 }
 
 // The packet path: tiles walked by the kernels, lanes refilled within the
@@ -280,7 +292,8 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
 void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
                   const simd::PacketKernels& kernels, const RenderOptions& opt,
                   const ViewFrame& frame, const ScalarRange& range, const NearZone& zone,
-                  const RayEnds& ends, Image& image, RenderStats& stats, DepthOut& depth) {
+                  const RayEnds& ends, Image& image, RenderStats& stats, DepthOut& depth,
+                  LostPixels& lost_pixels) {
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
@@ -333,7 +346,8 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
     FrameData<double> redo_frame;
     prepare_frame(pm, frame, range, nullptr, zone, redo_frame);
     auto wanted = [&](int i, int j) { return redo[size_t(j) * grid.width + i] != 0; };
-    cast_scalar(pm, redo_frame.screen, redo_frame.lists, opt, frame, ends, wanted, image, stats, depth);
+    cast_scalar(pm, redo_frame.screen, redo_frame.lists, opt, frame, ends, wanted, image, stats, depth,
+                lost_pixels);
   }
 }
 
@@ -348,7 +362,7 @@ template <class Wanted>
 void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
                     const ScreenPoints& screen, const PixelLists& lists, const RenderOptions& opt,
                     const ScalarRange& range, const RayEnds& ends, Wanted&& wanted, Image& image,
-                    RenderStats& stats, DepthOut& depth) {
+                    RenderStats& stats, DepthOut& depth, LostPixels& lost_pixels) {
   const int w = frame.width, h = frame.height;
   const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
@@ -374,7 +388,7 @@ void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZo
   const uint64_t lost_before = stats.lost_pixels;
   add_counts(counts, stats);
   stats.near_zone_pixels = uint64_t(std::count(zone.pixel.begin(), zone.pixel.end(), 1));
-  if (stats.lost_pixels > lost_before) fill_lost_pixels(image, lost);
+  if (stats.lost_pixels > lost_before) lost_pixels.add(lost);
 }
 
 // The near zone on the packet path: each ray's start (in near tets) on
@@ -386,7 +400,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
                             const ScreenPoints& screen, const ScreenPointsF& screen_f,
                             const PixelLists& lists, const simd::PacketKernels& kernels,
                             const RenderOptions& opt, const ScalarRange& range, const RayEnds& ends,
-                            Image& image, RenderStats& stats, DepthOut& depth) {
+                            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost_pixels) {
   const int w = frame.width, h = frame.height;
   const size_t pixels = size_t(w) * h;
   const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
@@ -499,7 +513,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   add_counts(tile_counts, stats);
   // Rays the kernels handed back count once, when cast whole.
   cast_near_zone(pm, frame, zone, screen, lists, opt, range, ends, [&](size_t p) { return mode[p] == 2; }, image,
-                 stats, depth);
+                 stats, depth, lost_pixels);
 }
 
 // Screen Z of the output depth to window depth, 1 where never reached.
@@ -708,6 +722,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt) {
   st.lanes = kernels ? kernels->lanes : 1;
   DepthOut depth;
   if (opt.depth_opacity) depth.z.assign(size_t(frame.width) * frame.height, std::numeric_limits<double>::infinity());
+  LostPixels lost;
   make_arena(opt.threads).execute([&] {
     // Prep.II (with the near zone and the rays' ends) and visibility
     // (timed inside), then ray casting.
@@ -725,12 +740,12 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt) {
         // screen points, made here for the packet path.
         if constexpr (std::is_same_v<std::decay_t<decltype(data.screen)>, ScreenPoints>) {
           cast_near_zone(pm, frame, zone, data.screen, data.lists, opt, range, ends,
-                         [&](size_t p) { return zone.pixel[p] != 0; }, image, st, depth);
+                         [&](size_t p) { return zone.pixel[p] != 0; }, image, st, depth, lost);
         } else {
           ScreenPoints screen;
           transform_points(pm.mesh, frame, range.lo, range.hi, screen);
           cast_near_zone_packets(pm, frame, zone, screen, data.screen, data.lists, *kernels, opt, range, ends,
-                                 image, st, depth);
+                                 image, st, depth, lost);
         }
       }
       st.raycast_s = seconds_since(t);
@@ -739,16 +754,17 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt) {
     if (kernels) {
       FrameData<float> data;
       run(data, [&](const FrameData<float>& d) {
-        cast_packets(pm, d.screen, d.lists, *kernels, opt, frame, range, zone, ends, image, st, depth);
+        cast_packets(pm, d.screen, d.lists, *kernels, opt, frame, range, zone, ends, image, st, depth, lost);
       });
     } else {
       FrameData<double> data;
       run(data, [&](const FrameData<double>& d) {
         auto wanted = [&](int i, int j) { return zone.pixel.empty() || !zone.pixel[size_t(j) * frame.width + i]; };
-        cast_scalar(pm, d.screen, d.lists, opt, frame, ends, wanted, image, st, depth);
+        cast_scalar(pm, d.screen, d.lists, opt, frame, ends, wanted, image, st, depth, lost);
       });
     }
   });
+  if (!lost.mask.empty()) fill_lost_pixels(image, lost.mask);
   if (opt.depth_opacity) result.depth = window_depths(frame, depth);
   st.total_s = seconds_since(t_total);
   return result;
