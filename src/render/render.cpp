@@ -301,6 +301,9 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
                              zone.pixel.empty() ? nullptr : zone.pixel.data(), ends.everywhere};
   const PacketWalk walk(pm, sp, lists, opt, walk_frame);
   const Compositor compositor(opt.background);
+  // Taken out of their vectors once (not zone.pixel and DepthOut::set in
+  // the pixel loop): its byte stores may alias the vectors' pointers, so
+  // GCC reloaded them for every pixel.
   const uint8_t* zone_pixel = zone.pixel.empty() ? nullptr : zone.pixel.data();
   double* depth_out = depth.z.empty() ? nullptr : depth.z.data();
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
