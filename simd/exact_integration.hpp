@@ -177,7 +177,7 @@ template <int W>
         k / safe_r * (special_function<W>(in, which, x1) - zeta * special_function<W>(in, which, x2));
     psi = closed ? closed_psi : psi;
   }
-  psi = linear ? one_minus_zeta / (a == 0 ? splat<F>(1.0f) : a) : psi;
+  if (mask_bits<W>(mask & linear)) psi = linear ? one_minus_zeta / (a == 0 ? splat<F>(1.0f) : a) : psi;
   const F one_minus_psi = series ? -psi_m1 : 1.0f - psi;
   const F psi_minus_zeta = series ? one_minus_zeta + psi_m1 : psi - zeta;
   // Only the lanes in `mask` change (the others may hold inf or NaN).

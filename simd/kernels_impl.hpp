@@ -620,28 +620,30 @@ class TileWalker {
     L.z[k] = float(e.depth);
     L.steps[k] = 0;
     // The scalar at the entry point, interpolated on the entry face.
-    const ScreenF& sp = in_.screen;
     const float px = L.px[k], py = L.py[k];
     uint32_t v[3];
+    float p[3][4];  // x, y, z, s of v[n], read as rows into locals (the
+                    // stores into L below could alias the screen arrays)
     for (int n = 0; n < 3; ++n) {
       v[n] = in_.tets[4 * tet + kFace[f][n]];
+      __builtin_memcpy(p[n], in_.screen.rows + 4 * size_t(v[n]), sizeof p[n]);
       L.entry_id[n][k] = int32_t(v[n]);
-      L.entry_x[n][k] = sp.x[v[n]] - px;
-      L.entry_y[n][k] = sp.y[v[n]] - py;
-      L.entry_z[n][k] = sp.z[v[n]];
-      L.entry_s[n][k] = sp.s[v[n]];
+      L.entry_x[n][k] = p[n][0] - px;
+      L.entry_y[n][k] = p[n][1] - py;
+      L.entry_z[n][k] = p[n][2];
+      L.entry_s[n][k] = p[n][3];
     }
     float w[3];  // weight of v[n]: the edge v[n+1] -> v[n+2]
     for (int n = 0; n < 3; ++n) {
-      const uint32_t a = v[(n + 1) % 3], b = v[(n + 2) % 3];
-      w[n] = edge_value(a, sp.x[a], sp.y[a], b, sp.x[b], sp.y[b], px, py);
+      const int a = (n + 1) % 3, b = (n + 2) % 3;
+      w[n] = edge_value(v[a], p[a][0], p[a][1], v[b], p[b][0], p[b][1], px, py);
       L.entry_e[n][k] = w[n];
       if (w[n] == 0) L.flags[k] |= kPixelDegenerate;
     }
     const float sum = w[0] + w[1] + w[2];
     const float s = Scalars::kPerCell ? in_.cell_s[tet]
-                    : sum == 0       ? (sp.s[v[0]] + sp.s[v[1]] + sp.s[v[2]]) / 3
-                                     : (w[0] * sp.s[v[0]] + w[1] * sp.s[v[1]] + w[2] * sp.s[v[2]]) / sum;
+                    : sum == 0       ? (p[0][3] + p[1][3] + p[2][3]) / 3
+                                     : (w[0] * p[0][3] + w[1] * p[1][3] + w[2] * p[2][3]) / sum;
     L.s[k] = s;
     // Perspective: the screen scalar is s/h, with h = -1/Z.
     const float value = in_.perspective && !Scalars::kPerCell ? s / -L.z[k] : s;

@@ -75,17 +75,37 @@ std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const Sc
   return out;
 }
 
-// Candidates per tile: counts, prefix sums and one array.
+// A candidate's pixel range clipped to a tile, inclusive (empty where
+// i0 > i1 or j0 > j1): the pixel centres tile_hits tests.
+struct PixelRange {
+  int i0, i1, j0, j1;
+  uint64_t centres() const { return uint64_t(std::max(0, i1 - i0 + 1)) * uint64_t(std::max(0, j1 - j0 + 1)); }
+};
+PixelRange clipped(const TriangleCandidate& c, const simd::TileRect& r) {
+  return {std::max(c.i0, r.x0), std::min(c.i1, r.x1 - 1), std::max(c.j0, r.y0), std::min(c.j1, r.y1 - 1)};
+}
+
+// Candidates per tile: counts, prefix sums and one array; and the most
+// hits each tile can have (its candidates' pixel centres in the tile),
+// summed over the tiles before it: room_start[t] .. room_start[t + 1] is
+// where tile t writes its lists.
 struct TileBins {
   int tiles_x = 0, tiles_y = 0;
   std::vector<uint32_t> offset;
   std::vector<uint32_t> items;  // indices into the candidate array
+  std::vector<uint64_t> room_start;
 };
+
+simd::TileRect tile_rect(int tx, int ty, int width, int height) {
+  const int x0 = tx * kTileSize, y0 = ty * kTileSize;
+  return {x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)};
+}
 
 // Each tile's items in candidate order. The candidates are cut into a fixed
 // number of blocks (not one per thread, so nothing depends on threads),
-// counted per block and tile in parallel, then filled in parallel, each
-// block from where the blocks before it end in each tile.
+// counted per block and tile in parallel (with the tiles' room, while the
+// candidates are in cache), then filled in parallel, each block from where
+// the blocks before it end in each tile.
 TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, int height) {
   TileBins bins;
   bins.tiles_x = simd::tiles_across(width);
@@ -97,41 +117,43 @@ TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, in
   };
   auto for_tiles = [&](const TriangleCandidate& c, auto&& fn) {
     for (int ty = c.j0 / kTileSize; ty <= c.j1 / kTileSize; ++ty)
-      for (int tx = c.i0 / kTileSize; tx <= c.i1 / kTileSize; ++tx) fn(size_t(ty) * bins.tiles_x + tx);
+      for (int tx = c.i0 / kTileSize; tx <= c.i1 / kTileSize; ++tx) fn(tx, ty, size_t(ty) * bins.tiles_x + tx);
   };
   // cursor[b * tiles + t]: first a count, then where block b writes in tile t.
   std::vector<uint32_t> cursor(blocks * tiles, 0);
+  std::vector<uint64_t> room(blocks * tiles, 0);
   tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
     uint32_t* count = &cursor[b * tiles];
+    uint64_t* block_room = &room[b * tiles];
     const auto [begin, end] = block_range(b);
-    for (size_t k = begin; k < end; ++k) for_tiles(cands[k], [&](size_t t) { ++count[t]; });
+    for (size_t k = begin; k < end; ++k)
+      for_tiles(cands[k], [&](int tx, int ty, size_t t) {
+        ++count[t];
+        block_room[t] += clipped(cands[k], tile_rect(tx, ty, width, height)).centres();
+      });
   });
   bins.offset.assign(tiles + 1, 0);
+  bins.room_start.assign(tiles + 1, 0);
   for (size_t t = 0; t < tiles; ++t) {
     uint32_t at = bins.offset[t];
+    uint64_t tile_room = 0;
     for (size_t b = 0; b < blocks; ++b) {
       const uint32_t n = cursor[b * tiles + t];
       cursor[b * tiles + t] = at;
       at += n;
+      tile_room += room[b * tiles + t];
     }
     bins.offset[t + 1] = at;
+    bins.room_start[t + 1] = bins.room_start[t] + tile_room;
   }
   bins.items.resize(bins.offset.back());
   tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
     uint32_t* at = &cursor[b * tiles];
     const auto [begin, end] = block_range(b);
-    for (size_t k = begin; k < end; ++k) for_tiles(cands[k], [&](size_t t) { bins.items[at[t]++] = uint32_t(k); });
+    for (size_t k = begin; k < end; ++k)
+      for_tiles(cands[k], [&](int, int, size_t t) { bins.items[at[t]++] = uint32_t(k); });
   });
   return bins;
-}
-
-// A candidate's pixel range clipped to a tile, inclusive (empty where
-// i0 > i1 or j0 > j1): the pixel centres tile_hits tests.
-struct PixelRange {
-  int i0, i1, j0, j1;
-};
-PixelRange clipped(const TriangleCandidate& c, const simd::TileRect& r) {
-  return {std::max(c.i0, r.x0), std::min(c.i1, r.x1 - 1), std::max(c.j0, r.y0), std::min(c.j1, r.y1 - 1)};
 }
 
 // The scalar reference of PacketKernels::tile_hits: the same contract,
@@ -181,16 +203,6 @@ struct HitScratch {
   }
 };
 
-// The most hits a tile can have: its candidates' pixel centres in the tile.
-uint64_t hit_room(const simd::VisibilityTile& tile) {
-  uint64_t room = 0;
-  for (uint32_t n = 0; n < tile.count; ++n) {
-    const PixelRange p = clipped(tile.candidates[tile.items[n]], tile.rect);
-    room += uint64_t(std::max(0, p.i1 - p.i0 + 1)) * uint64_t(std::max(0, p.j1 - p.j0 + 1));
-  }
-  return room;
-}
-
 // One tile's lists, written at `out`: the hits in the order found, put in
 // pixel order by a counting sort (which keeps the order found within a
 // pixel), then each pixel's list sorted by depth. `offset` gets the tile's
@@ -229,14 +241,10 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   const TileBins bins = bin_to_tiles(cands, width, height);
   const int tiles = bins.tiles_x * bins.tiles_y;
   auto tile_at = [&](int t) {
-    const int x0 = (t % bins.tiles_x) * kTileSize, y0 = (t / bins.tiles_x) * kTileSize;
-    return simd::VisibilityTile{{x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)},
-                                cands.data(), bins.items.data() + bins.offset[t],
-                                bins.offset[t + 1] - bins.offset[t]};
+    return simd::VisibilityTile{tile_rect(t % bins.tiles_x, t / bins.tiles_x, width, height), cands.data(),
+                                bins.items.data() + bins.offset[t], bins.offset[t + 1] - bins.offset[t]};
   };
-  std::vector<uint64_t> room_start(size_t(tiles) + 1, 0);
-  tbb::parallel_for(0, tiles, [&](int t) { room_start[t + 1] = hit_room(tile_at(t)); });
-  for (int t = 0; t < tiles; ++t) room_start[t + 1] += room_start[t];
+  const std::vector<uint64_t>& room_start = bins.room_start;
   if (room_start.back() > std::numeric_limits<uint32_t>::max())
     throw Error("visibility: the pixel lists of a " + std::to_string(width) + " x " + std::to_string(height) +
                 " image would need room for more than 2^32 entries; render a smaller image");
