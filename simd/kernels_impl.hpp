@@ -521,7 +521,17 @@ struct CellScalars {
   static constexpr bool kPerCell = true;
 };
 
-template <int W, class Scalars>
+// How the walk integrates a segment: a policy the walker is compiled for
+// (the paper's formulas, or the exact model piece by piece between the
+// transfer function's points), so neither carries the other's code.
+struct PaperIntegration {
+  static constexpr bool kExact = false;
+};
+struct ExactIntegration {
+  static constexpr bool kExact = true;
+};
+
+template <int W, class Scalars, class Integration>
 class TileWalker {
  public:
   using F = typename Pack<W>::F;
@@ -710,13 +720,15 @@ class TileWalker {
       __builtin_prefetch(in_.neighbor + row);
     }
   }
-  void step(Lanes<W>& L);
+  // (Inlined into run(): GCC stopped doing so once the walker had three
+  // template parameters, and the walk ran 5-15% slower.)
+  [[gnu::always_inline]] inline void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
-template <int W, class Scalars>
-void TileWalker<W, Scalars>::step(Lanes<W>& L) {
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   const ScreenF& sp = in_.screen;
   // A tet's four points and its four neighbours are read as rows (one
   // 16-byte load per lane each, cheaper than gathers). The entry face's
@@ -840,28 +852,28 @@ void TileWalker<W, Scalars>::step(Lanes<W>& L) {
   prefetch(L);
 }
 
-template <int W, class Scalars>
-void TileWalker<W, Scalars>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
-  if (in_.exact) {
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
+  if constexpr (Integration::kExact) {
     // Per cell, the segment is flat at the cell's value.
     if constexpr (Scalars::kPerCell) {
       L.below = transfer_.count_below(s_back, false);
       transfer_.at(s_back, L.below, L.front);
     }
     integrate_exact<W>(in_, transfer_, ok, L.value, s_back, length, L.front, L.color, L.below, odds_);
-    return;
+  } else {
+    F back[4];
+    transfer_.at(s_back, back);
+    // Per cell, the front of the segment has the cell's value too.
+    const F* front = Scalars::kPerCell ? back : L.front;
+    integrate_paper<W>(front, back, length, L.color);
+    for (int c = 0; c < 4; ++c) L.front[c] = back[c];  // lanes not ok are retired
   }
-  F back[4];
-  transfer_.at(s_back, back);
-  // Per cell, the front of the segment has the cell's value too.
-  const F* front = Scalars::kPerCell ? back : L.front;
-  integrate_paper<W>(front, back, length, L.color);
-  for (int c = 0; c < 4; ++c) L.front[c] = back[c];  // lanes not ok are retired
 }
 
 // Lanes that finished a ray, left a part of the mesh, or could not go on.
-template <int W, class Scalars>
-void TileWalker<W, Scalars>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun) {
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun) {
   while (bits) {
     const int k = __builtin_ctz(bits);
     bits &= bits - 1;
@@ -913,12 +925,20 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
   }
 }
 
+template <int W, class Scalars>
+void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
+  if (in.exact)
+    TileWalker<W, Scalars, ExactIntegration>(in, rect, out).run();
+  else
+    TileWalker<W, Scalars, PaperIntegration>(in, rect, out).run();
+}
+
 template <int W>
 void walk_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
   if (in.cell_s)
-    TileWalker<W, CellScalars>(in, rect, out).run();
+    walk_tile_with<W, CellScalars>(in, rect, out);
   else
-    TileWalker<W, PointScalars>(in, rect, out).run();
+    walk_tile_with<W, PointScalars>(in, rect, out);
 }
 
 }  // namespace
