@@ -390,13 +390,14 @@ struct OnePieceOdds {
 };
 
 // Most segments of a fine mesh cross no control point: one piece, and
-// `below` stays. (Out of line: inlined into the walk's step, it took the
-// step's registers, and the paper integrator's walk ran 6% slower.)
+// `below` stays. (Inlined into the exact walker's step: 1-4% faster than a
+// call. When one walker served both integrators, that cost the paper
+// integrator's walk 6%.)
 template <int W>
-[[gnu::noinline]] void integrate_one_piece(const WalkInputs& in, const TransferPack<W>& tf,
-                                           typename Pack<W>::I todo, typename Pack<W>::F s1,
-                                           typename Pack<W>::F length, typename Pack<W>::F front[4],
-                                           typename Pack<W>::F color[4], typename Pack<W>::I below) {
+[[gnu::always_inline]] inline void integrate_one_piece(const WalkInputs& in, const TransferPack<W>& tf,
+                                                       typename Pack<W>::I todo, typename Pack<W>::F s1,
+                                                       typename Pack<W>::F length, typename Pack<W>::F front[4],
+                                                       typename Pack<W>::F color[4], typename Pack<W>::I below) {
   typename Pack<W>::F back[4];
   tf.value(tf.clamp_segment(below - 1), s1, back);
   integrate_piece<W>(in, todo, front, back, length, color);
