@@ -390,9 +390,9 @@ struct OnePieceOdds {
 };
 
 // Most segments of a fine mesh cross no control point: one piece, and
-// `below` stays. (Inlined into the exact walker's step: 1-4% faster than a
-// call. When one walker served both integrators, that cost the paper
-// integrator's walk 6%.)
+// `below` stays. (Always inlined, and so into the exact walker's step:
+// 1-4% faster than a call. When one walker served both integrators, that
+// cost the paper integrator's walk 6%.)
 template <int W>
 [[gnu::always_inline]] inline void integrate_one_piece(const WalkInputs& in, const TransferPack<W>& tf,
                                                        typename Pack<W>::I todo, typename Pack<W>::F s1,

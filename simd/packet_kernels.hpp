@@ -52,6 +52,11 @@ struct TileRect {
 // set, so no copy built for a wider one can stand in for the generic code's)
 inline constexpr int kTileSlots = kTilePixels + 1;
 static constexpr int tiles_across(int width) { return (width + kTileSize - 1) / kTileSize; }
+// Tile (tx, ty) of a width x height image, cut at the image's edges.
+static constexpr TileRect tile_rect(int tx, int ty, int width, int height) {
+  const int x0 = tx * kTileSize, y0 = ty * kTileSize;
+  return {x0, y0, width < x0 + kTileSize ? width : x0 + kTileSize, height < y0 + kTileSize ? height : y0 + kTileSize};
+}
 static constexpr uint64_t list_slot(int i, int j, int width) {
   const uint64_t tile = uint64_t(j / kTileSize) * tiles_across(width) + i / kTileSize;
   return tile * kTileSlots + (j % kTileSize) * kTileSize + i % kTileSize;

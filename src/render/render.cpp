@@ -134,10 +134,7 @@ struct TileGrid {
   TileGrid(int w, int h)
       : width(w), height(h), tiles_x(simd::tiles_across(w)), tiles_y(simd::tiles_across(h)) {}
   int count() const { return tiles_x * tiles_y; }
-  simd::TileRect rect(int t) const {
-    const int x0 = (t % tiles_x) * kTileSize, y0 = (t / tiles_x) * kTileSize;
-    return {x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)};
-  }
+  simd::TileRect rect(int t) const { return simd::tile_rect(t % tiles_x, t / tiles_x, width, height); }
 };
 
 // The scalar range mapped to [0,255]: the data's, or the options'.
@@ -672,7 +669,8 @@ namespace {
 // projected points with their scalars.
 void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
   const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
-  // (+1: binning's cursors, at most 16 blocks x 4 bytes per 256-pixel tile)
+  // (+1: binning's cursors and rooms, at most 16 blocks x 12 bytes per
+  // 256-pixel tile)
   const uint64_t per_pixel = 16 + sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
   // The offsets are per list slot: whole tiles.
   auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };

@@ -96,11 +96,6 @@ struct TileBins {
   std::vector<uint64_t> room_start;
 };
 
-simd::TileRect tile_rect(int tx, int ty, int width, int height) {
-  const int x0 = tx * kTileSize, y0 = ty * kTileSize;
-  return {x0, y0, std::min(width, x0 + kTileSize), std::min(height, y0 + kTileSize)};
-}
-
 // Each tile's items in candidate order. The candidates are cut into a fixed
 // number of blocks (not one per thread, so nothing depends on threads),
 // counted per block and tile in parallel (with the tiles' room, while the
@@ -129,7 +124,7 @@ TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, in
     for (size_t k = begin; k < end; ++k)
       for_tiles(cands[k], [&](int tx, int ty, size_t t) {
         ++count[t];
-        block_room[t] += clipped(cands[k], tile_rect(tx, ty, width, height)).centres();
+        block_room[t] += clipped(cands[k], simd::tile_rect(tx, ty, width, height)).centres();
       });
   });
   bins.offset.assign(tiles + 1, 0);
@@ -241,7 +236,7 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   const TileBins bins = bin_to_tiles(cands, width, height);
   const int tiles = bins.tiles_x * bins.tiles_y;
   auto tile_at = [&](int t) {
-    return simd::VisibilityTile{tile_rect(t % bins.tiles_x, t / bins.tiles_x, width, height), cands.data(),
+    return simd::VisibilityTile{simd::tile_rect(t % bins.tiles_x, t / bins.tiles_x, width, height), cands.data(),
                                 bins.items.data() + bins.offset[t], bins.offset[t + 1] - bins.offset[t]};
   };
   const std::vector<uint64_t>& room_start = bins.room_start;
