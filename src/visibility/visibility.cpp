@@ -63,15 +63,20 @@ std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const Sc
   std::vector<std::vector<TriangleCandidate>> chunks((faces.size() + kChunk - 1) / kChunk);
   tbb::parallel_for(size_t(0), chunks.size(), [&](size_t c) {
     const size_t end = std::min(faces.size(), (c + 1) * kChunk);
+    chunks[c].reserve(end - c * kChunk);  // (pages the candidates do not reach stay untouched)
     TriangleCandidate cand;
     for (size_t f = c * kChunk; f < end; ++f)
       if (front_candidate(pm, sp, width, height, left_out, faces[f], cand)) chunks[c].push_back(cand);
   });
-  std::vector<size_t> start(chunks.size() + 1, 0);
-  for (size_t c = 0; c < chunks.size(); ++c) start[c + 1] = start[c] + chunks[c].size();
-  std::vector<TriangleCandidate> out(start.back());
-  tbb::parallel_for(size_t(0), chunks.size(),
-                    [&](size_t c) { std::copy(chunks[c].begin(), chunks[c].end(), out.begin() + start[c]); });
+  // Joined by one thread, without zeroing first. (Zeroed and copied in
+  // parallel, Blunt Fin's join took 31 us on two threads against 5 on one:
+  // a line written on one core and then read or overwritten on the other
+  // costs about 10 ns here.)
+  size_t total = 0;
+  for (const auto& chunk : chunks) total += chunk.size();
+  std::vector<TriangleCandidate> out;
+  out.reserve(total);
+  for (const auto& chunk : chunks) out.insert(out.end(), chunk.begin(), chunk.end());
   return out;
 }
 
