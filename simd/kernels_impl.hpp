@@ -469,16 +469,35 @@ template <int W>
 // The `exact` model over one segment per lane: one piece when no lane
 // reaches a control point (while that is likely), else piece by piece.
 template <int W>
-inline void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
-                            typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
-                            typename Pack<W>::F front[4], typename Pack<W>::F color[4],
-                            typename Pack<W>::I& below, OnePieceOdds& odds) {
+[[gnu::always_inline]] inline void integrate_exact_inline(
+    const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo, typename Pack<W>::F s0,
+    typename Pack<W>::F s1, typename Pack<W>::F length, typename Pack<W>::F front[4],
+    typename Pack<W>::F color[4], typename Pack<W>::I& below, OnePieceOdds& odds) {
   if (!tf.steps && odds.worth_checking() && one_piece(tf, todo, s0, s1, below)) {
     integrate_one_piece<W>(in, tf, todo, s1, length, front, color, below);
     odds.record(true);
   } else {
     integrate_pieces<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
   }
+}
+template <int W>
+inline void integrate_exact_call(const WalkInputs& in, const TransferPack<W>& tf, typename Pack<W>::I todo,
+                                 typename Pack<W>::F s0, typename Pack<W>::F s1, typename Pack<W>::F length,
+                                 typename Pack<W>::F front[4], typename Pack<W>::F color[4],
+                                 typename Pack<W>::I& below, OnePieceOdds& odds) {
+  integrate_exact_inline<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
+}
+// Inlined into the walk's step with 32 vector registers (AVX-512: 2-4%
+// faster than a call); with 16 (AVX2, SSE4) left to GCC, since forcing it
+// inline or out of line was 2-3% slower there.
+template <int W>
+[[gnu::always_inline]] inline void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf,
+                                                   typename Pack<W>::I todo, typename Pack<W>::F s0,
+                                                   typename Pack<W>::F s1, typename Pack<W>::F length,
+                                                   typename Pack<W>::F front[4], typename Pack<W>::F color[4],
+                                                   typename Pack<W>::I& below, OnePieceOdds& odds) {
+  if constexpr (W == 16) integrate_exact_inline<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
+  else integrate_exact_call<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
 }
 
 template <int W>
