@@ -390,9 +390,9 @@ struct OnePieceOdds {
 };
 
 // Most segments of a fine mesh cross no control point: one piece, and
-// `below` stays. (Always inlined, and so into the exact walker's step:
-// 1-4% faster than a call. When one walker served both integrators, that
-// cost the paper integrator's walk 6%.)
+// `below` stays. (Always inlined: in the exact walker 1-4% faster than a
+// call. When one walker served both integrators, inlining it cost the
+// paper integrator's walk 6%.)
 template <int W>
 [[gnu::always_inline]] inline void integrate_one_piece(const WalkInputs& in, const TransferPack<W>& tf,
                                                        typename Pack<W>::I todo, typename Pack<W>::F s1,
@@ -487,9 +487,9 @@ inline void integrate_exact_call(const WalkInputs& in, const TransferPack<W>& tf
                                  typename Pack<W>::I& below, OnePieceOdds& odds) {
   integrate_exact_inline<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
 }
-// Inlined into the walk's step with 32 vector registers (AVX-512: 2-4%
-// faster than a call); with 16 (AVX2, SSE4) left to GCC, since forcing it
-// inline or out of line was 2-3% slower there.
+// Forced inline with 32 vector registers (AVX-512: the exact walk 2-3%
+// faster than with a call); with 16 (AVX2, SSE4) left to GCC, since
+// forcing it inline or out of line was 2-3% slower there.
 template <int W>
 [[gnu::always_inline]] inline void integrate_exact(const WalkInputs& in, const TransferPack<W>& tf,
                                                    typename Pack<W>::I todo, typename Pack<W>::F s0,

@@ -63,7 +63,7 @@ std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const Sc
   std::vector<std::vector<TriangleCandidate>> chunks((faces.size() + kChunk - 1) / kChunk);
   tbb::parallel_for(size_t(0), chunks.size(), [&](size_t c) {
     const size_t end = std::min(faces.size(), (c + 1) * kChunk);
-    chunks[c].reserve(end - c * kChunk);  // (pages the candidates do not reach stay untouched)
+    chunks[c].reserve(end - c * kChunk);  // (32 bytes a face at most; fresh pages stay untouched)
     TriangleCandidate cand;
     for (size_t f = c * kChunk; f < end; ++f)
       if (front_candidate(pm, sp, width, height, left_out, faces[f], cand)) chunks[c].push_back(cand);
