@@ -191,7 +191,7 @@ void BM_packet_walk(benchmark::State& state, const std::string& name, const simd
     for (int y = 0; y < v.height; y += simd::kTileSize)
       for (int x = 0; x < v.width; x += simd::kTileSize) {
         simd::WalkTileOutput out{rgba.data(), flags.data(), 0, 0};
-        k->walk_tile(walk.inputs(), {x, y, std::min(v.width, x + simd::kTileSize), std::min(v.height, y + simd::kTileSize)}, out);
+        k->walk_tile(walk.inputs(), simd::tile_rect(x / simd::kTileSize, y / simd::kTileSize, v.width, v.height), out);
         samples += out.samples;
         steps += out.lane_steps;
         for (uint8_t f : flags) redo += (f & simd::kPixelRedo) != 0;

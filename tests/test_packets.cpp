@@ -413,7 +413,7 @@ TEST_P(PacketTest, PrefetchingWalkGivesTheSameTiles) {
   uint32_t active = 0;
   for (int y = 0; y < c.height; y += simd::kTileSize)
     for (int x = 0; x < c.width; x += simd::kTileSize) {
-      const simd::TileRect r{x, y, std::min(c.width, x + simd::kTileSize), std::min(c.height, y + simd::kTileSize)};
+      const simd::TileRect r = simd::tile_rect(x / simd::kTileSize, y / simd::kTileSize, c.width, c.height);
       std::vector<float> rgba[2];
       std::vector<uint8_t> flags[2];
       uint64_t samples[2];
