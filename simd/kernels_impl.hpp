@@ -518,7 +518,11 @@ struct Lanes {
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at value
   I below{};     // how many transfer function control points are <= value
-  RowIndex<W> tet_rows;  // tet, taken out of the vector (see prefetch())
+  // The tet's point opposite the entry face, known before the tet's row
+  // is read (from the link that led here, WalkInputs::links; checked
+  // against the row).
+  I d{};
+  RowIndex<W> tet_rows, d_rows;  // tet and d, taken out of the vectors (see prefetch())
   // The entry face's points in three slots, in the tet's outward order up
   // to rotation: the previous exit face, or the list entry's face (see
   // step()). entry_e[j] is the edge value at the pixel of the edge between
@@ -614,6 +618,7 @@ class TileWalker {
       L.live[k] = 0;
       L.tet[k] = 0;  // keeps the retired lane's loads in bounds
       L.face[k] = 0;
+      L.d[k] = 0;
       return;
     }
     const int local = queue_[next_++];
@@ -647,6 +652,7 @@ class TileWalker {
     const uint32_t tet = e.face >> 2, f = e.face & 3;
     L.tet[k] = int32_t(tet);
     L.face[k] = int32_t(f);
+    L.d[k] = int32_t(in_.tets[4 * tet + f]);
     L.z[k] = float(e.depth);
     L.steps[k] = 0;
     // The scalar at the entry point, interpolated on the entry face.
@@ -727,17 +733,20 @@ class TileWalker {
     }
   }
 
-  // Asks for the rows of the lanes' next tets as soon as they are known:
-  // a prefetch does not hold up the instructions behind it as a load
-  // would, so the other packets' steps run while the rows come. (Where the
-  // rows are in the cache anyway, the prefetches are only instructions.)
+  // Asks for the rows of the lanes' next tets and points as soon as they
+  // are known: a prefetch does not hold up the instructions behind it as a
+  // load would, so the other packets' steps run while the rows come.
+  // (Where the rows are in the cache anyway, the prefetches are only
+  // instructions.)
   void prefetch(Lanes<W>& L) const {
     L.tet_rows = RowIndex<W>(L.tet);
+    L.d_rows = RowIndex<W>(L.d);
     if (!in_.prefetch) return;
     for (int k = 0; k < W; ++k) {
       const size_t row = 4 * size_t(uint32_t(L.tet_rows.at[k]));
       __builtin_prefetch(in_.tets + row);
-      __builtin_prefetch(in_.neighbor + row);
+      __builtin_prefetch(in_.links + 2 * row);
+      __builtin_prefetch(in_.screen.rows + 4 * size_t(uint32_t(L.d_rows.at[k])));
     }
   }
   // (Inlined into run(): GCC stopped doing so once the walker had three
@@ -750,22 +759,26 @@ class TileWalker {
 template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   const ScreenF& sp = in_.screen;
-  // A tet's four points and its four neighbours are read as rows (one
-  // 16-byte load per lane each, cheaper than gathers). The entry face's
-  // points are carried from the previous step in three slots (a face
-  // shared by two tets has the same points in opposite orders), so the
-  // only new point is d, opposite the entry face.
-  I v[4], nb[4];
-  load_rows4<W>(in_.tets, L.tet_rows, v);
-  load_rows4<W>(in_.neighbor, L.tet_rows, nb);
-  const I f0 = L.face == 0, f1 = L.face == 1, f2 = L.face == 2;
-  const I id = f0 ? v[0] : f1 ? v[1] : f2 ? v[2] : v[3];
-  // The entry face's first point (kFace[face][0]) must be in a slot, or the
-  // neighbour table led somewhere else.
-  const I first = f0 ? v[1] : v[0];
-  const I consistent = (first == L.entry_id[0]) | (first == L.entry_id[1]) | (first == L.entry_id[2]);
+  // The entry face's points are carried from the previous step in three
+  // slots (a face shared by two tets has the same points in opposite
+  // orders), so the only new point is d, opposite the entry face, and it
+  // came with the link that led here: its row is read beside the tet's
+  // row of points and its row of links (one load per lane and row,
+  // cheaper than gathers), not after them.
+  I v[4], links[8];
   F d4[4];
-  load_rows4<W>(sp.rows, RowIndex<W>(id), d4);
+  load_rows4<W>(sp.rows, L.d_rows, d4);
+  load_rows4<W>(in_.tets, L.tet_rows, v);
+  load_rows8<W>(in_.links, L.tet_rows, links);
+  const I *nb = links, *op = links + 4;
+  const I f0 = L.face == 0, f1 = L.face == 1, f2 = L.face == 2;
+  const I id = L.d;
+  // d must be the tet's point opposite the entry face, and the entry
+  // face's first point (kFace[face][0]) must be in a slot, or the links
+  // led somewhere else.
+  const I first = f0 ? v[1] : v[0];
+  const I consistent = (id == (f0 ? v[0] : f1 ? v[1] : f2 ? v[2] : v[3])) &
+                       ((first == L.entry_id[0]) | (first == L.entry_id[1]) | (first == L.entry_id[2]));
   const F xd = d4[0], yd = d4[1], zd = d4[2], sd = d4[3];
   const F rxd = xd - L.px, ryd = yd - L.py;
   const Edge<W> da = walk_edge<W>(sp, L.live, id, rxd, ryd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
@@ -776,7 +789,9 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg, exit_c = db.pos & da.neg;
   const I found = L.live & consistent & (exit_a | exit_b | exit_c);
   const I opposite = exit_a ? L.entry_id[0] : exit_b ? L.entry_id[1] : L.entry_id[2];
-  const I next = opposite == v[0] ? nb[0] : opposite == v[1] ? nb[1] : opposite == v[2] ? nb[2] : nb[3];
+  const I at0 = opposite == v[0], at1 = opposite == v[1], at2 = opposite == v[2];
+  const I next = at0 ? nb[0] : at1 ? nb[1] : at2 ? nb[2] : nb[3];
+  const I d_next = at0 ? op[0] : at1 ? op[1] : at2 ? op[2] : op[3];  // 0 on the boundary
 
   // The exit face is the entry face with d in slot j: the next tet's entry
   // face, in its outward order up to rotation. Its edge values at the pixel
@@ -863,6 +878,7 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   }
   L.tet = ok ? (next >> 2) & 0x3FFFFFFF : L.tet;
   L.face = ok ? next & 3 : L.face;
+  L.d = ok ? d_next : L.d;
   L.steps += 1;
   const I leave = ok & (next == -1);
   const I stop = ok & ((L.color[3] >= in_.max_alpha) | ends);

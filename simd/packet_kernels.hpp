@@ -91,7 +91,9 @@ struct TransferTable {
 struct WalkInputs {
   ScreenF screen;
   const uint32_t* tets;        // 4 point indices per tet, positively oriented
-  const uint32_t* neighbor;    // 4 face handles per tet, or 0xFFFFFFFF
+  // 8 per tet: 4 face handles (or 0xFFFFFFFF), then the point of each
+  // neighbour off the shared face (Connectivity::links)
+  const uint32_t* links;
   const uint32_t* list_offset; // pixel lists: prefix sums, one per list slot + 1
   const PixelEntry* entries;
   int image_width;

@@ -127,6 +127,70 @@ inline void load_rows4(const uint32_t* rows, const RowIndex<W>& index, typename 
   for (int c = 0; c < 4; ++c) out[c] = typename Pack<W>::I(f[c]);
 }
 
+// Eight consecutive words per lane, rows[8 idx[k] + c] for c = 0..7: one
+// 32-byte load per lane and a transpose (fewer shuffles than two
+// load_rows4).
+template <int W>
+inline void load_rows8(const uint32_t* words, const RowIndex<W>& index, typename Pack<W>::I out[8]) {
+  using I = typename Pack<W>::I;
+  const float* rows = reinterpret_cast<const float*>(words);
+  const int32_t* at = index.at;
+  if constexpr (W == 16) {
+    // t[k], k < 4: rows k | k + 4; k >= 4: rows k + 4 | k + 8. The 8x8
+    // transposes within each half then leave the four quarters of field c
+    // as rows 0-3, 4-7 (in v[c]) and 8-11, 12-15 (in v[c + 4]).
+    __m512 t[8];
+    for (int k = 0; k < 8; ++k) {
+      const int lo = k < 4 ? k : k + 4;
+      t[k] = _mm512_castpd_ps(_mm512_insertf64x4(
+          _mm512_zextpd256_pd512(_mm256_castps_pd(_mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[lo]))))),
+          _mm256_castps_pd(_mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[lo + 4])))), 1));
+    }
+    __m512 u[8], v[8];
+    for (int k = 0; k < 8; k += 2) {
+      u[k] = _mm512_maskz_unpacklo_ps(0xFFFF, t[k], t[k + 1]);
+      u[k + 1] = _mm512_maskz_unpackhi_ps(0xFFFF, t[k], t[k + 1]);
+    }
+    for (int h = 0; h < 8; h += 4) {
+      v[h + 0] = _mm512_shuffle_ps(u[h + 0], u[h + 2], 0x44);
+      v[h + 1] = _mm512_shuffle_ps(u[h + 0], u[h + 2], 0xEE);
+      v[h + 2] = _mm512_shuffle_ps(u[h + 1], u[h + 3], 0x44);
+      v[h + 3] = _mm512_shuffle_ps(u[h + 1], u[h + 3], 0xEE);
+    }
+    // v[c] (c < 4) holds field c in its 128-bit lanes 0 and 2, field c + 4
+    // in lanes 1 and 3, for rows 0-3 and 4-7; v[c + 4] the same for 8-15.
+    for (int c = 0; c < 4; ++c) {
+      out[c] = I(_mm512_castps_si512(_mm512_shuffle_f32x4(v[c], v[c + 4], 0x88)));
+      out[c + 4] = I(_mm512_castps_si512(_mm512_shuffle_f32x4(v[c], v[c + 4], 0xDD)));
+    }
+  } else if constexpr (W == 8) {
+    __m256 t[8];
+    for (int k = 0; k < 8; ++k) t[k] = _mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[k])));
+    __m256 u[8], v[8];
+    for (int k = 0; k < 8; k += 2) {
+      u[k] = _mm256_unpacklo_ps(t[k], t[k + 1]);
+      u[k + 1] = _mm256_unpackhi_ps(t[k], t[k + 1]);
+    }
+    for (int h = 0; h < 8; h += 4) {
+      v[h + 0] = _mm256_shuffle_ps(u[h + 0], u[h + 2], 0x44);
+      v[h + 1] = _mm256_shuffle_ps(u[h + 0], u[h + 2], 0xEE);
+      v[h + 2] = _mm256_shuffle_ps(u[h + 1], u[h + 3], 0x44);
+      v[h + 3] = _mm256_shuffle_ps(u[h + 1], u[h + 3], 0xEE);
+    }
+    for (int c = 0; c < 4; ++c) {
+      out[c] = I(_mm256_castps_si256(_mm256_permute2f128_ps(v[c], v[c + 4], 0x20)));
+      out[c + 4] = I(_mm256_castps_si256(_mm256_permute2f128_ps(v[c], v[c + 4], 0x31)));
+    }
+  } else {
+    for (int half = 0; half < 2; ++half) {
+      __m128 t[4];
+      for (int k = 0; k < 4; ++k) t[k] = _mm_loadu_ps(rows + 8 * size_t(uint32_t(at[k])) + 4 * half);
+      _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);
+      for (int c = 0; c < 4; ++c) out[4 * half + c] = I(_mm_castps_si128(t[c]));
+    }
+  }
+}
+
 // A small table (n entries) read per lane: from registers by permutes
 // where it fits 32 entries (two vectors of 16, four of 8: a transfer
 // function of a ParaView colour map has 10 to 30 points), else by a

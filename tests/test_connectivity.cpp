@@ -55,28 +55,40 @@ TEST(Connectivity, StructuredGridsMatchFormula) {
   }
 }
 
+// The neighbour's point off each face, as Connectivity::opposite gives
+// it: 0 on the boundary, else the other tet's fourth point.
+void expect_opposite_points(const PreparedMesh& pm) {
+  const Connectivity& c = pm.connectivity;
+  for (uint32_t h = 0; h < c.handles(); ++h) {
+    const uint32_t other = c.neighbor(h);
+    ASSERT_EQ(c.opposite(h), other == kNoNeighbor ? 0u : pm.mesh.tets[4 * handle_tet(other) + handle_face(other)])
+        << "handle " << h;
+  }
+}
+
 // Neighbour links are symmetric, join tets that share 3 vertices, and the
 // two tets lie on opposite sides of the shared face.
 TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
   auto pm = prepare(grid_mesh(6, 5, 4), 1);
-  const auto& n = pm->connectivity.neighbor;
+  auto n = [&](uint32_t h) { return pm->connectivity.neighbor(h); };
   const auto& tets = pm->mesh.tets;
   size_t boundary = 0;
-  for (uint32_t h = 0; h < n.size(); ++h) {
-    if (n[h] == kNoNeighbor) {
+  for (uint32_t h = 0; h < pm->connectivity.handles(); ++h) {
+    if (n(h) == kNoNeighbor) {
       ++boundary;
       continue;
     }
-    ASSERT_EQ(n[n[h]], h);
+    ASSERT_EQ(n(n(h)), h);
     std::set<uint32_t> a, b;
     for (int k = 0; k < 3; ++k) {
       a.insert(tets[4 * handle_tet(h) + kFaceVertices[handle_face(h)][k]]);
-      b.insert(tets[4 * handle_tet(n[h]) + kFaceVertices[handle_face(n[h])][k]]);
+      b.insert(tets[4 * handle_tet(n(h)) + kFaceVertices[handle_face(n(h))][k]]);
     }
     ASSERT_EQ(a, b);
     // The opposite vertices are not on the face.
-    EXPECT_FALSE(a.count(tets[4 * handle_tet(n[h]) + handle_face(n[h])]));
+    EXPECT_FALSE(a.count(tets[4 * handle_tet(n(h)) + handle_face(n(h))]));
   }
+  expect_opposite_points(*pm);
   EXPECT_EQ(boundary, pm->connectivity.boundary_faces.size());
 }
 
@@ -106,14 +118,14 @@ TEST(Connectivity, LargeBucketOfAFan) {
   EXPECT_EQ(info.triangles, uint64_t(5 * m));
   EXPECT_EQ(info.boundary_triangles, uint64_t(2 * m));
   EXPECT_EQ(info.components, 1u);
-  const auto& n = pm->connectivity.neighbor;
+  auto n = [&](uint32_t h) { return pm->connectivity.neighbor(h); };
   for (uint32_t t = 0; t < 2 * m; ++t) {
     int linked = 0;
     for (int f = 0; f < 4; ++f) {
       const uint32_t h = face_handle(t, f);
-      if (n[h] == kNoNeighbor) continue;
+      if (n(h) == kNoNeighbor) continue;
       ++linked;
-      EXPECT_EQ(n[n[h]], h);
+      EXPECT_EQ(n(n(h)), h);
     }
     EXPECT_EQ(linked, 3) << "tet " << t;
   }
@@ -154,20 +166,21 @@ TEST(Connectivity, CurveOrderKeepsTheMeshAndTheImage) {
   auto links = [&](const PreparedMesh& p) {
     std::multiset<Link> out;
     std::multiset<Corners> tets;
-    const auto& n = p.connectivity.neighbor;
-    for (uint32_t h = 0; h < n.size(); ++h) {
+    for (uint32_t h = 0; h < p.connectivity.handles(); ++h) {
+      const uint32_t n = p.connectivity.neighbor(h);
       if (handle_face(h) == 0) tets.insert(corners(p.mesh, handle_tet(h)));
       Corners none{};
-      out.insert(n[h] == kNoNeighbor ? Link{corners(p.mesh, handle_tet(h)), handle_face(h), none, -1}
-                                     : Link{corners(p.mesh, handle_tet(h)), handle_face(h),
-                                            corners(p.mesh, handle_tet(n[h])), handle_face(n[h])});
+      out.insert(n == kNoNeighbor ? Link{corners(p.mesh, handle_tet(h)), handle_face(h), none, -1}
+                                  : Link{corners(p.mesh, handle_tet(h)), handle_face(h),
+                                         corners(p.mesh, handle_tet(n)), handle_face(n)});
     }
     return std::pair{tets, out};
   };
   EXPECT_EQ(links(*pm), links(ordered));
   EXPECT_EQ(ordered.connectivity.boundary_faces.size(), pm->connectivity.boundary_faces.size());
   EXPECT_TRUE(std::is_sorted(ordered.connectivity.boundary_faces.begin(), ordered.connectivity.boundary_faces.end()));
-  for (uint32_t h : ordered.connectivity.boundary_faces) EXPECT_EQ(ordered.connectivity.neighbor[h], kNoNeighbor);
+  for (uint32_t h : ordered.connectivity.boundary_faces) EXPECT_EQ(ordered.connectivity.neighbor(h), kNoNeighbor);
+  expect_opposite_points(ordered);
   for (Isa isa : {Isa::scalar, Isa::automatic}) {
     RenderOptions o;
     o.camera.width = 96;
@@ -274,7 +287,7 @@ TEST(Connectivity, RejectsFoldedTets) {
 
 TEST(Connectivity, ResultDoesNotDependOnThreads) {
   auto a = prepare(grid_mesh(12, 9, 7), 1), b = prepare(grid_mesh(12, 9, 7), 2);
-  EXPECT_EQ(a->connectivity.neighbor, b->connectivity.neighbor);
+  EXPECT_EQ(a->connectivity.links, b->connectivity.links);
   EXPECT_EQ(a->connectivity.boundary_faces, b->connectivity.boundary_faces);
 }
 

@@ -233,7 +233,7 @@ TEST(Hostile, TetInsideOnePixel) {
 TEST(Hostile, WalkStepBoundEndsACycle) {
   auto pm = std::const_pointer_cast<PreparedMesh>(prepare(test::unit_cube_grid(3)));
   // Every face of tet 0 leads back into tet 0 through its face 0.
-  for (int f = 0; f < 4; ++f) pm->connectivity.neighbor[face_handle(0, f)] = face_handle(0, 0);
+  for (int f = 0; f < 4; ++f) pm->connectivity.neighbor(face_handle(0, f)) = face_handle(0, 0);
   for (Isa isa : {Isa::scalar, Isa::automatic}) {
     RenderOptions o;
     o.camera.width = o.camera.height = 48;

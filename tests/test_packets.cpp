@@ -432,6 +432,34 @@ TEST_P(PacketTest, PrefetchingWalkGivesTheSameTiles) {
   EXPECT_GT(active, 1000u);
 }
 
+// The walk takes a tet's new point from the link that led into it
+// (Connectivity::links) and checks it against the tet's own row: links
+// whose points are wrong (here a point of the shared face instead of the
+// one off it) only send those rays to the scalar path, and the image is
+// the one of the intact mesh.
+TEST_P(PacketTest, WrongPointsInTheLinksAreRedone) {
+  auto intact = prepare(unit_cube_grid(6));
+  PreparedMesh broken = *intact;
+  uint32_t changed = 0;
+  for (uint32_t h = 0; h < broken.connectivity.handles(); h += 5) {
+    const uint32_t other = broken.connectivity.neighbor(h);
+    if (other == kNoNeighbor) continue;
+    const uint32_t on_face = broken.mesh.tets[4 * handle_tet(other) + (handle_face(other) + 1) % 4];
+    broken.connectivity.links[8 * handle_tet(h) + 4 + handle_face(h)] = on_face;
+    ++changed;
+  }
+  ASSERT_GT(changed, 100u);
+  Camera c;
+  c.width = c.height = 64;
+  const RenderOptions o = options(c, *intact, kSettings[0], GetParam());
+  const RenderResult good = render(*intact, o), bad = render(broken, o);
+  EXPECT_EQ(good.stats.redone_pixels, 0u);
+  EXPECT_GT(bad.stats.redone_pixels, 0u);
+  EXPECT_EQ(bad.stats.lost_pixels, 0u);
+  EXPECT_EQ(bad.stats.active_pixels, good.stats.active_pixels);
+  EXPECT_LE(max_difference(bad.image, good.image), kPacketTolerance);
+}
+
 // The packet kernels' pixel lists against the double-precision reference
 // (itself checked against Embree), at sizes that leave part tiles on both
 // edges: the same entry depths, up to float rounding, at all but the pixels

@@ -26,7 +26,7 @@ TEST(Verify, SoundMeshAgreesInEveryView) {
 TEST(Verify, CatchesAWrongNeighbourTable) {
   auto pm = std::const_pointer_cast<PreparedMesh>(prepare(test::jittered_grid()));
   // Interior faces turned into boundary: rays stop early, the brute force does not.
-  for (size_t h = 0; h < pm->connectivity.neighbor.size(); h += 7) pm->connectivity.neighbor[h] = kNoNeighbor;
+  for (uint32_t h = 0; h < pm->connectivity.handles(); h += 7) pm->connectivity.neighbor(h) = kNoNeighbor;
   verify::VerifyOptions o;
   o.random_views = 1;
   const auto reports = verify::verify_views(*pm, o);

@@ -276,7 +276,8 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
 
 void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links) {
   FaceBuckets b = bucket_faces(mesh);
-  memory::reserve_huge(links.neighbor, 4 * mesh.tet_count());
+  // Room for Connectivity::links, which the table becomes in place.
+  memory::reserve_huge(links.neighbor, 8 * mesh.tet_count());
   links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
   const uint32_t points = uint32_t(mesh.point_count());
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
@@ -362,15 +363,15 @@ void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, std::vec
 }  // namespace
 
 // Gathered in parallel blocks.
-std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor) {
+std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& links) {
   constexpr size_t kBlock = size_t(1) << 16;
-  const size_t blocks = (neighbor.size() + kBlock - 1) / kBlock;
+  const size_t handles = links.size() / 2, blocks = (handles + kBlock - 1) / kBlock;
   std::vector<size_t> start(blocks + 1, 0);
   auto for_blocks = [&](auto&& fn) {
     tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
-      const size_t end = std::min(neighbor.size(), (b + 1) * kBlock);
+      const size_t end = std::min(handles, (b + 1) * kBlock);
       for (size_t h = b * kBlock; h < end; ++h)
-        if (neighbor[h] == kNoNeighbor) fn(b, uint32_t(h));
+        if (links[8 * (h / 4) + h % 4] == kNoNeighbor) fn(b, uint32_t(h));
     });
   };
   for_blocks([&](size_t b, uint32_t) { ++start[b + 1]; });
@@ -388,8 +389,9 @@ namespace {
 void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn) {
   const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   if (!all_kept) compact_in_place(mesh, state, links.neighbor);
-  conn.neighbor = std::move(links.neighbor);
-  conn.boundary_faces = boundary_handles(conn.neighbor);
+  neighbors_to_links(mesh, links.neighbor);
+  conn.links = std::move(links.neighbor);
+  conn.boundary_faces = boundary_handles(conn.links);
 }
 
 void report_dropped(const TetMesh& mesh, const std::vector<uint8_t>& state, Connectivity& conn) {
@@ -425,8 +427,8 @@ uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
 uint64_t count_components(const Connectivity& conn, size_t tets) {
   std::vector<uint32_t> parent(tets);
   std::iota(parent.begin(), parent.end(), 0u);
-  for (uint32_t h = 0; h < conn.neighbor.size(); ++h) {
-    uint32_t other = conn.neighbor[h];
+  for (uint32_t h = 0; h < conn.handles(); ++h) {
+    uint32_t other = conn.neighbor(h);
     if (other == kNoNeighbor || other < h) continue;
     uint32_t a = find_root(parent, handle_tet(h)), b = find_root(parent, handle_tet(other));
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
@@ -458,6 +460,33 @@ Connectivity build_connectivity(TetMesh& mesh) {
   compact(mesh, state, links, conn);
   conn.components = count_components(conn, mesh.tet_count());
   return conn;
+}
+
+void neighbors_to_links(const TetMesh& mesh, std::vector<uint32_t>& table) {
+  const size_t n = table.size() / 4;
+  table.resize(8 * n);
+  // Row t moves from word 4t to word 8t, last rows first. Rows [a, b) with
+  // 2a >= b land at or beyond word 4b, past every row not yet moved, so
+  // each such range moves in parallel.
+  for (size_t b = n; b > 1;) {
+    const size_t a = (b + 1) / 2;
+    tbb::parallel_for(tbb::blocked_range<size_t>(a, b, 1 << 12), [&](auto range) {
+      for (size_t t = range.begin(); t != range.end(); ++t) std::copy_n(&table[4 * t], 4, &table[8 * t]);
+    });
+    b = a;
+  }
+  fill_opposite_points(mesh, table);
+}
+
+void fill_opposite_points(const TetMesh& mesh, std::vector<uint32_t>& links) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, links.size() / 8, 1 << 12), [&](auto range) {
+    for (size_t t = range.begin(); t != range.end(); ++t)
+      for (int f = 0; f < 4; ++f) {
+        const uint32_t other = links[8 * t + f];
+        links[8 * t + 4 + f] =
+            other == kNoNeighbor ? 0 : mesh.tets[4 * size_t(handle_tet(other)) + handle_face(other)];
+      }
+  });
 }
 
 }  // namespace tetcast

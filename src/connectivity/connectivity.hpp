@@ -22,9 +22,17 @@ inline uint32_t handle_tet(uint32_t handle) { return handle >> 2; }
 inline int handle_face(uint32_t handle) { return int(handle & 3); }
 
 struct Connectivity {
-  // 4 per tet: the handle of the same triangle seen from the tet on the
-  // other side, or kNoNeighbor on the boundary.
-  std::vector<uint32_t> neighbor;
+  // 8 per tet, one row for a walk to read: for faces 0..3, the handle of
+  // the same triangle seen from the tet on the other side (kNoNeighbor on
+  // the boundary), then for faces 0..3 that tet's point off the triangle
+  // (0 on the boundary). A walk entering a tet thus knows its new point
+  // with the link that led there, and reads the point's coordinates beside
+  // the tet's rows, not after them.
+  std::vector<uint32_t> links;
+  uint32_t neighbor(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
+  uint32_t& neighbor(uint32_t h) { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
+  uint32_t opposite(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + 4 + handle_face(h)]; }
+  size_t handles() const { return links.size() / 2; }
   // Handles of all boundary faces (triangles with one tet), ascending.
   std::vector<uint32_t> boundary_faces;
   // The mesh as read (the paper's Table 1 counts these):
@@ -67,7 +75,15 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn);
 // third of Prep.I, on 50 M tets the walk is memory-bound and gains more.
 inline constexpr size_t kCurveOrderTets = size_t(1) << 20;
 
-// The handles without a neighbour, ascending.
-std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& neighbor);
+// Turns a table of the neighbour of every handle (4 per tet) into
+// Connectivity::links in place: the table's capacity should hold 8 per tet
+// (else it grows, and for a while both sizes are held), so that Prep.I's
+// peak memory holds one table, not two.
+void neighbors_to_links(const TetMesh& mesh, std::vector<uint32_t>& table);
+// The second half of every row of `links` from the first and the tets.
+void fill_opposite_points(const TetMesh& mesh, std::vector<uint32_t>& links);
+
+// The handles without a neighbour in `links`, ascending.
+std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& links);
 
 }  // namespace tetcast

@@ -105,23 +105,24 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn) {
     parallel_range(mesh.tets.size(), [&](size_t i) { mesh.tets[i] = rank[mesh.tets[i]]; });
   }
   const std::vector<uint32_t> rank = tet_ranks(mesh);
-  // The new tets go to a new buffer, the new links to the old tets'.
-  std::vector<uint32_t> spare;
-  memory::resize_huge(spare, 4 * n);
-  parallel_range(n, [&](size_t t) { std::copy_n(&mesh.tets[4 * t], 4, &spare[4 * size_t(rank[t])]); });
-  mesh.tets.swap(spare);
+  // The links' second halves (the points off the faces, made again at the
+  // end) are the scratch space: first for the tets in their new order,
+  // then for the new links, so that no second table is held.
+  std::vector<uint32_t>& links = conn.links;
+  parallel_range(n, [&](size_t t) { std::copy_n(&mesh.tets[4 * t], 4, &links[8 * size_t(rank[t]) + 4]); });
+  parallel_range(n, [&](size_t t) { std::copy_n(&links[8 * t + 4], 4, &mesh.tets[4 * t]); });
   parallel_range(n, [&](size_t t) {
     for (int f = 0; f < 4; ++f) {
-      const uint32_t other = conn.neighbor[face_handle(uint32_t(t), f)];
-      spare[face_handle(rank[t], f)] =
+      const uint32_t other = links[8 * t + f];
+      links[8 * size_t(rank[t]) + 4 + f] =
           other == kNoNeighbor ? kNoNeighbor : face_handle(rank[handle_tet(other)], handle_face(other));
     }
   });
-  conn.neighbor.swap(spare);
-  spare = {};
+  parallel_range(n, [&](size_t t) { std::copy_n(&links[8 * t + 4], 4, &links[8 * t]); });
+  fill_opposite_points(mesh, links);
+  conn.boundary_faces = boundary_handles(links);
   scatter(mesh.cell_scalar, rank);
   scatter(mesh.tet_cell, rank);
-  conn.boundary_faces = boundary_handles(conn.neighbor);
 }
 
 }  // namespace tetcast

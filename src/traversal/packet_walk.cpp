@@ -61,7 +61,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   append_cubics(detail::dawson, [](double x, double f) { return 1 - 2 * x * f; }, special_);
   inputs_ = {{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data(), sp.rows.data()},
              pm.mesh.tets.data(),
-             pm.connectivity.neighbor.data(),
+             pm.connectivity.links.data(),
              lists.offset.data(),
              lists.entries.data(),
              lists.width,
@@ -83,7 +83,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   inputs_.z_far = std::isfinite(wf.z_far) ? float(std::clamp(wf.z_far, -1e30, 1e30)) : float(wf.z_far);
   inputs_.skip = wf.skip;
   if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
-  const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
+  const size_t walk_bytes = pm.mesh.tet_count() * 3 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
   inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
 }
 

@@ -136,7 +136,7 @@ RayOutcome walk_ray(const PreparedMesh& pm, const ScreenPoints& sp, double px, d
         ++out.samples;
         if (!visit(seg)) return out;
       }
-      uint32_t next = pm.connectivity.neighbor[face_handle(tet, exit)];
+      uint32_t next = pm.connectivity.neighbor(face_handle(tet, exit));
       if (next == kNoNeighbor) {  // left this part of the mesh
         out.stop_z = z_back;
         covered = std::max(covered, z_back);

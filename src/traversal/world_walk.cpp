@@ -218,7 +218,7 @@ class HybridRay {
           return {Stop::done};
       }
       if (last) return {Stop::done};
-      const uint32_t next = in_.mesh->connectivity.neighbor[face_handle(tet, exit)];
+      const uint32_t next = in_.mesh->connectivity.neighbor(face_handle(tet, exit));
       if (next == kNoNeighbor) return {Stop::left, 0, t_exit};
       if (screen_takes(next)) return {Stop::enter, next, t_exit};
       tet = handle_tet(next);
