@@ -565,8 +565,8 @@ class TileWalker {
       : in_(in), rect_(rect), out_(out), transfer_(in.transfer) {}
 
   // kGroups packets in flight, stepped in turn: the walk is a chain of
-  // dependent loads (neighbour -> points -> coordinates), and the other
-  // packets' chains fill each one's wait.
+  // dependent loads (link -> the tet's rows and its new point's
+  // coordinates), and the other packets' chains fill each one's wait.
   void run() {
     queue_pixels();
     for (Lanes<W>& L : groups_) {

@@ -128,8 +128,9 @@ struct WalkInputs {
   // Bit t of near_tets[t / 32]: tet t is near (view/near_zone.hpp), and a
   // ray about to enter it is flagged kPixelRedo; null: none is.
   const uint32_t* near_tets = nullptr;
-  // Prefetch each lane's next rows of tets and neighbours during the step
-  // (PacketWalk decides: it pays only where the rows do not fit the cache).
+  // Prefetch each lane's next rows (tet, links, the new point's screen
+  // row) during the step (PacketWalk decides: it pays only where the rows
+  // do not fit the cache).
   bool prefetch = true;
 };
 

@@ -128,8 +128,8 @@ inline void load_rows4(const uint32_t* rows, const RowIndex<W>& index, typename 
 }
 
 // Eight consecutive words per lane, rows[8 idx[k] + c] for c = 0..7: one
-// 32-byte load per lane and a transpose (fewer shuffles than two
-// load_rows4).
+// 32-byte load per lane and a transpose (with 8 or 16 lanes fewer
+// shuffles than two load_rows4).
 template <int W>
 inline void load_rows8(const uint32_t* words, const RowIndex<W>& index, typename Pack<W>::I out[8]) {
   using I = typename Pack<W>::I;

@@ -232,8 +232,13 @@ TEST(Hostile, TetInsideOnePixel) {
 // the ray, which is counted as lost and filled, and render returns.
 TEST(Hostile, WalkStepBoundEndsACycle) {
   auto pm = std::const_pointer_cast<PreparedMesh>(prepare(test::unit_cube_grid(3)));
-  // Every face of tet 0 leads back into tet 0 through its face 0.
-  for (int f = 0; f < 4; ++f) pm->connectivity.neighbor(face_handle(0, f)) = face_handle(0, 0);
+  // Every face of tet 0 leads back into tet 0 through its face 0, whose
+  // point off it is tet 0's point 0 (so the packet walk's check of the new
+  // point passes, and its own step bound is what ends the ray).
+  for (int f = 0; f < 4; ++f) {
+    pm->connectivity.neighbor(face_handle(0, f)) = face_handle(0, 0);
+    pm->connectivity.links[4 + f] = pm->mesh.tets[0];
+  }
   for (Isa isa : {Isa::scalar, Isa::automatic}) {
     RenderOptions o;
     o.camera.width = o.camera.height = 48;

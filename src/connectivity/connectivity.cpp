@@ -168,7 +168,7 @@ bool conflicting(const TetMesh& mesh, uint32_t a, uint32_t b) {
 
 // Links of the input tets, before anything is dropped.
 struct Links {
-  std::vector<uint32_t> neighbor;  // 4 per input tet
+  LinkTable neighbor;  // 4 per input tet (the links to be)
   // Linked faces whose two tets lie on the same side (rare: inverted
   // tets), in any order.
   std::vector<uint32_t> conflicts;
@@ -332,7 +332,7 @@ void drop_inverted(const TetMesh& mesh, Links& links, std::vector<uint8_t>& stat
 // Renumbers the kept tets and their links in place: kept tets keep their
 // order, so a tet's new slot is never after its old one and every entry is
 // read before it is overwritten.
-void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, std::vector<uint32_t>& neighbor) {
+void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, LinkTable& neighbor) {
   const size_t n = mesh.tet_count();
   std::vector<uint32_t> new_index(n, kNoNeighbor);
   uint32_t kept = 0;
@@ -363,7 +363,7 @@ void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, std::vec
 }  // namespace
 
 // Gathered in parallel blocks.
-std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& links) {
+std::vector<uint32_t> boundary_handles(const LinkTable& links) {
   constexpr size_t kBlock = size_t(1) << 16;
   const size_t handles = links.size() / 2, blocks = (handles + kBlock - 1) / kBlock;
   std::vector<size_t> start(blocks + 1, 0);
@@ -462,7 +462,7 @@ Connectivity build_connectivity(TetMesh& mesh) {
   return conn;
 }
 
-void neighbors_to_links(const TetMesh& mesh, std::vector<uint32_t>& table) {
+void neighbors_to_links(const TetMesh& mesh, LinkTable& table) {
   const size_t n = table.size() / 4;
   table.resize(8 * n);
   // Row t moves from word 4t to word 8t, last rows first. Rows [a, b) with
@@ -478,7 +478,7 @@ void neighbors_to_links(const TetMesh& mesh, std::vector<uint32_t>& table) {
   fill_opposite_points(mesh, table);
 }
 
-void fill_opposite_points(const TetMesh& mesh, std::vector<uint32_t>& links) {
+void fill_opposite_points(const TetMesh& mesh, LinkTable& links) {
   tbb::parallel_for(tbb::blocked_range<size_t>(0, links.size() / 8, 1 << 12), [&](auto range) {
     for (size_t t = range.begin(); t != range.end(); ++t)
       for (int f = 0; f < 4; ++f) {

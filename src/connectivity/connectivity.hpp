@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <tbb/cache_aligned_allocator.h>
+
 #include "tetcast/mesh.hpp"
 
 namespace tetcast {
@@ -21,6 +23,10 @@ inline uint32_t face_handle(uint32_t tet, int face) { return 4 * tet + uint32_t(
 inline uint32_t handle_tet(uint32_t handle) { return handle >> 2; }
 inline int handle_face(uint32_t handle) { return int(handle & 3); }
 
+// Connectivity::links, starting on a cache line so that no tet's 32-byte
+// row spans two (a large vector's memory otherwise starts 16 bytes in).
+using LinkTable = std::vector<uint32_t, tbb::cache_aligned_allocator<uint32_t>>;
+
 struct Connectivity {
   // 8 per tet, one row for a walk to read: for faces 0..3, the handle of
   // the same triangle seen from the tet on the other side (kNoNeighbor on
@@ -28,7 +34,7 @@ struct Connectivity {
   // (0 on the boundary). A walk entering a tet thus knows its new point
   // with the link that led there, and reads the point's coordinates beside
   // the tet's rows, not after them.
-  std::vector<uint32_t> links;
+  LinkTable links;
   uint32_t neighbor(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
   uint32_t& neighbor(uint32_t h) { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
   uint32_t opposite(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + 4 + handle_face(h)]; }
@@ -79,11 +85,11 @@ inline constexpr size_t kCurveOrderTets = size_t(1) << 20;
 // Connectivity::links in place: the table's capacity should hold 8 per tet
 // (else it grows, and for a while both sizes are held), so that Prep.I's
 // peak memory holds one table, not two.
-void neighbors_to_links(const TetMesh& mesh, std::vector<uint32_t>& table);
+void neighbors_to_links(const TetMesh& mesh, LinkTable& table);
 // The second half of every row of `links` from the first and the tets.
-void fill_opposite_points(const TetMesh& mesh, std::vector<uint32_t>& links);
+void fill_opposite_points(const TetMesh& mesh, LinkTable& links);
 
 // The handles without a neighbour in `links`, ascending.
-std::vector<uint32_t> boundary_handles(const std::vector<uint32_t>& links);
+std::vector<uint32_t> boundary_handles(const LinkTable& links);
 
 }  // namespace tetcast

@@ -108,7 +108,7 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn) {
   // The links' second halves (the points off the faces, made again at the
   // end) are the scratch space: first for the tets in their new order,
   // then for the new links, so that no second table is held.
-  std::vector<uint32_t>& links = conn.links;
+  LinkTable& links = conn.links;
   parallel_range(n, [&](size_t t) { std::copy_n(&mesh.tets[4 * t], 4, &links[8 * size_t(rank[t]) + 4]); });
   parallel_range(n, [&](size_t t) { std::copy_n(&links[8 * t + 4], 4, &mesh.tets[4 * t]); });
   parallel_range(n, [&](size_t t) {

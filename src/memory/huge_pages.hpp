@@ -15,8 +15,8 @@ inline constexpr size_t kHugePage = size_t(2) << 20;
 
 // Reserves room for n elements and asks for huge pages over it; the
 // caller then resizes (or fills) as usual.
-template <class T>
-void reserve_huge(std::vector<T>& v, size_t n) {
+template <class T, class A>
+void reserve_huge(std::vector<T, A>& v, size_t n) {
   v.reserve(n);
   const size_t bytes = n * sizeof(T);
   if (bytes < 4 * kHugePage) return;
@@ -25,8 +25,8 @@ void reserve_huge(std::vector<T>& v, size_t n) {
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // advice only
 }
 
-template <class T>
-void resize_huge(std::vector<T>& v, size_t n) {
+template <class T, class A>
+void resize_huge(std::vector<T, A>& v, size_t n) {
   reserve_huge(v, n);
   v.resize(n);
 }

@@ -24,7 +24,7 @@ uint64_t effective_limit(uint64_t limit);
 void require(const std::string& what, uint64_t estimate, const std::string& why, uint64_t limit);
 
 // What reading a mesh and rendering it takes at least: the cells as read,
-// the tetrahedra made from them, their neighbour table and the per-point
+// the tetrahedra made from them, their links (neighbours) and the per-point
 // arrays (structured: cells come from the grid, connectivity is implicit).
 uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity);
 

@@ -50,8 +50,8 @@ tbb::task_arena& make_arena(int threads) {
   return *arena;
 }
 
-template <class T>
-uint64_t vector_bytes(const std::vector<T>& v) {
+template <class T, class A>
+uint64_t vector_bytes(const std::vector<T, A>& v) {
   return v.capacity() * sizeof(T);
 }
 

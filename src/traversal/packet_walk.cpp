@@ -16,7 +16,9 @@ constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 // (32 MB of L3 per CCD), one thread, the walk without prefetches against
 // the walk with them: 4-13% faster with 6.6-7.6 MB (Blunt Fin,
 // Combustion), 10.5 MB and 21 MB of rows, 2% slower with 38 MB, 22-24%
-// slower with 228 MB (docs/performance.md, speed round 7).
+// slower with 228 MB (docs/performance.md, speed round 7). Those sizes
+// counted 16 bytes of neighbours per tet, before the links' second half
+// (the neighbours' points) joined them; the count stays as measured.
 constexpr size_t kPrefetchAboveBytes = size_t(32) << 20;
 
 // Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
@@ -83,7 +85,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   inputs_.z_far = std::isfinite(wf.z_far) ? float(std::clamp(wf.z_far, -1e30, 1e30)) : float(wf.z_far);
   inputs_.skip = wf.skip;
   if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
-  const size_t walk_bytes = pm.mesh.tet_count() * 3 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
+  const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
   inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
 }
 
