@@ -77,6 +77,32 @@ struct RowIndex {
   }
 };
 
+// Four vectors (__m512, __m256 or __m128) transposed within each group of
+// 4 floats (each 128-bit lane): afterwards element r of group g of t[c] is
+// what element c of group g of t[r] was.
+template <class V>
+inline void transpose_groups(V t[4]) {
+  if constexpr (sizeof(V) == 64) {
+    // (the maskz forms here and below: GCC 12 warns about the plain ones'
+    // undefined source)
+    const V u0 = _mm512_maskz_unpacklo_ps(0xFFFF, t[0], t[1]), u1 = _mm512_maskz_unpackhi_ps(0xFFFF, t[0], t[1]);
+    const V u2 = _mm512_maskz_unpacklo_ps(0xFFFF, t[2], t[3]), u3 = _mm512_maskz_unpackhi_ps(0xFFFF, t[2], t[3]);
+    t[0] = _mm512_shuffle_ps(u0, u2, 0x44);
+    t[1] = _mm512_shuffle_ps(u0, u2, 0xEE);
+    t[2] = _mm512_shuffle_ps(u1, u3, 0x44);
+    t[3] = _mm512_shuffle_ps(u1, u3, 0xEE);
+  } else if constexpr (sizeof(V) == 32) {
+    const V u0 = _mm256_unpacklo_ps(t[0], t[1]), u1 = _mm256_unpackhi_ps(t[0], t[1]);
+    const V u2 = _mm256_unpacklo_ps(t[2], t[3]), u3 = _mm256_unpackhi_ps(t[2], t[3]);
+    t[0] = _mm256_shuffle_ps(u0, u2, 0x44);
+    t[1] = _mm256_shuffle_ps(u0, u2, 0xEE);
+    t[2] = _mm256_shuffle_ps(u1, u3, 0x44);
+    t[3] = _mm256_shuffle_ps(u1, u3, 0xEE);
+  } else {
+    _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);
+  }
+}
+
 // Four consecutive floats per lane, rows[4 idx[k] + c] for c = 0..3, as
 // four vectors: one 16-byte load per lane and a transpose, which is
 // cheaper than four gathers (a 16-lane gather costs about 20 cycles of
@@ -93,29 +119,20 @@ inline void load_rows4(const float* rows, const RowIndex<W>& index, typename Pac
       t[k] = _mm512_insertf32x4(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 8]))), 2);
       t[k] = _mm512_insertf32x4(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 12]))), 3);
     }
-    // (the maskz forms: GCC 12 warns about the plain ones' undefined source)
-    const __m512 u0 = _mm512_maskz_unpacklo_ps(0xFFFF, t[0], t[1]), u1 = _mm512_maskz_unpackhi_ps(0xFFFF, t[0], t[1]);
-    const __m512 u2 = _mm512_maskz_unpacklo_ps(0xFFFF, t[2], t[3]), u3 = _mm512_maskz_unpackhi_ps(0xFFFF, t[2], t[3]);
-    out[0] = F(_mm512_shuffle_ps(u0, u2, 0x44));
-    out[1] = F(_mm512_shuffle_ps(u0, u2, 0xEE));
-    out[2] = F(_mm512_shuffle_ps(u1, u3, 0x44));
-    out[3] = F(_mm512_shuffle_ps(u1, u3, 0xEE));
+    transpose_groups(t);
+    for (int c = 0; c < 4; ++c) out[c] = F(t[c]);
   } else if constexpr (W == 8) {
     __m256 t[4];
     for (int k = 0; k < 4; ++k) {
       t[k] = _mm256_zextps128_ps256(_mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k]))));
       t[k] = _mm256_insertf128_ps(t[k], _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k + 4]))), 1);
     }
-    const __m256 u0 = _mm256_unpacklo_ps(t[0], t[1]), u1 = _mm256_unpackhi_ps(t[0], t[1]);
-    const __m256 u2 = _mm256_unpacklo_ps(t[2], t[3]), u3 = _mm256_unpackhi_ps(t[2], t[3]);
-    out[0] = F(_mm256_shuffle_ps(u0, u2, 0x44));
-    out[1] = F(_mm256_shuffle_ps(u0, u2, 0xEE));
-    out[2] = F(_mm256_shuffle_ps(u1, u3, 0x44));
-    out[3] = F(_mm256_shuffle_ps(u1, u3, 0xEE));
+    transpose_groups(t);
+    for (int c = 0; c < 4; ++c) out[c] = F(t[c]);
   } else {
     __m128 t[4];
     for (int k = 0; k < 4; ++k) t[k] = _mm_loadu_ps(rows + 4 * size_t(uint32_t(at[k])));
-    _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);
+    transpose_groups(t);
     for (int c = 0; c < 4; ++c) out[c] = F(t[c]);
   }
 }
@@ -142,50 +159,33 @@ inline void load_rows8(const uint32_t* words, const RowIndex<W>& index, typename
     __m512 t[8];
     for (int k = 0; k < 8; ++k) {
       const int lo = k < 4 ? k : k + 4;
-      t[k] = _mm512_castpd_ps(_mm512_insertf64x4(
-          _mm512_zextpd256_pd512(_mm256_castps_pd(_mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[lo]))))),
-          _mm256_castps_pd(_mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[lo + 4])))), 1));
+      const __m512 low = _mm512_maskz_loadu_ps(0x00FF, rows + 8 * size_t(uint32_t(at[lo])));
+      t[k] = _mm512_maskz_insertf32x8(0xFFFF, low, _mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[lo + 4]))), 1);
     }
-    __m512 u[8], v[8];
-    for (int k = 0; k < 8; k += 2) {
-      u[k] = _mm512_maskz_unpacklo_ps(0xFFFF, t[k], t[k + 1]);
-      u[k + 1] = _mm512_maskz_unpackhi_ps(0xFFFF, t[k], t[k + 1]);
-    }
-    for (int h = 0; h < 8; h += 4) {
-      v[h + 0] = _mm512_shuffle_ps(u[h + 0], u[h + 2], 0x44);
-      v[h + 1] = _mm512_shuffle_ps(u[h + 0], u[h + 2], 0xEE);
-      v[h + 2] = _mm512_shuffle_ps(u[h + 1], u[h + 3], 0x44);
-      v[h + 3] = _mm512_shuffle_ps(u[h + 1], u[h + 3], 0xEE);
-    }
-    // v[c] (c < 4) holds field c in its 128-bit lanes 0 and 2, field c + 4
-    // in lanes 1 and 3, for rows 0-3 and 4-7; v[c + 4] the same for 8-15.
+    transpose_groups(t);
+    transpose_groups(t + 4);
+    // t[c] (c < 4) holds field c in its 128-bit lanes 0 and 2, field c + 4
+    // in lanes 1 and 3, for rows 0-3 and 4-7; t[c + 4] the same for 8-15.
     for (int c = 0; c < 4; ++c) {
-      out[c] = I(_mm512_castps_si512(_mm512_shuffle_f32x4(v[c], v[c + 4], 0x88)));
-      out[c + 4] = I(_mm512_castps_si512(_mm512_shuffle_f32x4(v[c], v[c + 4], 0xDD)));
+      out[c] = I(_mm512_castps_si512(_mm512_maskz_shuffle_f32x4(0xFFFF, t[c], t[c + 4], 0x88)));
+      out[c + 4] = I(_mm512_castps_si512(_mm512_maskz_shuffle_f32x4(0xFFFF, t[c], t[c + 4], 0xDD)));
     }
   } else if constexpr (W == 8) {
     __m256 t[8];
     for (int k = 0; k < 8; ++k) t[k] = _mm256_loadu_ps(rows + 8 * size_t(uint32_t(at[k])));
-    __m256 u[8], v[8];
-    for (int k = 0; k < 8; k += 2) {
-      u[k] = _mm256_unpacklo_ps(t[k], t[k + 1]);
-      u[k + 1] = _mm256_unpackhi_ps(t[k], t[k + 1]);
-    }
-    for (int h = 0; h < 8; h += 4) {
-      v[h + 0] = _mm256_shuffle_ps(u[h + 0], u[h + 2], 0x44);
-      v[h + 1] = _mm256_shuffle_ps(u[h + 0], u[h + 2], 0xEE);
-      v[h + 2] = _mm256_shuffle_ps(u[h + 1], u[h + 3], 0x44);
-      v[h + 3] = _mm256_shuffle_ps(u[h + 1], u[h + 3], 0xEE);
-    }
+    transpose_groups(t);
+    transpose_groups(t + 4);
+    // t[c] (c < 4): field c in its low half and c + 4 in its high half, for
+    // rows 0-3; t[c + 4] the same for rows 4-7.
     for (int c = 0; c < 4; ++c) {
-      out[c] = I(_mm256_castps_si256(_mm256_permute2f128_ps(v[c], v[c + 4], 0x20)));
-      out[c + 4] = I(_mm256_castps_si256(_mm256_permute2f128_ps(v[c], v[c + 4], 0x31)));
+      out[c] = I(_mm256_castps_si256(_mm256_permute2f128_ps(t[c], t[c + 4], 0x20)));
+      out[c + 4] = I(_mm256_castps_si256(_mm256_permute2f128_ps(t[c], t[c + 4], 0x31)));
     }
   } else {
     for (int half = 0; half < 2; ++half) {
       __m128 t[4];
       for (int k = 0; k < 4; ++k) t[k] = _mm_loadu_ps(rows + 8 * size_t(uint32_t(at[k])) + 4 * half);
-      _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);
+      transpose_groups(t);
       for (int c = 0; c < 4; ++c) out[4 * half + c] = I(_mm_castps_si128(t[c]));
     }
   }
