@@ -83,8 +83,7 @@ struct RowIndex {
 template <class V>
 inline void transpose_groups(V t[4]) {
   if constexpr (sizeof(V) == 64) {
-    // (the maskz forms here and below: GCC 12 warns about the plain ones'
-    // undefined source)
+    // (the maskz unpacks: GCC 12 warns about the plain ones' undefined source)
     const V u0 = _mm512_maskz_unpacklo_ps(0xFFFF, t[0], t[1]), u1 = _mm512_maskz_unpackhi_ps(0xFFFF, t[0], t[1]);
     const V u2 = _mm512_maskz_unpacklo_ps(0xFFFF, t[2], t[3]), u3 = _mm512_maskz_unpackhi_ps(0xFFFF, t[2], t[3]);
     t[0] = _mm512_shuffle_ps(u0, u2, 0x44);
@@ -145,17 +144,17 @@ inline void load_rows4(const uint32_t* rows, const RowIndex<W>& index, typename 
 }
 
 // Eight consecutive words per lane, rows[8 idx[k] + c] for c = 0..7: one
-// 32-byte load per lane and a transpose (with 8 or 16 lanes fewer
-// shuffles than two load_rows4).
+// 32-byte load per lane and a transpose (half the loads of two
+// load_rows4 on the row's halves).
 template <int W>
 inline void load_rows8(const uint32_t* words, const RowIndex<W>& index, typename Pack<W>::I out[8]) {
   using I = typename Pack<W>::I;
   const float* rows = reinterpret_cast<const float*>(words);
   const int32_t* at = index.at;
   if constexpr (W == 16) {
-    // t[k], k < 4: rows k | k + 4; k >= 4: rows k + 4 | k + 8. The 8x8
-    // transposes within each half then leave the four quarters of field c
-    // as rows 0-3, 4-7 (in v[c]) and 8-11, 12-15 (in v[c + 4]).
+    // t[k], k < 4: rows k | k + 4; k >= 4: rows k + 4 | k + 8 (a row in
+    // each 256-bit half). The masked load and the zero-masked insert and
+    // shuffle: GCC 12 warns about the plain forms' undefined sources.
     __m512 t[8];
     for (int k = 0; k < 8; ++k) {
       const int lo = k < 4 ? k : k + 4;

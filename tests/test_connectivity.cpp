@@ -89,6 +89,8 @@ TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
     EXPECT_FALSE(a.count(tets[4 * handle_tet(n(h)) + handle_face(n(h))]));
   }
   expect_opposite_points(*pm);
+  // Whole rows per cache line: the walk reads a row with one load.
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(pm->connectivity.links.data()) % memory::kCacheLine, 0u);
   EXPECT_EQ(boundary, pm->connectivity.boundary_faces.size());
 }
 

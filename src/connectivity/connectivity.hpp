@@ -9,8 +9,7 @@
 #include <string>
 #include <vector>
 
-#include <tbb/cache_aligned_allocator.h>
-
+#include "memory/cache_lines.hpp"
 #include "tetcast/mesh.hpp"
 
 namespace tetcast {
@@ -24,8 +23,8 @@ inline uint32_t handle_tet(uint32_t handle) { return handle >> 2; }
 inline int handle_face(uint32_t handle) { return int(handle & 3); }
 
 // Connectivity::links, starting on a cache line so that no tet's 32-byte
-// row spans two (a large vector's memory otherwise starts 16 bytes in).
-using LinkTable = std::vector<uint32_t, tbb::cache_aligned_allocator<uint32_t>>;
+// row spans two.
+using LinkTable = memory::CacheLineVector<uint32_t>;
 
 struct Connectivity {
   // 8 per tet, one row for a walk to read: for faces 0..3, the handle of

@@ -63,7 +63,8 @@ uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity) {
   // 3/4 of the connectivity is a fair upper figure, never below the cells.
   uint64_t tets = connectivity / 4 * 3;
   if (tets < cells) tets = cells;
-  // Per tet: 4 indices, the source cell, 8 words of links (4 bytes each).
+  // Per tet: 4 indices, the source cell, 8 words of links (4 bytes each);
+  // a lower bound (matching faces briefly holds 16 bytes per tet more).
   const uint64_t tet_bytes = mul(tets, 52);
   // Per point: x, y, z as read and as tets (moved, not copied) and a scalar.
   const uint64_t point_bytes = mul(points, 32);
