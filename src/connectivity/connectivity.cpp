@@ -384,6 +384,26 @@ std::vector<uint32_t> boundary_handles(const LinkTable& links) {
 
 namespace {
 
+// Turns the table of the neighbour of every handle (4 per tet) into
+// Connectivity::links in place: the table's capacity should hold 8 per tet
+// (else it grows, and for a while both sizes are held), so that Prep.I's
+// peak memory holds one table, not two.
+void neighbors_to_links(const TetMesh& mesh, LinkTable& table) {
+  const size_t n = table.size() / 4;
+  table.resize(8 * n);
+  // Row t moves from word 4t to word 8t, last rows first. Rows [a, b) with
+  // 2a >= b land at or beyond word 4b, past every row not yet moved, so
+  // each such range moves in parallel.
+  for (size_t b = n; b > 1;) {
+    const size_t a = (b + 1) / 2;
+    tbb::parallel_for(tbb::blocked_range<size_t>(a, b, 1 << 12), [&](auto range) {
+      for (size_t t = range.begin(); t != range.end(); ++t) std::copy_n(&table[4 * t], 4, &table[8 * t]);
+    });
+    b = a;
+  }
+  fill_opposite_points(mesh, table);
+}
+
 // Keeps the tets marked kKeep, renumbers them and their links (nothing to
 // do when every tet is kept: the links then already are the result).
 void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn) {
@@ -460,22 +480,6 @@ Connectivity build_connectivity(TetMesh& mesh) {
   compact(mesh, state, links, conn);
   conn.components = count_components(conn, mesh.tet_count());
   return conn;
-}
-
-void neighbors_to_links(const TetMesh& mesh, LinkTable& table) {
-  const size_t n = table.size() / 4;
-  table.resize(8 * n);
-  // Row t moves from word 4t to word 8t, last rows first. Rows [a, b) with
-  // 2a >= b land at or beyond word 4b, past every row not yet moved, so
-  // each such range moves in parallel.
-  for (size_t b = n; b > 1;) {
-    const size_t a = (b + 1) / 2;
-    tbb::parallel_for(tbb::blocked_range<size_t>(a, b, 1 << 12), [&](auto range) {
-      for (size_t t = range.begin(); t != range.end(); ++t) std::copy_n(&table[4 * t], 4, &table[8 * t]);
-    });
-    b = a;
-  }
-  fill_opposite_points(mesh, table);
 }
 
 void fill_opposite_points(const TetMesh& mesh, LinkTable& links) {

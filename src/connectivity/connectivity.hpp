@@ -80,11 +80,6 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn);
 // third of Prep.I, on 50 M tets the walk is memory-bound and gains more.
 inline constexpr size_t kCurveOrderTets = size_t(1) << 20;
 
-// Turns a table of the neighbour of every handle (4 per tet) into
-// Connectivity::links in place: the table's capacity should hold 8 per tet
-// (else it grows, and for a while both sizes are held), so that Prep.I's
-// peak memory holds one table, not two.
-void neighbors_to_links(const TetMesh& mesh, LinkTable& table);
 // The second half of every row of `links` from the first and the tets.
 void fill_opposite_points(const TetMesh& mesh, LinkTable& links);
 
