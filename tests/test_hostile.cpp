@@ -239,7 +239,7 @@ TEST(Hostile, WalkStepBoundEndsACycle) {
   // point passes, and some rays circle until its own step bound).
   for (int f = 0; f < 4; ++f) {
     pm->connectivity.neighbor(face_handle(0, f)) = face_handle(0, 0);
-    pm->connectivity.links[4 + f] = pm->mesh.tets[0];
+    pm->connectivity.opposite(face_handle(0, f)) = pm->mesh.tets[0];
   }
   for (Isa isa : {Isa::scalar, Isa::automatic}) {
     RenderOptions o;

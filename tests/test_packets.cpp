@@ -445,7 +445,7 @@ TEST_P(PacketTest, WrongPointsInTheLinksAreRedone) {
     const uint32_t other = broken.connectivity.neighbor(h);
     if (other == kNoNeighbor) continue;
     const uint32_t on_face = broken.mesh.tets[4 * handle_tet(other) + (handle_face(other) + 1) % 4];
-    broken.connectivity.links[8 * handle_tet(h) + 4 + handle_face(h)] = on_face;
+    broken.connectivity.opposite(h) = on_face;
     ++changed;
   }
   ASSERT_GT(changed, 100u);

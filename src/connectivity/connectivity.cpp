@@ -362,33 +362,13 @@ void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, LinkTabl
 
 }  // namespace
 
-// Gathered in parallel blocks.
-std::vector<uint32_t> boundary_handles(const LinkTable& links) {
-  constexpr size_t kBlock = size_t(1) << 16;
-  const size_t handles = links.size() / 2, blocks = (handles + kBlock - 1) / kBlock;
-  std::vector<size_t> start(blocks + 1, 0);
-  auto for_blocks = [&](auto&& fn) {
-    tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
-      const size_t end = std::min(handles, (b + 1) * kBlock);
-      for (size_t h = b * kBlock; h < end; ++h)
-        if (links[8 * (h / 4) + h % 4] == kNoNeighbor) fn(b, uint32_t(h));
-    });
-  };
-  for_blocks([&](size_t b, uint32_t) { ++start[b + 1]; });
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<uint32_t> out(start.back());
-  std::vector<size_t> cursor(start.begin(), start.end() - 1);
-  for_blocks([&](size_t b, uint32_t h) { out[cursor[b]++] = h; });
-  return out;
-}
-
 namespace {
 
-// Turns the table of the neighbour of every handle (4 per tet) into
-// Connectivity::links in place: the table's capacity should hold 8 per tet
-// (else it grows, and for a while both sizes are held), so that Prep.I's
-// peak memory holds one table, not two.
-void neighbors_to_links(const TetMesh& mesh, LinkTable& table) {
+// Moves the table of the neighbour of every handle (4 per tet) into the
+// first halves of Connectivity::links' rows, in place: the table's
+// capacity should hold 8 per tet (else it grows, and for a while both
+// sizes are held), so that Prep.I's peak memory holds one table, not two.
+void spread_to_link_rows(LinkTable& table) {
   const size_t n = table.size() / 4;
   table.resize(8 * n);
   // Row t moves from word 4t to word 8t, last rows first. Rows [a, b) with
@@ -401,7 +381,6 @@ void neighbors_to_links(const TetMesh& mesh, LinkTable& table) {
     });
     b = a;
   }
-  fill_opposite_points(mesh, table);
 }
 
 // Keeps the tets marked kKeep, renumbers them and their links (nothing to
@@ -409,9 +388,9 @@ void neighbors_to_links(const TetMesh& mesh, LinkTable& table) {
 void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn) {
   const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   if (!all_kept) compact_in_place(mesh, state, links.neighbor);
-  neighbors_to_links(mesh, links.neighbor);
+  spread_to_link_rows(links.neighbor);
   conn.links = std::move(links.neighbor);
-  conn.boundary_faces = boundary_handles(conn.links);
+  complete_links(mesh, conn);
 }
 
 void report_dropped(const TetMesh& mesh, const std::vector<uint8_t>& state, Connectivity& conn) {
@@ -482,15 +461,38 @@ Connectivity build_connectivity(TetMesh& mesh) {
   return conn;
 }
 
-void fill_opposite_points(const TetMesh& mesh, LinkTable& links) {
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, links.size() / 8, 1 << 12), [&](auto range) {
-    for (size_t t = range.begin(); t != range.end(); ++t)
-      for (int f = 0; f < 4; ++f) {
-        const uint32_t other = links[8 * t + f];
-        links[8 * t + 4 + f] =
-            other == kNoNeighbor ? 0 : mesh.tets[4 * size_t(handle_tet(other)) + handle_face(other)];
-      }
+namespace {
+
+// The handles without a neighbour, ascending, gathered in parallel blocks.
+std::vector<uint32_t> boundary_handles(const Connectivity& conn) {
+  constexpr size_t kBlock = size_t(1) << 16;
+  const size_t handles = conn.handles(), blocks = (handles + kBlock - 1) / kBlock;
+  std::vector<size_t> start(blocks + 1, 0);
+  auto for_blocks = [&](auto&& fn) {
+    tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
+      const size_t end = std::min(handles, (b + 1) * kBlock);
+      for (size_t h = b * kBlock; h < end; ++h)
+        if (conn.neighbor(uint32_t(h)) == kNoNeighbor) fn(b, uint32_t(h));
+    });
+  };
+  for_blocks([&](size_t b, uint32_t) { ++start[b + 1]; });
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<uint32_t> out(start.back());
+  std::vector<size_t> cursor(start.begin(), start.end() - 1);
+  for_blocks([&](size_t b, uint32_t h) { out[cursor[b]++] = h; });
+  return out;
+}
+
+}  // namespace
+
+void complete_links(const TetMesh& mesh, Connectivity& conn) {
+  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(conn.handles()), 1 << 14), [&](auto range) {
+    for (uint32_t h = range.begin(); h != range.end(); ++h) {
+      const uint32_t other = conn.neighbor(h);
+      conn.opposite(h) = other == kNoNeighbor ? 0 : mesh.tets[4 * size_t(handle_tet(other)) + handle_face(other)];
+    }
   });
+  conn.boundary_faces = boundary_handles(conn);
 }
 
 }  // namespace tetcast

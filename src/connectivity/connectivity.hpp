@@ -37,6 +37,7 @@ struct Connectivity {
   uint32_t neighbor(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
   uint32_t& neighbor(uint32_t h) { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
   uint32_t opposite(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + 4 + handle_face(h)]; }
+  uint32_t& opposite(uint32_t h) { return links[8 * size_t(handle_tet(h)) + 4 + handle_face(h)]; }
   size_t handles() const { return links.size() / 2; }
   // Handles of all boundary faces (triangles with one tet), ascending.
   std::vector<uint32_t> boundary_faces;
@@ -80,10 +81,9 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn);
 // third of Prep.I, on 50 M tets the walk is memory-bound and gains more.
 inline constexpr size_t kCurveOrderTets = size_t(1) << 20;
 
-// The second half of every row of `links` from the first and the tets.
-void fill_opposite_points(const TetMesh& mesh, LinkTable& links);
-
-// The handles without a neighbour in `links`, ascending.
-std::vector<uint32_t> boundary_handles(const LinkTable& links);
+// What follows every change of the neighbours: each link's point off its
+// face (the links' second halves) from the neighbours and the tets, and
+// the boundary faces.
+void complete_links(const TetMesh& mesh, Connectivity& conn);
 
 }  // namespace tetcast

@@ -113,14 +113,13 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn) {
   parallel_range(n, [&](size_t t) { std::copy_n(&links[8 * t + 4], 4, &mesh.tets[4 * t]); });
   parallel_range(n, [&](size_t t) {
     for (int f = 0; f < 4; ++f) {
-      const uint32_t other = links[8 * t + f];
+      const uint32_t other = conn.neighbor(face_handle(uint32_t(t), f));
       links[8 * size_t(rank[t]) + 4 + f] =
           other == kNoNeighbor ? kNoNeighbor : face_handle(rank[handle_tet(other)], handle_face(other));
     }
   });
   parallel_range(n, [&](size_t t) { std::copy_n(&links[8 * t + 4], 4, &links[8 * t]); });
-  fill_opposite_points(mesh, links);
-  conn.boundary_faces = boundary_handles(links);
+  complete_links(mesh, conn);
   scatter(mesh.cell_scalar, rank);
   scatter(mesh.tet_cell, rank);
 }
