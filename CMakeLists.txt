@@ -118,10 +118,18 @@ add_library(tetcast
 )
 # One copy of the packet kernels per instruction set; simd/dispatch.cpp
 # picks one at run time, so the rest of the library stays baseline x86-64.
-set_source_files_properties(simd/kernels_sse4.cpp PROPERTIES COMPILE_OPTIONS "-msse4.2")
-set_source_files_properties(simd/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+# Branch targets and loops on 32-byte boundaries: the same AVX-512 walk
+# ran 3-6% faster so on Zen 5 (two copies in one process; with GCC's
+# default padding its speed moved by up to 4% with where the linker put
+# it), and AVX2's no slower (docs/performance.md, "Speed round 10").
+set(TETCAST_KERNEL_ALIGN "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(TETCAST_KERNEL_ALIGN "-falign-loops=32;-falign-jumps=32")
+endif()
+set_source_files_properties(simd/kernels_sse4.cpp PROPERTIES COMPILE_OPTIONS "-msse4.2;${TETCAST_KERNEL_ALIGN}")
+set_source_files_properties(simd/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;${TETCAST_KERNEL_ALIGN}")
 set_source_files_properties(simd/kernels_avx512.cpp PROPERTIES
-  COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mavx2;-mfma")
+  COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mavx2;-mfma;${TETCAST_KERNEL_ALIGN}")
 add_library(tetcast::tetcast ALIAS tetcast)
 target_include_directories(tetcast
   PUBLIC

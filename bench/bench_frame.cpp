@@ -32,6 +32,29 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads, Isa
   state.SetLabel(last.isa);
 }
 
+// The frame tetcast_vtk_compare times against VTK's ray caster: one thread,
+// no early termination (VTK has none) and attenuation per unit distance, so
+// every ray goes through the whole mesh. Its stage times are tracked here
+// without VTK installed.
+void BM_frame_vtk_settings(benchmark::State& state, const std::string& name) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  RenderOptions opt = view_options(kImageSize, 1);
+  opt.max_alpha = 1;
+  opt.unit_distance = 1;
+  double seconds = 0;
+  RenderStats last;
+  for (auto _ : state) {
+    RenderResult r = render(*pm, opt);
+    benchmark::DoNotOptimize(r.image.rgba.data());
+    seconds += r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s;
+    last = r.stats;
+  }
+  state.counters["frame_ms"] = benchmark::Counter(seconds * 1e3, benchmark::Counter::kAvgIterations);
+  state.counters["samples"] = double(last.samples);
+  state.SetLabel(last.isa);
+}
+
 // All threads against one, stage by stage: every iteration renders the
 // frame on one thread and then on all, so a machine whose speed drifts
 // (another tenant on the host) slows both alike; the counters are each
@@ -74,6 +97,9 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime();                                                            \
   BENCHMARK_CAPTURE(BM_frame_scaling, dataset, #dataset)                          \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime();                                                            \
+  BENCHMARK_CAPTURE(BM_frame_vtk_settings, dataset, #dataset)                     \
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime()
 
