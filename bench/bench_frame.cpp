@@ -1,6 +1,7 @@
 // A whole frame, render() at the fixed 512^2 view, on one thread and on
 // all, with the packet kernels and with the scalar path; the time of each
-// stage as counters (milliseconds per frame).
+// stage as counters (milliseconds per frame). BM_frame makes every frame's
+// arrays afresh, as a single render does.
 #include "bench_common.hpp"
 
 namespace tetcast::bench {
@@ -33,9 +34,10 @@ void BM_frame(benchmark::State& state, const std::string& name, int threads, Isa
 }
 
 // The frame tetcast_vtk_compare times against VTK's ray caster: one thread,
-// no early termination (VTK has none) and attenuation per unit distance, so
-// every ray goes through the whole mesh. Its stage times are tracked here
-// without VTK installed.
+// no early termination (VTK has none), attenuation per unit distance, so
+// every ray goes through the whole mesh, and the arrays kept from frame to
+// frame (as VTK's mapper and tetcast's keep theirs). Its stage times are
+// tracked here without VTK installed.
 void BM_frame_vtk_settings(benchmark::State& state, const std::string& name) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
@@ -44,8 +46,9 @@ void BM_frame_vtk_settings(benchmark::State& state, const std::string& name) {
   opt.unit_distance = 1;
   double seconds = 0;
   RenderStats last;
+  FrameBuffers buffers;
   for (auto _ : state) {
-    RenderResult r = render(*pm, opt);
+    RenderResult r = render(*pm, opt, buffers);
     benchmark::DoNotOptimize(r.image.rgba.data());
     seconds += r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s;
     last = r.stats;
@@ -59,14 +62,17 @@ void BM_frame_vtk_settings(benchmark::State& state, const std::string& name) {
 // frame on one thread and then on all, so a machine whose speed drifts
 // (another tenant on the host) slows both alike; the counters are each
 // stage's milliseconds on one thread and on all, and their ratio.
+// Each thread count renders in its own FrameBuffers, as a renderer drawing
+// frame after frame does.
 void BM_frame_scaling(benchmark::State& state, const std::string& name) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
   double one[3] = {}, all[3] = {};
+  FrameBuffers buffers[2];
   for (auto _ : state)
     for (int threads : {1, 0}) {
       RenderOptions opt = view_options(kImageSize, threads);
-      RenderResult r = render(*pm, opt);
+      RenderResult r = render(*pm, opt, buffers[threads ? 0 : 1]);
       benchmark::DoNotOptimize(r.image.rgba.data());
       double* sum = threads ? one : all;
       sum[0] += r.stats.prep2_s;

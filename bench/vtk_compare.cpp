@@ -196,8 +196,9 @@ int main(int argc, char** argv) {
       opt.isa = isa;
       std::vector<double> seconds;
       std::string name;
+      tetcast::FrameBuffers buffers;  // as the mapper keeps them, and VTK's its own
       for (int k = 0; k < a.frames; ++k) {
-        tetcast::RenderResult r = tetcast::render(*pm, opt);
+        tetcast::RenderResult r = tetcast::render(*pm, opt, buffers);
         seconds.push_back(r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s);
         name = r.stats.isa;
       }

@@ -38,6 +38,9 @@ namespace {
 // last reference meanwhile.
 struct MeshHandle {
   std::shared_ptr<const PreparedMesh> prepared;
+  // The last frame's arrays, reused by the next render of this mesh (two
+  // Python threads rendering it at once: one of them makes its own).
+  std::shared_ptr<FrameBuffers> frame = std::make_shared<FrameBuffers>();
   double build_seconds = 0;  // arrays or file -> TetMesh (before Prep.I)
 
   const TetMesh& mesh() const { return prepared->mesh; }
@@ -658,13 +661,14 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
   if (!isa_supported(o.isa))
     throw Error(std::string("isa ") + isa + ": this CPU does not support it (best here: " + isa_name(best_isa()) + ")");
   std::shared_ptr<const PreparedMesh> keep = h.prepared;
+  std::shared_ptr<FrameBuffers> frame = h.frame;
   RenderResult r;
   MeshInfo info;
   double call_seconds = 0;
   {
     py::gil_scoped_release release;
     const auto t0 = std::chrono::steady_clock::now();
-    r = render(*keep, o);
+    r = render(*keep, o, *frame);
     call_seconds = seconds_since(t0);  // the library call alone, for the overhead benchmark
     info = mesh_info(*keep);
   }

@@ -404,6 +404,48 @@ template <int W>
   for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
 }
 
+// Where a lane's next piece of a segment s -> s1 ends (integrate_pieces),
+// worked out before the piece is integrated.
+template <int W>
+struct NextPiece {
+  typename Pack<W>::F end, length;
+  typename Pack<W>::I segment;  // the transfer function's segment the piece lies in
+  typename Pack<W>::I end_segment;  // the segment whose values the end takes
+  typename Pack<W>::I n;        // n (see integrate_pieces) at the end
+  typename Pack<W>::I todo;     // lanes with a piece after this one
+};
+
+// The lanes' travel along s: up (or flat) or down, and how a length along
+// s becomes one along the ray.
+template <int W>
+struct Travel {
+  typename Pack<W>::I up, flat, ahead, onward;
+  typename Pack<W>::F s1, length, scale;
+};
+
+template <int W>
+inline NextPiece<W> next_piece(const TransferPack<W>& tf, const Travel<W>& t, typename Pack<W>::I todo,
+                               typename Pack<W>::I n, typename Pack<W>::F s) {
+  using I = typename Pack<W>::I;
+  NextPiece<W> p;
+  p.segment = tf.clamp_segment(n - 1);
+  const I next = n + t.ahead;
+  const I has_next = (next >= 0) & (next < tf.points);
+  const typename Pack<W>::F point = tf.lo[tf.clamp_segment(next)];
+  p.end = has_next ? (t.up ? vmin(t.s1, point) : vmax(t.s1, point)) : t.s1;
+  const I reached = has_next & (p.end == point);
+  // A piece ending on a control point takes the point's own values (from
+  // the segment beyond it going up, from this one going down, where
+  // next == segment), as a fresh lookup there would.
+  p.end_segment = reached ? next : p.segment;
+  p.length = t.flat ? t.length : (p.end - s) * t.scale;
+  p.n = n + (todo & reached & t.onward);
+  // Done at s1, or with no control point left in the direction of travel
+  // (then this piece ended at s1; also ends NaN lanes).
+  p.todo = todo & ~((p.end == t.s1) | ~has_next);
+  return p;
+}
+
 // The `exact` model over one segment per lane, s0 -> s1 over `length`:
 // piece by piece between the control points that s crosses (the lanes
 // loop together until the one with the most pieces is done). `front`
@@ -425,44 +467,60 @@ template <int W>
   // behind it: those <= s going up, those < s going down (points ascend,
   // strictly but at steps). The piece's segment is then n - 1 either way,
   // and the next point ahead is n up, n - 1 down.
-  const I up = s1 >= s0, flat = s1 == s0;
-  const I ahead = up ? I{} : splat<I>(-1);  // next point: n + ahead
-  const I onward = up ? splat<I>(1) : splat<I>(-1);
-  const F scale = length / (flat ? splat<F>(1.0f) : s1 - s0);
+  Travel<W> t;
+  t.up = s1 >= s0;
+  t.flat = s1 == s0;
+  t.ahead = t.up ? I{} : splat<I>(-1);  // next point: n + ahead
+  t.onward = t.up ? splat<I>(1) : splat<I>(-1);
+  t.s1 = s1;
+  t.length = length;
+  t.scale = length / (t.flat ? splat<F>(1.0f) : s1 - s0);
   F s = s0;
   int pieces = 0;
   I n;
-  if (tf.steps) n = up ? below : tf.count_below(s0, true);
-  else n = below + (~up & (below > 0) & (tf.lo[tf.clamp_segment(below - 1)] == s0));  // true is -1
+  if (tf.steps) n = t.up ? below : tf.count_below(s0, true);
+  else n = below + (~t.up & (below > 0) & (tf.lo[tf.clamp_segment(below - 1)] == s0));  // true is -1
+  if (W == 16 && !tf.steps) {
+    // The first two pieces set up before either is integrated, so their
+    // integrations overlap (only the colour each adds waits on the
+    // other): a segment that reaches a control point most often crosses
+    // one. With 32 vector registers: AVX-512's walk 0-1% faster with five
+    // control points and 2-5% with thirty; AVX2's 2-6% slower.
+    const NextPiece<W> a = next_piece<W>(tf, t, todo, n, s);
+    const NextPiece<W> b = next_piece<W>(tf, t, a.todo, a.n, a.end);
+    F back_a[4], back_b[4];
+    tf.value(a.end_segment, a.end, back_a);
+    tf.value(b.end_segment, b.end, back_b);
+    integrate_piece<W>(in, todo, front, back_a, a.length, color);
+    for (int c = 0; c < 4; ++c) front[c] = todo ? back_a[c] : front[c];
+    pieces = 1;
+    if (mask_bits<W>(a.todo)) {
+      integrate_piece<W>(in, a.todo, front, back_b, b.length, color);
+      for (int c = 0; c < 4; ++c) front[c] = a.todo ? back_b[c] : front[c];
+      pieces = 2;
+    }
+    s = b.end;
+    n = b.n;
+    todo = b.todo;
+  }
   while (mask_bits<W>(todo)) {
     ++pieces;
-    const I k = tf.clamp_segment(n - 1);
-    const I next = n + ahead;
-    const I has_next = (next >= 0) & (next < tf.points);
-    const F point = tf.lo[tf.clamp_segment(next)];
-    const F e = has_next ? (up ? vmin(s1, point) : vmax(s1, point)) : s1;
-    const I reached = has_next & (e == point);
+    const NextPiece<W> p = next_piece<W>(tf, t, todo, n, s);
     // Where the function jumps, the front takes the value of this piece.
-    if (tf.steps) tf.value(k, s, front);
-    // A piece ending on a control point takes the point's own values (from
-    // the piece beyond it going up, from this piece going down, where
-    // next == k), as a fresh lookup there would.
+    if (tf.steps) tf.value(p.segment, s, front);
     F back[4];
-    tf.value(reached ? next : k, e, back);
-    const F piece = flat ? length : (e - s) * scale;
-    integrate_piece<W>(in, todo, front, back, piece, color);
+    tf.value(p.end_segment, p.end, back);
+    integrate_piece<W>(in, todo, front, back, p.length, color);
     for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
-    s = e;
-    n += todo & reached & onward;
-    // Done at s1, or with no control point left in the direction of
-    // travel (then this piece ended at s1; also ends NaN lanes).
-    todo &= ~((e == s1) | ~has_next);
+    s = p.end;
+    n = p.n;
+    todo = p.todo;
   }
   // Going down, n counts the points < s1; below counts those <= s1.
   // (A lane whose s0 is NaN comes back with a count the colour no longer
   // needs: its colour is NaN by then.)
   if (tf.steps) below = tf.count_below(s1, false);
-  else below = up ? n : n - ((n < tf.points) & (tf.lo[tf.clamp_segment(n)] == s1));
+  else below = t.up ? n : n - ((n < tf.points) & (tf.lo[tf.clamp_segment(n)] == s1));
   odds.record(pieces <= 1);
 }
 

@@ -54,6 +54,46 @@ TEST(Render, ConcurrentCallsOnOnePreparedMesh) {
   for (size_t k = 0; k < views.size(); ++k) EXPECT_EQ(parallel[k].image.rgba, serial[k].image.rgba);
 }
 
+// Arrays kept from a frame of another size, view, mesh or instruction set
+// must not show through: every frame rendered in one FrameBuffers is the
+// frame rendered afresh, to the bit, and so is a frame whose buffers
+// another render holds (it makes its own).
+TEST(Render, ReusedFrameBuffersDoNotChangeTheImage) {
+  auto demo = prepare(make_demo_mesh());
+  auto cavity = prepare(test::cavity_grid());
+  struct Frame {
+    const PreparedMesh* mesh;
+    RenderOptions options;
+  };
+  std::vector<Frame> frames;
+  for (int k = 0; k < 3; ++k) {
+    const int w = k == 1 ? 200 : 96, h = k == 1 ? 150 : 64;
+    frames.push_back({demo.get(), small_view(test::random_direction(70 + k), w, h)});
+    frames.push_back({cavity.get(), small_view(test::random_direction(80 + k), h, w)});
+  }
+  frames[2].options.isa = Isa::scalar;
+  frames[3].options.integrator = Integrator::paper;
+  FrameBuffers buffers;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const RenderResult fresh = render(*frames[k].mesh, frames[k].options);
+    const RenderResult reused = render(*frames[k].mesh, frames[k].options, buffers);
+    EXPECT_EQ(reused.image.rgba, fresh.image.rgba) << "frame " << k;
+    EXPECT_EQ(reused.stats.samples, fresh.stats.samples) << "frame " << k;
+    EXPECT_GT(buffers.bytes(), 0u);
+  }
+  // Two threads on one FrameBuffers: one of them renders in its own arrays.
+  std::vector<RenderResult> results(4);
+  std::vector<std::thread> workers;
+  for (size_t k = 0; k < results.size(); ++k)
+    workers.emplace_back([&, k] { results[k] = render(*frames[k].mesh, frames[k].options, buffers); });
+  for (auto& w : workers) w.join();
+  for (size_t k = 0; k < results.size(); ++k)
+    EXPECT_EQ(results[k].image.rgba, render(*frames[k].mesh, frames[k].options).image.rgba) << "thread " << k;
+  buffers.release();
+  EXPECT_EQ(buffers.bytes(), 0u);
+  EXPECT_EQ(render(*demo, frames[0].options, buffers).image.rgba, render(*demo, frames[0].options).image.rgba);
+}
+
 // Three small tets: two mark the corners of the bounding box, the third
 // sits at a known point. Its pixels must be centred where the camera
 // formula of docs/formats.md puts that point.

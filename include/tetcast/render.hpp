@@ -168,6 +168,32 @@ struct RenderResult {
 
 RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
 
+// The arrays a frame is built in (projected points, pixel lists), kept for
+// the next frame by a renderer that draws frame after frame (the VTK mapper,
+// the Python module's meshes): fresh memory is paged in on first touch, and
+// two threads paging in a frame's pixel lists at once filled them a tenth
+// slower. Holds the largest frame's arrays since release(). A render given
+// buffers that another render is using makes its own arrays instead, so
+// sharing one object between threads is safe (it just saves nothing).
+class FrameBuffers {
+ public:
+  FrameBuffers();
+  ~FrameBuffers();
+  FrameBuffers(FrameBuffers&&) noexcept;
+  FrameBuffers& operator=(FrameBuffers&&) noexcept;
+  uint64_t bytes() const;  // held; 0 while a render is using them
+  void release();          // frees them (not while a render is using them)
+
+  struct Arrays;  // (render.cpp)
+
+ private:
+  friend RenderResult render(const PreparedMesh&, const RenderOptions&, FrameBuffers&);
+  std::unique_ptr<Arrays> arrays_;
+};
+
+// render() in `buffers`' arrays.
+RenderResult render(const PreparedMesh& mesh, const RenderOptions& options, FrameBuffers& buffers);
+
 // The per-frame data render() would hold for these options (screen points
 // and pixel lists, as RenderStats::frame_bytes), found by running only
 // Prep.II and visibility.

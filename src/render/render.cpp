@@ -1,6 +1,7 @@
 // The public entry points: prepare (Prep.I) and render (Prep.II,
 // visibility, ray casting), each stage timed.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -639,6 +640,33 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   return info;
 }
 
+// One frame's arrays for each path, and whether a render is using them.
+struct FrameBuffers::Arrays {
+  FrameData<float> packets;
+  FrameData<double> scalar;
+  std::atomic<bool> busy{false};
+  uint64_t bytes() const { return packets.bytes() + scalar.bytes(); }
+};
+
+FrameBuffers::FrameBuffers() : arrays_(std::make_unique<Arrays>()) {}
+FrameBuffers::~FrameBuffers() = default;
+FrameBuffers::FrameBuffers(FrameBuffers&&) noexcept = default;
+FrameBuffers& FrameBuffers::operator=(FrameBuffers&&) noexcept = default;
+
+uint64_t FrameBuffers::bytes() const {
+  if (!arrays_ || arrays_->busy.exchange(true)) return 0;
+  const uint64_t n = arrays_->bytes();
+  arrays_->busy = false;
+  return n;
+}
+
+void FrameBuffers::release() {
+  if (!arrays_ || arrays_->busy.exchange(true)) return;
+  arrays_->packets = {};
+  arrays_->scalar = {};
+  arrays_->busy = false;
+}
+
 uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
   check_options(opt);
   const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
@@ -683,17 +711,19 @@ void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
                   opt.max_memory);
 }
 
-RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt);
+RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse);
 
 }  // namespace
 
-RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
+namespace {
+
+RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse) {
   check_options(opt);
   check_frame_memory(pm, opt);
   // Nothing of the prepared mesh changes during a render: whatever it could
   // not allocate, the mesh stays as it was for the next call.
   try {
-    return render_frame(pm, opt);
+    return render_frame(pm, opt, reuse);
   } catch (const std::bad_alloc&) {
     throw Error("render: out of memory for a " + std::to_string(opt.camera.width) + " x " +
                 std::to_string(opt.camera.height) + " frame");
@@ -703,9 +733,23 @@ RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) {
   }
 }
 
+}  // namespace
+
+RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) { return render_checked(pm, opt, nullptr); }
+
+RenderResult render(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers& buffers) {
+  FrameBuffers::Arrays* arrays = buffers.arrays_.get();
+  if (!arrays || arrays->busy.exchange(true)) return render_checked(pm, opt, nullptr);  // in use: own arrays
+  struct Done {
+    FrameBuffers::Arrays* a;
+    ~Done() { a->busy = false; }
+  } done{arrays};
+  return render_checked(pm, opt, arrays);
+}
+
 namespace {
 
-RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt) {
+RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse) {
   auto t_total = Clock::now();
   ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
   RenderResult result;
@@ -752,13 +796,17 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt) {
       st.raycast_s = seconds_since(t);
       st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z);
     };
+    // (Arrays kept from an earlier frame are resized, not refilled: every
+    // value a frame reads is written by it first.)
+    FrameData<float> packets;
+    FrameData<double> scalar;
     if (kernels) {
-      FrameData<float> data;
+      FrameData<float>& data = reuse ? reuse->packets : packets;
       run(data, [&](const FrameData<float>& d) {
         cast_packets(pm, d.screen, d.lists, *kernels, opt, frame, range, zone, ends, image, st, depth, lost);
       });
     } else {
-      FrameData<double> data;
+      FrameData<double>& data = reuse ? reuse->scalar : scalar;
       run(data, [&](const FrameData<double>& d) {
         auto wanted = [&](int i, int j) { return zone.pixel.empty() || !zone.pixel[size_t(j) * frame.width + i]; };
         cast_scalar(pm, d.screen, d.lists, opt, frame, ends, wanted, image, st, depth, lost);

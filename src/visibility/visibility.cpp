@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <numeric>
 #include <string>
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "render/prepared_mesh.hpp"
@@ -52,32 +52,32 @@ bool front_candidate(const PreparedMesh& pm, const ScreenArrays<T>& sp, int widt
   return true;
 }
 
-// In parallel over fixed chunks of the boundary, joined in chunk order, so
-// the candidates (and everything after them) do not depend on threads.
-template <class T>
-std::vector<TriangleCandidate> front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp,
-                                                int width, int height,
-                                                std::span<const uint8_t> left_out) {
+// In parallel over fixed chunks of the boundary, each written where the
+// chunk's faces are and then moved up behind the chunks before it, so the
+// candidates (and everything after them) do not depend on threads. `out`
+// is room kept from frame to frame (PixelLists::candidates).
+template <class T, class Out>
+void front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
+                      std::span<const uint8_t> left_out, Out& out) {
   constexpr size_t kChunk = 1024;  // (Blunt Fin: 14 chunks; 4 were too few to share)
   const std::vector<uint32_t>& faces = pm.connectivity.boundary_faces;
-  std::vector<std::vector<TriangleCandidate>> chunks((faces.size() + kChunk - 1) / kChunk);
-  tbb::parallel_for(size_t(0), chunks.size(), [&](size_t c) {
+  std::vector<size_t> found((faces.size() + kChunk - 1) / kChunk);
+  out.resize(faces.size());
+  tbb::parallel_for(size_t(0), found.size(), [&](size_t c) {
     const size_t end = std::min(faces.size(), (c + 1) * kChunk);
-    chunks[c].reserve(end - c * kChunk);  // (32 bytes a face at most; fresh pages stay untouched)
-    TriangleCandidate cand;
-    for (size_t f = c * kChunk; f < end; ++f)
-      if (front_candidate(pm, sp, width, height, left_out, faces[f], cand)) chunks[c].push_back(cand);
+    size_t n = c * kChunk;
+    for (size_t f = c * kChunk; f < end; ++f) n += front_candidate(pm, sp, width, height, left_out, faces[f], out[n]);
+    found[c] = n - c * kChunk;
   });
-  // Joined by one thread, without zeroing first. (Zeroed and copied in
-  // parallel, Blunt Fin's join took 31 us on two threads against 5 on one:
-  // a line written on one core and then read or overwritten on the other
-  // costs about 10 ns here.)
-  size_t total = 0;
-  for (const auto& chunk : chunks) total += chunk.size();
-  std::vector<TriangleCandidate> out;
-  out.reserve(total);
-  for (const auto& chunk : chunks) out.insert(out.end(), chunk.begin(), chunk.end());
-  return out;
+  // Moved by one thread. (Copied in parallel, Blunt Fin's join took 31 us
+  // on two threads against 5 on one: a line written on one core and then
+  // read or overwritten on the other costs about 10 ns here.)
+  size_t total = found.empty() ? 0 : found[0];
+  for (size_t c = 1; c < found.size(); ++c) {
+    std::memmove(out.data() + total, out.data() + c * kChunk, found[c] * sizeof(TriangleCandidate));
+    total += found[c];
+  }
+  out.resize(total);
 }
 
 // A candidate's pixel range clipped to a tile, inclusive (empty where
@@ -106,7 +106,7 @@ struct TileBins {
 // counted per block and tile in parallel (with the tiles' room, while the
 // candidates are in cache), then filled in parallel, each block from where
 // the blocks before it end in each tile.
-TileBins bin_to_tiles(const std::vector<TriangleCandidate>& cands, int width, int height) {
+TileBins bin_to_tiles(std::span<const TriangleCandidate> cands, int width, int height) {
   TileBins bins;
   bins.tiles_x = simd::tiles_across(width);
   bins.tiles_y = simd::tiles_across(height);
@@ -190,7 +190,10 @@ void sort_by_depth(PixelEntry* first, PixelEntry* last) {
 }
 
 // A thread's room for one tile's hits as the tests find them, reused from
-// tile to tile (so it stays in cache), grown without being filled first.
+// tile to tile (so it stays in cache) and frame to frame (kept for the
+// thread's lifetime: made afresh each frame, its pages were faulted in by
+// both threads at once, and Blunt Fin's lists took 1.17 ms instead of 1.09
+// to build on two threads), grown without being filled first.
 struct HitScratch {
   std::unique_ptr<PixelEntry[]> entries;
   std::unique_ptr<uint16_t[]> pixels;
@@ -237,8 +240,9 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
                  TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out) {
   lists.width = width;
   lists.height = height;
-  const std::vector<TriangleCandidate> cands = front_candidates(pm, sp, width, height, left_out);
-  const TileBins bins = bin_to_tiles(cands, width, height);
+  front_candidates(pm, sp, width, height, left_out, lists.candidates);
+  const auto& cands = lists.candidates;
+  const TileBins bins = bin_to_tiles({cands.data(), cands.size()}, width, height);
   const int tiles = bins.tiles_x * bins.tiles_y;
   auto tile_at = [&](int t) {
     return simd::VisibilityTile{simd::tile_rect(t % bins.tiles_x, t / bins.tiles_x, width, height), cands.data(),
@@ -252,10 +256,9 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   lists.entries.resize(room_start.back());
   lists.offset.resize(size_t(tiles) * simd::kTileSlots);
 
-  tbb::enumerable_thread_specific<HitScratch> scratches;
   std::vector<uint32_t> used(tiles);
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
-    HitScratch& scratch = scratches.local();
+    thread_local HitScratch scratch;
     for (int t = range.begin(); t != range.end(); ++t) {
       const uint32_t first = uint32_t(room_start[t]);
       used[t] = tile_lists(sp, tile_at(t), tile_hits, scratch, room_start[t + 1] - room_start[t],

@@ -49,6 +49,9 @@ struct PixelLists {
   std::vector<PixelEntry, UninitialisedAllocator<PixelEntry>> entries;
 
   uint64_t used = 0;  // entries written (the rest is unused room)
+  // The boundary faces facing the viewer, as the lists were built from
+  // them; kept as room for the next frame's (see FrameBuffers).
+  std::vector<simd::TriangleCandidate, UninitialisedAllocator<simd::TriangleCandidate>> candidates;
 
   // Slots: whole tiles and one more per tile (offset has slots() values).
   size_t slots() const { return size_t(simd::tiles_across(width)) * simd::tiles_across(height) * simd::kTileSlots; }
@@ -57,7 +60,10 @@ struct PixelLists {
     return {entries.data() + offset[q], entries.data() + offset[q + 1]};
   }
   // What the lists occupy (not the room left unused).
-  uint64_t bytes() const { return offset.capacity() * sizeof(uint32_t) + used * sizeof(PixelEntry); }
+  uint64_t bytes() const {
+    return offset.capacity() * sizeof(uint32_t) + used * sizeof(PixelEntry) +
+           candidates.capacity() * sizeof(simd::TriangleCandidate);
+  }
 };
 
 // Square screen tiles: the unit of parallel work in visibility and ray casting.

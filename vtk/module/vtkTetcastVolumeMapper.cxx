@@ -70,6 +70,7 @@ public:
   MeshKey Key;
   MeshKey FailedKey;  // an input that could not be prepared: not retried
   std::shared_ptr<const tetcast::PreparedMesh> Mesh;
+  tetcast::FrameBuffers Frame;  // one frame's arrays, kept for the next
   double ScalarRange[2] = {0, 1};
   vtkIdType Tetrahedra = 0;
 
@@ -459,7 +460,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const auto cast_start = Clock::now();
   try
   {
-    result = tetcast::render(*in.Mesh, options);
+    result = tetcast::render(*in.Mesh, options, in.Frame);
   }
   catch (const std::exception& e)
   {
