@@ -752,7 +752,9 @@ PYBIND11_MODULE(_tetcast, m) {
         const MeshHandle& h = self.cast<const MeshHandle&>();
         return view(h.mesh().cell_scalar.data(), {py::ssize_t(h.mesh().cell_scalar.size())}, self);
       })
-      .def("info", &info_of);
+      .def("info", &info_of)
+      .def_property_readonly("frame_bytes_held", [](const MeshHandle& h) { return h.frame->bytes(); })
+      .def("release_frame", [](const MeshHandle& h) { return h.frame->release(); });
 
   m.def("from_arrays", &from_arrays, py::arg("points"), py::arg("cells"), py::arg("offsets"), py::arg("cell_types"),
         py::arg("faces"), py::arg("face_offsets"), py::arg("point_data"), py::arg("cell_data"), py::arg("scalar"),

@@ -54,13 +54,17 @@ TEST(Render, ConcurrentCallsOnOnePreparedMesh) {
   for (size_t k = 0; k < views.size(); ++k) EXPECT_EQ(parallel[k].image.rgba, serial[k].image.rgba);
 }
 
-// Arrays kept from a frame of another size, view, mesh or instruction set
+// Arrays kept from a frame of another size, view, mesh, camera or path
 // must not show through: every frame rendered in one FrameBuffers is the
 // frame rendered afresh, to the bit, and so is a frame whose buffers
 // another render holds (it makes its own).
 TEST(Render, ReusedFrameBuffersDoNotChangeTheImage) {
   auto demo = prepare(make_demo_mesh());
   auto cavity = prepare(test::cavity_grid());
+  TetMesh per_cell = make_demo_mesh();
+  per_cell.cell_scalar.resize(per_cell.tet_count());
+  for (size_t t = 0; t < per_cell.cell_scalar.size(); ++t) per_cell.cell_scalar[t] = double(t % 7);
+  auto cells = prepare(std::move(per_cell));
   struct Frame {
     const PreparedMesh* mesh;
     RenderOptions options;
@@ -71,17 +75,43 @@ TEST(Render, ReusedFrameBuffersDoNotChangeTheImage) {
     frames.push_back({demo.get(), small_view(test::random_direction(70 + k), w, h)});
     frames.push_back({cavity.get(), small_view(test::random_direction(80 + k), h, w)});
   }
-  frames[2].options.isa = Isa::scalar;
   frames[3].options.integrator = Integrator::paper;
+  frames.push_back({cells.get(), small_view({-1, -0.4, -0.2}, 90, 70)});
+  // A perspective camera outside, and one inside the mesh (the near zone).
+  const Bounds b = mesh_info(*demo).bounds;
+  const glm::dvec3 lo(b.lo[0], b.lo[1], b.lo[2]), hi(b.hi[0], b.hi[1], b.hi[2]);
+  for (glm::dvec3 eye : {hi + 1.5 * (hi - lo), 0.5 * (lo + hi) + glm::dvec3(0.01, 0.02, 0.03)}) {
+    RenderOptions o = small_view({0, 0, -1}, 80, 60);
+    SceneCamera s;
+    s.position = eye;
+    s.focal_point = lo + 0.3 * (hi - lo);
+    s.view_up = {0, 0, 1};
+    o.camera.scene = s;
+    frames.push_back({demo.get(), o});
+  }
+  const size_t inside = frames.size() - 1;
+  std::vector<float> limit(96 * 64, 0.6f);
+  frames.push_back({demo.get(), small_view(test::random_direction(75), 96, 64)});
+  frames.back().options.depth_limit = limit;
+  frames.back().options.depth_opacity = 0.5;
+  // The scalar path twice running, at two sizes.
+  for (int k = 0; k < 2; ++k) {
+    frames.push_back({cavity.get(), small_view(test::random_direction(90 + k), 60 + 30 * k, 50)});
+    frames.back().options.isa = Isa::scalar;
+  }
   FrameBuffers buffers;
   for (size_t k = 0; k < frames.size(); ++k) {
     const RenderResult fresh = render(*frames[k].mesh, frames[k].options);
     const RenderResult reused = render(*frames[k].mesh, frames[k].options, buffers);
     EXPECT_EQ(reused.image.rgba, fresh.image.rgba) << "frame " << k;
+    EXPECT_EQ(reused.depth, fresh.depth) << "frame " << k;
     EXPECT_EQ(reused.stats.samples, fresh.stats.samples) << "frame " << k;
+    EXPECT_EQ(reused.stats.frame_bytes, fresh.stats.frame_bytes) << "frame " << k;
+    EXPECT_GT(reused.stats.active_pixels, 0u) << "frame " << k;
     EXPECT_GT(buffers.bytes(), 0u);
   }
-  // Two threads on one FrameBuffers: one of them renders in its own arrays.
+  EXPECT_GT(render(*demo, frames[inside].options).stats.near_zone_pixels, 0u);
+  // Four threads on one FrameBuffers: all but one render in their own arrays.
   std::vector<RenderResult> results(4);
   std::vector<std::thread> workers;
   for (size_t k = 0; k < results.size(); ++k)
@@ -89,7 +119,7 @@ TEST(Render, ReusedFrameBuffersDoNotChangeTheImage) {
   for (auto& w : workers) w.join();
   for (size_t k = 0; k < results.size(); ++k)
     EXPECT_EQ(results[k].image.rgba, render(*frames[k].mesh, frames[k].options).image.rgba) << "thread " << k;
-  buffers.release();
+  EXPECT_TRUE(buffers.release());
   EXPECT_EQ(buffers.bytes(), 0u);
   EXPECT_EQ(render(*demo, frames[0].options, buffers).image.rgba, render(*demo, frames[0].options).image.rgba);
 }

@@ -1,7 +1,7 @@
 #pragma once
 // Rendering: prepare a mesh once (Prep.I), then render any number of views.
 // render() is reentrant and thread-safe: it reads the prepared mesh and
-// keeps all per-frame data in the call.
+// keeps per-frame data in the call, or in the FrameBuffers it is given.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -168,21 +168,24 @@ struct RenderResult {
 
 RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
 
-// The arrays a frame is built in (projected points, pixel lists), kept for
-// the next frame by a renderer that draws frame after frame (the VTK mapper,
-// the Python module's meshes): fresh memory is paged in on first touch, and
-// two threads paging in a frame's pixel lists at once filled them a tenth
-// slower. Holds the largest frame's arrays since release(). A render given
-// buffers that another render is using makes its own arrays instead, so
-// sharing one object between threads is safe (it just saves nothing).
+// The arrays a frame is built in (projected points, boundary candidates,
+// pixel lists), kept for the next frame by a renderer that draws frame
+// after frame (the VTK mapper, the Python module's meshes): fresh memory is
+// paged in on first touch, and two threads paging in a frame's pixel lists
+// at once built them about a tenth slower (docs/performance.md, "Speed
+// round 10"). Each array keeps the room of the largest frame since
+// release(). A render given buffers that another render (or bytes() or
+// release()) is using makes its own arrays instead, so renders on several
+// threads may share one object; it must not be destroyed or assigned to
+// while a render uses it.
 class FrameBuffers {
  public:
   FrameBuffers();
   ~FrameBuffers();
   FrameBuffers(FrameBuffers&&) noexcept;
   FrameBuffers& operator=(FrameBuffers&&) noexcept;
-  uint64_t bytes() const;  // held; 0 while a render is using them
-  void release();          // frees them (not while a render is using them)
+  uint64_t bytes() const;  // the room held; 0 while a render is using it
+  bool release();          // frees it; false (nothing freed) while a render is using it
 
   struct Arrays;  // (render.cpp)
 

@@ -146,6 +146,24 @@ def test_prepared_mesh_is_reused(mesh):
     assert tetcast.render(mesh, size=16).stats["prep1_s"] == first == mesh.info()["prepare_seconds"]
 
 
+def test_frame_arrays_are_kept_and_released(box):
+    points, hexes, scalar = box
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": scalar})
+    assert mesh.frame_bytes_held == 0
+    first = tetcast.render(mesh, size=(64, 48))
+    held = mesh.frame_bytes_held
+    assert held > 0
+    # A smaller frame in the kept arrays, then the first again: the same
+    # image as a mesh that renders it afresh.
+    tetcast.render(mesh, size=(20, 10), view_dir=(1, 0.2, 0.3))
+    again = tetcast.render(mesh, size=(64, 48))
+    fresh = tetcast.render(tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": scalar}), size=(64, 48))
+    assert np.array_equal(np.asarray(again), np.asarray(first))
+    assert np.array_equal(np.asarray(again), np.asarray(fresh))
+    assert mesh.release_frame()
+    assert mesh.frame_bytes_held == 0
+
+
 def test_perspective_camera_matches_matrices_and_sees_the_mesh():
     mesh = tetcast.demo()
     pos, focal = (4.0, -3.0, 2.5), (0.5, 0.5, 0.5)

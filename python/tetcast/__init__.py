@@ -184,6 +184,17 @@ class Mesh:
         return self._handle.info()
 
     @property
+    def frame_bytes_held(self) -> int:
+        """Bytes of working arrays (projected points, pixel lists) the mesh
+        keeps from its last render for its next one."""
+        return self._handle.frame_bytes_held
+
+    def release_frame(self) -> bool:
+        """Frees the working arrays kept from the last render (False while a
+        render of this mesh is running: then nothing is freed)."""
+        return self._handle.release_frame()
+
+    @property
     def arrays(self) -> List[str]:
         """The names of the point and cell arrays the mesh was made from
         (any of them can be given as ``scalar`` to load() or Mesh())."""

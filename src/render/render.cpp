@@ -190,8 +190,13 @@ template <class T>
 struct FrameData {
   ScreenArrays<T> screen;
   PixelLists lists;
+  // What this frame's data takes (RenderStats::frame_bytes)...
   uint64_t bytes() const {
-    return vector_bytes(screen.x) * 4 + vector_bytes(screen.rows) + vector_bytes(screen.cell_s) + lists.bytes();
+    return sizeof(T) * (screen.x.size() * 4 + screen.rows.size() + screen.cell_s.size()) + lists.bytes();
+  }
+  // ...and the room its arrays hold (FrameBuffers::bytes).
+  uint64_t room() const {
+    return vector_bytes(screen.x) * 4 + vector_bytes(screen.rows) + vector_bytes(screen.cell_s) + lists.room();
   }
 };
 
@@ -645,7 +650,7 @@ struct FrameBuffers::Arrays {
   FrameData<float> packets;
   FrameData<double> scalar;
   std::atomic<bool> busy{false};
-  uint64_t bytes() const { return packets.bytes() + scalar.bytes(); }
+  uint64_t bytes() const { return packets.room() + scalar.room(); }
 };
 
 FrameBuffers::FrameBuffers() : arrays_(std::make_unique<Arrays>()) {}
@@ -660,11 +665,12 @@ uint64_t FrameBuffers::bytes() const {
   return n;
 }
 
-void FrameBuffers::release() {
-  if (!arrays_ || arrays_->busy.exchange(true)) return;
+bool FrameBuffers::release() {
+  if (!arrays_ || arrays_->busy.exchange(true)) return false;
   arrays_->packets = {};
   arrays_->scalar = {};
   arrays_->busy = false;
+  return true;
 }
 
 uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {

@@ -62,6 +62,7 @@ void front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp, int wid
   constexpr size_t kChunk = 1024;  // (Blunt Fin: 14 chunks; 4 were too few to share)
   const std::vector<uint32_t>& faces = pm.connectivity.boundary_faces;
   std::vector<size_t> found((faces.size() + kChunk - 1) / kChunk);
+  out.clear();  // (kept room: not copied on growth, nor grown beyond this frame)
   out.resize(faces.size());
   tbb::parallel_for(size_t(0), found.size(), [&](size_t c) {
     const size_t end = std::min(faces.size(), (c + 1) * kChunk);
@@ -253,7 +254,11 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
     throw Error("visibility: the pixel lists of a " + std::to_string(width) + " x " + std::to_string(height) +
                 " image would need room for more than 2^32 entries; render a smaller image");
   // Not filled first: only what the tiles write is paged in.
+  // (Room kept from an earlier frame is cleared first, so growing it copies
+  // nothing and allocates only this frame's room.)
+  lists.entries.clear();
   lists.entries.resize(room_start.back());
+  lists.offset.clear();
   lists.offset.resize(size_t(tiles) * simd::kTileSlots);
 
   std::vector<uint32_t> used(tiles);

@@ -8,7 +8,7 @@
 // simd/packet_kernels.hpp). Each tile's lists are one range of `entries`,
 // placed at room reserved for the most hits the tile can have, so tiles are
 // built independently, in parallel; the room a tile does not use is never
-// written (nor, being fresh memory, paged in). The lists do not depend on
+// written (nor, where the memory is fresh, paged in). The lists do not depend on
 // the number of threads.
 #include <cstdint>
 #include <memory>
@@ -61,7 +61,12 @@ struct PixelLists {
   }
   // What the lists occupy (not the room left unused).
   uint64_t bytes() const {
-    return offset.capacity() * sizeof(uint32_t) + used * sizeof(PixelEntry) +
+    return offset.size() * sizeof(uint32_t) + used * sizeof(PixelEntry) +
+           candidates.size() * sizeof(simd::TriangleCandidate);
+  }
+  // The room the arrays hold (kept from frame to frame by FrameBuffers).
+  uint64_t room() const {
+    return offset.capacity() * sizeof(uint32_t) + entries.capacity() * sizeof(PixelEntry) +
            candidates.capacity() * sizeof(simd::TriangleCandidate);
   }
 };

@@ -384,6 +384,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   if (!in.Mesh || !(key == in.Key))
   {
+    in.Frame.release();  // the old mesh's frame: not held while the new one is prepared
     const auto start = Clock::now();
     try
     {
