@@ -186,3 +186,14 @@ template <int W>
   for (int c = 0; c < 3; ++c) color[c] = mask ? color[c] + vfma<W>(wf, front[c], wb * back[c]) : color[c];
   color[3] = mask ? color[3] + visible * one_minus_zeta : color[3];
 }
+
+// integrate_piece, then the lanes in `mask` carry the piece's back as the
+// next piece's front.
+template <int W>
+[[gnu::always_inline]] inline void integrate_piece_onward(const WalkInputs& in, typename Pack<W>::I mask,
+                                                          typename Pack<W>::F front[4],
+                                                          const typename Pack<W>::F back[4],
+                                                          typename Pack<W>::F length, typename Pack<W>::F color[4]) {
+  integrate_piece<W>(in, mask, front, back, length, color);
+  for (int c = 0; c < 4; ++c) front[c] = mask ? back[c] : front[c];
+}

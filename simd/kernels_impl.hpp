@@ -400,8 +400,7 @@ template <int W>
                                                        typename Pack<W>::F color[4], typename Pack<W>::I below) {
   typename Pack<W>::F back[4];
   tf.value(tf.clamp_segment(below - 1), s1, back);
-  integrate_piece<W>(in, todo, front, back, length, color);
-  for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
+  integrate_piece_onward<W>(in, todo, front, back, length, color);
 }
 
 // Where a lane's next piece of a segment s -> s1 ends (integrate_pieces),
@@ -491,12 +490,10 @@ template <int W>
     F back_a[4], back_b[4];
     tf.value(a.end_segment, a.end, back_a);
     tf.value(b.end_segment, b.end, back_b);
-    integrate_piece<W>(in, todo, front, back_a, a.length, color);
-    for (int c = 0; c < 4; ++c) front[c] = todo ? back_a[c] : front[c];
+    integrate_piece_onward<W>(in, todo, front, back_a, a.length, color);
     pieces = 1;
     if (mask_bits<W>(a.todo)) {
-      integrate_piece<W>(in, a.todo, front, back_b, b.length, color);
-      for (int c = 0; c < 4; ++c) front[c] = a.todo ? back_b[c] : front[c];
+      integrate_piece_onward<W>(in, a.todo, front, back_b, b.length, color);
       pieces = 2;
     }
     s = b.end;
@@ -510,8 +507,7 @@ template <int W>
     if (tf.steps) tf.value(p.segment, s, front);
     F back[4];
     tf.value(p.end_segment, p.end, back);
-    integrate_piece<W>(in, todo, front, back, p.length, color);
-    for (int c = 0; c < 4; ++c) front[c] = todo ? back[c] : front[c];
+    integrate_piece_onward<W>(in, todo, front, back, p.length, color);
     s = p.end;
     n = p.n;
     todo = p.todo;

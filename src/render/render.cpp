@@ -650,7 +650,7 @@ struct FrameBuffers::Arrays {
   FrameData<float> packets;
   FrameData<double> scalar;
   std::atomic<bool> busy{false};
-  uint64_t bytes() const { return packets.room() + scalar.room(); }
+  uint64_t room() const { return packets.room() + scalar.room(); }
 };
 
 FrameBuffers::FrameBuffers() : arrays_(std::make_unique<Arrays>()) {}
@@ -660,7 +660,7 @@ FrameBuffers& FrameBuffers::operator=(FrameBuffers&&) noexcept = default;
 
 uint64_t FrameBuffers::bytes() const {
   if (!arrays_ || arrays_->busy.exchange(true)) return 0;
-  const uint64_t n = arrays_->bytes();
+  const uint64_t n = arrays_->room();
   arrays_->busy = false;
   return n;
 }
