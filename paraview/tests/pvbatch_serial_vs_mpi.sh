@@ -43,8 +43,8 @@ compare() {  # PROJECTION
     "$out/two_ranks_$p.png" 400 300 0 "$p" 2>"$out/two_ranks_$p.log" || return 1
   # ParaView 5.11 passes data between ranks as XML, which Debian 12's
   # expat security updates (2.5.0-1+deb12u2, its CVE-2023-52425 fix, and
-  # later) no longer parse
-  # ("junk after document element"; VTK issue 19258): the ranks then never
+  # later) no longer parse ("junk after document element"; VTK issue
+  # 19258): the ranks then never
   # get their pieces. That is the system's defect, not the plug-in's: say
   # so and skip, rather than compare an image ParaView could not make.
   if grep -q "Error parsing XML in stream" "$out/two_ranks_$p.log"; then
