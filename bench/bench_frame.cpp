@@ -44,16 +44,22 @@ void BM_frame_vtk_settings(benchmark::State& state, const std::string& name) {
   RenderOptions opt = view_options(kImageSize, 1);
   opt.max_alpha = 1;
   opt.unit_distance = 1;
-  double seconds = 0;
+  double stage_s[3] = {};
   RenderStats last;
   FrameBuffers buffers;
   for (auto _ : state) {
     RenderResult r = render(*pm, opt, buffers);
     benchmark::DoNotOptimize(r.image.rgba.data());
-    seconds += r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s;
+    stage_s[0] += r.stats.prep2_s;
+    stage_s[1] += r.stats.visibility_s;
+    stage_s[2] += r.stats.raycast_s;
     last = r.stats;
   }
-  state.counters["frame_ms"] = benchmark::Counter(seconds * 1e3, benchmark::Counter::kAvgIterations);
+  auto per_frame_ms = [](double s) { return benchmark::Counter(s * 1e3, benchmark::Counter::kAvgIterations); };
+  state.counters["frame_ms"] = per_frame_ms(stage_s[0] + stage_s[1] + stage_s[2]);
+  state.counters["prep2_ms"] = per_frame_ms(stage_s[0]);
+  state.counters["visibility_ms"] = per_frame_ms(stage_s[1]);
+  state.counters["raycast_ms"] = per_frame_ms(stage_s[2]);
   state.counters["samples"] = double(last.samples);
   state.SetLabel(last.isa);
 }

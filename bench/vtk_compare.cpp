@@ -74,14 +74,29 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-// VTK's frame: the image of the last render and the time of each render.
-struct VtkRun {
-  std::vector<double> seconds;
-  tetcast::Image image;
+// VTK's renderer for the frame, set up once; each frame() renders it again.
+class VtkFrames {
+ public:
+  VtkFrames(const Args& a, const tetcast::ViewFrame& f, const tetcast::TransferFunction& tf, double lo,
+            double hi);
+  // Renders the frame, returns its seconds.
+  double frame() {
+    // Move the camera a hair so that VTK redoes its per-frame set-up.
+    camera_->Azimuth(frames_++ % 2 ? 1e-6 : -1e-6);
+    auto t0 = Clock::now();
+    window_->Render();
+    return seconds_since(t0);
+  }
+  tetcast::Image image() const;
+
+ private:
+  vtkSmartPointer<vtkRenderWindow> window_;
+  vtkCamera* camera_ = nullptr;
+  int width_ = 0, height_ = 0, frames_ = 0;
 };
 
-VtkRun render_vtk(const Args& a, const tetcast::ViewFrame& f, const tetcast::TransferFunction& tf,
-                  double lo, double hi) {
+VtkFrames::VtkFrames(const Args& a, const tetcast::ViewFrame& f, const tetcast::TransferFunction& tf, double lo,
+                     double hi) {
   auto reader = vtkSmartPointer<vtkUnstructuredGridReader>::New();
   reader->SetFileName(a.mesh.c_str());
   reader->Update();
@@ -135,25 +150,24 @@ VtkRun render_vtk(const Args& a, const tetcast::ViewFrame& f, const tetcast::Tra
   camera->SetParallelScale(r);
   renderer->ResetCameraClippingRange();
 
-  VtkRun run;
-  for (int k = 0; k < a.frames; ++k) {
-    // Move the camera a hair so that VTK redoes its per-frame set-up.
-    camera->Azimuth(k % 2 ? 1e-6 : -1e-6);
-    auto t0 = Clock::now();
-    window->Render();
-    run.seconds.push_back(seconds_since(t0));
-  }
-  auto* rgba = window->GetRGBACharPixelData(0, 0, f.width - 1, f.height - 1, 0);
-  run.image.width = f.width;
-  run.image.height = f.height;
-  run.image.rgba.resize(size_t(f.width) * f.height * 4);
-  for (int j = 0; j < f.height; ++j)  // VTK's rows start at the bottom
-    for (int i = 0; i < f.width; ++i)
+  window_ = window;
+  camera_ = camera;
+  width_ = f.width;
+  height_ = f.height;
+}
+
+tetcast::Image VtkFrames::image() const {
+  tetcast::Image image;
+  auto* rgba = window_->GetRGBACharPixelData(0, 0, width_ - 1, height_ - 1, 0);
+  image.width = width_;
+  image.height = height_;
+  image.rgba.resize(size_t(width_) * height_ * 4);
+  for (int j = 0; j < height_; ++j)  // VTK's rows start at the bottom
+    for (int i = 0; i < width_; ++i)
       for (int c = 0; c < 4; ++c)
-        run.image.rgba[4 * (size_t(j) * f.width + i) + c] =
-            rgba[4 * (size_t(f.height - 1 - j) * f.width + i) + c] / 255.0f;
+        image.rgba[4 * (size_t(j) * width_ + i) + c] = rgba[4 * (size_t(height_ - 1 - j) * width_ + i) + c] / 255.0f;
   delete[] rgba;
-  return run;
+  return image;
 }
 
 double median(std::vector<double> v) {
@@ -177,8 +191,7 @@ int main(int argc, char** argv) {
     opt.threads = 1;
     const tetcast::ViewFrame frame = tetcast::make_view_frame(opt.camera, info.bounds);
 
-    VtkRun vtk = render_vtk(a, frame, opt.transfer, info.scalar_min, info.scalar_max);
-    if (!a.vtk_image.empty()) tetcast::write_image(vtk.image, a.vtk_image);
+    VtkFrames vtk(a, frame, opt.transfer, info.scalar_min, info.scalar_max);
 
 #ifdef TETCAST_VTK_FROM_PARAVIEW
     const char* vtk_build = " (ParaView's bundled build, a Debug build about 3x slower than a Release VTK "
@@ -187,25 +200,35 @@ int main(int argc, char** argv) {
     const char* vtk_build = "";
 #endif
     std::printf("VTK %s%s\n", vtkVersion::GetVTKVersion(), vtk_build);
-    std::printf("mesh %s: %llu tets, %dx%d, view %g,%g,%g, one thread each\n", a.mesh.c_str(),
-                (unsigned long long)info.tets, a.size, a.size, a.view[0], a.view[1], a.view[2]);
-    std::printf("%-34s %12s %12s\n", "renderer", "median s", "first s");
-    const double vtk_s = median(vtk.seconds);
-    std::printf("%-34s %12.4f %12.4f\n", "VTK Bunyk ray cast (linear)", vtk_s, vtk.seconds.front());
-    for (tetcast::Isa isa : {tetcast::Isa::scalar, tetcast::Isa::automatic}) {
-      opt.isa = isa;
-      std::vector<double> seconds;
-      std::string name;
-      tetcast::FrameBuffers buffers;  // as the mapper keeps them, and VTK's its own
-      for (int k = 0; k < a.frames; ++k) {
-        tetcast::RenderResult r = tetcast::render(*pm, opt, buffers);
-        seconds.push_back(r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s);
-        name = r.stats.isa;
+    std::printf("mesh %s: %llu tets, %dx%d, view %g,%g,%g, one thread each, %d rounds\n", a.mesh.c_str(),
+                (unsigned long long)info.tets, a.size, a.size, a.view[0], a.view[1], a.view[2], a.frames);
+
+    // Round by round, one frame of each renderer in turn, so that a machine
+    // whose speed drifts (another tenant on the host) slows all alike; each
+    // round's ratio is VTK's frame over tetcast's in that round.
+    const tetcast::Isa isas[2] = {tetcast::Isa::scalar, tetcast::Isa::automatic};
+    std::string names[2];
+    std::vector<double> vtk_seconds, seconds[2], ratios[2];
+    tetcast::FrameBuffers buffers[2];  // as the mapper keeps them, and VTK its own
+    for (int k = 0; k < a.frames; ++k) {
+      vtk_seconds.push_back(vtk.frame());
+      for (int n = 0; n < 2; ++n) {
+        opt.isa = isas[n];
+        tetcast::RenderResult r = tetcast::render(*pm, opt, buffers[n]);
+        seconds[n].push_back(r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s);
+        ratios[n].push_back(vtk_seconds.back() / seconds[n].back());
+        names[n] = r.stats.isa;
       }
-      const double s = median(seconds);
-      std::printf("%-34s %12.4f %12.4f   VTK / tetcast = %.1f\n", ("tetcast " + name).c_str(), s,
-                  seconds.front(), vtk_s / s);
     }
+    if (!a.vtk_image.empty()) tetcast::write_image(vtk.image(), a.vtk_image);
+
+    std::printf("%-34s %12s %12s\n", "renderer", "median s", "first s");
+    std::printf("%-34s %12.4f %12.4f\n", "VTK Bunyk ray cast (linear)", median(vtk_seconds), vtk_seconds.front());
+    for (int n = 0; n < 2; ++n)
+      std::printf("%-34s %12.4f %12.4f   VTK / tetcast = %.1f (rounds %.1f .. %.1f)\n", ("tetcast " + names[n]).c_str(),
+                  median(seconds[n]), seconds[n].front(), median(ratios[n]),
+                  *std::min_element(ratios[n].begin(), ratios[n].end()),
+                  *std::max_element(ratios[n].begin(), ratios[n].end()));
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tetcast_vtk_compare: %s\n", e.what());

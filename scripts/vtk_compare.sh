@@ -29,6 +29,6 @@ for dataset in bluntfin:bluntfin/bluntfinxyz.bin:bluntfin/bluntfinq.bin \
   build/tetcast convert "$data/$xyz" --q "$data/$q" -o "$work/$name.vtk" 2>/dev/null
   for size in 512 1024; do
     echo
-    xvfb-run -a "$compare" "$work/$name.vtk" --size "$size" --frames 3
+    xvfb-run -a "$compare" "$work/$name.vtk" --size "$size" --frames 5
   done
 done
