@@ -66,6 +66,19 @@ void expect_opposite_points(const PreparedMesh& pm) {
   }
 }
 
+// Each boundary face's three points, as visibility reads them, are its
+// tet's points on that face in outward order.
+void expect_boundary_points(const PreparedMesh& pm) {
+  const Connectivity& c = pm.connectivity;
+  ASSERT_EQ(c.boundary_points.size(), 3 * c.boundary_faces.size());
+  for (size_t k = 0; k < c.boundary_faces.size(); ++k) {
+    const uint32_t h = c.boundary_faces[k];
+    for (int n = 0; n < 3; ++n)
+      ASSERT_EQ(c.boundary_points[3 * k + n], pm.mesh.tets[4 * handle_tet(h) + kFaceVertices[handle_face(h)][n]])
+          << "boundary face " << k;
+  }
+}
+
 // Neighbour links are symmetric, join tets that share 3 vertices, and the
 // two tets lie on opposite sides of the shared face.
 TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
@@ -89,6 +102,7 @@ TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
     EXPECT_FALSE(a.count(tets[4 * handle_tet(n(h)) + handle_face(n(h))]));
   }
   expect_opposite_points(*pm);
+  expect_boundary_points(*pm);
   // Whole rows per cache line: the walk reads a row with one load.
   EXPECT_EQ(reinterpret_cast<uintptr_t>(pm->connectivity.links.data()) % memory::kCacheLine, 0u);
   EXPECT_EQ(boundary, pm->connectivity.boundary_faces.size());
@@ -183,6 +197,7 @@ TEST(Connectivity, CurveOrderKeepsTheMeshAndTheImage) {
   EXPECT_TRUE(std::is_sorted(ordered.connectivity.boundary_faces.begin(), ordered.connectivity.boundary_faces.end()));
   for (uint32_t h : ordered.connectivity.boundary_faces) EXPECT_EQ(ordered.connectivity.neighbor(h), kNoNeighbor);
   expect_opposite_points(ordered);
+  expect_boundary_points(ordered);
   for (Isa isa : {Isa::scalar, Isa::automatic}) {
     RenderOptions o;
     o.camera.width = 96;

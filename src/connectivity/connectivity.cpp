@@ -493,6 +493,14 @@ void complete_links(const TetMesh& mesh, Connectivity& conn) {
     }
   });
   conn.boundary_faces = boundary_handles(conn);
+  conn.boundary_points.resize(3 * conn.boundary_faces.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, conn.boundary_faces.size(), 1 << 14), [&](auto range) {
+    for (size_t k = range.begin(); k != range.end(); ++k) {
+      const uint32_t h = conn.boundary_faces[k];
+      const uint32_t* t = &mesh.tets[4 * size_t(handle_tet(h))];
+      for (int n = 0; n < 3; ++n) conn.boundary_points[3 * k + n] = t[kFaceVertices[handle_face(h)][n]];
+    }
+  });
 }
 
 }  // namespace tetcast

@@ -41,6 +41,10 @@ struct Connectivity {
   size_t handles() const { return links.size() / 2; }
   // Handles of all boundary faces (triangles with one tet), ascending.
   std::vector<uint32_t> boundary_faces;
+  // Their points, three per face in outward order (kFaceVertices): what
+  // visibility reads each frame, in face order, without going through the
+  // faces' scattered tets.
+  std::vector<uint32_t> boundary_points;
   // The mesh as read (the paper's Table 1 counts these):
   uint64_t input_tets = 0;
   uint64_t triangles = 0;            // unique triangles of all input tets

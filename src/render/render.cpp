@@ -640,7 +640,8 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   info.memory_bytes = vector_bytes(pm.mesh.x) + vector_bytes(pm.mesh.y) + vector_bytes(pm.mesh.z) +
                       vector_bytes(pm.mesh.scalar) + vector_bytes(pm.mesh.tets) +
                       vector_bytes(pm.mesh.cell_scalar) + vector_bytes(pm.mesh.tet_cell) +
-                      vector_bytes(c.links) + vector_bytes(c.boundary_faces);
+                      vector_bytes(c.links) + vector_bytes(c.boundary_faces) +
+                      vector_bytes(c.boundary_points);
   info.warnings = c.warnings;
   return info;
 }

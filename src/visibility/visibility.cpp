@@ -27,10 +27,10 @@ using simd::TriangleCandidate;
 // is never outside it.
 template <class T>
 bool front_candidate(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
-                     std::span<const uint8_t> left_out, uint32_t handle, TriangleCandidate& out) {
-  const uint32_t* t = &pm.mesh.tets[4 * handle_tet(handle)];
-  const int* fv = kFaceVertices[handle_face(handle)];
-  const uint32_t u = t[fv[0]], v = t[fv[1]], w = t[fv[2]];
+                     std::span<const uint8_t> left_out, size_t face, TriangleCandidate& out) {
+  const uint32_t* points = &pm.connectivity.boundary_points[3 * face];
+  const uint32_t handle = pm.connectivity.boundary_faces[face];
+  const uint32_t u = points[0], v = points[1], w = points[2];
   if (!left_out.empty() && (left_out[u] | left_out[v] | left_out[w])) return false;
   double xs[3] = {sp.x[u], sp.x[v], sp.x[w]}, ys[3] = {sp.y[u], sp.y[v], sp.y[w]};
   double minx = std::min({xs[0], xs[1], xs[2]}), maxx = std::max({xs[0], xs[1], xs[2]});
@@ -67,7 +67,7 @@ void front_candidates(const PreparedMesh& pm, const ScreenArrays<T>& sp, int wid
   tbb::parallel_for(size_t(0), found.size(), [&](size_t c) {
     const size_t end = std::min(faces.size(), (c + 1) * kChunk);
     size_t n = c * kChunk;
-    for (size_t f = c * kChunk; f < end; ++f) n += front_candidate(pm, sp, width, height, left_out, faces[f], out[n]);
+    for (size_t f = c * kChunk; f < end; ++f) n += front_candidate(pm, sp, width, height, left_out, f, out[n]);
     found[c] = n - c * kChunk;
   });
   // Moved by one thread. (Copied in parallel, Blunt Fin's join took 31 us
