@@ -322,9 +322,11 @@ struct TransferPack {
   }
   void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const { at(s, count_below(s, false), out); }
   // The same for one value (a lane entering the mesh), in scalar code.
+  // (Every point compared, without a branch on the result: the loop's
+  // length is the same for every ray, and its exit is predicted.)
   int count_below(float s) const {
     int c = 0;
-    while (c < points && lo.data[c] <= s) ++c;
+    for (int p = 0; p < points; ++p) c += lo.data[p] <= s;
     return c;
   }
   void at(float s, int below, float out[4]) const {
