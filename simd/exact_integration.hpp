@@ -57,8 +57,12 @@ inline void transmittance(typename Pack<W>::I mask, typename Pack<W>::F d, typen
 // sum over j, k of (-a)^j (-b)^k / (j! k! (j + 2k + 1)), kept to the terms
 // that can exceed 3e-10 for a <= max_a, |b| <= max_b (float rounding is
 // 6e-8). Two regions: the small one covers most pieces of fine meshes
-// with a quarter of the terms; the large one keeps the closed form away
-// from its cancellation near a = b = 0.
+// with 23 terms of the large one's 51; the large one keeps the closed form
+// away from its cancellation near a = b = 0. (A packet with a lane beyond
+// the small region takes the large one, a branch that mispredicts: a small
+// region of 0.05 by 0.025 with 19 terms had Combustion's exact walk 2%
+// slower, 12% of its packets reaching beyond it; a third region of 0.02 by
+// 0.01 with 14 terms, 4-6% slower.)
 inline constexpr int kSeriesJ = 13, kSeriesK = 9;
 
 struct SeriesCoefficients {
@@ -88,7 +92,7 @@ constexpr SeriesCoefficients series_coefficients(double max_a, double max_b) {
   }
   return s;
 }
-inline constexpr SeriesCoefficients kSmallSeries = series_coefficients(0.05, 0.025);
+inline constexpr SeriesCoefficients kSmallSeries = series_coefficients(0.1, 0.05);
 inline constexpr SeriesCoefficients kLargeSeries = series_coefficients(0.5, 0.25);
 static_assert(kLargeSeries.degree[0] < kSeriesJ - 1 && kLargeSeries.rows < kSeriesK,
               "the series tables are too small for their region");
