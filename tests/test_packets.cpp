@@ -210,6 +210,9 @@ void check_view(Isa isa, const PreparedMesh& pm, const Camera& camera, const std
     EXPECT_EQ(p.stats.lost_pixels, 0u) << label << " [" << s.name << "]";
     EXPECT_EQ(p.stats.fallback_pixels, 0u) << label << " [" << s.name << "]";
     EXPECT_EQ(p.stats.redone_pixels, 0u) << label << " [" << s.name << "]";
+    // The pixels counted from the kernels' flags, as the scalar path counts them.
+    EXPECT_EQ(p.stats.active_pixels, q.stats.active_pixels) << label << " [" << s.name << "]";
+    EXPECT_EQ(p.stats.overlapping_pixels, q.stats.overlapping_pixels) << label << " [" << s.name << "]";
     double vs_reference = 0;
     if (reference) {
       ReferenceImage ref = reference_render(pm, packet);

@@ -289,6 +289,29 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
   if (stats.lost_pixels > lost_before) lost_pixels.add(lost);
 }
 
+// Adds a row of a tile's pixels to the counts, eight flags to a word (the
+// near zone's pixels are not walked here: their flags are 0; the pixels
+// redone are counted by the scalar path). Returns whether any is redone.
+bool count_flags(const uint8_t* flags, int n, TileCounts& c) {
+  static_assert(simd::kPixelActive == 1 && simd::kPixelDegenerate == 2 && simd::kPixelRedo == 4 &&
+                simd::kPixelOverlap == 8);
+  constexpr uint64_t kBytes = 0x0101010101010101u;  // bit 0 of each byte
+  uint64_t redo = 0;
+  for (int first = 0; first < n; first += 8) {
+    uint64_t w = 0;
+    std::memcpy(&w, flags + first, size_t(std::min(8, n - first)));
+    const uint64_t kept = ~(w >> 2) & kBytes;
+    redo |= w & (kBytes << 2);
+    // Bytes of 0 or 1 summed by a multiply into the top byte (the build
+    // has no popcount instruction).
+    auto ones = [&](uint64_t bits) { return ((bits & kept) * kBytes) >> 56; };
+    c.active += ones(w);
+    c.degenerate += ones(w >> 1);
+    c.overlapped += ones(w >> 3);
+  }
+  return redo != 0;
+}
+
 // The packet path: tiles walked by the kernels, lanes refilled within the
 // tile. Rays a kernel flags are redone afterwards on the scalar path (in
 // double precision, with its fallback), which is also what they count as.
@@ -324,17 +347,15 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
         // Every pixel of the row: those redone or on the near zone's walk
         // are stored again by that walk.
         compositor.store_row(image, r.x0, j, &rgba[4 * (j - r.y0) * kTileSize], r.x1 - r.x0);
+        const bool any_redo = count_flags(&flags[(j - r.y0) * kTileSize], r.x1 - r.x0, c);
+        if (!any_redo && !depth_out) continue;
         for (int i = r.x0; i < r.x1; ++i) {
           const int local = (j - r.y0) * kTileSize + (i - r.x0);
-          const uint8_t f = flags[local];
-          if (f & simd::kPixelRedo) {
+          if (flags[local] & simd::kPixelRedo) {
             redo[size_t(j) * grid.width + i] = 1;
             continue;
           }
           if (zone_pixel && zone_pixel[size_t(j) * grid.width + i]) continue;
-          c.active += (f & simd::kPixelActive) != 0;
-          c.degenerate += (f & simd::kPixelDegenerate) != 0;
-          c.overlapped += (f & simd::kPixelOverlap) != 0;
           if (depth_out) depth_out[size_t(j) * grid.width + i] = tile_depth[local];
         }
       }
