@@ -937,10 +937,26 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   L.d = ok ? d_next : L.d;
   L.steps += 1;
   const I leave = ok & (next == -1);
-  const I stop = ok & ((L.color[3] >= in_.max_alpha) | ends);
+  const I opaque = ok & (L.color[3] >= in_.max_alpha);
+  const I stop = opaque | (ok & ends);
   const I overrun = (L.live & (L.steps > int32_t(in_.step_limit))) | enters_near;
-  const uint32_t attention = mask_bits<W>((L.live & ~ok) | leave | stop | overrun);
-  if (attention) attend(L, attention, ok, leave, stop, overrun);
+  const uint32_t walked = mask_bits<W>((L.live & ~ok) | leave | (ok & ends) | overrun);
+  // Two branches where the integration is inline: one on what the
+  // traversal decided, known before the integration is done, and one on
+  // the opacity, which waits for it. As one branch, a lane leaving the
+  // mesh (in about one step in five) was found mispredicted only at the
+  // end of the integration: AVX-512's exact walk 5-6% slower, paper 2%.
+  // (AVX2's exact walk, with its integration out of line, was 0.6-1%
+  // faster with one branch; its paper walk 0.5-2% slower.)
+  if constexpr (W == 16 || !Integration::kExact) {
+    if (walked) [[unlikely]] {
+      attend(L, walked | mask_bits<W>(opaque), ok, leave, stop, overrun);
+    } else if (const uint32_t reached = mask_bits<W>(opaque)) [[unlikely]] {
+      attend(L, reached, ok, leave, stop, overrun);
+    }
+  } else if (const uint32_t attention = walked | mask_bits<W>(opaque)) {
+    attend(L, attention, ok, leave, stop, overrun);
+  }
   prefetch(L);
 }
 
