@@ -200,20 +200,26 @@ int main(int argc, char** argv) {
     const char* vtk_build = "";
 #endif
     std::printf("VTK %s%s\n", vtkVersion::GetVTKVersion(), vtk_build);
-    std::printf("mesh %s: %llu tets, %dx%d, view %g,%g,%g, one thread each, %d rounds\n", a.mesh.c_str(),
+    std::printf("mesh %s: %llu tets, %dx%d, view %g,%g,%g, one thread each, %d rounds of 2 frames each\n", a.mesh.c_str(),
                 (unsigned long long)info.tets, a.size, a.size, a.view[0], a.view[1], a.view[2], a.frames);
 
-    // Round by round, one frame of each renderer in turn, so that a machine
-    // whose speed drifts (another tenant on the host) slows all alike; each
-    // round's ratio is VTK's frame over tetcast's in that round.
+    // Round by round, each renderer in turn, so that a machine whose speed
+    // drifts (another tenant on the host) slows all alike; each round's
+    // ratio is VTK's frame over tetcast's in that round. In a round each
+    // renders a frame untimed and then the timed one, so the timed frame
+    // follows one of its own, as when rendering frame after frame (right
+    // after VTK's second-long frame, tetcast's 30 ms frame found its mesh
+    // out of the caches and took 5-10% longer).
     const tetcast::Isa isas[2] = {tetcast::Isa::scalar, tetcast::Isa::automatic};
     std::string names[2];
     std::vector<double> vtk_seconds, seconds[2], ratios[2];
     tetcast::FrameBuffers buffers[2];  // as the mapper keeps them, and VTK its own
     for (int k = 0; k < a.frames; ++k) {
+      vtk.frame();
       vtk_seconds.push_back(vtk.frame());
       for (int n = 0; n < 2; ++n) {
         opt.isa = isas[n];
+        tetcast::render(*pm, opt, buffers[n]);
         tetcast::RenderResult r = tetcast::render(*pm, opt, buffers[n]);
         seconds[n].push_back(r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s);
         ratios[n].push_back(vtk_seconds.back() / seconds[n].back());
@@ -222,11 +228,12 @@ int main(int argc, char** argv) {
     }
     if (!a.vtk_image.empty()) tetcast::write_image(vtk.image(), a.vtk_image);
 
-    std::printf("%-34s %12s %12s\n", "renderer", "median s", "first s");
-    std::printf("%-34s %12.4f %12.4f\n", "VTK Bunyk ray cast (linear)", median(vtk_seconds), vtk_seconds.front());
+    auto slowest = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+    std::printf("%-34s %12s %12s\n", "renderer", "median s", "slowest s");
+    std::printf("%-34s %12.4f %12.4f\n", "VTK Bunyk ray cast (linear)", median(vtk_seconds), slowest(vtk_seconds));
     for (int n = 0; n < 2; ++n)
       std::printf("%-34s %12.4f %12.4f   VTK / tetcast = %.1f (rounds %.1f .. %.1f)\n", ("tetcast " + names[n]).c_str(),
-                  median(seconds[n]), seconds[n].front(), median(ratios[n]),
+                  median(seconds[n]), slowest(seconds[n]), median(ratios[n]),
                   *std::min_element(ratios[n].begin(), ratios[n].end()),
                   *std::max_element(ratios[n].begin(), ratios[n].end()));
     return 0;
