@@ -8,6 +8,7 @@
 //
 //   tetcast_vtk_compare MESH.vtk [--size N] [--view-dir X,Y,Z] [--frames K]
 //                       [--unit-distance U] [--vtk-image OUT.png]
+// (K rounds, each with two frames of every renderer, the second timed.)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -71,6 +72,7 @@ Args parse(int argc, char** argv) {
     else throw tetcast::Error("unknown argument " + s);
   }
   if (a.mesh.empty()) throw tetcast::Error("usage: tetcast_vtk_compare MESH.vtk [options]");
+  if (a.frames < 1) throw tetcast::Error("--frames: at least 1 round");
   return a;
 }
 

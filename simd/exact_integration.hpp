@@ -56,8 +56,10 @@ inline void transmittance(typename Pack<W>::I mask, typename Pack<W>::F d, typen
 // Psi = \int_0^1 exp(-(a u + b u^2)) du near a = b = 0:
 // sum over j, k of (-a)^j (-b)^k / (j! k! (j + 2k + 1)), kept to the terms
 // that can exceed 3e-10 for a <= max_a, |b| <= max_b (float rounding is
-// 6e-8). Two regions: the small one covers most pieces of fine meshes
-// with 23 terms of the large one's 51; the large one keeps the closed form
+// 6e-8; the terms left out add up to at most about 1e-9, 3e-8 of Psi -
+// zeta at the small region's corner a = 0.1, b = -0.05). Two regions: the
+// small one covers most pieces of fine meshes with 23 terms of the large
+// one's 51; the large one keeps the closed form
 // away from its cancellation near a = b = 0. (A packet with a lane beyond
 // the small region takes the large one, a branch that mispredicts: a small
 // region of 0.05 by 0.025 with 19 terms had Combustion's exact walk 2%

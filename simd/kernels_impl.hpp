@@ -322,11 +322,17 @@ struct TransferPack {
   }
   void at(typename Pack<W>::F s, typename Pack<W>::F out[4]) const { at(s, count_below(s, false), out); }
   // The same for one value (a lane entering the mesh), in scalar code.
-  // (Every point compared, without a branch on the result: the loop's
-  // length is the same for every ray, and its exit is predicted.)
+  // Up to 32 points, every point compared without a branch on the
+  // result: the loop's length is the same for every ray, and its exit is
+  // predicted (AVX2's exact walk 3.5% faster than stopping at the first
+  // point above s). Beyond, stopping there.
   int count_below(float s) const {
     int c = 0;
-    for (int p = 0; p < points; ++p) c += lo.data[p] <= s;
+    if (points <= 32) {
+      for (int p = 0; p < points; ++p) c += lo.data[p] <= s;
+    } else {
+      while (c < points && lo.data[c] <= s) ++c;
+    }
     return c;
   }
   void at(float s, int below, float out[4]) const {
@@ -660,7 +666,7 @@ class TileWalker {
         const int local = (j - rect_.y0) * kTileSize + (i - rect_.x0);
         const size_t p = size_t(j) * in_.image_width + i;
         const uint64_t q = list_slot(i, j, in_.image_width);
-        out_.flags[local] = 0;
+        out_.flags[local] = 0;  // (and stays 0 where skipped: cast_packets counts on it)
         for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = 0;
         if (out_.depth) out_.depth[local] = __builtin_inff();
         if (in_.skip && in_.skip[p]) continue;
@@ -945,7 +951,7 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // traversal decided, known before the integration is done, and one on
   // the opacity, which waits for it. As one branch, a lane leaving the
   // mesh (in about one step in five) was found mispredicted only at the
-  // end of the integration: AVX-512's exact walk 5-6% slower, paper 2%.
+  // end of the integration: AVX-512's exact walk 3-6% slower, paper 1-2%.
   // (AVX2's exact walk, with its integration out of line, was 0.6-1%
   // faster with one branch; its paper walk 0.5-2% slower.)
   if constexpr (W == 16 || !Integration::kExact) {

@@ -210,7 +210,9 @@ void check_view(Isa isa, const PreparedMesh& pm, const Camera& camera, const std
     EXPECT_EQ(p.stats.lost_pixels, 0u) << label << " [" << s.name << "]";
     EXPECT_EQ(p.stats.fallback_pixels, 0u) << label << " [" << s.name << "]";
     EXPECT_EQ(p.stats.redone_pixels, 0u) << label << " [" << s.name << "]";
-    // The pixels counted from the kernels' flags, as the scalar path counts them.
+    // The pixels counted from the kernels' flags, as the scalar path counts
+    // them (in these views no silhouette pixel is decided differently by
+    // the float and the double lists).
     EXPECT_EQ(p.stats.active_pixels, q.stats.active_pixels) << label << " [" << s.name << "]";
     EXPECT_EQ(p.stats.overlapping_pixels, q.stats.overlapping_pixels) << label << " [" << s.name << "]";
     double vs_reference = 0;
@@ -328,6 +330,45 @@ TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
           << ": " << rgba[4 * k + ch] << " vs " << want[ch];
     }
   }
+}
+
+// Pieces of optical depth 0.01 to 0.6 within one segment of the transfer
+// function, attenuation rising and falling: across the series' small
+// region (to 0.1), its large one (to 0.5) and the closed form beyond,
+// opacity and colour keep their relative precision. (Float arithmetic
+// leaves about 2e-6; the small series used up to 0.5, a mutation for the
+// check only, left 1.1e-5.)
+TEST_P(PacketTest, MidDepthPiecesKeepRelativePrecision) {
+  RenderOptions o;
+  o.integrator = Integrator::exact;
+  const IntegratorOnly walk(o);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const size_t n = 4000;
+  std::vector<float> s0(n), s1(n), len(n), rgba(4 * n, 0.0f);
+  for (size_t k = 0; k < n; ++k) {
+    // Inside the default function's segment 127.5 .. 191.25 (attenuation
+    // 0.3 .. 0.6 per unit), so the piece is the segment.
+    s0[k] = float(130 + 59 * unit(rng));
+    s1[k] = float(130 + 59 * unit(rng));
+    const double attenuation = o.transfer.at(s0[k]).a;
+    len[k] = float(std::pow(10.0, -2 + 1.78 * unit(rng)) / attenuation);  // a = 0.01 .. 0.6
+  }
+  kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(n), rgba.data());
+  double worst = 0;
+  for (size_t k = 0; k < n; ++k) {
+    RayColor c;
+    integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
+    const double want[4] = {c.r, c.g, c.b, c.a};
+    for (int ch = 0; ch < 4; ++ch) {
+      if (want[ch] < 1e-30) continue;
+      const double err = std::abs(rgba[4 * k + ch] - want[ch]) / want[ch];
+      worst = std::max(worst, err);
+      ASSERT_LE(err, 5e-6) << "segment " << k << " s " << s0[k] << " -> " << s1[k] << " length " << len[k]
+                           << " channel " << ch << ": " << rgba[4 * k + ch] << " vs " << want[ch];
+    }
+  }
+  std::cout << "[packets " << isa_name(GetParam()) << "] mid-depth pieces: worst relative error " << worst << "\n";
 }
 
 // Non-finite scalars must end the piece loop (a hang here would be the
