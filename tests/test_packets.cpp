@@ -302,34 +302,48 @@ struct IntegratorOnly {
   const simd::WalkInputs& inputs() const { return walk.inputs(); }
 };
 
+// Segments integrated by `kernels` against the scalar exact integrator
+// (double): the largest relative error of the channels that are not zero,
+// each expected within `bound` (the first beyond it ends the comparison).
+double exact_relative_error(const simd::PacketKernels& kernels, const RenderOptions& o,
+                            const std::vector<float>& s0, const std::vector<float>& s1,
+                            const std::vector<float>& len, double bound) {
+  const IntegratorOnly walk(o);
+  std::vector<float> rgba(4 * s0.size(), 0.0f);
+  kernels.integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(s0.size()), rgba.data());
+  double worst = 0;
+  for (size_t k = 0; k < s0.size(); ++k) {
+    RayColor c;
+    integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
+    const double want[4] = {c.r, c.g, c.b, c.a};
+    for (int ch = 0; ch < 4; ++ch) {
+      if (want[ch] < 1e-30) continue;
+      const double err = std::abs(rgba[4 * k + ch] - want[ch]) / want[ch];
+      worst = std::max(worst, err);
+      EXPECT_LE(err, bound) << "segment " << k << " s " << s0[k] << " -> " << s1[k] << " length " << len[k]
+                            << " channel " << ch << ": " << rgba[4 * k + ch] << " vs " << want[ch];
+      if (err > bound) return worst;
+    }
+  }
+  return worst;
+}
+
 // Thin pieces (optical depths 1e-9 to 1e-3, the most common in fine
 // meshes): opacity and colour must keep their relative precision, not
 // only be small.
 TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
   RenderOptions o;
   o.integrator = Integrator::exact;
-  const IntegratorOnly walk(o);
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> scalar(0, 255), unit(0, 1);
   const size_t n = 2000;
-  std::vector<float> s0(n), s1(n), len(n), rgba(4 * n, 0.0f);
+  std::vector<float> s0(n), s1(n), len(n);
   for (size_t k = 0; k < n; ++k) {
     s0[k] = float(100 + 155 * unit(rng));  // attenuation 0.3 to 1 there
     s1[k] = k % 2 ? s0[k] : float(scalar(rng));
     len[k] = float(std::pow(10.0, -9 + 6 * unit(rng)));
   }
-  kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(n), rgba.data());
-  for (size_t k = 0; k < n; ++k) {
-    RayColor c;
-    integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
-    const double want[4] = {c.r, c.g, c.b, c.a};
-    for (int ch = 0; ch < 4; ++ch) {
-      if (want[ch] < 1e-30) continue;
-      ASSERT_LE(std::abs(rgba[4 * k + ch] - want[ch]) / want[ch], 1e-4)
-          << "segment " << k << " s " << s0[k] << " -> " << s1[k] << " length " << len[k] << " channel " << ch
-          << ": " << rgba[4 * k + ch] << " vs " << want[ch];
-    }
-  }
+  exact_relative_error(kernels(), o, s0, s1, len, 1e-4);
 }
 
 // Pieces of optical depth 0.01 to 0.6 within one segment of the transfer
@@ -341,11 +355,10 @@ TEST_P(PacketTest, ThinPiecesKeepRelativePrecision) {
 TEST_P(PacketTest, MidDepthPiecesKeepRelativePrecision) {
   RenderOptions o;
   o.integrator = Integrator::exact;
-  const IntegratorOnly walk(o);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> unit(0, 1);
   const size_t n = 4000;
-  std::vector<float> s0(n), s1(n), len(n), rgba(4 * n, 0.0f);
+  std::vector<float> s0(n), s1(n), len(n);
   for (size_t k = 0; k < n; ++k) {
     // Inside the default function's segment 127.5 .. 191.25 (attenuation
     // 0.3 .. 0.6 per unit), so the piece is the segment.
@@ -354,20 +367,7 @@ TEST_P(PacketTest, MidDepthPiecesKeepRelativePrecision) {
     const double attenuation = o.transfer.at(s0[k]).a;
     len[k] = float(std::pow(10.0, -2 + 1.78 * unit(rng)) / attenuation);  // a = 0.01 .. 0.6
   }
-  kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(n), rgba.data());
-  double worst = 0;
-  for (size_t k = 0; k < n; ++k) {
-    RayColor c;
-    integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
-    const double want[4] = {c.r, c.g, c.b, c.a};
-    for (int ch = 0; ch < 4; ++ch) {
-      if (want[ch] < 1e-30) continue;
-      const double err = std::abs(rgba[4 * k + ch] - want[ch]) / want[ch];
-      worst = std::max(worst, err);
-      ASSERT_LE(err, 5e-6) << "segment " << k << " s " << s0[k] << " -> " << s1[k] << " length " << len[k]
-                           << " channel " << ch << ": " << rgba[4 * k + ch] << " vs " << want[ch];
-    }
-  }
+  const double worst = exact_relative_error(kernels(), o, s0, s1, len, 5e-6);
   std::cout << "[packets " << isa_name(GetParam()) << "] mid-depth pieces: worst relative error " << worst << "\n";
 }
 
