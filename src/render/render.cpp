@@ -680,18 +680,32 @@ FrameBuffers::~FrameBuffers() = default;
 FrameBuffers::FrameBuffers(FrameBuffers&&) noexcept = default;
 FrameBuffers& FrameBuffers::operator=(FrameBuffers&&) noexcept = default;
 
+namespace {
+
+// The arrays for one user at a time: `arrays` is null where there are none
+// or another holds them.
+struct ArraysClaim {
+  FrameBuffers::Arrays* arrays;
+  explicit ArraysClaim(FrameBuffers::Arrays* a) : arrays(a && !a->busy.exchange(true) ? a : nullptr) {}
+  ~ArraysClaim() {
+    if (arrays) arrays->busy = false;
+  }
+  ArraysClaim(const ArraysClaim&) = delete;
+  ArraysClaim& operator=(const ArraysClaim&) = delete;
+};
+
+}  // namespace
+
 uint64_t FrameBuffers::bytes() const {
-  if (!arrays_ || arrays_->busy.exchange(true)) return 0;
-  const uint64_t n = arrays_->room();
-  arrays_->busy = false;
-  return n;
+  const ArraysClaim claim(arrays_.get());
+  return claim.arrays ? claim.arrays->room() : 0;
 }
 
 bool FrameBuffers::release() {
-  if (!arrays_ || arrays_->busy.exchange(true)) return false;
-  arrays_->packets = {};
-  arrays_->scalar = {};
-  arrays_->busy = false;
+  const ArraysClaim claim(arrays_.get());
+  if (!claim.arrays) return false;
+  claim.arrays->packets = {};
+  claim.arrays->scalar = {};
   return true;
 }
 
@@ -766,13 +780,8 @@ RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, Fr
 RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) { return render_checked(pm, opt, nullptr); }
 
 RenderResult render(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers& buffers) {
-  FrameBuffers::Arrays* arrays = buffers.arrays_.get();
-  if (!arrays || arrays->busy.exchange(true)) return render_checked(pm, opt, nullptr);  // in use: own arrays
-  struct Done {
-    FrameBuffers::Arrays* a;
-    ~Done() { a->busy = false; }
-  } done{arrays};
-  return render_checked(pm, opt, arrays);
+  const ArraysClaim claim(buffers.arrays_.get());
+  return render_checked(pm, opt, claim.arrays);  // (in use elsewhere: null, the frame's own arrays)
 }
 
 namespace {

@@ -193,10 +193,10 @@ NearZone build_near_zone(const PreparedMesh& pm, const ViewFrame& f) {
   // Found in tet order: sorting by pixel keeps that order within a pixel.
   std::stable_sort(zone.more_starts.begin(), zone.more_starts.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (uint32_t handle : pm.connectivity.boundary_faces) {
-    const uint32_t* v = &m.tets[4 * handle_tet(handle)];
-    const int* fv = kFaceVertices[handle_face(handle)];
-    const uint32_t w[3] = {v[fv[0]], v[fv[1]], v[fv[2]]};
+  const Connectivity& c = pm.connectivity;
+  for (size_t k = 0; k < c.boundary_faces.size(); ++k) {
+    const uint32_t handle = c.boundary_faces[k];
+    const uint32_t* w = &c.boundary_points[3 * k];  // the face's points, outward order
     const int before = zone.before_near[w[0]] + zone.before_near[w[1]] + zone.before_near[w[2]];
     if (before == 0 || before == 3) continue;  // in the lists, or never reached
     const double d[3] = {depth[w[0]], depth[w[1]], depth[w[2]]};
