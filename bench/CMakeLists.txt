@@ -32,7 +32,7 @@ find_package(VTK 9 QUIET COMPONENTS CommonCore IOLegacy RenderingCore RenderingV
 if(VTK_FOUND)
   add_executable(tetcast_vtk_compare vtk_compare.cpp)
   target_include_directories(tetcast_vtk_compare PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
-  target_link_libraries(tetcast_vtk_compare PRIVATE tetcast ${VTK_LIBRARIES})
+  target_link_libraries(tetcast_vtk_compare PRIVATE tetcast CLI11::CLI11 ${VTK_LIBRARIES})
   vtk_module_autoinit(TARGETS tetcast_vtk_compare MODULES ${VTK_LIBRARIES})
   message(STATUS "VTK ${VTK_VERSION} found: building tetcast_vtk_compare")
   # ParaView's bundled VTK (what the set-up installs) is a Debug build,

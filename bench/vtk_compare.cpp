@@ -14,8 +14,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <CLI/CLI.hpp>
 
 #include <vtkCamera.h>
 #include <vtkColorTransferFunction.h>
@@ -52,27 +55,32 @@ struct Args {
   double unit_distance = 1;
 };
 
-Args parse(int argc, char** argv) {
+// The arguments by CLI11 (as tetcast's own command line); std::nullopt
+// after --help, or where they are wrong (CLI11 has said why).
+std::optional<Args> parse(int argc, char** argv, int& exit_code) {
   Args a;
-  for (int k = 1; k < argc; ++k) {
-    std::string s = argv[k];
-    auto next = [&]() -> std::string {
-      if (k + 1 >= argc) throw tetcast::Error(s + " needs a value");
-      return argv[++k];
-    };
-    if (s == "--size") a.size = std::stoi(next());
-    else if (s == "--frames") a.frames = std::stoi(next());
-    else if (s == "--unit-distance") a.unit_distance = std::stod(next());
-    else if (s == "--vtk-image") a.vtk_image = next();
-    else if (s == "--view-dir") {
-      std::string v = next();
-      if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &a.view[0], &a.view[1], &a.view[2]) != 3)
-        throw tetcast::Error("--view-dir: '" + v + "' is not X,Y,Z");
-    } else if (a.mesh.empty()) a.mesh = s;
-    else throw tetcast::Error("unknown argument " + s);
+  std::vector<double> view(a.view, a.view + 3);
+  CLI::App app{"tetcast beside VTK's Bunyk ray caster, one thread each"};
+  app.add_option("mesh", a.mesh, "Legacy VTK file (tetcast convert writes one)")->required();
+  app.add_option("--size", a.size, "Image size")->check(CLI::Range(1, 16384))->capture_default_str();
+  app.add_option("--frames", a.frames, "Rounds, each with two frames of every renderer, the second timed")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--unit-distance", a.unit_distance, "Attenuation is per this distance (> 0)")
+      ->capture_default_str();
+  app.add_option("--view-dir", view, "Direction the rays travel, X,Y,Z")->delimiter(',')->expected(3);
+  app.add_option("--vtk-image", a.vtk_image, "Write VTK's image here");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    exit_code = app.exit(e);
+    return std::nullopt;
   }
-  if (a.mesh.empty()) throw tetcast::Error("usage: tetcast_vtk_compare MESH.vtk [options]");
-  if (a.frames < 1) throw tetcast::Error("--frames: at least 1 round");
+  if (!(a.unit_distance > 0)) {
+    std::fprintf(stderr, "--unit-distance: %g is not above 0\n", a.unit_distance);
+    exit_code = 1;
+    return std::nullopt;
+  }
+  std::copy(view.begin(), view.end(), a.view);
   return a;
 }
 
@@ -181,7 +189,10 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   try {
-    const Args a = parse(argc, argv);
+    int exit_code = 0;
+    const std::optional<Args> parsed = parse(argc, argv, exit_code);
+    if (!parsed) return exit_code;
+    const Args& a = *parsed;
     tetcast::TetMesh mesh = tetcast::load_mesh(a.mesh);
     auto pm = tetcast::prepare(std::move(mesh), 1);
     const tetcast::MeshInfo info = tetcast::mesh_info(*pm);
