@@ -22,6 +22,23 @@ constexpr int kGroups = 2;
 // vertex (the same table as connectivity's kFaceVertices).
 constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 
+// Tables of 16 small values, read per lane by lut16:
+// kFace[f][m] at 4f + m, the place m of vertex a in kFace[f] at 4f + a,
+// and x mod 3 at x.
+template <class Entry>
+constexpr ByteTable16 byte_table(Entry entry) {
+  ByteTable16 t{};
+  for (int x = 0; x < 16; ++x) t.v[x] = uint8_t(entry(x));
+  return t;
+}
+constexpr ByteTable16 kFaceVertex = byte_table([](int x) { return x % 4 < 3 ? kFace[x / 4][x % 4] : 0; });
+constexpr ByteTable16 kFacePlace = byte_table([](int x) {
+  for (int m = 0; m < 3; ++m)
+    if (kFace[x / 4][m] == x % 4) return m;
+  return 0;
+});
+constexpr ByteTable16 kMod3 = byte_table([](int x) { return x % 3; });
+
 // ---------------------------------------------------------------------------
 // The edge test, W pixels at a time.
 //
@@ -580,10 +597,10 @@ struct Lanes {
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at value
   I below{};     // how many transfer function control points are <= value
-  // The tet's point opposite the entry face, known before the tet's row
-  // is read (from the link that led here, WalkInputs::links; checked
-  // against the row).
-  I d{};
+  // The tet's point opposite the entry face (from the link that led here,
+  // WalkInputs::links), and where the entry face's slots are in the tet:
+  // slot s holds vertex kFace[face][(rot + s) mod 3].
+  I d{}, rot{};
   RowIndex<W> tet_rows, d_rows;  // tet and d, taken out of the vectors (see prefetch())
   // The entry face's points in three slots, in the tet's outward order up
   // to rotation: the previous exit face, or the list entry's face (see
@@ -715,6 +732,7 @@ class TileWalker {
     L.tet[k] = int32_t(tet);
     L.face[k] = int32_t(f);
     L.d[k] = int32_t(in_.tets[4 * tet + f]);
+    L.rot[k] = 0;
     L.z[k] = float(e.depth);
     L.steps[k] = 0;
     // The scalar at the entry point, interpolated on the entry face.
@@ -806,7 +824,6 @@ class TileWalker {
     if (!in_.prefetch) return;
     for (int k = 0; k < W; ++k) {
       const size_t row = 4 * size_t(uint32_t(L.tet_rows.at[k]));
-      __builtin_prefetch(in_.tets + row);
       __builtin_prefetch(in_.links + 2 * row);
       __builtin_prefetch(in_.screen.rows + 4 * size_t(uint32_t(L.d_rows.at[k])));
     }
@@ -825,22 +842,15 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // slots (a face shared by two tets has the same points in opposite
   // orders), so the only new point is d, opposite the entry face, and it
   // came with the link that led here: its row is read beside the tet's
-  // row of points and its row of links (one load per lane and row,
-  // cheaper than gathers), not after them.
-  I v[4], links[8];
+  // row of links (one load per lane and row, cheaper than gathers), not
+  // after it. The tet's own row of points is not read: the slots' places
+  // in the tet (rot) say which link to take.
+  I links[8];
   F d4[4];
   load_rows4<W>(sp.rows, L.d_rows, d4);
-  load_rows4<W>(in_.tets, L.tet_rows, v);
   load_rows8<W>(in_.links, L.tet_rows, links);
   const I *nb = links, *op = links + 4;
-  const I f0 = L.face == 0, f1 = L.face == 1, f2 = L.face == 2;
   const I id = L.d;
-  // d must be the tet's point opposite the entry face, and the entry
-  // face's first point (kFace[face][0]) must be in a slot, or the links
-  // led somewhere else.
-  const I first = f0 ? v[1] : v[0];
-  const I consistent = (id == (f0 ? v[0] : f1 ? v[1] : f2 ? v[2] : v[3])) &
-                       ((first == L.entry_id[0]) | (first == L.entry_id[1]) | (first == L.entry_id[2]));
   const F xd = d4[0], yd = d4[1], zd = d4[2], sd = d4[3];
   const F rxd = xd - L.px, ryd = yd - L.py;
   const Edge<W> da = walk_edge<W>(sp, L.live, id, rxd, ryd, L.entry_id[0], L.entry_x[0], L.entry_y[0], L.px, L.py);
@@ -849,11 +859,22 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // Slots a, b, c = 0, 1, 2. The exit is the face opposite slot j's point;
   // the next tet is the neighbour across from that point.
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg, exit_c = db.pos & da.neg;
-  const I found = L.live & consistent & (exit_a | exit_b | exit_c);
-  const I opposite = exit_a ? L.entry_id[0] : exit_b ? L.entry_id[1] : L.entry_id[2];
-  const I at0 = opposite == v[0], at1 = opposite == v[1], at2 = opposite == v[2];
+  // Slot j's point is the tet's vertex k; the link across face k gives the
+  // next tet, its new point d_next and its rotation of the shared face
+  // (Connectivity::links): d moves into slot j, and is vertex place(k, face)
+  // of kFace[k], so in the next tet slot s holds vertex
+  // kFace[next face][(rotation - place - j + s) mod 3].
+  const I j = (exit_b & 1) | (exit_c & 2);  // (at most one exit is set)
+  const I k = lut16<W>(kFaceVertex, 4 * L.face + lut16<W>(kMod3, L.rot + j));
+  const I at0 = k == 0, at1 = k == 1, at2 = k == 2;
   const I next = at0 ? nb[0] : at1 ? nb[1] : at2 ? nb[2] : nb[3];
-  const I d_next = at0 ? op[0] : at1 ? op[1] : at2 ? op[2] : op[3];  // 0 on the boundary
+  const I second = at0 ? op[0] : at1 ? op[1] : at2 ? op[2] : op[3];  // 0 on the boundary
+  const I d_next = second & int32_t(kLinkPointMask);
+  const I rotation = (second >> kLinkPointBits) & 3;
+  const I rot_next = lut16<W>(kMod3, rotation - lut16<W>(kFacePlace, 4 * k + L.face) - j + 6);
+  // (A rotation of 3: the link's tets do not list the face in opposite
+  // orders, never so between kept tets; the ray is redone.)
+  const I found = L.live & (exit_a | exit_b | exit_c) & (rotation != 3);
 
   // The exit face is the entry face with d in slot j: the next tet's entry
   // face, in its outward order up to rotation. Its edge values at the pixel
@@ -941,6 +962,7 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   L.tet = ok ? (next >> 2) & 0x3FFFFFFF : L.tet;
   L.face = ok ? next & 3 : L.face;
   L.d = ok ? d_next : L.d;
+  L.rot = rot_next;  // (lanes not ok are retired, lanes entering anew start at 0)
   L.steps += 1;
   const I leave = ok & (next == -1);
   const I opaque = ok & (L.color[3] >= in_.max_alpha);

@@ -88,11 +88,17 @@ struct TransferTable {
   const float *dr, *dg, *db, *da;
 };
 
+// The second halves of WalkInputs::links: the point in the low bits, the
+// neighbour's rotation of the shared face above them.
+inline constexpr int kLinkPointBits = 30;
+inline constexpr uint32_t kLinkPointMask = (uint32_t(1) << kLinkPointBits) - 1;
+
 struct WalkInputs {
   ScreenF screen;
-  const uint32_t* tets;        // 4 point indices per tet, positively oriented
+  const uint32_t* tets;        // 4 point indices per tet, positively oriented (read on entry)
   // 8 per tet: 4 face handles (or 0xFFFFFFFF), then the point of each
-  // neighbour off the shared face (Connectivity::links)
+  // neighbour off the shared face and its rotation of the face
+  // (Connectivity::links)
   const uint32_t* links;
   const uint32_t* list_offset; // pixel lists: prefix sums, one per list slot + 1
   const PixelEntry* entries;
@@ -128,7 +134,7 @@ struct WalkInputs {
   // Bit t of near_tets[t / 32]: tet t is near (view/near_zone.hpp), and a
   // ray about to enter it is flagged kPixelRedo; null: none is.
   const uint32_t* near_tets = nullptr;
-  // Prefetch each lane's next rows (tet, links, the new point's screen
+  // Prefetch each lane's next rows (links, the new point's screen
   // row) during the step (PacketWalk decides: it pays only where the rows
   // do not fit the cache).
   bool prefetch = true;

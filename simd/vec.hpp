@@ -227,6 +227,33 @@ struct SmallTable {
   }
 };
 
+// A table of 16 bytes, read per lane by lut16.
+struct ByteTable16 {
+  uint8_t v[16];
+};
+
+// table.v[index] in every lane, for indices 0..15 and values 0..3. AVX2
+// and SSE4: one byte shuffle (the table in every 128-bit part; the high
+// control bit zeroes the lane's upper bytes). AVX-512: the table as 2-bit
+// fields of one word, shifted by a per-lane count. (Measured in the walk:
+// SSE4, which has no per-lane shift, lost a fifth of its speed to shifts;
+// AVX-512's exact walk was 4-6% faster with them than with the shuffle,
+// AVX2's the same either way.)
+template <int W>
+inline typename Pack<W>::I lut16(const ByteTable16& table, typename Pack<W>::I index) {
+  using I = typename Pack<W>::I;
+  if constexpr (W == 16) {
+    uint32_t word = 0;  // (a constant: the tables are)
+    for (int x = 0; x < 16; ++x) word |= uint32_t(table.v[x] & 3) << (2 * x);
+    return (splat<I>(int32_t(word)) >> (index + index)) & 3;  // (bits 2x, 2x + 1: never the sign's)
+  } else {
+    const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(table.v));
+    const I control = index | int32_t(0x80808000u);
+    if constexpr (W == 8) return I(_mm256_shuffle_epi8(_mm256_broadcastsi128_si256(t), __m256i(control)));
+    else return I(_mm_shuffle_epi8(t, __m128i(control)));
+  }
+}
+
 // a * b + c in one rounding where the instruction set has it. The library
 // is built without contraction (-ffp-contract=off: the exact predicates
 // need every product rounded), so the polynomial chains ask for it here.

@@ -55,14 +55,26 @@ TEST(Connectivity, StructuredGridsMatchFormula) {
   }
 }
 
-// The neighbour's point off each face, as Connectivity::opposite gives
-// it: 0 on the boundary, else the other tet's fourth point.
+// The second half of each link: 0 on the boundary, else the other tet's
+// point off the face and a rotation r under which every point of the face
+// is where the walk takes it to be, kFaceVertices[f][i] of this tet being
+// kFaceVertices[g][(r - i) mod 3] of the other.
 void expect_opposite_points(const PreparedMesh& pm) {
   const Connectivity& c = pm.connectivity;
   for (uint32_t h = 0; h < c.handles(); ++h) {
     const uint32_t other = c.neighbor(h);
-    ASSERT_EQ(c.opposite(h), other == kNoNeighbor ? 0u : pm.mesh.tets[4 * handle_tet(other) + handle_face(other)])
-        << "handle " << h;
+    if (other == kNoNeighbor) {
+      ASSERT_EQ(c.opposite(h), 0u) << "handle " << h;
+      continue;
+    }
+    const uint32_t* mine = &pm.mesh.tets[4 * handle_tet(h)];
+    const uint32_t* theirs = &pm.mesh.tets[4 * handle_tet(other)];
+    ASSERT_EQ(link_point(c.opposite(h)), theirs[handle_face(other)]) << "handle " << h;
+    const uint32_t r = link_rotation(c.opposite(h));
+    ASSERT_LT(r, 3u) << "handle " << h;
+    for (uint32_t i = 0; i < 3; ++i)
+      ASSERT_EQ(mine[kFaceVertices[handle_face(h)][i]], theirs[kFaceVertices[handle_face(other)][(r + 3 - i) % 3]])
+          << "handle " << h << ", vertex " << i;
   }
 }
 

@@ -230,13 +230,12 @@ TEST(Hostile, TetInsideOnePixel) {
 // A neighbour table that sends the walk round in a circle (as a corrupt
 // prepared mesh would) cannot make it run forever: the step bound ends
 // the ray, which is counted as lost and filled, and render returns. (The
-// packet walk hands such rays to the scalar path, at once where its
-// checks of the links fail, else at its own step bound.)
+// packet walk hands such rays to the scalar path at its own step bound.)
 TEST(Hostile, WalkStepBoundEndsACycle) {
   auto pm = std::const_pointer_cast<PreparedMesh>(prepare(test::unit_cube_grid(3)));
   // Every face of tet 0 leads back into tet 0 through its face 0, whose
-  // point off it is tet 0's point 0 (so the packet walk's check of the new
-  // point passes, and some rays circle until its own step bound).
+  // point off it is tet 0's point 0 (so some rays of the packet walk circle
+  // until its step bound).
   for (int f = 0; f < 4; ++f) {
     pm->connectivity.neighbor(face_handle(0, f)) = face_handle(0, 0);
     pm->connectivity.opposite(face_handle(0, f)) = pm->mesh.tets[0];

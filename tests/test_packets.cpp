@@ -476,20 +476,19 @@ TEST_P(PacketTest, PrefetchingWalkGivesTheSameTiles) {
   EXPECT_GT(active, 1000u);
 }
 
-// The walk takes a tet's new point from the link that led into it
-// (Connectivity::links) and checks it against the tet's own row: links
-// whose points are wrong (here a point of the shared face instead of the
-// one off it) only send those rays to the scalar path, and the image is
-// the one of the intact mesh.
-TEST_P(PacketTest, WrongPointsInTheLinksAreRedone) {
+// The walk takes a tet's new point and where the shared face's points are
+// in it from the link that led into it (Connectivity::links), without
+// reading the tet's row. A link marked as having no rotation (the tets do
+// not list the face in opposite orders) only sends those rays to the
+// scalar path, and the image is the one of the intact mesh.
+TEST_P(PacketTest, LinksWithoutARotationAreRedone) {
   auto intact = prepare(unit_cube_grid(6));
   PreparedMesh broken = *intact;
   uint32_t changed = 0;
   for (uint32_t h = 0; h < broken.connectivity.handles(); h += 5) {
-    const uint32_t other = broken.connectivity.neighbor(h);
-    if (other == kNoNeighbor) continue;
-    const uint32_t on_face = broken.mesh.tets[4 * handle_tet(other) + (handle_face(other) + 1) % 4];
-    broken.connectivity.opposite(h) = on_face;
+    if (broken.connectivity.neighbor(h) == kNoNeighbor) continue;
+    uint32_t& second = broken.connectivity.opposite(h);
+    second = link_point(second) | kNoRotation << kPointBits;
     ++changed;
   }
   ASSERT_GT(changed, 100u);

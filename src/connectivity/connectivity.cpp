@@ -443,6 +443,9 @@ Connectivity build_connectivity(TetMesh& mesh) {
   if (mesh.tet_count() >= (1u << 30))
     throw Error(mesh.source + ": too many tets (" + std::to_string(mesh.tet_count()) +
                 "); at most 2^30 are supported");
+  if (mesh.point_count() > kMaxPoints)
+    throw Error(mesh.source + ": too many points (" + std::to_string(mesh.point_count()) +
+                "); at most 2^30 are supported");
   Connectivity conn;
   conn.input_tets = mesh.tet_count();
   std::vector<uint8_t> state = orient_tets(mesh, conn);
@@ -485,11 +488,30 @@ std::vector<uint32_t> boundary_handles(const Connectivity& conn) {
 
 }  // namespace
 
+namespace {
+
+// The second half of link h (Connectivity::links): the point of `other`
+// off the shared triangle, and the rotation with which `other` lists it.
+uint32_t second_half(const TetMesh& mesh, uint32_t h, uint32_t other) {
+  const uint32_t* mine = &mesh.tets[4 * size_t(handle_tet(h))];
+  const uint32_t* theirs = &mesh.tets[4 * size_t(handle_tet(other))];
+  const int* face = kFaceVertices[handle_face(h)];
+  const int* other_face = kFaceVertices[handle_face(other)];
+  uint32_t rotation = kNoRotation;
+  for (uint32_t r = 0; r < 3; ++r)
+    if (theirs[other_face[r]] == mine[face[0]] && theirs[other_face[(r + 2) % 3]] == mine[face[1]] &&
+        theirs[other_face[(r + 1) % 3]] == mine[face[2]])
+      rotation = r;
+  return theirs[handle_face(other)] | rotation << kPointBits;
+}
+
+}  // namespace
+
 void complete_links(const TetMesh& mesh, Connectivity& conn) {
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(conn.handles()), 1 << 14), [&](auto range) {
     for (uint32_t h = range.begin(); h != range.end(); ++h) {
       const uint32_t other = conn.neighbor(h);
-      conn.opposite(h) = other == kNoNeighbor ? 0 : mesh.tets[4 * size_t(handle_tet(other)) + handle_face(other)];
+      conn.opposite(h) = other == kNoNeighbor ? 0 : second_half(mesh, h, other);
     }
   });
   conn.boundary_faces = boundary_handles(conn);

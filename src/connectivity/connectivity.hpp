@@ -26,16 +26,32 @@ inline int handle_face(uint32_t handle) { return int(handle & 3); }
 // row spans two.
 using LinkTable = memory::CacheLineVector<uint32_t>;
 
+// The second half of a link: the other tet's point off the shared
+// triangle in the low 30 bits, and in the top two the rotation r with which
+// that tet lists the triangle. Both tets positively oriented, they list it
+// in opposite orders: vertex kFaceVertices[f][i] of this tet's face f is
+// vertex kFaceVertices[g][(r - i) mod 3] of the other's face g. A walk
+// that knows where its face's points are in one tet thus knows where they
+// are in the next without reading its row. r is 3 where the orders do not
+// match so (never between kept tets; the packet walk redoes such a ray).
+inline constexpr int kPointBits = 30;
+inline constexpr uint32_t kMaxPoints = uint32_t(1) << kPointBits;
+inline constexpr uint32_t kNoRotation = 3;
+inline uint32_t link_point(uint32_t second_half) { return second_half & (kMaxPoints - 1); }
+inline uint32_t link_rotation(uint32_t second_half) { return second_half >> kPointBits; }
+
 struct Connectivity {
   // 8 per tet, one row for a walk to read: for faces 0..3, the handle of
   // the same triangle seen from the tet on the other side (kNoNeighbor on
   // the boundary), then for faces 0..3 that tet's point off the triangle
-  // (0 on the boundary). A walk entering a tet thus knows its new point
-  // with the link that led there, and reads the point's coordinates beside
-  // the tet's rows, not after them.
+  // and its rotation of the triangle (above; 0 on the boundary). A walk
+  // entering a tet thus knows its new point and where the triangle's points
+  // are in the tet with the link that led there, and reads the point's
+  // coordinates beside the link's row, not after it.
   LinkTable links;
   uint32_t neighbor(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
   uint32_t& neighbor(uint32_t h) { return links[8 * size_t(handle_tet(h)) + handle_face(h)]; }
+  // The raw second half (link_point, link_rotation).
   uint32_t opposite(uint32_t h) const { return links[8 * size_t(handle_tet(h)) + 4 + handle_face(h)]; }
   uint32_t& opposite(uint32_t h) { return links[8 * size_t(handle_tet(h)) + 4 + handle_face(h)]; }
   size_t handles() const { return links.size() / 2; }

@@ -7,18 +7,20 @@
 
 namespace tetcast {
 
+static_assert(simd::kLinkPointBits == kPointBits, "the kernels read Connectivity::links' second halves");
+
 namespace {
 
 constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 
-// The walk prefetches its next rows only where the tets' points and
-// neighbours and the screen points take more than this. Measured on Zen 5
-// (32 MB of L3 per CCD), one thread, the walk without prefetches against
-// the walk with them: 4-13% faster with 6.6-7.6 MB (Blunt Fin,
-// Combustion), 10.5 MB and 21 MB of rows, 2% slower with 38 MB, 22-24%
-// slower with 228 MB (docs/performance.md, speed round 7). Those sizes
-// counted 16 bytes of neighbours per tet, before the links' second half
-// (the neighbours' points) joined them; the count stays as measured.
+// The walk prefetches its next rows only where the tets' links and the
+// screen points take more than this. Measured on Zen 5 (32 MB of L3 per
+// CCD), one thread, the walk without prefetches against the walk with
+// them: 4-13% faster with 6.6-7.6 MB (Blunt Fin, Combustion), 10.5 MB and
+// 21 MB of rows, 2% slower with 38 MB, 22-24% slower with 228 MB
+// (docs/performance.md, speed round 7). Those sizes counted 32 bytes per
+// tet (then its points and neighbours), which is again what the walk reads
+// per tet (its links) since round 12.
 constexpr size_t kPrefetchAboveBytes = size_t(32) << 20;
 
 // Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
