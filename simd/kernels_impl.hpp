@@ -644,7 +644,7 @@ class TileWalker {
       : in_(in), rect_(rect), out_(out), transfer_(in.transfer) {}
 
   // kGroups packets in flight, stepped in turn: the walk is a chain of
-  // dependent loads (link -> the tet's rows and its new point's
+  // dependent loads (link -> the next tet's links and its new point's
   // coordinates), and the other packets' chains fill each one's wait.
   void run() {
     queue_pixels();
@@ -813,7 +813,7 @@ class TileWalker {
     }
   }
 
-  // Asks for the rows of the lanes' next tets and points as soon as they
+  // Asks for the rows of the lanes' next links and points as soon as they
   // are known: a prefetch does not hold up the instructions behind it as a
   // load would, so the other packets' steps run while the rows come.
   // (Where the rows are in the cache anyway, the prefetches are only
@@ -859,19 +859,21 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // Slots a, b, c = 0, 1, 2. The exit is the face opposite slot j's point;
   // the next tet is the neighbour across from that point.
   const I exit_a = dc.pos & db.neg, exit_b = da.pos & dc.neg, exit_c = db.pos & da.neg;
-  // Slot j's point is the tet's vertex k; the link across face k gives the
-  // next tet, its new point d_next and its rotation of the shared face
-  // (Connectivity::links): d moves into slot j, and is vertex place(k, face)
-  // of kFace[k], so in the next tet slot s holds vertex
-  // kFace[next face][(rotation - place - j + s) mod 3].
-  const I j = (exit_b & 1) | (exit_c & 2);  // (at most one exit is set)
-  const I k = lut16<W>(kFaceVertex, 4 * L.face + lut16<W>(kMod3, L.rot + j));
-  const I at0 = k == 0, at1 = k == 1, at2 = k == 2;
+  // The exit slot's point is the tet's vertex exit_vertex; the link across
+  // that face gives the next tet, its new point d_next and its rotation of
+  // the shared face (Connectivity::links): d moves into the exit slot, and
+  // is vertex place(exit_vertex, face) of kFace[exit_vertex], so in the
+  // next tet slot s holds vertex
+  // kFace[next face][(rotation - place - exit_slot + s) mod 3].
+  const I exit_slot = (exit_b & 1) | (exit_c & 2);  // (at most one exit is set)
+  const I exit_vertex = lut16<W>(kFaceVertex, 4 * L.face + lut16<W>(kMod3, L.rot + exit_slot));
+  const I at0 = exit_vertex == 0, at1 = exit_vertex == 1, at2 = exit_vertex == 2;
   const I next = at0 ? nb[0] : at1 ? nb[1] : at2 ? nb[2] : nb[3];
   const I second = at0 ? op[0] : at1 ? op[1] : at2 ? op[2] : op[3];  // 0 on the boundary
   const I d_next = second & int32_t(kLinkPointMask);
   const I rotation = (second >> kLinkPointBits) & 3;
-  const I rot_next = lut16<W>(kMod3, rotation - lut16<W>(kFacePlace, 4 * k + L.face) - j + 6);
+  const I place = lut16<W>(kFacePlace, 4 * exit_vertex + L.face);
+  const I rot_next = lut16<W>(kMod3, rotation - place - exit_slot + 6);
   // (A rotation of 3: the link's tets do not list the face in opposite
   // orders, never so between kept tets; the ray is redone.)
   const I found = L.live & (exit_a | exit_b | exit_c) & (rotation != 3);
@@ -887,12 +889,12 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   const F e1 = exit_b ? L.entry_e[1] : exit_a ? -dc.value : da.value;
   const F e2 = exit_c ? L.entry_e[2] : exit_b ? -da.value : db.value;
   const F len2 = exit_a ? vmax(db.len2, dc.len2) : exit_b ? vmax(dc.len2, da.len2) : vmax(da.len2, db.len2);
-  for (int j = 0; j < 3; ++j) {
-    L.entry_id[j] = exits[j] ? id : L.entry_id[j];
-    L.entry_x[j] = exits[j] ? rxd : L.entry_x[j];
-    L.entry_y[j] = exits[j] ? ryd : L.entry_y[j];
-    L.entry_z[j] = exits[j] ? zd : L.entry_z[j];
-    L.entry_s[j] = exits[j] ? sd : L.entry_s[j];
+  for (int slot = 0; slot < 3; ++slot) {
+    L.entry_id[slot] = exits[slot] ? id : L.entry_id[slot];
+    L.entry_x[slot] = exits[slot] ? rxd : L.entry_x[slot];
+    L.entry_y[slot] = exits[slot] ? ryd : L.entry_y[slot];
+    L.entry_z[slot] = exits[slot] ? zd : L.entry_z[slot];
+    L.entry_s[slot] = exits[slot] ? sd : L.entry_s[slot];
   }
   L.entry_e[0] = e0;
   L.entry_e[1] = e1;

@@ -245,7 +245,7 @@ inline typename Pack<W>::I lut16(const ByteTable16& table, typename Pack<W>::I i
   if constexpr (W == 16) {
     uint32_t word = 0;  // (a constant: the tables are)
     for (int x = 0; x < 16; ++x) word |= uint32_t(table.v[x] & 3) << (2 * x);
-    return (splat<I>(int32_t(word)) >> (index + index)) & 3;  // (bits 2x, 2x + 1: never the sign's)
+    return (splat<I>(int32_t(word)) >> (index + index)) & 3;  // (arithmetic: still the field at x = 15)
   } else {
     const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(table.v));
     const I control = index | int32_t(0x80808000u);

@@ -59,8 +59,10 @@ TEST(Connectivity, StructuredGridsMatchFormula) {
 // point off the face and a rotation r under which every point of the face
 // is where the walk takes it to be, kFaceVertices[f][i] of this tet being
 // kFaceVertices[g][(r - i) mod 3] of the other.
+// Every rotation occurs (the links do not all share one by accident).
 void expect_opposite_points(const PreparedMesh& pm) {
   const Connectivity& c = pm.connectivity;
+  std::set<uint32_t> rotations;
   for (uint32_t h = 0; h < c.handles(); ++h) {
     const uint32_t other = c.neighbor(h);
     if (other == kNoNeighbor) {
@@ -72,10 +74,12 @@ void expect_opposite_points(const PreparedMesh& pm) {
     ASSERT_EQ(link_point(c.opposite(h)), theirs[handle_face(other)]) << "handle " << h;
     const uint32_t r = link_rotation(c.opposite(h));
     ASSERT_LT(r, 3u) << "handle " << h;
+    rotations.insert(r);
     for (uint32_t i = 0; i < 3; ++i)
       ASSERT_EQ(mine[kFaceVertices[handle_face(h)][i]], theirs[kFaceVertices[handle_face(other)][(r + 3 - i) % 3]])
           << "handle " << h << ", vertex " << i;
   }
+  EXPECT_EQ(rotations.size(), 3u);
 }
 
 // Each boundary face's three points, as visibility reads them, are its
@@ -255,6 +259,7 @@ TEST(Connectivity, ReorientsNegativeTetsAndDropsFlatOnes) {
   // The flat tet's faces (0,1,3) and (0,3,4)... are new triangles; those it
   // shares with the grid are not.
   EXPECT_EQ(info.render_boundary_triangles, 2 * grid_counts(3, 3, 3).boundary_quads);
+  expect_opposite_points(*pm);  // made after the reorientation and compaction
 }
 
 TEST(Connectivity, NonManifoldFaceIsBoundaryWithAWarning) {
@@ -299,6 +304,15 @@ TEST(Connectivity, DropsAnIsolatedInvertedTet) {
   EXPECT_EQ(info.render_tets, info.tets - 1);
   ASSERT_EQ(info.warnings.size(), 1u);
   EXPECT_NE(info.warnings[0].find("inverted"), std::string::npos);
+  expect_opposite_points(*pm);
+}
+
+// The links of an unstructured mesh (the built-in demo: several parts,
+// tets of every shape) as the walk reads them.
+TEST(Connectivity, DemoMeshLinks) {
+  auto pm = prepare(make_demo_mesh());
+  expect_opposite_points(*pm);
+  expect_boundary_points(*pm);
 }
 
 TEST(Connectivity, RejectsFoldedTets) {

@@ -442,7 +442,7 @@ uint64_t count_components(const Connectivity& conn, size_t tets) {
 Connectivity build_connectivity(TetMesh& mesh) {
   if (mesh.tet_count() >= (1u << 30))
     throw Error(mesh.source + ": too many tets (" + std::to_string(mesh.tet_count()) +
-                "); at most 2^30 are supported");
+                "); fewer than 2^30 are supported");
   if (mesh.point_count() > kMaxPoints)
     throw Error(mesh.source + ": too many points (" + std::to_string(mesh.point_count()) +
                 "); at most 2^30 are supported");
