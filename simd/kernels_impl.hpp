@@ -189,6 +189,33 @@ struct BlockShape {
   static constexpr int height = W / width;
 };
 
+// AVX-512: a block's hits appended without a loop over them, packed by
+// compress instructions in lane order (as the loop on the other sets
+// finds them). Writes whole vectors: up to kTileHitSlack entries and
+// pixels beyond the last hit.
+// (A template, so that only the AVX-512 file instantiates it.)
+template <int W>
+inline void append_hits(uint32_t bits, typename Pack<W>::F depth, typename Pack<W>::I pixel, uint32_t face,
+                        PixelEntry* entries, uint16_t* pixels) {
+  static_assert(W == 16);
+  const __mmask16 m = __mmask16(bits);
+  const __m512i packed_pixel = _mm512_maskz_compress_epi32(m, __m512i(pixel));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(pixels), _mm512_cvtepi32_epi16(packed_pixel));
+  const __m512 packed_depth = _mm512_maskz_compress_ps(m, __m512(depth));
+  // {depth, face} pairs: a double, then the face in the low half of the
+  // next eight bytes (the struct's padding written as zero).
+  const __m512d faces = _mm512_castsi512_pd(_mm512_set1_epi64(int64_t(face)));
+  const __m512i first4 = _mm512_setr_epi64(0, 8, 1, 8, 2, 8, 3, 8), last4 = _mm512_setr_epi64(4, 8, 5, 8, 6, 8, 7, 8);
+  double* out = reinterpret_cast<double*>(entries);
+  const __m512d d[2] = {_mm512_cvtps_pd(_mm512_castps512_ps256(packed_depth)),
+                        _mm512_cvtps_pd(_mm512_extractf32x8_ps(packed_depth, 1))};
+  for (int h = 0; h < 2; ++h) {  // (all sixteen, not a branch on the count)
+    _mm512_storeu_pd(out + 16 * h, _mm512_permutex2var_pd(d[h], first4, faces));
+    _mm512_storeu_pd(out + 16 * h + 8, _mm512_permutex2var_pd(d[h], last4, faces));
+  }
+}
+static_assert(sizeof(PixelEntry) == 16 && kTileHitSlack >= 16);
+
 template <int W>
 uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, PixelEntry* entries, uint16_t* pixels) {
   using F = typename Pack<W>::F;
@@ -212,12 +239,18 @@ uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, PixelEntry* en
         F e[3];
         const I inside = front_inside<W>(t, px, py, e) & (pi <= i1) & (pj <= j1);
         uint32_t bits = mask_bits<W>(inside);
-        if (!bits) continue;
+        if (W != 16 && !bits) continue;
         // Barycentric weights from the edge values, as the scalar path.
         const F sum = e[0] + e[1] + e[2];
         const F interpolated = (e[1] * zu + e[2] * zv + e[0] * zw) /
                                (sum == 0 ? splat<F>(1.0f) : sum);
         const F depth = sum == 0 ? splat<F>((zu + zv + zw) / 3) : interpolated;
+        if constexpr (W == 16) {
+          append_hits<W>(bits, depth, (pj - r.y0) * kTileSize + (pi - r.x0), c.face, entries + appended,
+                      pixels + appended);
+          appended += uint32_t(__builtin_popcount(bits));
+          continue;
+        }
         while (bits) {
           const int k = __builtin_ctz(bits);
           bits &= bits - 1;

@@ -155,6 +155,8 @@ struct WalkTileOutput {
   float* depth = nullptr;  // kTilePixels screen Z (infinity: never), when depth_opacity <= 1
 };
 
+inline constexpr uint32_t kTileHitSlack = 16;
+
 struct PacketKernels {
   Isa isa;
   int lanes;
@@ -163,7 +165,8 @@ struct PacketKernels {
   // and its tile-local pixel (row-major) to pixels[], in the order of the
   // candidates; returns how many. A candidate is tested only at the pixel
   // centres of its range clipped to the tile, so there are at most as many
-  // hits as those centres, summed over the candidates (the room needed).
+  // hits as those centres, summed over the candidates; the room needed is
+  // that plus kTileHitSlack (vector stores may write beyond the last hit).
   uint32_t (*tile_hits)(const ScreenF& screen, const VisibilityTile& tile, PixelEntry* entries,
                         uint16_t* pixels);
   // Ray casting of one tile, lanes refilled from the tile's pixels. The

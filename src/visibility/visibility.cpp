@@ -215,7 +215,7 @@ struct HitScratch {
 template <class TileHits, class T>
 uint32_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
                     HitScratch& scratch, uint64_t room, PixelEntry* out, uint32_t first, uint32_t* offset) {
-  scratch.reserve(room);
+  scratch.reserve(room + simd::kTileHitSlack);
   const uint32_t found = tile_hits(sp, tile, scratch.entries.get(), scratch.pixels.get());
   uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
   for (uint32_t n = 0; n < found; ++n) ++hits[scratch.pixels[n]];
