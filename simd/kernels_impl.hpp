@@ -239,6 +239,8 @@ uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, PixelEntry* en
         F e[3];
         const I inside = front_inside<W>(t, px, py, e) & (pi <= i1) & (pj <= j1);
         uint32_t bits = mask_bits<W>(inside);
+        // (AVX-512 appends without a branch on the hits: the branch was
+        // mispredicted often, and an empty block appends nothing.)
         if (W != 16 && !bits) continue;
         // Barycentric weights from the edge values, as the scalar path.
         const F sum = e[0] + e[1] + e[2];
