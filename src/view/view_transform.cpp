@@ -266,13 +266,22 @@ T to_screen(double v) {
   else return v;
 }
 
-void copy_row(ScreenArrays<float>& out, size_t i) {
-  float* row = out.rows.data() + 4 * i;
-  row[0] = out.x[i];
-  row[1] = out.y[i];
-  row[2] = out.z[i];
-  row[3] = out.s[i];
-}
+// Where transform_points writes: the four arrays and, for float frames,
+// the rows (pointers, so that the stores of one cannot be taken to alias
+// the values of another and the loop vectorises).
+template <class T>
+struct ScreenOut {
+  T *__restrict x, *__restrict y, *__restrict z, *__restrict s, *__restrict rows;
+  void store(size_t i, double px, double py, double pz, double ps) const {
+    const T v[4] = {to_screen<T>(px), to_screen<T>(py), to_screen<T>(pz), to_screen<T>(ps)};
+    x[i] = v[0];
+    y[i] = v[1];
+    z[i] = v[2];
+    s[i] = v[3];
+    if (rows)
+      for (int c = 0; c < 4; ++c) rows[4 * i + c] = v[c];
+  }
+};
 
 template <class T>
 void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
@@ -282,35 +291,39 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
   out.y.resize(n);
   out.z.resize(n);
   out.s.resize(n);
-  constexpr bool kRows = std::is_same_v<T, float>;
-  if constexpr (kRows) out.rows.resize(4 * n);
+  if constexpr (std::is_same_v<T, float>) out.rows.resize(4 * n);
+  const ScreenOut<T> o{out.x.data(), out.y.data(), out.z.data(), out.s.data(),
+                       out.rows.empty() ? nullptr : out.rows.data()};
+  const double *__restrict mx = mesh.x.data(), *__restrict my = mesh.y.data(), *__restrict mz = mesh.z.data();
+  const double* __restrict ms = mesh.scalar.data();
   const double inv = 1 / f.pixel_size, inv_x = 1 / f.pixel_width;
   const double half_w = 0.5 * f.width, half_h = 0.5 * f.height;
   const double scale = hi > lo ? 255 / (hi - lo) : 0;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
-    for (size_t i = range.begin(); i != range.end(); ++i) {
-      const double s = (mesh.scalar[i] - lo) * scale;
-      if (f.perspective) {
-        const glm::dvec4 q(mesh.x[i], mesh.y[i], mesh.z[i], 1);
-        const double h = glm::dot(f.row_h, q);
+  // One loop per projection, so that neither asks which per point.
+  if (f.perspective) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
+      for (size_t i = range.begin(); i != range.end(); ++i) {
+        const glm::dvec4 q(mx[i], my[i], mz[i], 1);
+        const double h = glm::dot(f.row_h, q), s = (ms[i] - lo) * scale;
         // Behind the eye there is no image: such points belong only to
         // near-zone tets, which the screen-space stages never read.
         const bool seen = h > 0;
-        out.x[i] = to_screen<T>(seen ? glm::dot(f.row_x, q) / h : 0);
-        out.y[i] = to_screen<T>(seen ? glm::dot(f.row_y, q) / h : 0);
-        out.z[i] = to_screen<T>(seen ? -1 / h : 1e30);
-        out.s[i] = to_screen<T>(seen ? s / h : 0);
-        if constexpr (kRows) copy_row(out, i);
-        continue;
+        o.store(i, seen ? glm::dot(f.row_x, q) / h : 0, seen ? glm::dot(f.row_y, q) / h : 0,
+                seen ? -1 / h : 1e30, seen ? s / h : 0);
       }
-      glm::dvec3 d(mesh.x[i] - f.centre.x, mesh.y[i] - f.centre.y, mesh.z[i] - f.centre.z);
-      out.x[i] = to_screen<T>(glm::dot(d, f.right) * inv_x + half_w);
-      out.y[i] = to_screen<T>(half_h - glm::dot(d, f.up) * inv);
-      out.z[i] = to_screen<T>(glm::dot(d, f.depth_axis));
-      out.s[i] = to_screen<T>(s);
-      if constexpr (kRows) copy_row(out, i);
-    }
-  });
+    });
+  } else {
+    const glm::dvec3 c = f.centre, right = f.right, up = f.up, depth = f.depth_axis;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
+      for (size_t i = range.begin(); i != range.end(); ++i) {
+        // (The operations in glm::dot's order, as before: the same values.)
+        const double dx = mx[i] - c.x, dy = my[i] - c.y, dz = mz[i] - c.z;
+        o.store(i, (dx * right.x + dy * right.y + dz * right.z) * inv_x + half_w,
+                half_h - (dx * up.x + dy * up.y + dz * up.z) * inv, dx * depth.x + dy * depth.y + dz * depth.z,
+                (ms[i] - lo) * scale);
+      }
+    });
+  }
   out.cell_s.resize(mesh.cell_scalar.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, out.cell_s.size(), 8192), [&](auto range) {
     for (size_t t = range.begin(); t != range.end(); ++t)
