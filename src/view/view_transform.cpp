@@ -266,9 +266,9 @@ T to_screen(double v) {
   else return v;
 }
 
-// Where transform_points writes: the four arrays and, for float frames,
-// the rows (pointers, so that the stores of one cannot be taken to alias
-// the values of another and the loop vectorises).
+// Where transform_points writes: the four arrays and, for float frames
+// (the packet kernels'), the rows (pointers, so that the stores of one
+// cannot be taken to alias the values of another and the loop vectorises).
 template <class T>
 struct ScreenOut {
   T *__restrict x, *__restrict y, *__restrict z, *__restrict s, *__restrict rows;
@@ -278,7 +278,7 @@ struct ScreenOut {
     y[i] = v[1];
     z[i] = v[2];
     s[i] = v[3];
-    if (rows)
+    if constexpr (std::is_same_v<T, float>)
       for (int c = 0; c < 4; ++c) rows[4 * i + c] = v[c];
   }
 };
@@ -292,8 +292,7 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
   out.z.resize(n);
   out.s.resize(n);
   if constexpr (std::is_same_v<T, float>) out.rows.resize(4 * n);
-  const ScreenOut<T> o{out.x.data(), out.y.data(), out.z.data(), out.s.data(),
-                       out.rows.empty() ? nullptr : out.rows.data()};
+  const ScreenOut<T> o{out.x.data(), out.y.data(), out.z.data(), out.s.data(), out.rows.data()};
   const double *__restrict mx = mesh.x.data(), *__restrict my = mesh.y.data(), *__restrict mz = mesh.z.data();
   const double* __restrict ms = mesh.scalar.data();
   const double inv = 1 / f.pixel_size, inv_x = 1 / f.pixel_width;
