@@ -121,7 +121,7 @@ add_library(tetcast
 # Branch targets and loops on 32-byte boundaries: the same AVX-512 walk
 # ran 3-6% faster so on Zen 5 (two copies in one process; with GCC's
 # default padding its speed moved by up to 4% with where the linker put
-# it), and AVX2's no slower (docs/performance.md, "Speed round 10").
+# it), and AVX2's no slower (docs/performance.md, "Kernel alignment").
 set(TETCAST_KERNEL_ALIGN "")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set(TETCAST_KERNEL_ALIGN "-falign-loops=32;-falign-jumps=32")

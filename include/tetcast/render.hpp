@@ -172,8 +172,8 @@ RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
 // pixel lists), kept for the next frame by a renderer that draws frame
 // after frame (the VTK mapper, the Python module's meshes): fresh memory is
 // paged in on first touch, and two threads paging in a frame's pixel lists
-// at once built them about a tenth slower (docs/performance.md, "Speed
-// round 10"). Each array keeps the room of the largest frame since
+// at once built them about a tenth slower (docs/performance.md, "Kept
+// frame arrays"). Each array keeps the room of the largest frame since
 // release(). A render given buffers that another render (or bytes() or
 // release()) is using makes its own arrays instead, so renders on several
 // threads may share one object; it must not be destroyed or assigned to

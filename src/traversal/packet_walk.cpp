@@ -18,9 +18,9 @@ constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 // CCD), one thread, the walk without prefetches against the walk with
 // them: 4-13% faster with 6.6-7.6 MB (Blunt Fin, Combustion), 10.5 MB and
 // 21 MB of rows, 2% slower with 38 MB, 22-24% slower with 228 MB
-// (docs/performance.md, speed round 7). Those sizes counted 32 bytes per
+// (docs/performance.md, "Prefetches"). Those sizes counted 32 bytes per
 // tet (then its points and neighbours), which is again what the walk reads
-// per tet (its links) since round 12.
+// per tet (its links).
 constexpr size_t kPrefetchAboveBytes = size_t(32) << 20;
 
 // Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
