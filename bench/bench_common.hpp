@@ -11,7 +11,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"

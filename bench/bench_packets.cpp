@@ -10,6 +10,7 @@
 #include <tbb/task_arena.h>
 
 #include "bench_common.hpp"
+#include "render/ray_params.hpp"
 #include "traversal/packet_walk.hpp"
 
 #ifdef TETCAST_HAVE_HIGHWAY
@@ -180,7 +181,8 @@ void BM_packet_walk(benchmark::State& state, const std::string& name, const simd
     opt.transfer = mesh_transfer_function(*pm, builtin_colormap("cool-to-warm"));
     opt.unit_distance = mesh_unit_distance(*pm);
   }
-  const PacketWalk walk(*pm, v.screen, v.lists, opt);
+  const RayParams params = ray_params(opt);
+  const PacketWalk walk(*pm, v.screen, v.lists, params);
   std::vector<float> rgba(4 * simd::kTilePixels);
   std::vector<uint8_t> flags(simd::kTilePixels);
   CostCounter cost;

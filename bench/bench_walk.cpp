@@ -3,6 +3,7 @@
 // as rendered), and walk_ray with a visitor that does nothing, so the
 // difference is the cost of the integration.
 #include "bench_common.hpp"
+#include "render/ray_params.hpp"
 #include "traversal/walk.hpp"
 
 namespace tetcast::bench {
@@ -15,8 +16,8 @@ void BM_walk(benchmark::State& state, const std::string& name, Mode mode) {
   if (!pm) return;
   const View& v = view(name);
   RenderOptions opt = view_options();
-  RayParams params{&opt.transfer, mode == Mode::paper ? Integrator::paper : Integrator::exact,
-                   1 / opt.unit_distance, opt.max_alpha};
+  opt.integrator = mode == Mode::paper ? Integrator::paper : Integrator::exact;
+  const RayParams params = ray_params(opt);
   CostCounter cost;
   uint64_t degenerate = 0, fallback = 0, lost = 0;
   for (auto _ : state) {

@@ -7,7 +7,7 @@
 #include "tetcast/io.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/render.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 using namespace tetcast;
 static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 int main(int argc, char** argv) {

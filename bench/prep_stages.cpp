@@ -10,7 +10,7 @@
 #include "tetcast/io.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/render.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 using namespace tetcast;
 static long field(const char* key) {
   std::ifstream f("/proc/self/status"); std::string line;

@@ -25,7 +25,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include "memory/huge_pages.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/tetcast.hpp"
 
 namespace py = pybind11;
@@ -648,9 +648,9 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
   o.camera.height = height;
   if (!tf.is_none() && !colormap.empty()) throw py::value_error("give either tf or colormap, not both");
   o.transfer = transfer_of(tf, *h.prepared, colormap, scalar_range);
-  if (integrator != "exact" && integrator != "paper")
-    throw py::value_error("integrator: '" + integrator + "' is not 'exact' or 'paper'");
-  o.integrator = integrator == "paper" ? Integrator::paper : Integrator::exact;
+  const std::optional<Integrator> chosen = parse_integrator(integrator);
+  if (!chosen) throw py::value_error("integrator: '" + integrator + "' is not 'exact' or 'paper'");
+  o.integrator = *chosen;
   o.scalar_range = scalar_range;
   // 0: ParaView's unit distance for this mesh, as `tetcast render`.
   o.unit_distance = unit_distance > 0 ? unit_distance : mesh_unit_distance(*h.prepared);

@@ -37,3 +37,7 @@ add_test(NAME installed_package_example
     -DBINARY_DIR=${PROJECT_BINARY_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example.cmake)
 set_tests_properties(installed_package_example PROPERTIES TIMEOUT 900)
+
+# The stages' includes point down (docs/design.md).
+add_test(NAME layers_point_down
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)

@@ -19,7 +19,7 @@
 #include "reference/brute_force.hpp"
 #include "reference/meshes.hpp"
 #include "test_util.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"
 #include "view/view_transform.hpp"

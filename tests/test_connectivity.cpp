@@ -6,7 +6,7 @@
 #include <tuple>
 #include <set>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "test_util.hpp"
 #include "tetcast/tetcast.hpp"
 

@@ -15,7 +15,7 @@
 #include "reference/embree_scene.hpp"
 #include "verify/verify.hpp"
 #include "reference/meshes.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"

@@ -8,7 +8,7 @@
 #include "connectivity/connectivity.hpp"
 #include "reference/brute_force.hpp"
 #include "reference/meshes.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"

@@ -16,10 +16,11 @@
 
 #include "reference/brute_force.hpp"
 #include "reference/meshes.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "simd/edge_function.hpp"
 #include "simd/packet_kernels.hpp"
 #include "integration/integrator.hpp"
+#include "render/ray_params.hpp"
 #include "traversal/packet_walk.hpp"
 #include "tetcast/render.hpp"
 #include "test_util.hpp"
@@ -297,8 +298,9 @@ struct IntegratorOnly {
   PreparedMesh none;
   ScreenPointsF screen;
   PixelLists lists;
+  RayParams params;
   PacketWalk walk;
-  explicit IntegratorOnly(const RenderOptions& o) : walk(none, screen, lists, o) {}
+  explicit IntegratorOnly(const RenderOptions& o) : params(ray_params(o)), walk(none, screen, lists, params) {}
   const simd::WalkInputs& inputs() const { return walk.inputs(); }
 };
 
@@ -450,7 +452,8 @@ TEST_P(PacketTest, PrefetchingWalkGivesTheSameTiles) {
   transform_points(pm->mesh, f, pm->scalar_min, pm->scalar_max, screen);
   PixelLists lists;
   build_pixel_lists(*pm, screen, kernels(), c.width, c.height, lists);
-  const PacketWalk walk(*pm, screen, lists, o);
+  const RayParams params = ray_params(o);
+  const PacketWalk walk(*pm, screen, lists, params);
   ASSERT_FALSE(walk.inputs().prefetch);
   simd::WalkInputs prefetching = walk.inputs();
   prefetching.prefetch = true;

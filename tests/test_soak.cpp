@@ -20,7 +20,7 @@
 
 #include "reference/brute_force.hpp"
 #include "reference/meshes.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/render.hpp"
 

@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "reference/brute_force.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/mesh.hpp"

@@ -4,7 +4,7 @@
 
 #include "connectivity/connectivity.hpp"
 #include "reference/meshes.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "verify/verify.hpp"
 
 namespace tetcast {

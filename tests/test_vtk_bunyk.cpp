@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/io.hpp"
 #include "tetcast/render.hpp"
 #include "test_util.hpp"

@@ -14,7 +14,7 @@
 
 #include "reference/brute_force.hpp"
 #include "reference/meshes.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
 #include "tetcast/transfer_function.hpp"
 #include "view/view_transform.hpp"

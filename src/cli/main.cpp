@@ -130,8 +130,10 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--colormap", v.colormap,
                   "Colours of the automatic transfer function (used without --tf): cool-to-warm "
                   "(default), viridis, inferno, rainbow, blackbody, jet, gray, or a ParaView name");
+  const auto integrators = integrator_names();
   cmd->add_option("--integrator", v.integrator, "exact or paper")
-      ->check(CLI::IsMember({"exact", "paper"}))->capture_default_str();
+      ->check(CLI::IsMember(std::vector<std::string>(integrators.begin(), integrators.end())))
+      ->capture_default_str();
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
   cmd->add_option("--unit-distance", v.unit_distance,
                   "Attenuation is per this distance (default: bounding-box diagonal / cube root of the "
@@ -226,7 +228,7 @@ RenderOptions make_render_options(const ViewArgs& v) {
     if (is_json_file(v.transfer)) load_colormap_json(v.transfer);
     else o.transfer = TransferFunction::load(v.transfer);
   }
-  o.integrator = v.integrator == "paper" ? Integrator::paper : Integrator::exact;
+  o.integrator = *parse_integrator(v.integrator);  // checked by the option
   if (!v.scalar_range.empty()) {
     auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
     if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");

@@ -1,5 +1,7 @@
 #include "integration/integrator.hpp"
 
+#include "tetcast/integrator.hpp"
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -399,5 +401,20 @@ void integrate_exact(const TransferFunction& tf, double s_front, double s_back, 
   else
     walk_down(tf.points(), s_front, s_back, length, inv_unit, acc);
 }
+
+namespace {
+// The names in the enum's order.
+constexpr const char* kIntegratorNames[] = {"paper", "exact"};
+}  // namespace
+
+const char* integrator_name(Integrator integrator) { return kIntegratorNames[int(integrator)]; }
+
+std::optional<Integrator> parse_integrator(std::string_view name) {
+  for (size_t i = 0; i < std::size(kIntegratorNames); ++i)
+    if (name == kIntegratorNames[i]) return Integrator(i);
+  return std::nullopt;
+}
+
+std::span<const char* const> integrator_names() { return kIntegratorNames; }
 
 }  // namespace tetcast

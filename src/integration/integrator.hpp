@@ -3,9 +3,18 @@
 // (front to back). A segment is the part of the ray inside one tet; its
 // ends carry the normalised scalar s in [0,255] and the distance between
 // them is `length` (world units).
+#include "tetcast/integrator.hpp"
 #include "tetcast/transfer_function.hpp"
 
 namespace tetcast {
+
+// What every ray of a frame is integrated with.
+struct RayParams {
+  const TransferFunction* transfer = nullptr;
+  Integrator integrator = Integrator::exact;
+  double inv_unit = 1;     // 1 / unit distance
+  double max_alpha = 0.995;  // early ray termination
+};
 
 // Premultiplied colour and opacity accumulated so far, front to back.
 struct RayColor {

@@ -2,7 +2,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
 
 namespace tetcast {

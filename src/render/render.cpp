@@ -19,7 +19,8 @@
 #include <tbb/task_arena.h>
 
 #include "memory/memory_limit.hpp"
-#include "render/prepared_mesh.hpp"
+#include "render/ray_params.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "simd/packet_kernels.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"
@@ -99,6 +100,10 @@ void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
       for (int k = 0; k < 4; ++k) filled[4 * (size_t(j) * w + i) + k] = float(sum[k] / n);
     }
   image.rgba.swap(filled);
+}
+
+RayParams ray_params(const RenderOptions& options) {
+  return {&options.transfer, options.integrator, 1 / options.unit_distance, options.max_alpha};
 }
 
 namespace {
@@ -255,7 +260,7 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
   const TileGrid grid(lists.width, lists.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> lost(size_t(lists.width) * lists.height, 0);
-  const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
+  const RayParams params = ray_params(opt);
   const Compositor compositor(opt.background);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
     for (int t = range.begin(); t != range.end(); ++t) {
@@ -324,8 +329,10 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
   const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(),
-                             zone.pixel.empty() ? nullptr : zone.pixel.data(), ends.everywhere};
-  const PacketWalk walk(pm, sp, lists, opt, walk_frame);
+                             zone.pixel.empty() ? nullptr : zone.pixel.data(), ends.everywhere,
+                             opt.depth_opacity};
+  const RayParams params = ray_params(opt);
+  const PacketWalk walk(pm, sp, lists, params, walk_frame);
   const Compositor compositor(opt.background);
   // Taken out of their vectors once (not zone.pixel and DepthOut::set in
   // the pixel loop): its byte stores may alias the vectors' pointers, so
@@ -392,7 +399,7 @@ void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZo
                     RenderStats& stats, DepthOut& depth, LostPixels& lost_pixels) {
   const int w = frame.width, h = frame.height;
   const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
-  const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
+  const RayParams params = ray_params(opt);
   const Compositor compositor(opt.background);
   std::vector<TileCounts> counts(h);
   std::vector<uint8_t> lost(size_t(w) * h, 0);
@@ -431,7 +438,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   const int w = frame.width, h = frame.height;
   const size_t pixels = size_t(w) * h;
   const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
-  const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
+  const RayParams params = ray_params(opt);
   const Compositor compositor(opt.background);
   // 0: not here, 1: the kernels go on, 2: cast whole on the near zone's walk.
   std::vector<uint8_t> mode(pixels, 0);
@@ -501,8 +508,8 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
   });
 
   const WalkFrame walk_frame{&frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data(),
-                             ends.everywhere};
-  PacketWalk walk(pm, screen_f, rest, opt, walk_frame);
+                             ends.everywhere, opt.depth_opacity};
+  PacketWalk walk(pm, screen_f, rest, params, walk_frame);
   simd::WalkInputs inputs = walk.inputs();
   inputs.initial_rgba = initial.data();
   inputs.near_tets = near_tets.data();

@@ -41,9 +41,9 @@ void append_cubics(double (*f)(double), double (*df)(double, double), std::vecto
 }  // namespace
 
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
-                       const RenderOptions& opt, const WalkFrame& wf) {
-  const double inv_unit_ = 1 / opt.unit_distance;
-  const auto& p = opt.transfer.points();
+                       const RayParams& params, const WalkFrame& wf) {
+  const double inv_unit_ = params.inv_unit;
+  const auto& p = params.transfer->points();
   for (const TransferPoint& q : p) lo_.push_back(float(q.s));
   for (size_t k = 0; k + 1 < p.size(); ++k) {
     const double f[4] = {p[k].r, p[k].g, p[k].b, p[k].a * inv_unit_};
@@ -71,11 +71,11 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
              lists.width,
              {int(lo_.size()), lo_.data(), value_[0].data(), value_[1].data(), value_[2].data(),
               value_[3].data(), slope_[0].data(), slope_[1].data(), slope_[2].data(), slope_[3].data()},
-             opt.integrator == Integrator::exact,
+             params.integrator == Integrator::exact,
              {special_[0].data(), special_[1].data(), special_[2].data(), special_[3].data()},
              kSpecialIntervals,
              kSpecialPerUnit,
-             float(opt.max_alpha),
+             float(params.max_alpha),
              uint32_t(pm.mesh.tet_count() + 16),
              sp.cell_s.empty() ? nullptr : sp.cell_s.data()};
   if (wf.frame && wf.frame->perspective) {
@@ -86,7 +86,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   inputs_.z_end = wf.z_end;
   inputs_.z_far = std::isfinite(wf.z_far) ? float(std::clamp(wf.z_far, -1e30, 1e30)) : float(wf.z_far);
   inputs_.skip = wf.skip;
-  if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
+  if (wf.depth_opacity) inputs_.depth_opacity = float(*wf.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
   inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
 }

@@ -3,11 +3,12 @@
 // kernel's walk needs for one frame, gathered in one place for the
 // renderer and the benchmarks.
 #include <limits>
+#include <optional>
 #include <vector>
 
-#include "render/prepared_mesh.hpp"
+#include "integration/integrator.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "simd/packet_kernels.hpp"
-#include "tetcast/render.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"
 
@@ -20,13 +21,15 @@ struct WalkFrame {
   const float* z_end = nullptr;      // per pixel, screen Z; null: nowhere
   const uint8_t* skip = nullptr;     // per pixel; null: none
   double z_far = std::numeric_limits<double>::infinity();  // where z_end is null
+  // The opacity at which a ray's depth is recorded; none: depth not wanted.
+  std::optional<double> depth_opacity;
 };
 
 class PacketWalk {
  public:
   // Keeps pointers to all its arguments: they must outlive the walk.
   PacketWalk(const PreparedMesh& mesh, const ScreenPointsF& screen, const PixelLists& lists,
-             const RenderOptions& options, const WalkFrame& frame = {});
+             const RayParams& params, const WalkFrame& frame = {});
   PacketWalk(const PacketWalk&) = delete;
   PacketWalk& operator=(const PacketWalk&) = delete;
 

@@ -8,20 +8,12 @@
 #include <vector>
 
 #include "integration/integrator.hpp"
-#include "tetcast/render.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"
 
 namespace tetcast {
 
 class PreparedMesh;
-
-struct RayParams {
-  const TransferFunction* transfer = nullptr;
-  Integrator integrator = Integrator::exact;
-  double inv_unit = 1;     // 1 / unit distance
-  double max_alpha = 0.995;
-};
 
 // What one ray's screen depths mean (view/view_transform.hpp) and where
 // it ends.

@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "connectivity/connectivity.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "simd/edge_function.hpp"
 
 namespace tetcast {

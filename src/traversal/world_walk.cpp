@@ -10,7 +10,7 @@
 #include <glm/matrix.hpp>
 
 #include "connectivity/connectivity.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 
 namespace tetcast {
 namespace {

@@ -8,7 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "integration/integrator.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 
 namespace tetcast::verify {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "connectivity/connectivity.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 
 namespace tetcast::verify {
 namespace {

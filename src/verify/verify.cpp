@@ -10,7 +10,7 @@
 
 #include <glm/geometric.hpp>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "verify/brute_force.hpp"
 #include "verify/embree_scene.hpp"
 #include "view/view_transform.hpp"

@@ -6,7 +6,7 @@
 
 #include <tbb/parallel_for.h>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 
 namespace tetcast {
 namespace {

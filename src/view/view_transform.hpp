@@ -26,7 +26,7 @@
 #include <glm/vec4.hpp>
 
 #include "tetcast/mesh.hpp"
-#include "tetcast/render.hpp"
+#include "tetcast/camera.hpp"
 
 namespace tetcast {
 

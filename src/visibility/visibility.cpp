@@ -10,7 +10,7 @@
 
 #include <tbb/parallel_for.h>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "simd/edge_function.hpp"
 #include "tetcast/error.hpp"
 
