@@ -88,6 +88,7 @@ add_library(tetcast
   src/io/reader_registry.cpp
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
+  src/io/output_file.cpp
   src/io/plot3d_reader.cpp
   src/io/gmsh_reader.cpp
   src/io/tetgen_reader.cpp

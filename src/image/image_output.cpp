@@ -1,17 +1,19 @@
 // Image output through OpenImageIO: PNG as straight (unassociated) 8-bit
-// RGBA, EXR as premultiplied float RGBA. Written under a temporary name in
-// the same folder and renamed, so a reader never sees half an image.
+// RGBA, EXR as premultiplied float RGBA. The image is encoded in memory
+// (OIIO's writers do not report every failed write: a PNG on a full disk
+// came out empty and "written") and the file written by OutputFile, whole
+// or not at all.
+#include "image/image_output.hpp"
+
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <system_error>
+#include <vector>
 
-#include <unistd.h>
-
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include "io/output_file.hpp"
 #include "tetcast/error.hpp"
-#include "tetcast/render.hpp"
 
 namespace tetcast {
 namespace {
@@ -29,44 +31,47 @@ std::vector<uint8_t> to_straight_8bit(const Image& image) {
   return out;
 }
 
-void write_with_oiio(const Image& image, const std::string& format_path,
-                     const std::string& temp_path, bool eight_bit) {
-  auto out = OIIO::ImageOutput::create(format_path);
-  if (!out) throw Error(format_path + ": cannot write images of this type: " + OIIO::geterror());
-  OIIO::ImageSpec spec(image.width, image.height, 4,
-                       eight_bit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
-  if (eight_bit) spec.attribute("oiio:UnassociatedAlpha", 1);
-  if (!out->open(temp_path, spec)) throw Error(format_path + ": " + out->geterror());
-  bool ok = eight_bit ? out->write_image(OIIO::TypeDesc::UINT8, to_straight_8bit(image).data())
-                      : out->write_image(OIIO::TypeDesc::FLOAT, image.rgba.data());
-  ok = out->close() && ok;
-  if (!ok) throw Error(format_path + ": " + out->geterror());
+std::string lower_extension(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string ext = path.substr(dot);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
 }
 
 }  // namespace
 
-void write_image(const Image& image, const std::string& path) {
-  namespace fs = std::filesystem;
-  fs::path target(path);
-  std::string ext = target.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+void check_image_extension(const std::string& path) {
+  const std::string ext = lower_extension(path);
   if (ext != ".png" && ext != ".exr")
     throw Error(path + ": unsupported image type '" + ext + "' (use .png or .exr)");
+}
+
+std::string encode_image(const Image& image, const std::string& path) {
+  check_image_extension(path);
+  const bool eight_bit = lower_extension(path) == ".png";
   if (image.width <= 0 || image.height <= 0 ||
       image.rgba.size() != size_t(image.width) * image.height * 4)
     throw Error(path + ": image buffer does not match its size");
-  fs::path temp = target.parent_path() /
-                  ("." + target.stem().string() + ".tmp-" + std::to_string(::getpid()) + ext);
-  try {
-    write_with_oiio(image, path, temp.string(), ext == ".png");
-    std::error_code ec;
-    fs::rename(temp, target, ec);
-    if (ec) throw Error(path + ": cannot move the finished image into place: " + ec.message());
-  } catch (...) {
-    std::error_code ignore;
-    fs::remove(temp, ignore);
-    throw;
-  }
+  auto out = OIIO::ImageOutput::create(eight_bit ? "png" : "openexr");
+  if (!out || !out->supports("ioproxy"))
+    throw Error(path + ": cannot write images of this type: " + OIIO::geterror());
+  OIIO::ImageSpec spec(image.width, image.height, 4, eight_bit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+  if (eight_bit) spec.attribute("oiio:UnassociatedAlpha", 1);
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput memory(bytes);
+  if (!out->set_ioproxy(&memory) || !out->open(path, spec)) throw Error(path + ": " + out->geterror());
+  bool ok = eight_bit ? out->write_image(OIIO::TypeDesc::UINT8, to_straight_8bit(image).data())
+                      : out->write_image(OIIO::TypeDesc::FLOAT, image.rgba.data());
+  ok = out->close() && ok;
+  if (!ok || bytes.empty()) throw Error(path + ": cannot encode the image: " + out->geterror());
+  return std::string(bytes.begin(), bytes.end());
+}
+
+void write_image(const Image& image, const std::string& path) {
+  check_output_path(path);  // a bad path fails before the encoding
+  write_file(path, encode_image(image, path));
 }
 
 }  // namespace tetcast

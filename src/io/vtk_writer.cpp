@@ -1,17 +1,13 @@
 // Binary legacy VTK writer: the points, the tets and the rendered array
 // (point data, or cell data when it is rendered exactly), all as written in
-// memory (doubles, so they read back bit for bit). The file is written under
-// a temporary name beside the target and renamed, so readers never see half
-// a file.
+// memory (doubles, so they read back bit for bit). The file is written
+// through OutputFile, so readers never see half a file.
 #include <cctype>
-#include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string_view>
 
-#include <unistd.h>
-
+#include "io/output_file.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -19,11 +15,11 @@ namespace tetcast {
 
 namespace {
 
-// Buffered big-endian output to a FILE; remembers the first failure so the
-// caller can check once at the end.
+// Buffered big-endian output to an OutputFile (which throws on a failed
+// write).
 class BigEndianWriter {
  public:
-  explicit BigEndianWriter(std::FILE* file) : file_(file) {}
+  explicit BigEndianWriter(OutputFile& file) : file_(file) {}
 
   void text(std::string_view s) { append(s.data(), s.size()); }
 
@@ -35,11 +31,7 @@ class BigEndianWriter {
     put(bits, 8);
   }
 
-  // Flushes everything; false if any write failed.
-  bool finish() {
-    flush();
-    return ok_ && std::fflush(file_) == 0;
-  }
+  void finish() { flush(); }
 
  private:
   void put(uint64_t v, int bytes) {
@@ -54,14 +46,13 @@ class BigEndianWriter {
   }
 
   void flush() {
-    if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) ok_ = false;
+    file_.write(buffer_);
     buffer_.clear();
   }
 
   static constexpr size_t kChunk = 1 << 20;
-  std::FILE* file_;
+  OutputFile& file_;
   std::string buffer_;
-  bool ok_ = true;
 };
 
 // A scalar name is one word in the file format.
@@ -115,31 +106,11 @@ void write_vtk(const TetMesh& mesh, const std::string& path) {
   if (5 * mesh.tet_count() > size_t(std::numeric_limits<int32_t>::max()) ||
       mesh.point_count() > size_t(std::numeric_limits<int32_t>::max()))
     throw Error(path + ": cannot write: the mesh is too large for the legacy VTK format");
-  const std::string temp = path + ".tmp-" + std::to_string(::getpid());
-  std::FILE* file = std::fopen(temp.c_str(), "wb");
-  if (!file) throw Error(path + ": cannot write: " + std::strerror(errno));
-  bool written = false;
-  int write_errno = 0;
-  try {
-    BigEndianWriter out(file);
-    write_body(mesh, out);
-    written = out.finish();
-    write_errno = errno;
-  } catch (...) {
-    std::fclose(file);
-    std::remove(temp.c_str());
-    throw;
-  }
-  const bool closed = std::fclose(file) == 0;
-  if (!written || !closed) {
-    std::remove(temp.c_str());
-    throw Error(path + ": cannot write: " + std::strerror(written ? errno : write_errno));
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const int rename_errno = errno;
-    std::remove(temp.c_str());
-    throw Error(path + ": cannot write: " + std::strerror(rename_errno));
-  }
+  OutputFile file(path);
+  BigEndianWriter out(file);
+  write_body(mesh, out);
+  out.finish();
+  file.commit();
 }
 
 }  // namespace tetcast
