@@ -8,6 +8,12 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
@@ -241,6 +247,197 @@ TEST(BadInput, DegenerateTetIsDroppedWithAWarning) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("degenerate"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\"dropped_degenerate_tets\": 1"), std::string::npos) << r.output;
+}
+
+// --- Outputs -----------------------------------------------------------------------------
+// Every file the command line writes is a regular file written whole or not
+// at all: the image, --stats-json, convert's VTK file.
+
+// Runs `tetcast ARGS` with the file size limit RLIMIT_FSIZE at `bytes`, as a
+// full disk would stop its writes (the captured output goes to a file
+// outside the limit's reach: it is opened before the limit is set).
+CommandResult run_cli_with_file_limit(const std::string& args, rlim_t bytes) {
+  const fs::path log = scratch() / "limited.log";
+  const std::string command = std::string("'") + TETCAST_CLI_PATH + "' " + args;
+  const pid_t child = fork();
+  if (child == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    const rlimit limit{bytes, bytes};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int raw = 0;
+  waitpid(child, &raw, 0);
+  CommandResult r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+  std::ifstream in(log);
+  r.output.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return r;
+}
+
+// A fresh folder for one test's outputs.
+fs::path output_dir(const std::string& name) {
+  const fs::path dir = scratch() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::vector<std::string> names_in(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string file_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A full disk (here the file size limit): the command fails with the
+// reason, no "wrote", and the folder holds what it held before, nothing
+// half-written or temporary. The PNG once came out as an empty file with
+// status 0, and the limit's signal killed the process leaving a temporary.
+TEST(Outputs, FullDiskLeavesNothing) {
+  const fs::path dir = output_dir("full_disk");
+  tetcast::test::write_file(dir / "kept.png", "the previous image\n");
+  for (const std::string& out : {"kept.png", "new.png", "new.exr"}) {
+    const CommandResult r = run_cli_with_file_limit("render --demo --size 128 -o " + quote(dir / out), 2048);
+    EXPECT_EQ(r.status, 1) << out << "\n" << r.output;
+    EXPECT_NE(r.output.find(out + ": cannot write: File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("wrote"), std::string::npos) << r.output;
+    EXPECT_EQ(names_in(dir), std::vector<std::string>{"kept.png"}) << out;
+  }
+  EXPECT_EQ(file_text(dir / "kept.png"), "the previous image\n");
+  const CommandResult c = run_cli_with_file_limit("convert --demo -o " + quote(dir / "mesh.vtk"), 2048);
+  EXPECT_EQ(c.status, 1) << c.output;
+  EXPECT_NE(c.output.find("mesh.vtk: cannot write: File too large"), std::string::npos) << c.output;
+  EXPECT_EQ(names_in(dir), std::vector<std::string>{"kept.png"});
+}
+
+// The image fits under the limit, the statistics do not: neither is left
+// (the image was once written and kept, with status 1).
+TEST(Outputs, FailedStatsJsonLeavesNoImage) {
+  const fs::path dir = output_dir("stats_fail");
+  const std::string args = "render --demo --size 16 -o " + quote(dir / "small.png") + " --stats-json " +
+                           quote(dir / "stats.json");
+  const CommandResult ok = run_cli(args);  // the baseline: both fit without the limit
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  const uintmax_t png = fs::file_size(dir / "small.png"), json = fs::file_size(dir / "stats.json");
+  ASSERT_LT(png + 64, json);
+  fs::remove(dir / "small.png");
+  fs::remove(dir / "stats.json");
+  const CommandResult r = run_cli_with_file_limit(args, rlim_t(png + 32));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("stats.json: cannot write: File too large"), std::string::npos) << r.output;
+  EXPECT_TRUE(names_in(dir).empty()) << r.output;
+}
+
+bool is_a_fifo(const fs::path& p) {
+  struct stat st {};
+  return ::lstat(p.c_str(), &st) == 0 && S_ISFIFO(st.st_mode);
+}
+
+// A FIFO, or a link to a device, is refused and left as it is (a FIFO was
+// replaced by a regular file; as root, `convert -o /dev/null` replaced
+// /dev/null). A link to a regular file is followed: the file it names gets
+// the output, the link stays.
+TEST(Outputs, OnlyRegularFilesAreWritten) {
+  const fs::path dir = output_dir("special");
+  ASSERT_EQ(::mkfifo((dir / "fifo.png").c_str(), 0644), 0);
+  ASSERT_EQ(::mkfifo((dir / "fifo.vtk").c_str(), 0644), 0);
+  ASSERT_EQ(::mkfifo((dir / "fifo.json").c_str(), 0644), 0);
+  fs::create_symlink("/dev/null", dir / "null.png");
+  fs::create_symlink("/dev/null", dir / "null.vtk");
+  fs::create_symlink("/dev/null", dir / "null.json");
+  fs::create_directories(dir / "folder.png");
+  const std::string ok_png = " -o " + quote(dir / "ok.png");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"render --demo --size 8 -o " + quote(dir / "fifo.png"), "fifo.png: cannot write: it is a FIFO"},
+      {"convert --demo -o " + quote(dir / "fifo.vtk"), "fifo.vtk: cannot write: it is a FIFO"},
+      {"render --demo --size 8" + ok_png + " --stats-json " + quote(dir / "fifo.json"),
+       "fifo.json: cannot write: it is a FIFO"},
+      {"render --demo --size 8 -o " + quote(dir / "null.png"), "the link leads to /dev/null, a character device"},
+      {"convert --demo -o " + quote(dir / "null.vtk"), "the link leads to /dev/null, a character device"},
+      {"render --demo --size 8" + ok_png + " --stats-json " + quote(dir / "null.json"),
+       "the link leads to /dev/null, a character device"},
+      {"render --demo --size 8 -o " + quote(dir / "folder.png"), "folder.png: cannot write: it is a directory"},
+  };
+  for (const auto& [args, phrase] : cases) {
+    const CommandResult r = run_cli(args);
+    EXPECT_EQ(r.status, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(phrase), std::string::npos) << args << "\n" << r.output;
+  }
+  for (const char* name : {"fifo.png", "fifo.vtk", "fifo.json"}) EXPECT_TRUE(is_a_fifo(dir / name)) << name;
+  for (const char* name : {"null.png", "null.vtk", "null.json"}) {
+    EXPECT_TRUE(fs::is_symlink(dir / name)) << name;
+    EXPECT_EQ(fs::read_symlink(dir / name), "/dev/null") << name;
+  }
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+  EXPECT_FALSE(fs::exists(dir / "ok.png")) << "refused before anything was written";
+
+  fs::create_directories(dir / "real");
+  fs::create_symlink("real/image.png", dir / "link.png");  // relative, not there yet
+  const CommandResult r = run_cli("render --demo --size 8 -o " + quote(dir / "link.png"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::is_symlink(dir / "link.png"));
+  EXPECT_TRUE(fs::is_regular_file(dir / "real" / "image.png"));
+  EXPECT_EQ(file_text(dir / "real" / "image.png").substr(1, 3), "PNG");
+  EXPECT_EQ(names_in(dir / "real"), std::vector<std::string>{"image.png"});
+}
+
+TEST(Outputs, ConvertChecksTheExtension) {
+  const fs::path dir = output_dir("convert_ext");
+  for (const char* name : {"mesh.vtu", "mesh.png", "mesh"}) {
+    const CommandResult r = run_cli("convert --demo -o " + quote(dir / name));
+    EXPECT_EQ(r.status, 1) << r.output;
+    EXPECT_NE(r.output.find("the output must end in .vtk"), std::string::npos) << r.output;
+  }
+  EXPECT_TRUE(names_in(dir).empty());
+}
+
+// --- Options -----------------------------------------------------------------------------
+// Values that once gave another image than asked for, or a false reason.
+TEST(Options, CameraAndOpacityValuesAreChecked) {
+  const fs::path dir = output_dir("options");
+  const std::string base = "render --demo --size 8 -o " + quote(dir / "x.png") + " ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--position 5,5,5 --parallel-scale 0", "--parallel-scale must be a positive number"},
+      {"--position 5,5,5 --parallel-scale -1", "--parallel-scale must be a positive number"},
+      {"--position 5,5,5 --parallel-scale nan", "--parallel-scale must be a positive number"},
+      {"--parallel-scale 0", "need --position"},
+      {"--unit-distance 0", "--unit-distance must be a positive number, got 0"},
+      {"--unit-distance -2", "--unit-distance must be a positive number, got -2"},
+      {"--position 5,5,5 --clipping-range 0.001,1e30", "spans more than 1e12 (far / near)"},
+  };
+  for (const auto& [args, phrase] : cases) {
+    const CommandResult r = run_cli(base + args);
+    EXPECT_EQ(r.status, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(phrase), std::string::npos) << args << "\n" << r.output;
+  }
+  EXPECT_TRUE(names_in(dir).empty());
+  // A wide range the depth can hold is accepted.
+  const CommandResult r = run_cli(base + "--position 5,5,5 --clipping-range 0.001,1e8");
+  EXPECT_EQ(r.status, 0) << r.output;
+}
+
+// A ParaView colour map saved with a UTF-8 byte order mark is JSON (it was
+// read as a text transfer function and refused).
+TEST(Options, JsonTransferFunctionWithByteOrderMark) {
+  const fs::path dir = output_dir("bom");
+  const std::string map = R"({"ColorSpace": "RGB", "RGBPoints": [0, 0, 0, 1, 1, 1, 0, 0], "Points": [0, 0, 0.5, 0, 1, 1, 0.5, 0]})";
+  tetcast::test::write_file(dir / "plain.json", map);
+  tetcast::test::write_file(dir / "bom.json", "\xEF\xBB\xBF" + map);
+  for (const char* name : {"plain", "bom"}) {
+    const CommandResult r = run_cli("render --demo --size 16 --tf " + quote(dir / (std::string(name) + ".json")) +
+                                    " -o " + quote(dir / (std::string(name) + ".png")));
+    EXPECT_EQ(r.status, 0) << name << "\n" << r.output;
+  }
+  EXPECT_EQ(file_text(dir / "plain.png"), file_text(dir / "bom.png"));
 }
 
 }  // namespace

@@ -4,10 +4,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <sys/resource.h>
@@ -16,6 +17,8 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "image/image_output.hpp"
+#include "io/output_file.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"
 
@@ -24,6 +27,13 @@ namespace {
 using namespace tetcast;
 
 // ---------------------------------------------------------------- options
+// A number as given, for messages ("nan", "-1", "1e+30").
+std::string number_text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 // An --isa value (already checked to be one of the names) that this CPU runs.
 Isa parse_isa(const std::string& name) {
   Isa chosen = Isa::automatic;
@@ -86,7 +96,7 @@ struct ViewArgs {
   std::string colormap;
   std::string integrator = "exact";
   std::string scalar_range;
-  double unit_distance = 0;  // 0: from the mesh (default_unit_distance)
+  std::optional<double> unit_distance;  // default: from the mesh (mesh_unit_distance)
   double max_alpha = 0.995;
   std::string background = "0,0,0,0";
   int threads = 0;
@@ -94,7 +104,7 @@ struct ViewArgs {
   // A camera placed in the scene (given --position), as vtkCamera's.
   std::string position, focal_point, view_up, clipping_range;
   double view_angle = 30;
-  double parallel_scale = 0;  // > 0: orthographic
+  std::optional<double> parallel_scale;  // given: orthographic
 };
 
 void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
@@ -135,7 +145,7 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
   cmd->add_option("--unit-distance", v.unit_distance,
                   "Attenuation is per this distance (default: bounding-box diagonal / cube root of the "
-                  "cell count, as ParaView)");
+                  "cell count, as ParaView); a positive number");
   cmd->add_option("--max-alpha", v.max_alpha, "Early ray termination opacity; 1 disables")->capture_default_str();
   cmd->add_option("--background", v.background, "Background R,G,B,A in [0,1]")->capture_default_str();
   cmd->add_option("--threads", v.threads, "Worker threads (0 = all cores)")->capture_default_str();
@@ -146,7 +156,7 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--view-angle", v.view_angle, "With --position: vertical view angle, degrees")
       ->capture_default_str();
   cmd->add_option("--parallel-scale", v.parallel_scale,
-                  "With --position: orthographic, half the image height in world units");
+                  "With --position: orthographic, half the image height in world units (positive)");
   cmd->add_option("--clipping-range", v.clipping_range,
                   "With --position: NEAR,FAR distances along the view (default: fitted to the mesh)");
   cmd->add_option("--isa", v.isa,
@@ -207,15 +217,20 @@ RenderOptions make_render_options(const ViewArgs& v) {
     SceneCamera c;
     c.position = parse_vec3(v.position, "--position");
     c.view_angle = v.view_angle;
-    c.parallel = v.parallel_scale > 0;
-    if (c.parallel) c.parallel_scale = v.parallel_scale;
+    if (v.parallel_scale) {
+      if (!(*v.parallel_scale > 0) || !std::isfinite(*v.parallel_scale))
+        throw Error("--parallel-scale must be a positive number (half the image height), got " +
+                    number_text(*v.parallel_scale));
+      c.parallel = true;
+      c.parallel_scale = *v.parallel_scale;
+    }
     if (!v.clipping_range.empty()) {
       auto r = parse_numbers(v.clipping_range, 2, "--clipping-range");
       c.clipping_range = std::make_pair(r[0], r[1]);
     }
     o.camera.scene = c;  // focal point and view-up: apply_camera_defaults
   } else if (!v.focal_point.empty() || !v.view_up.empty() || !v.clipping_range.empty() ||
-             v.parallel_scale != 0) {
+             v.parallel_scale) {
     throw Error("--focal-point, --view-up, --parallel-scale and --clipping-range need --position");
   }
   if (!v.transfer.empty() && !v.colormap.empty())
@@ -232,10 +247,10 @@ RenderOptions make_render_options(const ViewArgs& v) {
     if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");
     o.scalar_range = std::make_pair(r[0], r[1]);
   }
-  if (v.unit_distance != 0) {
-    if (!(v.unit_distance > 0) || !std::isfinite(v.unit_distance))
-      throw Error("--unit-distance must be a positive number");
-    o.unit_distance = v.unit_distance;
+  if (v.unit_distance) {
+    if (!(*v.unit_distance > 0) || !std::isfinite(*v.unit_distance))
+      throw Error("--unit-distance must be a positive number, got " + number_text(*v.unit_distance));
+    o.unit_distance = *v.unit_distance;
   }
   o.max_alpha = v.max_alpha;
   auto bg = parse_numbers(v.background, 4, "--background");
@@ -303,7 +318,7 @@ void apply_camera_defaults(RenderOptions& o, const ViewArgs& v, const Bounds& b)
 void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& lm) {
   apply_camera_defaults(o, v, mesh_info(*lm.prepared).bounds);
   const double unit = mesh_unit_distance(lm);
-  if (v.unit_distance == 0) o.unit_distance = unit;
+  if (!v.unit_distance) o.unit_distance = unit;
   auto automatic = [&](const ColorMap& colors) { return mesh_transfer_function(*lm.prepared, colors, o.scalar_range); };
   if (v.transfer.empty()) {
     o.transfer = automatic(builtin_colormap(v.colormap.empty() ? "cool-to-warm" : v.colormap));
@@ -450,26 +465,6 @@ std::string stats_json(const RenderStats& s, const MeshInfo& info, double unit_d
   return o.str();
 }
 
-// Writes text through a temporary file, so the file is whole or absent.
-void write_text_file(const std::string& path, const std::string& text) {
-  std::string temp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(temp, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::filesystem::remove(temp);
-      throw Error(path + ": cannot write");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::filesystem::remove(temp);
-    throw Error(path + ": cannot write: " + ec.message());
-  }
-}
-
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
   LoadedMesh lm = load_and_prepare(m, 0);
@@ -481,15 +476,27 @@ int run_info(const MeshArgs& m) {
 }
 
 int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, const std::string& stats_path) {
+  // Bad output paths fail before the mesh is read.
+  check_image_extension(out);
+  check_output_path(out);
+  if (!stats_path.empty()) check_output_path(stats_path);
   RenderOptions opt = make_render_options(v);
   opt.max_memory = m.max_memory_bytes();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
   apply_mesh_defaults(opt, v, lm);
   const PreparedMesh& pm = *lm.prepared;
   RenderResult r = render(pm, opt);
-  write_image(r.image, out);
-  std::string json = stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n";
-  if (!stats_path.empty()) write_text_file(stats_path, json);
+  // Both files written in full before either is put in place: a failed
+  // --stats-json leaves no image, and a failed image no statistics.
+  OutputFile image(out);
+  image.write(encode_image(r.image, out));
+  std::optional<OutputFile> stats;
+  if (!stats_path.empty()) {
+    stats.emplace(stats_path);
+    stats->write(stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n");
+  }
+  image.commit();
+  if (stats) stats->commit();
   std::cerr << "tetcast: wrote " << out << " (" << r.stats.width << "x" << r.stats.height << ", "
             << r.stats.active_pixels << " active pixels, " << r.stats.samples << " samples, "
             << json_number(r.stats.total_s) << " s)\n";
@@ -505,6 +512,7 @@ glm::dvec3 rotate_about(const glm::dvec3& dir, const glm::dvec3& axis, double an
 int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::string& dir,
               const std::string& stats_path) {
   if (frames <= 0) throw Error("--frames must be positive");
+  if (!stats_path.empty()) check_output_path(stats_path);
   RenderOptions opt = make_render_options(v);
   opt.max_memory = m.max_memory_bytes();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
@@ -540,11 +548,16 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
     all += stats_json(s, info, opt.unit_distance, "  ") + (k + 1 < frames ? ",\n" : "\n");
   }
   all += "]\n";
-  if (!stats_path.empty()) write_text_file(stats_path, all);
+  if (!stats_path.empty()) write_file(stats_path, all);
   return 0;
 }
 
 int run_convert(const MeshArgs& m, const std::string& out) {
+  // A bad output fails before the mesh is read.
+  const std::string ext = std::filesystem::path(out).extension().string();
+  if (ext != ".vtk" && ext != ".VTK")
+    throw Error(out + ": convert writes legacy VTK; the output must end in .vtk");
+  check_output_path(out);
   TetMesh mesh = read_mesh(m);
   for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
   validate_mesh(mesh);
@@ -575,6 +588,9 @@ int main(int argc, char** argv) {
   // the split's transient arrays stay in the heap and add to the peak
   // (6.5 M-tet grid: 558 -> 532 MB).
   mallopt(M_MMAP_THRESHOLD, 8 << 20);
+  // Beyond the file size limit a write fails with EFBIG, reported like a
+  // full disk, instead of the signal ending the process mid-file.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"tetcast: ray casting of scalar fields on tetrahedral meshes"};
   app.require_subcommand(1);
 

@@ -446,6 +446,12 @@ ColorMap load_colormap_json(const std::string& path) { return parse_colormap_jso
 
 bool is_json_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
+  // A UTF-8 byte order mark (editors on Windows write one) is not content.
+  char bom[3] = {};
+  if (!in.read(bom, 3) || std::string_view(bom, 3) != "\xEF\xBB\xBF") {
+    in.clear();
+    in.seekg(0);
+  }
   char c;
   while (in.get(c))
     if (!std::isspace(static_cast<unsigned char>(c))) return c == '[' || c == '{';

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <type_traits>
 
 #include <glm/geometric.hpp>
@@ -191,6 +193,14 @@ ViewFrame scene_frame(const SceneCamera& c, const Bounds& b, int width, int heig
     if (!(c.view_angle > 0 && c.view_angle < 180))
       throw Error("scene camera: view angle must be between 0 and 180 degrees");
     if (!(near > 0 && near < far)) throw Error("scene camera: the clipping range needs 0 < near < far");
+    // The projection's depth rows hold far / near to about 1e-16: at 1e12
+    // the far plane is still placed to 1e-4, beyond it not at all.
+    if (!(far / near <= 1e12)) {
+      char range[96];
+      std::snprintf(range, sizeof range, "%g, %g", near, far);
+      throw Error(std::string("scene camera: the clipping range ") + range +
+                  " spans more than 1e12 (far / near): a perspective depth cannot hold it; raise near or lower far");
+    }
     projection = glm::perspective(glm::radians(c.view_angle), aspect, near, far);
   }
   return matrix_frame(view, projection, width, height);
