@@ -110,6 +110,7 @@ add_library(tetcast
   src/integration/integrator.cpp
   src/render/render.cpp
   src/render/first_image.cpp
+  src/render/report_json.cpp
   src/image/image_output.cpp
   src/memory/memory_limit.cpp
   simd/dispatch.cpp

@@ -11,6 +11,7 @@ set_target_properties(tetcast_python PROPERTIES
   OUTPUT_NAME _tetcast
   LIBRARY_OUTPUT_DIRECTORY ${TETCAST_PYTHON_PACKAGE_DIR})
 target_include_directories(tetcast_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(tetcast_python PRIVATE TETCAST_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tetcast_python PRIVATE tetcast TBB::tbb)
 
 # The pure-Python files, copied next to the compiled core on every build.

@@ -7,15 +7,17 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
+#include <exception>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <pybind11/numpy.h>
@@ -24,8 +26,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
+#include "image/image_output.hpp"
 #include "memory/huge_pages.hpp"
 #include "render/prepared_mesh.hpp"
+#include "render/report_json.hpp"
 #include "tetcast/tetcast.hpp"
 
 namespace py = pybind11;
@@ -446,60 +450,18 @@ py::list array_summaries(const std::vector<ArraySummary>& arrays) {
   return out;
 }
 
+py::object parse_json(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+
+// `tetcast info`'s document (the library writes it for both), and what
+// only a Python mesh has: where it came from and what it took to build.
 py::dict info_of(const MeshHandle& h) {
-  MeshInfo i;
-  uint64_t frame = 0;
+  std::string text;
   {
     py::gil_scoped_release release;
-    i = mesh_info(*h.prepared);
-    frame = frame_bytes(*h.prepared, RenderOptions{});
+    text = mesh_info_json(*h.prepared);
   }
-  const MeshOrigin& o = h.mesh().origin;
-  py::dict d;
-  // The keys of `tetcast info`, then where the mesh came from.
-  d["points"] = i.points;
-  d["tets"] = i.tets;
-  d["triangles"] = i.triangles;
-  d["boundary_triangles"] = i.boundary_triangles;
-  d["render_tets"] = i.render_tets;
-  d["render_boundary_triangles"] = i.render_boundary_triangles;
-  d["components"] = i.components;
-  d["dropped_degenerate_tets"] = i.dropped_degenerate;
-  d["dropped_inverted_tets"] = i.dropped_inverted;
-  d["reoriented_tets"] = i.reoriented;
-  py::dict bbox;
-  bbox["min"] = py::make_tuple(i.bounds.lo[0], i.bounds.lo[1], i.bounds.lo[2]);
-  bbox["max"] = py::make_tuple(i.bounds.hi[0], i.bounds.hi[1], i.bounds.hi[2]);
-  d["bbox"] = bbox;
-  d["scalar_range"] = py::make_tuple(i.scalar_min, i.scalar_max);
-  d["memory_bytes"] = i.memory_bytes;
-  d["bytes_per_tet"] = i.render_tets ? double(i.memory_bytes) / double(i.render_tets) : 0.0;
-  d["default_view_frame_bytes"] = frame;
-  d["render_bytes_per_tet"] = i.render_tets ? double(i.memory_bytes + frame) / double(i.render_tets) : 0.0;
+  py::dict d = parse_json(text);
   d["source"] = h.mesh().source;
-  d["format"] = o.format;
-  py::dict types;
-  for (auto [type, count] : o.cell_types) {
-    const char* name = cell_type_name(type);
-    types[py::str(name ? name : std::to_string(type).c_str())] = count;
-  }
-  d["cell_types"] = types;
-  d["cells"] = o.cells;
-  d["skipped_cells"] = o.skipped_cells;
-  d["higher_order_cells"] = o.higher_order_cells;
-  d["added_points"] = o.added_points;
-  d["dropped_tets"] = o.dropped_tets;
-  d["arrays"] = array_summaries(o.arrays);
-  d["scalar"] = h.mesh().scalar_name;
-  d["scalar_component"] = o.scalar_component;
-  d["cell_scalar"] = o.cell_scalar;
-  d["cell_data"] = o.cell_data == CellDataMode::exact ? "exact" : "average";
-  d["times"] = o.times;
-  d["time_step"] = o.time_step;
-  d["mean_cell_size"] = o.mean_cell_size;
-  std::vector<std::string> warnings = o.warnings;
-  warnings.insert(warnings.end(), i.warnings.begin(), i.warnings.end());
-  d["warnings"] = warnings;
   d["build_seconds"] = h.build_seconds;
   d["prepare_seconds"] = prepare_seconds(*h.prepared);
   return d;
@@ -512,39 +474,104 @@ Isa parse_isa(const std::string& name) {
   throw py::value_error("isa: '" + name + "' is not auto, scalar, sse4, avx2 or avx512");
 }
 
-uint64_t peak_rss_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return uint64_t(usage.ru_maxrss) * 1024;
-}
-
 // The keys and values of the command line's --stats-json.
 py::dict stats_of(const RenderStats& s, const MeshInfo& info, double unit_distance) {
-  const uint64_t bytes = info.memory_bytes + s.frame_bytes;
-  py::dict d;
-  d["unit_distance"] = unit_distance;
-  d["width"] = s.width;
-  d["height"] = s.height;
-  d["active_pixels"] = s.active_pixels;
-  d["samples"] = s.samples;
-  d["degenerate_pixels"] = s.degenerate_pixels;
-  d["fallback_pixels"] = s.fallback_pixels;
-  d["lost_pixels"] = s.lost_pixels;
-  d["redone_pixels"] = s.redone_pixels;
-  d["near_zone_pixels"] = s.near_zone_pixels;
-  d["overlapping_pixels"] = s.overlapping_pixels;
-  d["isa"] = s.isa;
-  d["lanes"] = s.lanes;
-  d["lane_use"] = s.lane_use;
-  d["prep1_s"] = s.prep1_s;
-  d["prep2_s"] = s.prep2_s;
-  d["visibility_s"] = s.visibility_s;
-  d["raycast_s"] = s.raycast_s;
-  d["total_s"] = s.total_s;
-  d["render_bytes"] = bytes;
-  d["bytes_per_tet"] = info.render_tets ? double(bytes) / double(info.render_tets) : 0.0;
-  d["peak_rss_bytes"] = peak_rss_bytes();
-  return d;
+  return parse_json(render_stats_json(s, info, unit_distance));
+}
+
+// Renders run on a worker thread while the calling thread waits with the
+// GIL released, taking it back every few hundredths of a second to let
+// Python's signal handlers run: Ctrl-C then cancels the render between
+// tiles (RenderOptions::cancel) and raises KeyboardInterrupt. Workers are
+// kept and reused, not started per render: the library keeps its thread
+// pools per calling thread.
+class RenderWorkers {
+ public:
+  // Runs `job` on an idle worker (a new one when all are busy); returns
+  // when it has finished, or throws error_already_set when a signal
+  // handler raised (after setting `cancel` and waiting for the job).
+  void run(const std::function<void()>& job, std::atomic<bool>& cancel) {
+    Worker* w = acquire();
+    w->start(job);
+    bool raised = false;
+    {
+      py::gil_scoped_release release;
+      while (!w->wait_for(std::chrono::milliseconds(20))) {
+        py::gil_scoped_acquire acquire;
+        if (PyErr_CheckSignals() != 0) {
+          raised = true;
+          break;
+        }
+      }
+      if (raised) {
+        cancel = true;
+        w->wait();
+      }
+    }
+    give_back(w);
+    if (raised) throw py::error_already_set();
+  }
+
+ private:
+  struct Worker {
+    std::mutex m;
+    std::condition_variable cv;
+    std::function<void()> job;
+    bool done = true;
+    Worker() {
+      std::thread([this] {
+        std::unique_lock lock(m);
+        for (;;) {
+          cv.wait(lock, [&] { return bool(job); });
+          lock.unlock();
+          job();  // (catches its own exceptions)
+          lock.lock();
+          job = nullptr;
+          done = true;
+          cv.notify_all();
+        }
+      }).detach();
+    }
+    void start(const std::function<void()>& j) {
+      std::lock_guard lock(m);
+      done = false;
+      job = j;
+      cv.notify_all();
+    }
+    bool wait_for(std::chrono::milliseconds t) {
+      std::unique_lock lock(m);
+      return cv.wait_for(lock, t, [&] { return done; });
+    }
+    void wait() {
+      std::unique_lock lock(m);
+      cv.wait(lock, [&] { return done; });
+    }
+  };
+
+  Worker* acquire() {
+    std::lock_guard lock(m_);
+    if (pid_ != ::getpid()) {  // a forked child: its parent's workers are not running here
+      idle_.clear();
+      pid_ = ::getpid();
+    }
+    if (idle_.empty()) return new Worker;  // kept for the process's lifetime
+    Worker* w = idle_.back();
+    idle_.pop_back();
+    return w;
+  }
+  void give_back(Worker* w) {
+    std::lock_guard lock(m_);
+    if (pid_ == ::getpid()) idle_.push_back(w);
+  }
+
+  std::mutex m_;
+  std::vector<Worker*> idle_;
+  pid_t pid_ = ::getpid();
+};
+
+RenderWorkers& render_workers() {
+  static RenderWorkers* workers = new RenderWorkers;  // never destroyed: its threads outlive the interpreter
+  return *workers;
 }
 
 // Moves the pixels into a numpy array (H, W, 4) that owns them.
@@ -665,13 +692,22 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
   RenderResult r;
   MeshInfo info;
   double call_seconds = 0;
-  {
-    py::gil_scoped_release release;
-    const auto t0 = std::chrono::steady_clock::now();
-    r = render(*keep, o, *frame);
-    call_seconds = seconds_since(t0);  // the library call alone, for the overhead benchmark
-    info = mesh_info(*keep);
-  }
+  std::atomic<bool> cancel{false};
+  o.cancel = &cancel;
+  std::exception_ptr error;
+  render_workers().run(
+      [&] {
+        try {
+          const auto t0 = std::chrono::steady_clock::now();
+          r = render(*keep, o, *frame);
+          call_seconds = seconds_since(t0);  // the library call alone, for the overhead benchmark
+          info = mesh_info(*keep);
+        } catch (...) {
+          error = std::current_exception();
+        }
+      },
+      cancel);
+  if (error) std::rethrow_exception(error);
   py::object depth = py::none();
   if (!r.depth.empty()) {
     py::array_t<float> d({py::ssize_t(height), py::ssize_t(width)});
@@ -702,20 +738,13 @@ void save_image(const py::array& array, const std::string& path) {
   write_image(image, path);
 }
 
-// PNG bytes of an image (for notebooks): written to a private temporary
-// file by the library's writer and read back.
+// PNG bytes of an image (for notebooks), encoded in memory.
 py::bytes png_bytes(const py::array& array) {
   Image image = image_from(array);
-  static std::atomic<int> counter{0};
-  const std::filesystem::path path = std::filesystem::temp_directory_path() /
-      ("tetcast-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".png");
   std::string bytes;
   {
     py::gil_scoped_release release;
-    write_image(image, path.string());
-    std::ifstream in(path, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    std::filesystem::remove(path);
+    bytes = encode_image(image, "image.png");
   }
   return py::bytes(bytes);
 }
@@ -769,6 +798,7 @@ PYBIND11_MODULE(_tetcast, m) {
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });
+  m.def("version", [] { return std::string(TETCAST_VERSION); });
   m.def("best_isa", [] { return std::string(isa_name(best_isa())); });
   m.def("cell_type_name", [](int type) -> std::optional<std::string> {
     const char* n = cell_type_name(type);

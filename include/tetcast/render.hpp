@@ -2,6 +2,7 @@
 // Rendering: prepare a mesh once (Prep.I), then render any number of views.
 // render() is reentrant and thread-safe: it reads the prepared mesh and
 // keeps per-frame data in the call, or in the FrameBuffers it is given.
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -95,6 +96,10 @@ struct RenderOptions {
   // refused before allocating; a render that cannot get its memory throws
   // Error either way, and the prepared mesh stays usable.
   uint64_t max_memory = 0;
+  // Polled between tiles (a Python module's Ctrl-C, a GUI's stop button):
+  // once it holds true the render stops and throws Error("render:
+  // cancelled"). Not owned: it must outlive the render() call. Null: never.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // Premultiplied float RGBA, rows from the top, background composited.

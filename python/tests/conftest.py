@@ -58,3 +58,9 @@ def exr_pixels(path):
     import re
     return re.sub(rb"(capDate\0string\0)(....)(.{19})", rb"\1\2" + b"0" * 19, pathlib.Path(path).read_bytes(),
                   count=1, flags=re.S)
+
+
+def cell_counts(info):
+    """{VTK cell name: count} from the cell_types list of Mesh.info() (the
+    document of `tetcast info`)."""
+    return {t["name"]: t["count"] for t in info["cell_types"]}

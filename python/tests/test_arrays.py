@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import tetcast
-from conftest import box_hexahedra
+from conftest import box_hexahedra, cell_counts
 
 VIEW = dict(view_dir=(-1, -0.6, -0.3), size=(64, 48))
 
@@ -13,7 +13,7 @@ def test_hexahedra_become_five_or_six_tets_each(box):
     points, hexes, scalar = box
     mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": scalar})
     info = mesh.info()
-    assert info["cell_types"] == {"hexahedron": len(hexes)}
+    assert cell_counts(info) == {"hexahedron": len(hexes)}
     assert info["cells"] == len(hexes)
     assert info["format"] == "numpy arrays"
     assert mesh.n_points == len(points)
@@ -102,10 +102,10 @@ def test_mixed_cells_and_cell_data():
     offsets = np.concatenate([[0], np.cumsum(counts)])
     types = np.concatenate([np.full(len(keep), 12), np.full(len(wedges), 13)])
     values = np.arange(len(types), dtype=np.float64)
-    mesh = tetcast.Mesh(points, cells, types, cell_data={"id": values}, offsets=offsets)
+    mesh = tetcast.Mesh(points, cells, cell_types=types, cell_data={"id": values}, offsets=offsets)
     info = mesh.info()
-    assert info["cell_types"] == {"hexahedron": len(keep), "wedge": len(wedges)}
-    assert info["cell_scalar"] and info["scalar"] == "id"
+    assert cell_counts(info) == {"hexahedron": len(keep), "wedge": len(wedges)}
+    assert info["scalar"]["association"] == "cell" and info["scalar"]["name"] == "id"
     assert set(np.unique(mesh.cell_scalars)) == set(values)
     assert tetcast.render(mesh, **VIEW)[..., 3].max() > 0
 
@@ -113,9 +113,9 @@ def test_mixed_cells_and_cell_data():
 def test_vector_component_selection(box):
     points, hexes, scalar = box
     vectors = np.stack([scalar, 2 * scalar, points[:, 0]], axis=1)
-    mesh = tetcast.Mesh(points, hexes, 12, point_data={"v": vectors}, scalar="v:y")
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"v": vectors}, scalar="v:y")
     np.testing.assert_allclose(mesh.scalars, 2 * scalar)
-    magnitude = tetcast.Mesh(points, hexes, 12, point_data={"v": vectors})
+    magnitude = tetcast.Mesh(points, hexes, cell_types=12, point_data={"v": vectors})
     np.testing.assert_allclose(magnitude.scalars, np.linalg.norm(vectors, axis=1))
 
 
@@ -164,9 +164,9 @@ def test_library_errors_are_tetcast_errors():
 
 def test_bad_render_arguments_raise(box):
     points, hexes, scalar = box
-    mesh = tetcast.Mesh(points, hexes, 12, point_data=scalar)
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data=scalar)
     for kwargs, error in [
-        (dict(size=0), ValueError), (dict(size=(10,)), TypeError), (dict(size="big"), TypeError),
+        (dict(size=0), ValueError), (dict(size=(10,)), TypeError), (dict(size="big"), ValueError),
         (dict(view_dir=(0, 0)), ValueError), (dict(view_dir=(0, 0, float("nan"))), ValueError),
         (dict(zoom=0), ValueError), (dict(zoom=-1), ValueError), (dict(unit_distance=0), ValueError),
         (dict(integrator="best"), ValueError), (dict(isa="mmx"), ValueError),
@@ -186,7 +186,7 @@ def test_tets_taken_directly_equal_the_tetrahedralisation_stage(box):
     """(M, 4) tets with a point array skip the split; given with explicit
     cell types they go through it. Both must be the same mesh."""
     points, hexes, scalar = box
-    tets = tetcast.Mesh(points, hexes, 12).tets.astype(np.int64)
+    tets = tetcast.Mesh(points, hexes, cell_types=12).tets.astype(np.int64)
     vectors = np.stack([scalar, -scalar, scalar], axis=1)
     data = {"s": scalar, "v": vectors}
     direct = tetcast.Mesh(points, tets, point_data=data)

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import tetcast
+from conftest import cell_counts
 
 VIEW = dict(view_dir=(-1, -0.7, -0.4), size=(64, 56))
 
@@ -22,12 +23,12 @@ def test_from_meshio_equals_the_arrays(box):
     m = meshio.Mesh(points, [("hexahedron", hexes), ("wedge", wedges)], point_data={"s": scalar},
                     cell_data={"id": cell_values})
     mesh = tetcast.Mesh.from_meshio(m, scalar="s")
-    assert mesh.info()["cell_types"] == {"hexahedron": len(hexes), "wedge": len(wedges)}
+    assert cell_counts(mesh.info()) == {"hexahedron": len(hexes), "wedge": len(wedges)}
     assert mesh.arrays == ["s", "id"]
     flat = np.concatenate([hexes.reshape(-1), wedges.reshape(-1)])
     offsets = np.concatenate([[0], np.cumsum([8] * len(hexes) + [6] * len(wedges))])
     types = [12] * len(hexes) + [13] * len(wedges)
-    direct = tetcast.Mesh(points, flat, types, {"s": scalar}, offsets=offsets)
+    direct = tetcast.Mesh(points, flat, {"s": scalar}, cell_types=types, offsets=offsets)
     np.testing.assert_array_equal(mesh.tets, direct.tets)
     assert np.array_equal(tetcast.render(mesh, **VIEW), tetcast.render(direct, **VIEW))
     by_cell = tetcast.Mesh.from_meshio(m, scalar="id")
@@ -37,7 +38,7 @@ def test_from_meshio_equals_the_arrays(box):
 def test_meshio_file_loads_like_from_meshio(box, tmp_path):
     meshio = pytest.importorskip("meshio")
     points, hexes, scalar = box
-    tets = tetcast.Mesh(points, hexes, 12).tets.astype(np.int64)
+    tets = tetcast.Mesh(points, hexes, cell_types=12).tets.astype(np.int64)
     m = meshio.Mesh(points, [("tetra", tets)], point_data={"s": scalar})
     meshio.write(str(tmp_path / "t.vtk"), m, file_format="vtk", binary=False)
     loaded = tetcast.load(tmp_path / "t.vtk")
@@ -78,7 +79,7 @@ def test_from_vtk_equals_the_arrays(box):
     pytest.importorskip("vtkmodules.vtkCommonDataModel")
     points, hexes, scalar = box
     mesh = tetcast.Mesh.from_vtk(vtk_grid(points, hexes, scalar), scalar="s")
-    direct = tetcast.Mesh(points, hexes, 12, {"s": scalar})
+    direct = tetcast.Mesh(points, hexes, {"s": scalar}, cell_types=12)
     assert mesh.arrays == ["s", "id"]
     np.testing.assert_array_equal(mesh.tets, direct.tets)
     assert np.array_equal(tetcast.render(mesh, **VIEW), tetcast.render(direct, **VIEW))
@@ -99,9 +100,9 @@ def test_from_vtk_structured_grid(box):
     array.SetName("s")
     grid.GetPointData().AddArray(array)
     mesh = tetcast.Mesh.from_vtk(grid)
-    assert mesh.info()["cell_types"] == {"hexahedron": len(hexes)}
+    assert cell_counts(mesh.info()) == {"hexahedron": len(hexes)}
     np.testing.assert_array_equal(mesh.scalars, scalar)
-    direct = tetcast.Mesh(points, hexes, 12, {"s": scalar})
+    direct = tetcast.Mesh(points, hexes, {"s": scalar}, cell_types=12)
     assert np.array_equal(tetcast.render(mesh, **VIEW), tetcast.render(direct, **VIEW))
     with pytest.raises(TypeError):
         tetcast.Mesh.from_vtk("not a data set")
@@ -114,18 +115,18 @@ CUBE_FACES = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 
 def test_polyhedron_from_arrays_and_from_vtk():
     stream = np.concatenate([[len(f)] + f for f in CUBE_FACES])
     scalar = CUBE[:, 0] + 2 * CUBE[:, 2]
-    mesh = tetcast.Mesh(CUBE, np.arange(8), [42], {"s": scalar}, offsets=[0, 8], faces=stream,
+    mesh = tetcast.Mesh(CUBE, np.arange(8), {"s": scalar}, cell_types=[42], offsets=[0, 8], faces=stream,
                         face_offsets=[0, len(stream)])
     info = mesh.info()
-    assert info["cell_types"] == {"polyhedron": 1}
+    assert cell_counts(info) == {"polyhedron": 1}
     assert info["added_points"] == 1 and mesh.n_points == 9
-    hexahedron = tetcast.Mesh(CUBE, np.arange(8)[None, :], 12, {"s": scalar})
+    hexahedron = tetcast.Mesh(CUBE, np.arange(8)[None, :], {"s": scalar}, cell_types=12)
     # The same volume and field however it is cut: the images nearly agree.
     a, b = tetcast.render(mesh, **VIEW), tetcast.render(hexahedron, **VIEW)
     assert a[..., 3].max() > 0.05
     np.testing.assert_allclose(a[..., 3], b[..., 3], atol=0.02)
     with pytest.raises(ValueError, match="go together"):
-        tetcast.Mesh(CUBE, np.arange(8), [42], offsets=[0, 8], faces=stream)
+        tetcast.Mesh(CUBE, np.arange(8), cell_types=[42], offsets=[0, 8], faces=stream)
 
     pytest.importorskip("vtkmodules.vtkCommonDataModel")
     from vtkmodules.util.numpy_support import numpy_to_vtk
@@ -143,6 +144,6 @@ def test_polyhedron_from_arrays_and_from_vtk():
     array.SetName("s")
     grid.GetPointData().AddArray(array)
     from_vtk = tetcast.Mesh.from_vtk(grid)
-    assert from_vtk.info()["cell_types"] == {"polyhedron": 1}
+    assert cell_counts(from_vtk.info()) == {"polyhedron": 1}
     np.testing.assert_array_equal(from_vtk.tets, mesh.tets)
     assert np.array_equal(tetcast.render(from_vtk, **VIEW), a)

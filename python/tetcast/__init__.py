@@ -11,11 +11,15 @@ only that of the view (Prep.II, visibility, ray casting). Renders release
 the GIL and may run from several threads at once on the same mesh.
 
 Images are numpy arrays of shape (H, W, 4), float32, premultiplied RGBA,
-rows from the top, with the frame's statistics in ``image.stats``.
+rows from the top, with the frame's statistics in ``image.stats``; for
+matplotlib's ``imshow`` take ``image.straight()`` (or
+``tetcast.composite(image, background)`` for opaque RGB). Ctrl-C stops a
+render within a fraction of a second (KeyboardInterrupt).
 """
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
@@ -27,7 +31,12 @@ Error = _core.Error
 Error.__doc__ = "An error reported by the tetcast library (bad file, bad mesh, ...), with its message."
 Error.__module__ = "tetcast"
 
-__all__ = ["Error", "Image", "Mesh", "demo", "load", "orbit", "render", "save", "best_isa", "isa_supported"]
+__all__ = ["Error", "Image", "Mesh", "composite", "demo", "load", "orbit", "render", "save", "best_isa",
+           "isa_supported", "__version__"]
+
+
+#: the version of tetcast the module was built from (CMake's project version)
+__version__: str = _core.version()
 
 # meshio's cell block names -> VTK cell type numbers (the ones tetcast
 # renders, and the lower-dimensional ones it skips).
@@ -60,23 +69,68 @@ def _positive(value: float, what: str) -> float:
     return v
 
 
-def _size(size: Union[int, Sequence[int]]) -> Tuple[int, int]:
-    if isinstance(size, (int, np.integer)):
+def _integer(value: Any, what: str) -> int:
+    """An integer given as one (int, numpy integer), not a float or a bool."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{what}: expected an integer, got {value!r}")
+    return int(value)
+
+
+def _size(size: Union[int, str, Sequence[int]]) -> Tuple[int, int]:
+    if isinstance(size, str):  # as the command line's --size: "W" or "WxH"
+        parts = size.lower().split("x")
+        if len(parts) > 2 or not all(p.strip().isdigit() for p in parts):
+            raise ValueError(f"size: expected W, (W, H) or a string 'W' or 'WxH', got {size!r}")
+        w, h = (int(parts[0]), int(parts[-1]))
+    elif isinstance(size, numbers.Integral) and not isinstance(size, bool):
         w = h = int(size)
     else:
         try:
-            w, h = (int(s) for s in size)
-        except (TypeError, ValueError):
+            items = list(size)
+        except TypeError:
             raise TypeError(f"size: expected W or (W, H), got {size!r}") from None
+        if len(items) != 2:
+            raise TypeError(f"size: expected W or (W, H), got {size!r}")
+        w, h = (_integer(s, "size") for s in items)
     if w <= 0 or h <= 0 or w > 65536 or h > 65536:
         raise ValueError(f"size: width and height must be in 1..65536, got {size!r}")
     return w, h
 
 
+# The largest thread count the library takes (a C int; more threads than
+# this are never useful).
+_MAX_THREADS = 1 << 16
+
+
+def _threads(threads: Any) -> int:
+    n = _integer(threads, "threads")
+    if not 0 <= n <= _MAX_THREADS:
+        raise ValueError(f"threads: expected 0 (all cores) to {_MAX_THREADS}, got {threads!r}")
+    return n
+
+
+def _path(path: Any, what: str) -> str:
+    """A file name as the library takes it: str or os.PathLike, no NUL (which
+    would cut the name short)."""
+    try:
+        p = os.fspath(path)
+    except TypeError:
+        raise TypeError(f"{what}: expected a path (str or os.PathLike), got {type(path).__name__}") from None
+    if isinstance(p, bytes):
+        p = os.fsdecode(p)
+    if "\0" in p:
+        raise ValueError(f"{what}: the path contains a NUL character: {p!r}")
+    return p
+
+
 class Mesh:
     """A tetrahedral mesh, prepared for rendering.
 
-    ``Mesh(points, cells, cell_types=None, point_data=None, cell_data=None, scalar=None)``
+    ``Mesh(points, cells, point_data=None, *, cell_types=None, cell_data=None, scalar=None, ...)``
+
+    As the library's ``TetMesh::from_arrays(xyz, tets, scalars)``, the third
+    argument is the point data (a (N,) array of point scalars, or a dict);
+    every other argument is given by keyword.
 
     points
         (N, 3) float32 or float64 coordinates. They are always copied: the
@@ -117,17 +171,20 @@ class Mesh:
 
     _handle: Any
 
-    def __init__(self, points: Any, cells: Any, cell_types: Any = None, point_data: Any = None,
-                 cell_data: Any = None, scalar: Optional[str] = None, *, offsets: Any = None,
+    def __init__(self, points: Any, cells: Any, point_data: Any = None, *, cell_types: Any = None,
+                 cell_data: Any = None, scalar: Optional[str] = None, offsets: Any = None,
                  faces: Any = None, face_offsets: Any = None, cell_data_mode: str = "exact",
                  threads: int = 0) -> None:
         points = np.asarray(points)
         cells = np.asarray(cells)
         if point_data is not None and not isinstance(point_data, dict):
+            if np.ndim(point_data) == 0:
+                raise TypeError("Mesh: the third argument is the point data (one value per point, or a "
+                                f"dict of arrays), got {point_data!r}; give cell types as cell_types=...")
             point_data = {"scalar": point_data}
         self._handle = _core.from_arrays(points, cells, offsets, cell_types, faces, face_offsets,
                                          point_data, cell_data, scalar or "", cell_data_mode,
-                                         int(threads))
+                                         _threads(threads))
 
     @classmethod
     def _wrap(cls, handle: Any) -> "Mesh":
@@ -143,8 +200,8 @@ class Mesh:
         Python modules (vtkmodules)."""
         from ._vtk import arrays_from_vtk
         a = arrays_from_vtk(dataset)
-        return cls(a["points"], a["connectivity"], a["types"], a["point_data"], a["cell_data"], scalar,
-                   offsets=a["offsets"], faces=a.get("faces"), face_offsets=a.get("face_offsets"),
+        return cls(a["points"], a["connectivity"], a["point_data"], cell_types=a["types"],
+                   cell_data=a["cell_data"], scalar=scalar, offsets=a["offsets"], faces=a.get("faces"), face_offsets=a.get("face_offsets"),
                    cell_data_mode=cell_data_mode)
 
     @classmethod
@@ -173,14 +230,15 @@ class Mesh:
         cell_data = {name: np.concatenate([np.asarray(b) for b in blocks])
                      for name, blocks in mesh.cell_data.items()}
         return cls(np.asarray(mesh.points, dtype=np.float64)[:, :3], np.concatenate(connectivity),
-                   np.concatenate(types), dict(mesh.point_data), cell_data, scalar,
-                   offsets=np.concatenate(offsets), cell_data_mode=cell_data_mode)
+                   dict(mesh.point_data), cell_types=np.concatenate(types), cell_data=cell_data,
+                   scalar=scalar, offsets=np.concatenate(offsets), cell_data_mode=cell_data_mode)
 
     def info(self) -> Dict[str, Any]:
-        """Facts about the mesh: the keys of ``tetcast info`` (points, tets,
-        triangles, boundary_triangles, render_tets, bbox, scalar_range,
-        memory_bytes, ...) and where it came from (format, cell_types,
-        arrays, scalar, warnings, build_seconds, prepare_seconds, ...)."""
+        """Facts about the mesh: the document of ``tetcast info`` (points,
+        tets, triangles, boundary_triangles, render_tets, bbox, scalar_range,
+        memory_bytes, format, cell_types, arrays, scalar, time_steps,
+        warnings, ...; docs/formats.md), the same keys and values, and
+        source, build_seconds and prepare_seconds."""
         return self._handle.info()
 
     @property
@@ -268,6 +326,39 @@ class Image(np.ndarray):
     def _repr_png_(self) -> bytes:
         return png(self)
 
+    def straight(self) -> np.ndarray:
+        """The image with straight (unassociated) colour: RGB divided by
+        alpha where alpha > 0, black where it is 0; alpha as it is. This is
+        what matplotlib's ``imshow`` expects of an RGBA array (shown as it
+        is, the premultiplied image looks too dark where it is thin)."""
+        return _straight(np.asarray(self))
+
+
+def _straight(rgba: np.ndarray) -> np.ndarray:
+    rgba = np.asarray(rgba, dtype=np.float32)
+    if rgba.ndim != 3 or rgba.shape[2] != 4:
+        raise ValueError(f"image: expected an array of shape (H, W, 4), got {rgba.shape}")
+    alpha = np.clip(rgba[..., 3:4], 0.0, 1.0)
+    out = np.zeros_like(rgba)
+    np.divide(rgba[..., :3], alpha, out=out[..., :3], where=alpha > 0)
+    np.clip(out[..., :3], 0.0, 1.0, out=out[..., :3])
+    out[..., 3:4] = alpha
+    return out
+
+
+def composite(image: Any, background: Sequence[float] = (1.0, 1.0, 1.0)) -> np.ndarray:
+    """The premultiplied (H, W, 4) ``image`` over an opaque ``background``
+    colour (r, g, b in [0, 1], white by default): an (H, W, 3) float32 RGB
+    image, colour + (1 - alpha) * background, ready for ``plt.imshow``."""
+    rgba = np.asarray(image, dtype=np.float32)
+    if rgba.ndim != 3 or rgba.shape[2] != 4:
+        raise ValueError(f"image: expected an array of shape (H, W, 4), got {rgba.shape}")
+    bg = np.asarray(background, dtype=np.float32).reshape(-1)
+    if bg.shape != (3,) or not np.all((bg >= 0) & (bg <= 1)):
+        raise ValueError(f"background: expected 3 numbers in [0, 1], got {background!r}")
+    alpha = np.clip(rgba[..., 3:4], 0.0, 1.0)
+    return np.clip(rgba[..., :3] + (1 - alpha) * bg, 0.0, 1.0)
+
 
 def png(image: Any) -> bytes:
     """PNG bytes (straight 8-bit RGBA) of an (H, W, 4) premultiplied image."""
@@ -284,13 +375,16 @@ def load(path: Union[str, "os.PathLike[str]"], scalar: Optional[str] = None, cel
     the file's active scalars, else its first array. cell_data: "exact"
     (constant per cell) or "average" (to the points). time_step: -1 for the
     last. q_file: the PLOT3D solution file. Raises tetcast.Error."""
-    return Mesh._wrap(_core.load(os.fspath(path), scalar or "", cell_data, int(time_step),
-                                 os.fspath(q_file) if q_file is not None else "", int(threads)))
+    step = _integer(time_step, "time_step")
+    if not -1 <= step < 1 << 31:
+        raise ValueError(f"time_step: expected -1 (the last) or an index from 0, got {time_step!r}")
+    return Mesh._wrap(_core.load(_path(path, "path"), scalar or "", cell_data, step,
+                                 _path(q_file, "q_file") if q_file is not None else "", _threads(threads)))
 
 
 def demo(threads: int = 0) -> Mesh:
     """The built-in demo mesh (two linked hollow tori, about 211k tets)."""
-    return Mesh._wrap(_core.demo_mesh(int(threads)))
+    return Mesh._wrap(_core.demo_mesh(_threads(threads)))
 
 
 def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Sequence[float]] = None,
@@ -338,8 +432,8 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     if not isinstance(mesh, Mesh):
         raise TypeError(f"render: expected a tetcast.Mesh, got {type(mesh).__name__}")
     w, h = _size(size)
-    if isinstance(tf, os.PathLike):
-        tf = os.fspath(tf)
+    if isinstance(tf, (os.PathLike, str)):
+        tf = _path(tf, "tf")
     if tf is not None and not isinstance(tf, str):
         tf = [tuple(p) for p in tf]
     rng = None
@@ -356,8 +450,7 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     max_alpha = float(max_alpha)
     if not 0 < max_alpha <= 1:
         raise ValueError(f"max_alpha: expected a number in (0, 1], got {max_alpha!r}")
-    if int(threads) < 0:
-        raise ValueError(f"threads: expected 0 (all cores) or more, got {threads!r}")
+    threads = _threads(threads)
     camera = _scene_camera(position, focal_point, view_up, view_angle, parallel_scale, clipping_range,
                            view_matrix, projection_matrix)
     if depth_opacity is not None:
@@ -368,7 +461,7 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         mesh._handle, _vector3(view_dir, "view_dir"), None if up is None else _vector3(up, "up"),
         _positive(zoom, "zoom"), w, h, tf, integrator, rng,
         0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
-        max_alpha, bg, int(threads), isa, "" if colormap is None else str(colormap),
+        max_alpha, bg, threads, isa, "" if colormap is None else str(colormap),
         camera, depth_limit, depth_opacity)
     return Image(pixels, stats, call_seconds, depth)
 
@@ -439,7 +532,7 @@ def orbit(mesh: Mesh, frames: int = 36, view_dir: Sequence[float] = (-1, -1, -1)
 def save(image: Any, path: Union[str, "os.PathLike[str]"]) -> None:
     """Writes an (H, W, 4) premultiplied float image as PNG (straight 8-bit
     RGBA) or EXR (premultiplied float), by the extension. Raises tetcast.Error."""
-    _core.save(np.asarray(image), os.fspath(path))
+    _core.save(np.asarray(image), _path(path, "path"))
 
 
 def best_isa() -> str:

@@ -11,7 +11,6 @@
 #include <optional>
 #include <sstream>
 
-#include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
 #include <glm/geometric.hpp>
@@ -19,6 +18,8 @@
 
 #include "image/image_output.hpp"
 #include "io/output_file.hpp"
+#include "render/prepared_mesh.hpp"
+#include "render/report_json.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"
 
@@ -261,13 +262,11 @@ RenderOptions make_render_options(const ViewArgs& v) {
 }
 
 // ------------------------------------------------------------------ mesh
-// A prepared mesh and what the command line needs beside it: where it came
-// from, and the values the rays meet (for the automatic transfer function).
+// A prepared mesh and the warnings of the command line beside the
+// library's (printed once, and in `tetcast info`'s JSON).
 struct LoadedMesh {
   std::shared_ptr<const PreparedMesh> prepared;
-  MeshOrigin origin;
-  std::string scalar_name;     // empty when the file has no arrays
-  std::vector<std::string> warnings;
+  std::vector<std::string> own_warnings;
 };
 
 TetMesh read_mesh(const MeshArgs& m) {
@@ -283,14 +282,13 @@ TetMesh read_mesh(const MeshArgs& m) {
 LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   TetMesh mesh = read_mesh(m);
   LoadedMesh out;
-  out.origin = mesh.origin;
-  out.scalar_name = mesh.scalar_name;
-  out.warnings = mesh.origin.warnings;
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
-    out.warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
+    out.own_warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
   out.prepared = prepare(std::move(mesh), threads);
-  for (const std::string& w : mesh_info(*out.prepared).warnings) out.warnings.push_back(w);
-  for (const std::string& w : out.warnings) std::cerr << "tetcast: warning: " << w << "\n";
+  std::vector<std::string> all = out.prepared->mesh.origin.warnings;
+  for (const std::string& w : mesh_info(*out.prepared).warnings) all.push_back(w);
+  all.insert(all.end(), out.own_warnings.begin(), out.own_warnings.end());
+  for (const std::string& w : all) std::cerr << "tetcast: warning: " << w << "\n";
   return out;
 }
 
@@ -328,150 +326,10 @@ void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& 
   }  // else the text file make_render_options read
 }
 
-// ------------------------------------------------------------------ JSON
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += c;
-    else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else out += c;
-  }
-  return out + "\"";
-}
-
-uint64_t peak_rss_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return uint64_t(usage.ru_maxrss) * 1024;
-}
-
-std::string json_numbers(const std::vector<double>& v) {
-  std::string s = "[";
-  for (size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + json_number(v[k]);
-  return s + "]";
-}
-
-const char* cell_data_name(CellDataMode m) { return m == CellDataMode::average ? "average" : "exact"; }
-
-// What the file held and what the tetrahedralisation made of it.
-std::string origin_json(const LoadedMesh& lm) {
-  const std::string& scalar_name = lm.scalar_name;
-  const MeshOrigin& g = lm.origin;
-  std::ostringstream o;
-  o << "  \"format\": " << json_string(g.format) << ",\n"
-    << "  \"cells\": " << g.cells << ",\n"
-    << "  \"cell_types\": [";
-  for (size_t k = 0; k < g.cell_types.size(); ++k) {
-    const char* name = cell_type_name(g.cell_types[k].first);
-    o << (k ? ", " : "") << "{\"type\": " << g.cell_types[k].first << ", \"name\": "
-      << json_string(name ? name : "unknown") << ", \"count\": " << g.cell_types[k].second << "}";
-  }
-  o << "],\n"
-    << "  \"skipped_cells\": " << g.skipped_cells << ",\n"
-    << "  \"higher_order_cells\": " << g.higher_order_cells << ",\n"
-    << "  \"higher_order_rendering\": \"by their corner points\",\n"
-    << "  \"added_points\": " << g.added_points << ",\n"
-    << "  \"dropped_collapsed_tets\": " << g.dropped_tets << ",\n"
-    << "  \"arrays\": [";
-  for (size_t k = 0; k < g.arrays.size(); ++k) {
-    const ArraySummary& a = g.arrays[k];
-    o << (k ? "," : "") << "\n    {\"name\": " << json_string(a.name) << ", \"association\": \""
-      << (a.cell ? "cell" : "point") << "\", \"components\": " << a.components << ", \"range\": ["
-      << json_number(a.lo) << ", " << json_number(a.hi) << "]}";
-  }
-  o << (g.arrays.empty() ? "" : "\n  ") << "],\n"
-    << "  \"time_steps\": {\"count\": " << g.times.size() << ", \"values\": " << json_numbers(g.times)
-    << ", \"read\": " << (g.time_step >= 0 ? std::to_string(g.time_step) : "null") << "},\n";
-  const bool has_scalar = !scalar_name.empty();
-  o << "  \"scalar\": {\"name\": " << (has_scalar ? json_string(scalar_name) : "null")
-    << ", \"component\": " << (g.scalar_component.empty() ? "null" : json_string(g.scalar_component))
-    << ", \"association\": " << (!has_scalar ? "null" : g.cell_scalar ? "\"cell\"" : "\"point\"")
-    << ", \"cell_data\": "
-    << (has_scalar && g.cell_scalar ? std::string("\"") + cell_data_name(g.cell_data) + "\"" : "null") << "},\n"
-    << "  \"mean_cell_size\": " << json_number(g.mean_cell_size) << ",\n"
-    << "  \"default_unit_distance\": " << json_number(mesh_unit_distance(lm)) << ",\n"
-    << "  \"warnings\": [";
-  for (size_t k = 0; k < lm.warnings.size(); ++k) o << (k ? ", " : "") << json_string(lm.warnings[k]);
-  o << "],\n";
-  return o.str();
-}
-
-std::string info_json(const MeshInfo& i, uint64_t default_frame_bytes, const std::string& origin) {
-  std::ostringstream o;
-  auto arr = [](const double* v) {
-    return "[" + json_number(v[0]) + ", " + json_number(v[1]) + ", " + json_number(v[2]) + "]";
-  };
-  o << "{\n"
-    << "  \"points\": " << i.points << ",\n"
-    << "  \"tets\": " << i.tets << ",\n"
-    << "  \"triangles\": " << i.triangles << ",\n"
-    << "  \"boundary_triangles\": " << i.boundary_triangles << ",\n"
-    << "  \"render_tets\": " << i.render_tets << ",\n"
-    << "  \"render_boundary_triangles\": " << i.render_boundary_triangles << ",\n"
-    << "  \"components\": " << i.components << ",\n"
-    << "  \"dropped_degenerate_tets\": " << i.dropped_degenerate << ",\n"
-    << "  \"dropped_inverted_tets\": " << i.dropped_inverted << ",\n"
-    << "  \"reoriented_tets\": " << i.reoriented << ",\n"
-    << "  \"bbox\": {\"min\": " << arr(i.bounds.lo) << ", \"max\": " << arr(i.bounds.hi) << "},\n"
-    << "  \"scalar_range\": [" << json_number(i.scalar_min) << ", " << json_number(i.scalar_max) << "],\n"
-    << "  \"memory_bytes\": " << i.memory_bytes << ",\n"
-    << "  \"bytes_per_tet\": " << json_number(i.render_tets ? double(i.memory_bytes) / i.render_tets : 0) << ",\n"
-    << "  \"default_view_frame_bytes\": " << default_frame_bytes << ",\n"
-    << "  \"render_bytes_per_tet\": "
-    << json_number(i.render_tets ? double(i.memory_bytes + default_frame_bytes) / i.render_tets : 0) << ",\n"
-    << origin.substr(0, origin.size() - 2) << "\n"
-    << "}\n";
-  return o.str();
-}
-
-std::string stats_json(const RenderStats& s, const MeshInfo& info, double unit_distance,
-                       const std::string& indent = "") {
-  std::ostringstream o;
-  uint64_t bytes = info.memory_bytes + s.frame_bytes;
-  o << indent << "{\n"
-    << indent << "  \"width\": " << s.width << ",\n"
-    << indent << "  \"height\": " << s.height << ",\n"
-    << indent << "  \"active_pixels\": " << s.active_pixels << ",\n"
-    << indent << "  \"samples\": " << s.samples << ",\n"
-    << indent << "  \"degenerate_pixels\": " << s.degenerate_pixels << ",\n"
-    << indent << "  \"fallback_pixels\": " << s.fallback_pixels << ",\n"
-    << indent << "  \"lost_pixels\": " << s.lost_pixels << ",\n"
-    << indent << "  \"redone_pixels\": " << s.redone_pixels << ",\n"
-    << indent << "  \"near_zone_pixels\": " << s.near_zone_pixels << ",\n"
-    << indent << "  \"overlapping_pixels\": " << s.overlapping_pixels << ",\n"
-    << indent << "  \"isa\": \"" << s.isa << "\",\n"
-    << indent << "  \"lanes\": " << s.lanes << ",\n"
-    << indent << "  \"lane_use\": " << json_number(s.lane_use) << ",\n"
-    << indent << "  \"unit_distance\": " << json_number(unit_distance) << ",\n"
-    << indent << "  \"prep1_s\": " << json_number(s.prep1_s) << ",\n"
-    << indent << "  \"prep2_s\": " << json_number(s.prep2_s) << ",\n"
-    << indent << "  \"visibility_s\": " << json_number(s.visibility_s) << ",\n"
-    << indent << "  \"raycast_s\": " << json_number(s.raycast_s) << ",\n"
-    << indent << "  \"total_s\": " << json_number(s.total_s) << ",\n"
-    << indent << "  \"render_bytes\": " << bytes << ",\n"
-    << indent << "  \"bytes_per_tet\": " << json_number(info.render_tets ? double(bytes) / info.render_tets : 0) << ",\n"
-    << indent << "  \"peak_rss_bytes\": " << peak_rss_bytes() << "\n"
-    << indent << "}";
-  return o.str();
-}
-
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
   LoadedMesh lm = load_and_prepare(m, 0);
-  const PreparedMesh& pm = *lm.prepared;
-  // Memory at render time for the default view and size (512^2).
-  std::cout << info_json(mesh_info(pm), frame_bytes(pm, RenderOptions{}),
-                         origin_json(lm));
+  std::cout << mesh_info_json(*lm.prepared, lm.own_warnings);
   return 0;
 }
 
@@ -493,13 +351,13 @@ int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, con
   std::optional<OutputFile> stats;
   if (!stats_path.empty()) {
     stats.emplace(stats_path);
-    stats->write(stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n");
+    stats->write(render_stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n");
   }
   image.commit();
   if (stats) stats->commit();
   std::cerr << "tetcast: wrote " << out << " (" << r.stats.width << "x" << r.stats.height << ", "
             << r.stats.active_pixels << " active pixels, " << r.stats.samples << " samples, "
-            << json_number(r.stats.total_s) << " s)\n";
+            << number_text(r.stats.total_s) << " s)\n";
   return 0;
 }
 
@@ -545,7 +403,7 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
                 (unsigned long long)s.active_pixels, (unsigned long long)s.samples, s.prep2_s,
                 s.visibility_s, s.raycast_s, s.total_s, (unsigned long long)s.degenerate_pixels,
                 (unsigned long long)s.fallback_pixels);
-    all += stats_json(s, info, opt.unit_distance, "  ") + (k + 1 < frames ? ",\n" : "\n");
+    all += render_stats_json(s, info, opt.unit_distance, "  ") + (k + 1 < frames ? ",\n" : "\n");
   }
   all += "]\n";
   if (!stats_path.empty()) write_file(stats_path, all);

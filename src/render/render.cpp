@@ -56,6 +56,9 @@ uint64_t vector_bytes(const std::vector<T, A>& v) {
   return v.capacity() * sizeof(T);
 }
 
+// RenderOptions::cancel, polled between tiles.
+bool cancelled(const RenderOptions& o) { return o.cancel && o.cancel->load(std::memory_order_relaxed); }
+
 // Per-tile counters, summed in tile order after the parallel loop.
 struct TileCounts {
   uint64_t active = 0, samples = 0, degenerate = 0, fallback = 0, lost = 0, overlapped = 0;
@@ -258,7 +261,7 @@ void cast_scalar(const PreparedMesh& pm, const ScreenPoints& sp, const PixelList
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
-    for (int t = range.begin(); t != range.end(); ++t) {
+    for (int t = range.begin(); t != range.end() && !cancelled(opt); ++t) {
       TileCounts& c = counts[t];
       const simd::TileRect r = grid.rect(t);
       for (int j = r.y0; j < r.y1; ++j)
@@ -336,7 +339,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
     float rgba[4 * simd::kTilePixels];
     uint8_t flags[simd::kTilePixels];
     float tile_depth[simd::kTilePixels];
-    for (int t = range.begin(); t != range.end(); ++t) {
+    for (int t = range.begin(); t != range.end() && !cancelled(opt); ++t) {
       const simd::TileRect r = grid.rect(t);
       simd::WalkTileOutput out{rgba, flags, 0, 0, depth.z.empty() ? nullptr : tile_depth};
       kernels.walk_tile(walk.inputs(), r, out);
@@ -397,6 +400,7 @@ void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZo
   std::vector<TileCounts> counts(h);
   std::vector<uint8_t> lost(size_t(w) * h, 0);
   tbb::parallel_for(0, h, [&](int j) {
+    if (cancelled(opt)) return;
     TileCounts& c = counts[j];
     for (int i = 0; i < w; ++i) {
       const size_t p = size_t(j) * w + i;
@@ -512,7 +516,7 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
     float rgba[4 * simd::kTilePixels];
     uint8_t flags[simd::kTilePixels];
     float tile_depth[simd::kTilePixels];
-    for (int t = range.begin(); t != range.end(); ++t) {
+    for (int t = range.begin(); t != range.end() && !cancelled(opt); ++t) {
       const simd::TileRect r = grid.rect(t);
       simd::WalkTileOutput out{rgba, flags, 0, 0, depth.z.empty() ? nullptr : tile_depth};
       kernels.walk_tile(inputs, r, out);
@@ -850,6 +854,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
       });
     }
   });
+  if (cancelled(opt)) throw Error("render: cancelled");
   if (!lost.mask.empty()) fill_lost_pixels(image, lost.mask);
   if (opt.depth_opacity) result.depth = window_depths(frame, depth);
   st.total_s = seconds_since(t_total);
