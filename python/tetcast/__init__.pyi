@@ -9,13 +9,15 @@ _Path = Union[str, "os.PathLike[str]"]
 
 class Error(RuntimeError): ...
 
+__version__: str
+
 MESHIO_CELL_TYPES: Dict[str, int]
 
 class Mesh:
-    def __init__(self, points: npt.ArrayLike, cells: npt.ArrayLike, cell_types: Optional[npt.ArrayLike] = ...,
-                 point_data: Optional[Union[Dict[str, npt.ArrayLike], npt.ArrayLike]] = ...,
-                 cell_data: Optional[Dict[str, npt.ArrayLike]] = ..., scalar: Optional[str] = ..., *,
-                 offsets: Optional[npt.ArrayLike] = ..., faces: Optional[npt.ArrayLike] = ...,
+    def __init__(self, points: npt.ArrayLike, cells: npt.ArrayLike,
+                 point_data: Optional[Union[Dict[str, npt.ArrayLike], npt.ArrayLike]] = ..., *,
+                 cell_types: Optional[npt.ArrayLike] = ..., cell_data: Optional[Dict[str, npt.ArrayLike]] = ...,
+                 scalar: Optional[str] = ..., offsets: Optional[npt.ArrayLike] = ..., faces: Optional[npt.ArrayLike] = ...,
                  face_offsets: Optional[npt.ArrayLike] = ..., cell_data_mode: str = ...,
                  threads: int = ...) -> None: ...
     @classmethod
@@ -50,13 +52,16 @@ class Image(np.ndarray):
     def __new__(cls, array: npt.ArrayLike, stats: Optional[Dict[str, Any]] = ...,
                 call_seconds: float = ..., depth: Optional[np.ndarray] = ...) -> Image: ...
     def _repr_png_(self) -> bytes: ...
+    def straight(self) -> npt.NDArray[np.float32]: ...
+
+def composite(image: npt.ArrayLike, background: Sequence[float] = ...) -> npt.NDArray[np.float32]: ...
 
 def png(image: npt.ArrayLike) -> bytes: ...
 def load(path: _Path, scalar: Optional[str] = ..., cell_data: str = ..., time_step: int = ...,
          q_file: Optional[_Path] = ..., threads: int = ...) -> Mesh: ...
 def demo(threads: int = ...) -> Mesh: ...
 def render(mesh: Mesh, view_dir: Sequence[float] = ..., up: Optional[Sequence[float]] = ..., zoom: float = ...,
-           size: Union[int, Sequence[int]] = ...,
+           size: Union[int, str, Sequence[int]] = ...,
            tf: Optional[Union[_Path, Sequence[Tuple[float, float, float, float, float]]]] = ...,
            integrator: str = ..., unit_distance: Optional[float] = ..., threads: int = ..., isa: str = ...,
            scalar_range: Optional[Sequence[float]] = ..., background: Optional[Sequence[float]] = ...,
