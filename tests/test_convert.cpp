@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -17,6 +18,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <thread>
+
+#include "io/output_file.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 #include "test_util.hpp"
@@ -196,6 +202,43 @@ TEST(ConvertOutput, NothingWrittenForABadInput) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("bad.vtk"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// The writer every output goes through: a replaced file keeps its
+// permissions, links are followed (a loop of them is refused), and threads
+// writing at once never share a temporary.
+TEST(OutputFile, PermissionsLinksAndThreads) {
+  const fs::path dir = scratch() / "output_file";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path kept = dir / "kept.txt";
+  test::write_file(kept, "old");
+  ASSERT_EQ(::chmod(kept.c_str(), 0640), 0);
+  write_file(kept.string(), "new");
+  struct stat st {};
+  ASSERT_EQ(::stat(kept.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0640u);
+  fs::create_symlink("loop_b", dir / "loop_a");
+  fs::create_symlink("loop_a", dir / "loop_b");
+  EXPECT_THROW(write_file((dir / "loop_a").string(), "x"), Error);
+  EXPECT_TRUE(fs::is_symlink(dir / "loop_a"));
+  // Not committed: nothing is left.
+  { OutputFile abandoned((dir / "abandoned.txt").string()); abandoned.write("half"); }
+  EXPECT_FALSE(fs::exists(dir / "abandoned.txt"));
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 8; ++k)
+    threads.emplace_back([&, k] {
+      for (int n = 0; n < 20; ++n) write_file((dir / "shared.txt").string(), std::string(1000, char('a' + k)));
+    });
+  for (std::thread& t : threads) t.join();
+  std::ifstream in(dir / "shared.txt");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(text.size(), 1000u);
+  EXPECT_EQ(text, std::string(1000, text[0])) << "one writer's whole file";
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"kept.txt", "loop_a", "loop_b", "shared.txt"}));
 }
 
 }  // namespace
