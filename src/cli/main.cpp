@@ -11,7 +11,6 @@
 #include <optional>
 #include <sstream>
 
-
 #include <CLI/CLI.hpp>
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -412,8 +411,9 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
 
 int run_convert(const MeshArgs& m, const std::string& out) {
   // A bad output fails before the mesh is read.
-  const std::string ext = std::filesystem::path(out).extension().string();
-  if (ext != ".vtk" && ext != ".VTK")
+  std::string ext = std::filesystem::path(out).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".vtk")
     throw Error(out + ": convert writes legacy VTK; the output must end in .vtk");
   check_output_path(out);
   TetMesh mesh = read_mesh(m);
