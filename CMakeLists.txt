@@ -88,6 +88,7 @@ add_library(tetcast
   src/io/reader_registry.cpp
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
+  src/io/output_file.cpp
   src/io/plot3d_reader.cpp
   src/io/gmsh_reader.cpp
   src/io/tetgen_reader.cpp
@@ -109,6 +110,7 @@ add_library(tetcast
   src/integration/integrator.cpp
   src/render/render.cpp
   src/render/first_image.cpp
+  src/render/report_json.cpp
   src/image/image_output.cpp
   src/memory/memory_limit.cpp
   simd/dispatch.cpp

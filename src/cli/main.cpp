@@ -4,18 +4,21 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
-
-#include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "image/image_output.hpp"
+#include "io/output_file.hpp"
+#include "render/prepared_mesh.hpp"
+#include "render/report_json.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"
 
@@ -24,6 +27,13 @@ namespace {
 using namespace tetcast;
 
 // ---------------------------------------------------------------- options
+// A number as given, for messages ("nan", "-1", "1e+30").
+std::string number_text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 // An --isa value (already checked to be one of the names) that this CPU runs.
 Isa parse_isa(const std::string& name) {
   Isa chosen = Isa::automatic;
@@ -86,7 +96,7 @@ struct ViewArgs {
   std::string colormap;
   std::string integrator = "exact";
   std::string scalar_range;
-  double unit_distance = 0;  // 0: from the mesh (default_unit_distance)
+  std::optional<double> unit_distance;  // default: from the mesh (mesh_unit_distance)
   double max_alpha = 0.995;
   std::string background = "0,0,0,0";
   int threads = 0;
@@ -94,7 +104,7 @@ struct ViewArgs {
   // A camera placed in the scene (given --position), as vtkCamera's.
   std::string position, focal_point, view_up, clipping_range;
   double view_angle = 30;
-  double parallel_scale = 0;  // > 0: orthographic
+  std::optional<double> parallel_scale;  // given: orthographic
 };
 
 void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
@@ -137,7 +147,7 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
   cmd->add_option("--unit-distance", v.unit_distance,
                   "Attenuation is per this distance (default: bounding-box diagonal / cube root of the "
-                  "cell count, as ParaView)");
+                  "cell count, as ParaView); a positive number");
   cmd->add_option("--max-alpha", v.max_alpha, "Early ray termination opacity; 1 disables")->capture_default_str();
   cmd->add_option("--background", v.background, "Background R,G,B,A in [0,1]")->capture_default_str();
   cmd->add_option("--threads", v.threads, "Worker threads (0 = all cores)")->capture_default_str();
@@ -148,7 +158,7 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--view-angle", v.view_angle, "With --position: vertical view angle, degrees")
       ->capture_default_str();
   cmd->add_option("--parallel-scale", v.parallel_scale,
-                  "With --position: orthographic, half the image height in world units");
+                  "With --position: orthographic, half the image height in world units (positive)");
   cmd->add_option("--clipping-range", v.clipping_range,
                   "With --position: NEAR,FAR distances along the view (default: fitted to the mesh)");
   cmd->add_option("--isa", v.isa,
@@ -209,15 +219,20 @@ RenderOptions make_render_options(const ViewArgs& v) {
     SceneCamera c;
     c.position = parse_vec3(v.position, "--position");
     c.view_angle = v.view_angle;
-    c.parallel = v.parallel_scale > 0;
-    if (c.parallel) c.parallel_scale = v.parallel_scale;
+    if (v.parallel_scale) {
+      if (!(*v.parallel_scale > 0) || !std::isfinite(*v.parallel_scale))
+        throw Error("--parallel-scale must be a positive number (half the image height), got " +
+                    number_text(*v.parallel_scale));
+      c.parallel = true;
+      c.parallel_scale = *v.parallel_scale;
+    }
     if (!v.clipping_range.empty()) {
       auto r = parse_numbers(v.clipping_range, 2, "--clipping-range");
       c.clipping_range = std::make_pair(r[0], r[1]);
     }
     o.camera.scene = c;  // focal point and view-up: apply_camera_defaults
   } else if (!v.focal_point.empty() || !v.view_up.empty() || !v.clipping_range.empty() ||
-             v.parallel_scale != 0) {
+             v.parallel_scale) {
     throw Error("--focal-point, --view-up, --parallel-scale and --clipping-range need --position");
   }
   if (!v.transfer.empty() && !v.colormap.empty())
@@ -234,10 +249,10 @@ RenderOptions make_render_options(const ViewArgs& v) {
     if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");
     o.scalar_range = std::make_pair(r[0], r[1]);
   }
-  if (v.unit_distance != 0) {
-    if (!(v.unit_distance > 0) || !std::isfinite(v.unit_distance))
-      throw Error("--unit-distance must be a positive number");
-    o.unit_distance = v.unit_distance;
+  if (v.unit_distance) {
+    if (!(*v.unit_distance > 0) || !std::isfinite(*v.unit_distance))
+      throw Error("--unit-distance must be a positive number, got " + number_text(*v.unit_distance));
+    o.unit_distance = *v.unit_distance;
   }
   o.max_alpha = v.max_alpha;
   auto bg = parse_numbers(v.background, 4, "--background");
@@ -248,13 +263,11 @@ RenderOptions make_render_options(const ViewArgs& v) {
 }
 
 // ------------------------------------------------------------------ mesh
-// A prepared mesh and what the command line needs beside it: where it came
-// from, and the values the rays meet (for the automatic transfer function).
+// A prepared mesh and the warnings of the command line beside the
+// library's (printed once, and in `tetcast info`'s JSON).
 struct LoadedMesh {
   std::shared_ptr<const PreparedMesh> prepared;
-  MeshOrigin origin;
-  std::string scalar_name;     // empty when the file has no arrays
-  std::vector<std::string> warnings;
+  std::vector<std::string> own_warnings;
 };
 
 TetMesh read_mesh(const MeshArgs& m) {
@@ -270,14 +283,13 @@ TetMesh read_mesh(const MeshArgs& m) {
 LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   TetMesh mesh = read_mesh(m);
   LoadedMesh out;
-  out.origin = mesh.origin;
-  out.scalar_name = mesh.scalar_name;
-  out.warnings = mesh.origin.warnings;
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
-    out.warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
+    out.own_warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
   out.prepared = prepare(std::move(mesh), threads);
-  for (const std::string& w : mesh_info(*out.prepared).warnings) out.warnings.push_back(w);
-  for (const std::string& w : out.warnings) std::cerr << "tetcast: warning: " << w << "\n";
+  std::vector<std::string> all = out.prepared->mesh.origin.warnings;
+  for (const std::string& w : mesh_info(*out.prepared).warnings) all.push_back(w);
+  all.insert(all.end(), out.own_warnings.begin(), out.own_warnings.end());
+  for (const std::string& w : all) std::cerr << "tetcast: warning: " << w << "\n";
   return out;
 }
 
@@ -305,7 +317,7 @@ void apply_camera_defaults(RenderOptions& o, const ViewArgs& v, const Bounds& b)
 void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& lm) {
   apply_camera_defaults(o, v, mesh_info(*lm.prepared).bounds);
   const double unit = mesh_unit_distance(lm);
-  if (v.unit_distance == 0) o.unit_distance = unit;
+  if (!v.unit_distance) o.unit_distance = unit;
   auto automatic = [&](const ColorMap& colors) { return mesh_transfer_function(*lm.prepared, colors, o.scalar_range); };
   if (v.transfer.empty()) {
     o.transfer = automatic(builtin_colormap(v.colormap.empty() ? "cool-to-warm" : v.colormap));
@@ -315,186 +327,38 @@ void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& 
   }  // else the text file make_render_options read
 }
 
-// ------------------------------------------------------------------ JSON
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += c;
-    else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else out += c;
-  }
-  return out + "\"";
-}
-
-uint64_t peak_rss_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return uint64_t(usage.ru_maxrss) * 1024;
-}
-
-std::string json_numbers(const std::vector<double>& v) {
-  std::string s = "[";
-  for (size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + json_number(v[k]);
-  return s + "]";
-}
-
-const char* cell_data_name(CellDataMode m) { return m == CellDataMode::average ? "average" : "exact"; }
-
-// What the file held and what the tetrahedralisation made of it.
-std::string origin_json(const LoadedMesh& lm) {
-  const std::string& scalar_name = lm.scalar_name;
-  const MeshOrigin& g = lm.origin;
-  std::ostringstream o;
-  o << "  \"format\": " << json_string(g.format) << ",\n"
-    << "  \"cells\": " << g.cells << ",\n"
-    << "  \"cell_types\": [";
-  for (size_t k = 0; k < g.cell_types.size(); ++k) {
-    const char* name = cell_type_name(g.cell_types[k].first);
-    o << (k ? ", " : "") << "{\"type\": " << g.cell_types[k].first << ", \"name\": "
-      << json_string(name ? name : "unknown") << ", \"count\": " << g.cell_types[k].second << "}";
-  }
-  o << "],\n"
-    << "  \"skipped_cells\": " << g.skipped_cells << ",\n"
-    << "  \"higher_order_cells\": " << g.higher_order_cells << ",\n"
-    << "  \"higher_order_rendering\": \"by their corner points\",\n"
-    << "  \"added_points\": " << g.added_points << ",\n"
-    << "  \"dropped_collapsed_tets\": " << g.dropped_tets << ",\n"
-    << "  \"arrays\": [";
-  for (size_t k = 0; k < g.arrays.size(); ++k) {
-    const ArraySummary& a = g.arrays[k];
-    o << (k ? "," : "") << "\n    {\"name\": " << json_string(a.name) << ", \"association\": \""
-      << (a.cell ? "cell" : "point") << "\", \"components\": " << a.components << ", \"range\": ["
-      << json_number(a.lo) << ", " << json_number(a.hi) << "]}";
-  }
-  o << (g.arrays.empty() ? "" : "\n  ") << "],\n"
-    << "  \"time_steps\": {\"count\": " << g.times.size() << ", \"values\": " << json_numbers(g.times)
-    << ", \"read\": " << (g.time_step >= 0 ? std::to_string(g.time_step) : "null") << "},\n";
-  const bool has_scalar = !scalar_name.empty();
-  o << "  \"scalar\": {\"name\": " << (has_scalar ? json_string(scalar_name) : "null")
-    << ", \"component\": " << (g.scalar_component.empty() ? "null" : json_string(g.scalar_component))
-    << ", \"association\": " << (!has_scalar ? "null" : g.cell_scalar ? "\"cell\"" : "\"point\"")
-    << ", \"cell_data\": "
-    << (has_scalar && g.cell_scalar ? std::string("\"") + cell_data_name(g.cell_data) + "\"" : "null") << "},\n"
-    << "  \"mean_cell_size\": " << json_number(g.mean_cell_size) << ",\n"
-    << "  \"default_unit_distance\": " << json_number(mesh_unit_distance(lm)) << ",\n"
-    << "  \"warnings\": [";
-  for (size_t k = 0; k < lm.warnings.size(); ++k) o << (k ? ", " : "") << json_string(lm.warnings[k]);
-  o << "],\n";
-  return o.str();
-}
-
-std::string info_json(const MeshInfo& i, uint64_t default_frame_bytes, const std::string& origin) {
-  std::ostringstream o;
-  auto arr = [](const double* v) {
-    return "[" + json_number(v[0]) + ", " + json_number(v[1]) + ", " + json_number(v[2]) + "]";
-  };
-  o << "{\n"
-    << "  \"points\": " << i.points << ",\n"
-    << "  \"tets\": " << i.tets << ",\n"
-    << "  \"triangles\": " << i.triangles << ",\n"
-    << "  \"boundary_triangles\": " << i.boundary_triangles << ",\n"
-    << "  \"render_tets\": " << i.render_tets << ",\n"
-    << "  \"render_boundary_triangles\": " << i.render_boundary_triangles << ",\n"
-    << "  \"components\": " << i.components << ",\n"
-    << "  \"dropped_degenerate_tets\": " << i.dropped_degenerate << ",\n"
-    << "  \"dropped_inverted_tets\": " << i.dropped_inverted << ",\n"
-    << "  \"reoriented_tets\": " << i.reoriented << ",\n"
-    << "  \"bbox\": {\"min\": " << arr(i.bounds.lo) << ", \"max\": " << arr(i.bounds.hi) << "},\n"
-    << "  \"scalar_range\": [" << json_number(i.scalar_min) << ", " << json_number(i.scalar_max) << "],\n"
-    << "  \"memory_bytes\": " << i.memory_bytes << ",\n"
-    << "  \"bytes_per_tet\": " << json_number(i.render_tets ? double(i.memory_bytes) / i.render_tets : 0) << ",\n"
-    << "  \"default_view_frame_bytes\": " << default_frame_bytes << ",\n"
-    << "  \"render_bytes_per_tet\": "
-    << json_number(i.render_tets ? double(i.memory_bytes + default_frame_bytes) / i.render_tets : 0) << ",\n"
-    << origin.substr(0, origin.size() - 2) << "\n"
-    << "}\n";
-  return o.str();
-}
-
-std::string stats_json(const RenderStats& s, const MeshInfo& info, double unit_distance,
-                       const std::string& indent = "") {
-  std::ostringstream o;
-  uint64_t bytes = info.memory_bytes + s.frame_bytes;
-  o << indent << "{\n"
-    << indent << "  \"width\": " << s.width << ",\n"
-    << indent << "  \"height\": " << s.height << ",\n"
-    << indent << "  \"active_pixels\": " << s.active_pixels << ",\n"
-    << indent << "  \"samples\": " << s.samples << ",\n"
-    << indent << "  \"degenerate_pixels\": " << s.degenerate_pixels << ",\n"
-    << indent << "  \"fallback_pixels\": " << s.fallback_pixels << ",\n"
-    << indent << "  \"lost_pixels\": " << s.lost_pixels << ",\n"
-    << indent << "  \"redone_pixels\": " << s.redone_pixels << ",\n"
-    << indent << "  \"near_zone_pixels\": " << s.near_zone_pixels << ",\n"
-    << indent << "  \"overlapping_pixels\": " << s.overlapping_pixels << ",\n"
-    << indent << "  \"isa\": \"" << s.isa << "\",\n"
-    << indent << "  \"lanes\": " << s.lanes << ",\n"
-    << indent << "  \"lane_use\": " << json_number(s.lane_use) << ",\n"
-    << indent << "  \"unit_distance\": " << json_number(unit_distance) << ",\n"
-    << indent << "  \"prep1_s\": " << json_number(s.prep1_s) << ",\n"
-    << indent << "  \"prep2_s\": " << json_number(s.prep2_s) << ",\n"
-    << indent << "  \"visibility_s\": " << json_number(s.visibility_s) << ",\n"
-    << indent << "  \"raycast_s\": " << json_number(s.raycast_s) << ",\n"
-    << indent << "  \"total_s\": " << json_number(s.total_s) << ",\n"
-    << indent << "  \"render_bytes\": " << bytes << ",\n"
-    << indent << "  \"bytes_per_tet\": " << json_number(info.render_tets ? double(bytes) / info.render_tets : 0) << ",\n"
-    << indent << "  \"peak_rss_bytes\": " << peak_rss_bytes() << "\n"
-    << indent << "}";
-  return o.str();
-}
-
-// Writes text through a temporary file, so the file is whole or absent.
-void write_text_file(const std::string& path, const std::string& text) {
-  std::string temp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(temp, std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) {
-      std::filesystem::remove(temp);
-      throw Error(path + ": cannot write");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::filesystem::remove(temp);
-    throw Error(path + ": cannot write: " + ec.message());
-  }
-}
-
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
   LoadedMesh lm = load_and_prepare(m, 0);
-  const PreparedMesh& pm = *lm.prepared;
-  // Memory at render time for the default view and size (512^2).
-  std::cout << info_json(mesh_info(pm), frame_bytes(pm, RenderOptions{}),
-                         origin_json(lm));
+  std::cout << mesh_info_json(*lm.prepared, lm.own_warnings);
   return 0;
 }
 
 int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, const std::string& stats_path) {
+  // Bad output paths fail before the mesh is read.
+  check_image_extension(out);
+  check_output_path(out);
+  if (!stats_path.empty()) check_output_path(stats_path);
   RenderOptions opt = make_render_options(v);
   opt.max_memory = m.max_memory_bytes();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
   apply_mesh_defaults(opt, v, lm);
   const PreparedMesh& pm = *lm.prepared;
   RenderResult r = render(pm, opt);
-  write_image(r.image, out);
-  std::string json = stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n";
-  if (!stats_path.empty()) write_text_file(stats_path, json);
+  // Both files written in full before either is put in place: a failed
+  // --stats-json leaves no image, and a failed image no statistics.
+  OutputFile image(out);
+  image.write(encode_image(r.image, out));
+  std::optional<OutputFile> stats;
+  if (!stats_path.empty()) {
+    stats.emplace(stats_path);
+    stats->write(render_stats_json(r.stats, mesh_info(pm), opt.unit_distance) + "\n");
+  }
+  image.commit();
+  if (stats) stats->commit();
   std::cerr << "tetcast: wrote " << out << " (" << r.stats.width << "x" << r.stats.height << ", "
             << r.stats.active_pixels << " active pixels, " << r.stats.samples << " samples, "
-            << json_number(r.stats.total_s) << " s)\n";
+            << number_text(r.stats.total_s) << " s)\n";
   return 0;
 }
 
@@ -507,6 +371,7 @@ glm::dvec3 rotate_about(const glm::dvec3& dir, const glm::dvec3& axis, double an
 int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::string& dir,
               const std::string& stats_path) {
   if (frames <= 0) throw Error("--frames must be positive");
+  if (!stats_path.empty()) check_output_path(stats_path);
   RenderOptions opt = make_render_options(v);
   opt.max_memory = m.max_memory_bytes();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
@@ -539,14 +404,20 @@ int run_orbit(const MeshArgs& m, const ViewArgs& v, int frames, const std::strin
                 (unsigned long long)s.active_pixels, (unsigned long long)s.samples, s.prep2_s,
                 s.visibility_s, s.raycast_s, s.total_s, (unsigned long long)s.degenerate_pixels,
                 (unsigned long long)s.fallback_pixels);
-    all += stats_json(s, info, opt.unit_distance, "  ") + (k + 1 < frames ? ",\n" : "\n");
+    all += render_stats_json(s, info, opt.unit_distance, "  ") + (k + 1 < frames ? ",\n" : "\n");
   }
   all += "]\n";
-  if (!stats_path.empty()) write_text_file(stats_path, all);
+  if (!stats_path.empty()) write_file(stats_path, all);
   return 0;
 }
 
 int run_convert(const MeshArgs& m, const std::string& out) {
+  // A bad output fails before the mesh is read.
+  std::string ext = std::filesystem::path(out).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".vtk")
+    throw Error(out + ": convert writes legacy VTK; the output must end in .vtk");
+  check_output_path(out);
   TetMesh mesh = read_mesh(m);
   for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
   validate_mesh(mesh);
@@ -577,6 +448,9 @@ int main(int argc, char** argv) {
   // the split's transient arrays stay in the heap and add to the peak
   // (6.5 M-tet grid: 558 -> 532 MB).
   mallopt(M_MMAP_THRESHOLD, 8 << 20);
+  // Beyond the file size limit a write fails with EFBIG, reported like a
+  // full disk, instead of the signal ending the process mid-file.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"tetcast: ray casting of scalar fields on tetrahedral meshes"};
   app.require_subcommand(1);
 
