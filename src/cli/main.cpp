@@ -17,7 +17,7 @@
 
 #include "image/image_output.hpp"
 #include "io/output_file.hpp"
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "render/report_json.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"

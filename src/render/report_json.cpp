@@ -10,7 +10,7 @@
 
 #include <sys/resource.h>
 
-#include "render/prepared_mesh.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/cells.hpp"
 
 namespace tetcast {
