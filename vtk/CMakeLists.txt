@@ -46,6 +46,12 @@ if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/compare_with_bunyk.py)
     set_tests_properties(vtk_mapper_vs_bunyk PROPERTIES
       ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 600 RESOURCE_LOCK x_display)
+    # Random data ranges with a diverging map all render; a refusal is
+    # written in the view.
+    add_test(NAME vtk_mapper_transfer_ranges
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/transfer_range_sweep.py)
+    set_tests_properties(vtk_mapper_transfer_ranges PROPERTIES
+      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
     add_test(NAME vtk_docs_example
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_docs_example.py)
     set_tests_properties(vtk_docs_example PROPERTIES

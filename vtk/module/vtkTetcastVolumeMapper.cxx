@@ -15,6 +15,7 @@
 #include <vtkDataSet.h>
 #include <vtkInformation.h>
 #include <vtkMatrix4x4.h>
+#include <vtkNew.h>
 #include <vtkObjectFactory.h>
 #include <vtkOpenGLQuadHelper.h>
 #include <vtkOpenGLRenderWindow.h>
@@ -23,11 +24,17 @@
 #include <vtkPiecewiseFunction.h>
 #include <vtkRenderer.h>
 #include <vtkShaderProgram.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
 #include <vtkTextureObject.h>
 #include <vtkUnstructuredGridBase.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
 #include <vtk_glew.h>
+#include <vtkAutoInit.h>
+
+// The text of Refuse() needs a font renderer, whoever links the module.
+VTK_MODULE_INIT(vtkRenderingFreeType);
 
 #include "tetcast/error.hpp"
 #include "tetcast/mesh.hpp"
@@ -69,12 +76,15 @@ class vtkTetcastVolumeMapper::vtkInternals
 public:
   MeshKey Key;
   MeshKey FailedKey;  // an input that could not be prepared: not retried
+  std::string FailedReason;
   std::shared_ptr<const tetcast::PreparedMesh> Mesh;
   tetcast::FrameBuffers Frame;  // one frame's arrays, kept for the next
   double ScalarRange[2] = {0, 1};
   vtkIdType Tetrahedra = 0;
 
   std::vector<float> Depth;  // rows from the top
+  vtkNew<vtkTextActor> Message;  // why nothing is drawn, shown in the viewport
+  std::string LastRefusal;       // logged once, not at every frame
   vtkTextureObject* Texture = nullptr;
   std::unique_ptr<vtkOpenGLQuadHelper> Quad;
 
@@ -83,6 +93,7 @@ public:
 
   void ReleaseGraphics(vtkWindow* window)
   {
+    this->Message->ReleaseGraphicsResources(window);
     if (this->Texture)
     {
       this->Texture->ReleaseGraphicsResources(window);
@@ -139,6 +150,27 @@ vtkIdType vtkTetcastVolumeMapper::GetNumberOfTetrahedra()
 void vtkTetcastVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
   this->Internals->ReleaseGraphics(window);
+}
+
+void vtkTetcastVolumeMapper::Refuse(vtkRenderer* ren, const std::string& why)
+{
+  vtkInternals& in = *this->Internals;
+  if (why != in.LastRefusal)
+  {
+    vtkErrorMacro(<< why);
+    in.LastRefusal = why;
+  }
+  // An empty view would look like a transfer function that shows nothing:
+  // the reason is written over the viewport, where the volume would be.
+  in.Message->SetInput(("tetcast: " + why).c_str());
+  vtkTextProperty* text = in.Message->GetTextProperty();
+  text->SetFontSize(14);
+  text->SetColor(1.0, 0.75, 0.2);
+  text->SetBackgroundColor(0, 0, 0);
+  text->SetBackgroundOpacity(0.6);
+  in.Message->SetPosition(6, 6);
+  in.Message->RenderOpaqueGeometry(ren);  // lays the text out into its texture
+  in.Message->RenderOverlay(ren);
 }
 
 namespace {
@@ -273,10 +305,15 @@ tetcast::TransferFunction transfer_function(vtkVolumeProperty* property, double 
     samples.push_back(nodes[i]);
   }
 
+  // 255 * (x - lo) / (hi - lo) rounds: at x = hi it can come out as
+  // 255.00000000000003, which tetcast's function refuses. Clamped, as the
+  // colours are (VTK's colour spaces can overshoot [0, 1] by a rounding).
+  auto unit = [](double v) { return std::clamp(v, 0.0, 1.0); };
   std::vector<tetcast::TransferPoint> points;
   for (const Sample& p : samples)
   {
-    points.push_back({ 255 * (p.x - lo) / (hi - lo), p.value.r, p.value.g, p.value.b, p.value.a });
+    points.push_back({ std::clamp(255 * (p.x - lo) / (hi - lo), 0.0, 255.0), unit(p.value.r),
+      unit(p.value.g), unit(p.value.b), p.value.a });
   }
   return tetcast::TransferFunction(std::move(points), "vtkVolumeProperty");
 }
@@ -371,7 +408,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     input, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cell));
   if (!scalars)
   {
-    vtkErrorMacro("the input has no scalars to render (select an array)");
+    this->Refuse(ren, "the input has no scalars to render (select an array)");
     return;
   }
 
@@ -380,6 +417,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const MeshKey key{ input, input->GetMTime(), scalars, scalars->GetMTime(), cell != 0, component };
   if (key == in.FailedKey)
   {
+    this->Refuse(ren, in.FailedReason);
     return;
   }
   if (!in.Mesh || !(key == in.Key))
@@ -400,7 +438,8 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       in.Mesh.reset();
       in.Key = {};
       in.FailedKey = key;
-      vtkErrorMacro("cannot render the input: " << e.what());
+      in.FailedReason = std::string("cannot render the input: ") + e.what();
+      this->Refuse(ren, in.FailedReason);
       return;
     }
     scalars->GetRange(in.ScalarRange, component);
@@ -443,7 +482,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   catch (const std::exception& e)
   {
-    vtkErrorMacro("unusable transfer function: " << e.what());
+    this->Refuse(ren, std::string("unusable transfer function: ") + e.what());
     return;
   }
   options.scalar_range = std::make_pair(range[0], range[1]);
@@ -465,10 +504,11 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   catch (const std::exception& e)
   {
-    vtkErrorMacro("tetcast could not render: " << e.what());
+    this->Refuse(ren, std::string("could not render: ") + e.what());
     return;
   }
   this->LastRayCastSeconds = seconds_since(cast_start);
+  in.LastRefusal.clear();
 
   this->LastActivePixels = vtkIdType(result.stats.active_pixels);
 

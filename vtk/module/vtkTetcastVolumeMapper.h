@@ -27,6 +27,8 @@
 #include "vtkTetcastModule.h"  // for the export macro
 #include "vtkUnstructuredGridVolumeMapper.h"
 
+#include <string>  // for Refuse
+
 class VTKTETCAST_EXPORT vtkTetcastVolumeMapper : public vtkUnstructuredGridVolumeMapper
 {
 public:
@@ -121,6 +123,10 @@ protected:
   ~vtkTetcastVolumeMapper() override;
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
+
+  // Reports why nothing is drawn: once in the log, and at every frame in
+  // the viewport (an empty view would pass for an invisible volume).
+  void Refuse(vtkRenderer* ren, const std::string& why);
 
   int NumberOfThreads = 0;
   vtkTypeBool IntermixIntersectingGeometry = 1;
