@@ -52,6 +52,11 @@ if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/transfer_range_sweep.py)
     set_tests_properties(vtk_mapper_transfer_ranges PROPERTIES
       ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    # Vector arrays by the colour function's VectorMode / VectorComponent.
+    add_test(NAME vtk_mapper_vector_modes
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/vector_modes.py)
+    set_tests_properties(vtk_mapper_vector_modes PROPERTIES
+      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
     add_test(NAME vtk_docs_example
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_docs_example.py)
     set_tests_properties(vtk_docs_example PROPERTIES

@@ -142,6 +142,17 @@ void vtkTetcastVolumeMapper::SetInputData(vtkUnstructuredGridBase* input)
   this->SetInputDataInternal(0, input);
 }
 
+void vtkTetcastVolumeMapper::SetVectorComponent(int component)
+{
+  component = std::max(component, 0);
+  if (component != this->VectorComponent || this->VectorMode != COMPONENT)
+  {
+    this->VectorComponent = component;
+    this->VectorMode = COMPONENT;
+    this->Modified();
+  }
+}
+
 vtkIdType vtkTetcastVolumeMapper::GetNumberOfTetrahedra()
 {
   return this->Internals->Tetrahedra;
@@ -350,6 +361,34 @@ void transfer_range(vtkVolumeProperty* property, const double data_range[2], dou
   }
 }
 
+// The component of `scalars` rendered, -1 for the magnitude, as `mode`
+// (vtkTetcastVolumeMapper::VectorModeType) says.
+int rendered_component(int mode, int mapper_component, vtkVolumeProperty* property, vtkDataArray* scalars)
+{
+  const int components = scalars->GetNumberOfComponents();
+  if (components == 1)
+  {
+    return 0;
+  }
+  int component = mapper_component;
+  if (mode == vtkTetcastVolumeMapper::COLOR_FUNCTION && property->GetColorChannels(0) == 3)
+  {
+    // What VTK's scalar mapping (vtkScalarsToColors::MapScalars) and
+    // ParaView's colour map editor (X, Y, Z, Magnitude) go by.
+    vtkColorTransferFunction* color = property->GetRGBTransferFunction(0);
+    if (color->GetVectorMode() == vtkScalarsToColors::MAGNITUDE)
+    {
+      return -1;
+    }
+    component = color->GetVectorComponent();
+  }
+  else if (mode == vtkTetcastVolumeMapper::MAGNITUDE)
+  {
+    return -1;
+  }
+  return std::clamp(component, 0, components - 1);
+}
+
 // The window depth of the renderer's viewport, rows from the top, from the
 // framebuffer being drawn into. False when it cannot be read (a
 // multisampled buffer): then the volume is not intermixed.
@@ -413,7 +452,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
 
   vtkInternals& in = *this->Internals;
-  const int component = std::min(this->VectorComponent, scalars->GetNumberOfComponents() - 1);
+  const int component = rendered_component(this->VectorMode, this->VectorComponent, vol->GetProperty(), scalars);
   const MeshKey key{ input, input->GetMTime(), scalars, scalars->GetMTime(), cell != 0, component };
   if (key == in.FailedKey)
   {
@@ -580,6 +619,7 @@ void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "IntermixIntersectingGeometry: " << this->IntermixIntersectingGeometry << "\n";
   os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
+  os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "TransferFunctionTolerance: " << this->TransferFunctionTolerance << "\n";
   os << indent << "Tetrahedra: " << this->Internals->Tetrahedra << "\n";

@@ -19,7 +19,9 @@
  * the attenuation is then -ln(1 - opacity).
  *
  * Gradient opacity and shading are not applied. Multi-component arrays
- * are rendered by their component VectorComponent (default 0).
+ * are rendered as VTK maps them through the colour transfer function: by
+ * its VectorMode (magnitude or component) and VectorComponent, which is
+ * what ParaView's colour map sets; SetVectorMode overrides it.
  */
 #ifndef vtkTetcastVolumeMapper_h
 #define vtkTetcastVolumeMapper_h
@@ -64,11 +66,37 @@ public:
   vtkBooleanMacro(OpacityPerUnitLength, vtkTypeBool);
   ///@}
 
+  /**
+   * What of a multi-component scalar array is rendered.
+   */
+  enum VectorModeType
+  {
+    /** As the volume property's colour transfer function maps vectors (its
+     * vtkScalarsToColors VectorMode and VectorComponent); the default. With
+     * a grey transfer function: VectorComponent. */
+    COLOR_FUNCTION = -1,
+    MAGNITUDE = 0, /**< the Euclidean norm of the components */
+    COMPONENT = 1  /**< the component VectorComponent */
+  };
+
   ///@{
   /**
-   * The component of a multi-component scalar array that is rendered.
+   * What of a multi-component scalar array is rendered (VectorModeType).
    */
-  vtkSetClampMacro(VectorComponent, int, 0, VTK_INT_MAX);
+  vtkSetClampMacro(VectorMode, int, COLOR_FUNCTION, COMPONENT);
+  vtkGetMacro(VectorMode, int);
+  void SetVectorModeToColorFunction() { this->SetVectorMode(COLOR_FUNCTION); }
+  void SetVectorModeToMagnitude() { this->SetVectorMode(MAGNITUDE); }
+  void SetVectorModeToComponent() { this->SetVectorMode(COMPONENT); }
+  ///@}
+
+  ///@{
+  /**
+   * The component rendered in COMPONENT mode (and with a grey transfer
+   * function). Setting it also sets the mode to COMPONENT, so that code
+   * written before VectorMode existed keeps its component.
+   */
+  void SetVectorComponent(int component);
   vtkGetMacro(VectorComponent, int);
   ///@}
 
@@ -131,6 +159,7 @@ protected:
   int NumberOfThreads = 0;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
+  int VectorMode = COLOR_FUNCTION;
   int VectorComponent = 0;
   double TransferFunctionTolerance = 2.0 / 255;
   double LastRayCastSeconds = 0;

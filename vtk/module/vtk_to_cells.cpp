@@ -1,5 +1,6 @@
 #include "vtk_to_cells.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -117,9 +118,20 @@ tetcast::CellMesh to_cell_mesh(vtkDataSet* data, vtkDataArray* scalars, bool cel
   array.name = name;
   const vtkIdType tuples = scalars->GetNumberOfTuples();
   const int components = scalars->GetNumberOfComponents();
-  if (component < 0 || component >= components) component = 0;
   array.values.resize(size_t(tuples));
-  for (vtkIdType t = 0; t < tuples; ++t) array.values[size_t(t)] = scalars->GetComponent(t, component);
+  if (component < 0) {  // the magnitude, as vtkDataArray::GetRange(range, -1) has it
+    for (vtkIdType t = 0; t < tuples; ++t) {
+      double sum = 0;
+      for (int c = 0; c < components; ++c) {
+        const double v = scalars->GetComponent(t, c);
+        sum += v * v;
+      }
+      array.values[size_t(t)] = std::sqrt(sum);
+    }
+  } else {
+    if (component >= components) component = 0;
+    for (vtkIdType t = 0; t < tuples; ++t) array.values[size_t(t)] = scalars->GetComponent(t, component);
+  }
   (cell ? mesh.cell_data : mesh.point_data).push_back(std::move(array));
   mesh.active_scalars = name;
   return mesh;

@@ -12,8 +12,8 @@ class vtkDataSet;
 namespace tetcast_vtk {
 
 // The points and cells of `data` with one array: component `component` of
-// `scalars` (a point array of `data`, or a cell array when `cell`), named
-// `name`. Throws tetcast::Error for meshes beyond 32-bit point ids.
+// `scalars` (-1: its magnitude; a point array of `data`, or a cell array
+// when `cell`), named `name`. Throws tetcast::Error for meshes beyond 32-bit point ids.
 tetcast::CellMesh to_cell_mesh(vtkDataSet* data, vtkDataArray* scalars, bool cell, int component,
                                const std::string& name);
 
