@@ -27,4 +27,14 @@ if(TETCAST_BUILD_TESTS)
             ${CMAKE_CURRENT_BINARY_DIR}/test_output)
   set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
                        RESOURCE_LOCK x_display)
+  # Against ParaView's own views: vector components, the opacity convention
+  # of its Volume (Projected tetra), image data and rectilinear grids.
+  foreach(check vectors opacity structured)
+    add_test(NAME paraview_pvbatch_${check}
+      COMMAND bash ${PROJECT_SOURCE_DIR}/vtk/tests/xvfb_retry.sh pvbatch
+              ${CMAKE_CURRENT_SOURCE_DIR}/tests/pvbatch_fidelity.py ${TETCAST_PARAVIEW_PLUGIN_FILE}
+              ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/test_output/${check} ${check})
+    set_tests_properties(paraview_pvbatch_${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                         RESOURCE_LOCK x_display)
+  endforeach()
 endif()

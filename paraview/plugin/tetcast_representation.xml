@@ -25,15 +25,16 @@
         <Documentation>The data set to render.</Documentation>
       </InputProperty>
       <IntVectorProperty command="SetOpacityPerUnitLength"
-                         default_values="1"
+                         default_values="0"
                          name="TetcastOpacityPerUnitLength"
                          label="Opacity Per Unit Length"
                          number_of_elements="1">
         <BooleanDomain name="bool" />
-        <Documentation>On: the scalar opacity is the opacity reached over one
-        unit distance (ParaView's other volume mappers). Off: it is an
-        attenuation per unit distance (VTK's unstructured ray
-        caster).</Documentation>
+        <Documentation>Off (the default): the scalar opacity is an
+        attenuation per unit distance, as in ParaView's Volume on
+        unstructured grids (Projected tetra, Bunyk ray cast, Z sweep). On:
+        it is the opacity reached over one unit distance, as in the GPU ray
+        caster of image data.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"
@@ -47,7 +48,7 @@
     </RepresentationProxy>
 
     <Extension name="UnstructuredGridRepresentation">
-      <Documentation>Adds the tetcast volume representation.</Documentation>
+      <Documentation>Adds the tetcast volume representation (unstructured grids).</Documentation>
       <RepresentationType subproxy="TetcastVolumeRepresentation"
                           text="tetcast volume" />
       <SubProxy>
@@ -61,6 +62,11 @@
         </ShareProperties>
         <ExposedProperties>
           <PropertyGroup label="tetcast">
+            <!-- The unit distance is shared with the Volume
+                 representation's; exposed here under its own name so the
+                 tetcast panel shows it too. -->
+            <Property name="ScalarOpacityUnitDistance"
+                      exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
@@ -75,7 +81,7 @@
     </Extension>
 
     <Extension name="StructuredGridRepresentation">
-      <Documentation>Adds the tetcast volume representation.</Documentation>
+      <Documentation>Adds the tetcast volume representation (curvilinear structured grids).</Documentation>
       <RepresentationType subproxy="TetcastVolumeRepresentation"
                           text="tetcast volume" />
       <SubProxy>
@@ -89,6 +95,11 @@
         </ShareProperties>
         <ExposedProperties>
           <PropertyGroup label="tetcast">
+            <!-- The unit distance is shared with the Volume
+                 representation's; exposed here under its own name so the
+                 tetcast panel shows it too. -->
+            <Property name="ScalarOpacityUnitDistance"
+                      exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
@@ -101,5 +112,39 @@
         </ExposedProperties>
       </SubProxy>
     </Extension>
+
+    <Extension name="UniformGridRepresentation">
+      <Documentation>Adds the tetcast volume representation (image data and rectilinear grids).</Documentation>
+      <RepresentationType subproxy="TetcastVolumeRepresentation"
+                          text="tetcast volume" />
+      <SubProxy>
+        <Proxy name="TetcastVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="TetcastVolumeRepresentation" />
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="tetcast">
+            <!-- The unit distance is shared with the Volume
+                 representation's; exposed here under its own name so the
+                 tetcast panel shows it too. -->
+            <Property name="ScalarOpacityUnitDistance"
+                      exposed_name="TetcastScalarOpacityUnitDistance" />
+            <Property name="TetcastOpacityPerUnitLength" />
+            <Property name="TetcastThreads" panel_visibility="advanced" />
+            <Hints>
+              <PropertyWidgetDecorator type="GenericDecorator"
+                                       mode="visibility"
+                                       property="Representation"
+                                       value="tetcast volume" />
+            </Hints>
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+
   </ProxyGroup>
 </ServerManagerConfiguration>

@@ -7,11 +7,13 @@
 # server does not reset when the last client leaves (-noreset): a test that
 # closes one window and opens the next could reach the server mid-reset and
 # lose its display (seen in a CI run: three attempts in a row aborted at a
-# second window). A real failure fails every time.
+# second window). A real failure fails every time; exit status 77 (a
+# skipped test) is passed on at once.
 status=0
 for attempt in 1 2 3; do
   xvfb-run -n $((100 + RANDOM % 800)) -a -s "-screen 0 1280x1024x24 -noreset" "$@" && exit 0
   status=$?
+  ((status == 77)) && exit 77  # skipped (no data): nothing to retry
   echo "xvfb_retry.sh: attempt $attempt exited with $status" >&2
 done
 exit $status

@@ -14,9 +14,10 @@ vtkStandardNewMacro(vtkTetcastVolumeRepresentation);
 vtkTetcastVolumeRepresentation::vtkTetcastVolumeRepresentation()
   : TetcastMapper(vtkTetcastVolumeMapper::New())
 {
-  // ParaView's volume mappers take the opacity as reached over one unit
-  // distance; so does this representation by default.
-  this->TetcastMapper->SetOpacityPerUnitLength(1);
+  // ParaView's unstructured-grid mappers (Projected tetra, its default)
+  // take the scalar opacity as an attenuation per unit distance: so does
+  // this representation by default (the XML's default says the same).
+  this->TetcastMapper->SetOpacityPerUnitLength(0);
   this->AddVolumeMapper(kMapperName, this->TetcastMapper);
   this->Superclass::SetActiveVolumeMapper(kMapperName);
 }

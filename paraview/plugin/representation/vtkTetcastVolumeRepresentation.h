@@ -34,9 +34,10 @@ public:
 
   ///@{
   /**
-   * Read the scalar opacity as ParaView's other volume mappers do, as the
-   * opacity reached over one unit distance (1, the default), or as an
-   * attenuation per unit distance, as VTK's unstructured ray caster does (0).
+   * Read the scalar opacity as an attenuation per unit distance (0, the
+   * default), as ParaView's unstructured-grid volume mappers do (Projected
+   * tetra, Bunyk ray cast), or as the opacity reached over one unit
+   * distance (1), as its GPU ray caster of image data does.
    */
   void SetOpacityPerUnitLength(int on);
   int GetOpacityPerUnitLength();

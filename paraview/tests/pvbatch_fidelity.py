@@ -1,0 +1,207 @@
+"""The tetcast volume representation against what ParaView itself shows.
+
+    pvbatch pvbatch_fidelity.py PLUGIN DATA_DIR OUT_DIR CHECK
+
+(TETCAST_DATA, when set, replaces DATA_DIR.)
+
+CHECK is one of:
+
+* vectors: SPX with a vector V = (x, y, scalars) made by ParaView's
+  Calculator, coloured by V's X, Y, Z and Magnitude in turn: each image must
+  equal the image of a one-component array holding that component (or the
+  magnitude), made by the Calculator (>= 40 dB PSNR), and the four must differ
+  (< 30 dB).
+* opacity: a real file shown at ParaView's defaults (its colour map and
+  opacity ramp, its Scalar Opacity Unit Distance) as "Volume" (Projected
+  tetra, ParaView's default unstructured-grid mapper) and as "tetcast
+  volume": >= 30 dB PSNR. The tetcast panel shows the unit distance
+  (TetcastScalarOpacityUnitDistance, the same value as the Volume's).
+* structured: hydrogen.vti (vtkImageData) and cth.vtr (vtkRectilinearGrid)
+  offer "tetcast volume", and it renders them (not blank).
+
+Exit 0 on success, 1 on a failed comparison, 77 when the data is missing.
+"""
+import math
+import os
+import sys
+
+from paraview.simple import (Calculator, ColorBy, CreateView, Delete, GetColorTransferFunction,
+                             GetOpacityTransferFunction, Hide, LoadPlugin, OpenDataFile, Render, SaveScreenshot,
+                             Show)
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkIOImage import vtkPNGReader
+
+plugin, data_dir, out_dir, check = sys.argv[1:5]
+data_dir = os.environ.get("TETCAST_DATA", data_dir)
+LoadPlugin(plugin, remote=True, ns=globals())
+os.makedirs(out_dir, exist_ok=True)
+WIDTH, HEIGHT = 300, 240
+
+
+def need(path):
+    if not os.path.exists(path):
+        print("skipped: no " + path)
+        sys.exit(77)
+    return path
+
+
+def new_view():
+    view = CreateView("RenderView")
+    view.ViewSize = [WIDTH, HEIGHT]
+    view.OrientationAxesVisibility = 0
+    if hasattr(view, "UseColorPaletteForBackground"):
+        view.UseColorPaletteForBackground = 0
+    view.Background = [0, 0, 0]
+    return view
+
+
+def shot(view, name):
+    path = os.path.join(out_dir, name + ".png")
+    Render(view)
+    SaveScreenshot(path, view, ImageResolution=[WIDTH, HEIGHT], TransparentBackground=0)
+    reader = vtkPNGReader()
+    reader.SetFileName(path)
+    reader.Update()
+    return vtk_to_numpy(reader.GetOutput().GetPointData().GetScalars())[:, :3].astype(float) / 255
+
+
+def psnr(a, b):
+    mse = ((a - b) ** 2).mean()
+    return 99.0 if mse == 0 else 10 * math.log10(1 / mse)
+
+
+def place_camera(view, source):
+    bounds = source.GetDataInformation().GetBounds()
+    centre = [(bounds[2 * a] + bounds[2 * a + 1]) / 2 for a in range(3)]
+    size = max(bounds[2 * a + 1] - bounds[2 * a] for a in range(3))
+    camera = view.GetActiveCamera()
+    camera.SetFocalPoint(*centre)
+    camera.SetPosition(centre[0] + 1.3 * size, centre[1] - 1.1 * size, centre[2] + 0.9 * size)
+    camera.SetViewUp(0, 0, 1)
+    camera.SetViewAngle(30)
+    view.CenterOfRotation = centre
+
+
+def show_colored(view, source, array, component, lo, hi):
+    display = Show(source, view)
+    display.Representation = "tetcast volume"
+    if component is None:
+        ColorBy(display, ("POINTS", array))
+    else:
+        ColorBy(display, ("POINTS", array, component))
+    lut = GetColorTransferFunction(array)
+    lut.ApplyPreset("Cool to Warm", True)
+    lut.AutomaticRescaleRangeMode = "Never"
+    lut.RescaleTransferFunction(lo, hi)
+    opacity = GetOpacityTransferFunction(array)
+    opacity.Points = [lo, 0.0, 0.5, 0.0, hi, 0.5, 0.5, 0.0]
+    opacity.RescaleTransferFunction(lo, hi)
+    display.ScalarOpacityUnitDistance = 0.5
+    return display
+
+
+def check_vectors():
+    reader = OpenDataFile(need(os.path.join(data_dir, "spx", "spx.vtk")))
+    vector = Calculator(Input=reader, ResultArrayName="V", Function="coordsX*iHat + coordsY*jHat + scalars*kHat")
+    vector.UpdatePipeline()
+    formulas = {"X": "coordsX", "Y": "coordsY", "Z": "scalars", "Magnitude": "mag(V)"}
+    view = new_view()
+    images, failed = {}, False
+    for index, (mode, formula) in enumerate(formulas.items()):
+        lo, hi = vector.PointData["V"].GetRange(-1 if mode == "Magnitude" else index)
+        display = show_colored(view, vector, "V", mode, lo, hi)
+        place_camera(view, vector)
+        images[mode] = shot(view, "vector_" + mode)
+        Hide(vector, view)
+        component = Calculator(Input=vector, ResultArrayName="V_" + mode, Function=formula)
+        component.UpdatePipeline()
+        reference = show_colored(view, component, "V_" + mode, None, lo, hi)
+        expected = shot(view, "component_" + mode)
+        Hide(component, view)
+        p = psnr(expected, images[mode])
+        ok = p >= 40 and expected.mean() > 0.01
+        failed |= not ok
+        print("V %-9s against the array %s: PSNR %.1f dB, mean RGB %.3f%s" % (
+            mode, formula, p, expected.mean(), "" if ok else "  FAILED"))
+        del display, reference
+    modes = list(images)
+    for a in range(len(modes)):
+        for b in range(a + 1, len(modes)):
+            p = psnr(images[modes[a]], images[modes[b]])
+            failed |= p >= 30
+            print("V %s against V %s: PSNR %.1f dB (must be < 30)%s" % (
+                modes[a], modes[b], p, "" if p < 30 else "  FAILED"))
+    Delete(view)
+    return failed
+
+
+def at_defaults(view, reader, array, association, representation):
+    display = Show(reader, view)
+    display.Representation = representation
+    ColorBy(display, (association, array))
+    display.RescaleTransferFunctionToDataRange(True, False)
+    view.ResetCamera()
+    return display
+
+
+def check_opacity():
+    failed = False
+    # Two real files: FE output with quadratic cells, and a curvilinear
+    # grid. (The Exodus samples are coarse, 40 hexahedra at most: there
+    # Projected tetra's averaging of each tet's colours is far from the
+    # integral that tetcast and Bunyk ray cast compute; see docs.)
+    for name, array, association in (("samples/CylinderQuadratic.vtk", "pressure", "POINTS"),
+                                     ("samples/StructuredGrid.vts", "Density", "POINTS")):
+        reader = OpenDataFile(need(os.path.join(data_dir, name)))
+        reader.UpdatePipeline()
+        view = new_view()
+        volume = at_defaults(view, reader, array, association, "Volume")
+        mapper = volume.SelectMapper
+        expected = shot(view, "projected_tetra_" + os.path.basename(name))
+        Hide(reader, view)
+        tetcast = at_defaults(view, reader, array, association, "tetcast volume")
+        unit = tetcast.GetProperty("TetcastScalarOpacityUnitDistance")
+        if unit is None:
+            print("the tetcast representation has no TetcastScalarOpacityUnitDistance  FAILED")
+            failed = True
+        elif abs(unit.GetData() - volume.ScalarOpacityUnitDistance) > 1e-12 * abs(unit.GetData()):
+            print("TetcastScalarOpacityUnitDistance %g is not the Volume's %g  FAILED" % (
+                unit.GetData(), volume.ScalarOpacityUnitDistance))
+            failed = True
+        image = shot(view, "tetcast_" + os.path.basename(name))
+        p = psnr(expected, image)
+        ok = p >= 30 and expected.mean() > 0.01
+        failed |= not ok
+        print("%s at ParaView's defaults (unit distance %g): tetcast volume against Volume (%s): PSNR %.1f dB, "
+              "mean RGB %.3f and %.3f%s" % (name, volume.ScalarOpacityUnitDistance, mapper, p, expected.mean(),
+                                           image.mean(), "" if ok else "  FAILED"))
+        Delete(view)
+    return failed
+
+
+def check_structured():
+    failed = False
+    for name, array, association in (("hydrogen.vti", "probability_density", "POINTS"), ("cth.vtr", "Pressure", "CELLS")):
+        reader = OpenDataFile(need(os.path.join(data_dir, "samples", name)))
+        reader.UpdatePipeline()
+        view = new_view()
+        display = Show(reader, view)
+        offered = "tetcast volume" in display.Representation.Available
+        if not offered:
+            print("%s (%s): 'tetcast volume' is not offered  FAILED" % (
+                name, reader.GetDataInformation().GetDataSetTypeAsString()))
+            failed = True
+            continue
+        display.Representation = "tetcast volume"
+        ColorBy(display, (association, array))
+        display.RescaleTransferFunctionToDataRange(True, False)
+        view.ResetCamera()
+        image = shot(view, "structured_" + name)
+        ok = image.mean() > 0.01
+        failed |= not ok
+        print("%s (%s) as tetcast volume: mean RGB %.3f%s" % (
+            name, reader.GetDataInformation().GetDataSetTypeAsString(), image.mean(), "" if ok else "  FAILED"))
+    return failed
+
+
+sys.exit(1 if {"vectors": check_vectors, "opacity": check_opacity, "structured": check_structured}[check]() else 0)
