@@ -14,6 +14,7 @@
 #include <vtkDataArray.h>
 #include <vtkDataSet.h>
 #include <vtkInformation.h>
+#include <vtkMath.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
@@ -22,6 +23,8 @@
 #include <vtkOpenGLShaderCache.h>
 #include <vtkOpenGLState.h>
 #include <vtkPiecewiseFunction.h>
+#include <vtkProp.h>
+#include <vtkPropCollection.h>
 #include <vtkRenderer.h>
 #include <vtkShaderProgram.h>
 #include <vtkTextActor.h>
@@ -90,6 +93,7 @@ public:
 
   // Blends the premultiplied image over the viewport at (x0, y0).
   void Draw(vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0);
+  std::vector<unsigned char> Staging;  // the drawn rectangle in 8 bits
 
   void ReleaseGraphics(vtkWindow* window)
   {
@@ -389,6 +393,30 @@ int rendered_component(int mode, int mapper_component, vtkVolumeProperty* proper
   return std::clamp(component, 0, components - 1);
 }
 
+// Whether the renderer shows anything opaque a ray could end at: a visible
+// 3D prop with bounds other than a volume (2D actors are drawn over
+// everything).
+bool has_opaque_geometry(vtkRenderer* ren)
+{
+  vtkPropCollection* props = ren->GetViewProps();
+  vtkCollectionSimpleIterator it;
+  props->InitTraversal(it);
+  while (vtkProp* prop = props->GetNextProp(it))
+  {
+    if (!prop->GetVisibility() || prop->IsA("vtkVolume") || prop->IsA("vtkActor2D") || !prop->HasOpaqueGeometry())
+    {
+      continue;
+    }
+    // An actor of empty data (ParaView's selection, say) has no bounds.
+    const double* bounds = prop->GetBounds();
+    if (bounds && vtkMath::AreBoundsInitialized(bounds))
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
 // The window depth of the renderer's viewport, rows from the top, from the
 // framebuffer being drawn into. False when it cannot be read (a
 // multisampled buffer): then the volume is not intermixed.
@@ -414,6 +442,44 @@ bool read_depth(vtkOpenGLRenderWindow* window, int x0, int y0, int w, int h, std
     std::copy_n(&rows[size_t(h - 1 - j) * size_t(w)], w, &depth[size_t(j) * size_t(w)]);
   }
   return true;
+}
+
+// A rectangle of pixels, [x0, x1) x [y0, y1), rows from the top.
+struct Rect
+{
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+// The smallest rectangle holding every pixel of `image` that is not fully
+// transparent (premultiplied: then all four channels are 0).
+Rect covered(const tetcast::Image& image)
+{
+  Rect box{ image.width, image.height, 0, 0 };
+  for (int j = 0; j < image.height; ++j)
+  {
+    const float* row = image.pixel(0, j);
+    int first = 0, last = image.width - 1;
+    while (first < image.width && row[4 * first + 3] <= 0 && row[4 * first] <= 0 && row[4 * first + 1] <= 0 &&
+      row[4 * first + 2] <= 0)
+    {
+      ++first;
+    }
+    if (first == image.width)
+    {
+      continue;
+    }
+    while (last > first && row[4 * last + 3] <= 0 && row[4 * last] <= 0 && row[4 * last + 1] <= 0 &&
+      row[4 * last + 2] <= 0)
+    {
+      --last;
+    }
+    box.x0 = std::min(box.x0, first);
+    box.x1 = std::max(box.x1, last + 1);
+    box.y0 = std::min(box.y0, j);
+    box.y1 = j + 1;
+  }
+  return box;
 }
 
 const char* kFragmentShader = R"(//VTK::System::Dec
@@ -513,6 +579,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   vtkVolumeProperty* property = vol->GetProperty();
   double range[2];
+  const auto tf_start = Clock::now();
   transfer_range(property, in.ScalarRange, range);
   try
   {
@@ -524,17 +591,23 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     this->Refuse(ren, std::string("unusable transfer function: ") + e.what());
     return;
   }
+  const double tf_seconds = seconds_since(tf_start);
   options.scalar_range = std::make_pair(range[0], range[1]);
   options.unit_distance = property->GetScalarOpacityUnitDistance(0);
   options.threads = this->NumberOfThreads;
   options.background = { 0, 0, 0, 0 };
 
-  if (this->IntermixIntersectingGeometry && read_depth(window, x0, y0, w, h, in.Depth) &&
+  // Reading the depth buffer waits for the drawing before it to finish
+  // (0.15 s a frame in pvbatch on a software OpenGL): done only when the
+  // renderer has opaque geometry to intermix.
+  const auto depth_start = Clock::now();
+  if (this->IntermixIntersectingGeometry && has_opaque_geometry(ren) && read_depth(window, x0, y0, w, h, in.Depth) &&
     std::any_of(in.Depth.begin(), in.Depth.end(), [](float d) { return d < 1; }))
   {
     options.depth_limit = in.Depth;
   }
 
+  const double depth_seconds = seconds_since(depth_start);
   tetcast::RenderResult result;
   const auto cast_start = Clock::now();
   try
@@ -551,20 +624,21 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   this->LastActivePixels = vtkIdType(result.stats.active_pixels);
 
+  const auto draw_start = Clock::now();
   in.Draw(window, result.image, x0, y0);
+  const double draw_seconds = seconds_since(draw_start);
   this->TimeToDraw = this->LastFrameSeconds = seconds_since(frame_start);
   if (std::getenv("TETCAST_VTK_LOG"))
   {
     std::fprintf(stderr,
       "vtkTetcastVolumeMapper: %dx%d, %lld pixels in the mesh, %llu samples, %s x%d (lane use %.2f), "
-      "%llu pixels redone, %llu by the fallback, %zu transfer function points; ray casting %.4f s, "
-      "Render() %.4f s\n",
+      "%llu pixels redone, %llu by the fallback, %zu transfer function points; transfer function %.4f s, "
+      "depth %.4f s, ray casting %.4f s, drawing %.4f s, Render() %.4f s\n",
       w, h, static_cast<long long>(this->LastActivePixels),
       static_cast<unsigned long long>(result.stats.samples), result.stats.isa.c_str(), result.stats.lanes,
       result.stats.lane_use, static_cast<unsigned long long>(result.stats.redone_pixels),
       static_cast<unsigned long long>(result.stats.fallback_pixels), options.transfer.points().size(),
-      this->LastRayCastSeconds,
-      this->LastFrameSeconds);
+      tf_seconds, depth_seconds, this->LastRayCastSeconds, draw_seconds, this->LastFrameSeconds);
   }
 }
 
@@ -575,11 +649,30 @@ void vtkTetcastVolumeMapper::vtkInternals::Draw(
   {
     this->Texture = vtkTextureObject::New();
   }
+  // Only the rectangle the volume covers is uploaded and blended, in 8
+  // bits (what the framebuffer holds): a whole float image made the
+  // OpenGL work of a frame several times larger (in pvbatch on a software
+  // OpenGL, up to a quarter of a second a frame at 1024x1024).
+  const Rect box = covered(image);
+  if (box.empty())
+  {
+    return;
+  }
+  const int bw = box.x1 - box.x0, bh = box.y1 - box.y0;
+  this->Staging.resize(size_t(bw) * size_t(bh) * 4);
+  for (int j = 0; j < bh; ++j)
+  {
+    const float* in = image.pixel(box.x0, box.y0 + j);
+    unsigned char* out = &this->Staging[size_t(j) * size_t(bw) * 4];
+    for (int c = 0; c < 4 * bw; ++c)
+    {
+      out[c] = static_cast<unsigned char>(std::clamp(in[c], 0.0f, 1.0f) * 255.0f + 0.5f);
+    }
+  }
   this->Texture->SetContext(window);
   this->Texture->SetMinificationFilter(vtkTextureObject::Nearest);
   this->Texture->SetMagnificationFilter(vtkTextureObject::Nearest);
-  this->Texture->Create2DFromRaw(unsigned(image.width), unsigned(image.height), 4, VTK_FLOAT,
-    const_cast<float*>(image.rgba.data()));
+  this->Texture->Create2DFromRaw(unsigned(bw), unsigned(bh), 4, VTK_UNSIGNED_CHAR, this->Staging.data());
 
   if (!this->Quad)
   {
@@ -605,7 +698,8 @@ void vtkTetcastVolumeMapper::vtkInternals::Draw(
   state->vtkglDepthMask(GL_FALSE);
   // Premultiplied over: what is there shows through by 1 - alpha.
   state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  state->vtkglViewport(x0, y0, image.width, image.height);
+  // The image's rows start at the top, OpenGL's at the bottom.
+  state->vtkglViewport(x0 + box.x0, y0 + (image.height - box.y1), bw, bh);
 
   this->Texture->Activate();
   this->Quad->Program->SetUniformi("volumeImage", this->Texture->GetTextureUnit());
