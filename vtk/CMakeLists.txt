@@ -57,6 +57,11 @@ if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/vector_modes.py)
     set_tests_properties(vtk_mapper_vector_modes PROPERTIES
       ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    # Interactive frames at reduced resolution, still ones at full.
+    add_test(NAME vtk_mapper_interactive_frames
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/interactive_frames.py)
+    set_tests_properties(vtk_mapper_interactive_frames PROPERTIES
+      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
     add_test(NAME vtk_docs_example
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_docs_example.py)
     set_tests_properties(vtk_docs_example PROPERTIES

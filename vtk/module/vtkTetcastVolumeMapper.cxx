@@ -92,7 +92,10 @@ public:
   std::unique_ptr<vtkOpenGLQuadHelper> Quad;
 
   // Blends the premultiplied image over the viewport at (x0, y0).
-  void Draw(vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0);
+  // Blends the premultiplied image over the w x h viewport at (x0, y0),
+  // magnified when it is smaller.
+  void Draw(vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0, int w, int h);
+  double FullResolutionSeconds = 0;  // ray casting, estimated from the last frame
   std::vector<unsigned char> Staging;  // the drawn rectangle in 8 bits
 
   void ReleaseGraphics(vtkWindow* window)
@@ -155,6 +158,18 @@ void vtkTetcastVolumeMapper::SetVectorComponent(int component)
     this->VectorMode = COMPONENT;
     this->Modified();
   }
+}
+
+int vtkTetcastVolumeMapper::ImageSampleDistanceFor(double allocated_seconds) const
+{
+  const double full = this->Internals->FullResolutionSeconds;
+  if (!this->AutoAdjustImageSampleDistance || !(allocated_seconds > 0) || !(full > allocated_seconds))
+  {
+    return 1;
+  }
+  // Ray casting scales with the pixels: k x k fewer for a k-th of the time.
+  const int k = int(std::ceil(std::sqrt(full / allocated_seconds)));
+  return std::clamp(k, 1, this->MaximumImageSampleDistance);
 }
 
 vtkIdType vtkTetcastVolumeMapper::GetNumberOfTetrahedra()
@@ -566,9 +581,15 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
 
+  // An interactive frame (a render window asking for more frames a second
+  // than a full one takes) is ray cast on every k-th pixel in x and y and
+  // drawn magnified, as ParaView's LOD and VTK's ray casters do; a still
+  // frame (the window's still update rate) at full resolution.
+  const int k = this->ImageSampleDistanceFor(vol->GetAllocatedRenderTime());
+  const int lw = (w + k - 1) / k, lh = (h + k - 1) / k;
   tetcast::RenderOptions options;
-  options.camera.width = w;
-  options.camera.height = h;
+  options.camera.width = lw;
+  options.camera.height = lh;
   vtkCamera* camera = ren->GetActiveCamera();
   vtkNew<vtkMatrix4x4> view;
   vtkMatrix4x4::Multiply4x4(camera->GetModelViewTransformMatrix(), vol->GetMatrix(), view);
@@ -604,6 +625,19 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   if (this->IntermixIntersectingGeometry && has_opaque_geometry(ren) && read_depth(window, x0, y0, w, h, in.Depth) &&
     std::any_of(in.Depth.begin(), in.Depth.end(), [](float d) { return d < 1; }))
   {
+    if (k > 1)  // the depth at the pixel each reduced one starts at
+    {
+      std::vector<float> reduced(size_t(lw) * size_t(lh));
+      for (int j = 0; j < lh; ++j)
+      {
+        for (int i = 0; i < lw; ++i)
+        {
+          reduced[size_t(j) * size_t(lw) + size_t(i)] =
+            in.Depth[size_t(std::min(j * k, h - 1)) * size_t(w) + size_t(std::min(i * k, w - 1))];
+        }
+      }
+      in.Depth.swap(reduced);
+    }
     options.depth_limit = in.Depth;
   }
 
@@ -620,30 +654,34 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   this->LastRayCastSeconds = seconds_since(cast_start);
+  this->LastImageSampleDistance = k;
+  // What a full-resolution frame would take, for the next frame's choice:
+  // ray casting scales with the pixels cast.
+  in.FullResolutionSeconds = this->LastRayCastSeconds * double(w) * double(h) / (double(lw) * double(lh));
   in.LastRefusal.clear();
 
   this->LastActivePixels = vtkIdType(result.stats.active_pixels);
 
   const auto draw_start = Clock::now();
-  in.Draw(window, result.image, x0, y0);
+  in.Draw(window, result.image, x0, y0, w, h);
   const double draw_seconds = seconds_since(draw_start);
   this->TimeToDraw = this->LastFrameSeconds = seconds_since(frame_start);
   if (std::getenv("TETCAST_VTK_LOG"))
   {
     std::fprintf(stderr,
       "vtkTetcastVolumeMapper: %dx%d, %lld pixels in the mesh, %llu samples, %s x%d (lane use %.2f), "
-      "%llu pixels redone, %llu by the fallback, %zu transfer function points; transfer function %.4f s, "
+      "%llu pixels redone, %llu by the fallback, %zu transfer function points, every %d pixel(s); transfer function %.4f s, "
       "depth %.4f s, ray casting %.4f s, drawing %.4f s, Render() %.4f s\n",
       w, h, static_cast<long long>(this->LastActivePixels),
       static_cast<unsigned long long>(result.stats.samples), result.stats.isa.c_str(), result.stats.lanes,
       result.stats.lane_use, static_cast<unsigned long long>(result.stats.redone_pixels),
-      static_cast<unsigned long long>(result.stats.fallback_pixels), options.transfer.points().size(),
+      static_cast<unsigned long long>(result.stats.fallback_pixels), options.transfer.points().size(), k,
       tf_seconds, depth_seconds, this->LastRayCastSeconds, draw_seconds, this->LastFrameSeconds);
   }
 }
 
 void vtkTetcastVolumeMapper::vtkInternals::Draw(
-  vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0)
+  vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0, int w, int h)
 {
   if (!this->Texture)
   {
@@ -670,8 +708,11 @@ void vtkTetcastVolumeMapper::vtkInternals::Draw(
     }
   }
   this->Texture->SetContext(window);
+  const bool magnified = image.width != w || image.height != h;
   this->Texture->SetMinificationFilter(vtkTextureObject::Nearest);
-  this->Texture->SetMagnificationFilter(vtkTextureObject::Nearest);
+  this->Texture->SetMagnificationFilter(magnified ? vtkTextureObject::Linear : vtkTextureObject::Nearest);
+  this->Texture->SetWrapS(vtkTextureObject::ClampToEdge);
+  this->Texture->SetWrapT(vtkTextureObject::ClampToEdge);
   this->Texture->Create2DFromRaw(unsigned(bw), unsigned(bh), 4, VTK_UNSIGNED_CHAR, this->Staging.data());
 
   if (!this->Quad)
@@ -698,8 +739,12 @@ void vtkTetcastVolumeMapper::vtkInternals::Draw(
   state->vtkglDepthMask(GL_FALSE);
   // Premultiplied over: what is there shows through by 1 - alpha.
   state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  // The image's rows start at the top, OpenGL's at the bottom.
-  state->vtkglViewport(x0 + box.x0, y0 + (image.height - box.y1), bw, bh);
+  // The image's rows start at the top, OpenGL's at the bottom; a reduced
+  // image's pixel i covers [i, i + 1) * w / width of the viewport.
+  const double sx = double(w) / image.width, sy = double(h) / image.height;
+  const int vx0 = int(std::floor(box.x0 * sx)), vx1 = std::min(w, int(std::ceil(box.x1 * sx)));
+  const int vy0 = int(std::floor((image.height - box.y1) * sy)), vy1 = std::min(h, int(std::ceil((image.height - box.y0) * sy)));
+  state->vtkglViewport(x0 + vx0, y0 + vy0, vx1 - vx0, vy1 - vy0);
 
   this->Texture->Activate();
   this->Quad->Program->SetUniformi("volumeImage", this->Texture->GetTextureUnit());
@@ -715,6 +760,8 @@ void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
   os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "AutoAdjustImageSampleDistance: " << this->AutoAdjustImageSampleDistance << "\n";
+  os << indent << "MaximumImageSampleDistance: " << this->MaximumImageSampleDistance << "\n";
   os << indent << "TransferFunctionTolerance: " << this->TransferFunctionTolerance << "\n";
   os << indent << "Tetrahedra: " << this->Internals->Tetrahedra << "\n";
 }

@@ -116,6 +116,28 @@ public:
 
   ///@{
   /**
+   * Interactive frames at reduced resolution (default on): when the time
+   * the renderer allocates to the volume (from the render window's desired
+   * update rate: high while the user drags the camera, tiny for a still
+   * frame) is shorter than a full-resolution frame took, the rays are cast
+   * on every k-th pixel in x and y (k up to MaximumImageSampleDistance,
+   * default 4) and the image is drawn magnified. The still frame that
+   * follows is at full resolution.
+   */
+  vtkSetMacro(AutoAdjustImageSampleDistance, vtkTypeBool);
+  vtkGetMacro(AutoAdjustImageSampleDistance, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustImageSampleDistance, vtkTypeBool);
+  vtkSetClampMacro(MaximumImageSampleDistance, int, 1, 64);
+  vtkGetMacro(MaximumImageSampleDistance, int);
+  ///@}
+
+  /**
+   * The k of the last frame: 1 at full resolution.
+   */
+  vtkGetMacro(LastImageSampleDistance, int);
+
+  ///@{
+  /**
    * Timings of the last frame, in seconds: the ray casting alone, the whole
    * of Render() (depth read-back, ray casting, drawing the image) and the
    * last preparation of the mesh (conversion, split, connectivity).
@@ -156,12 +178,18 @@ protected:
   // the viewport (an empty view would pass for an invisible volume).
   void Refuse(vtkRenderer* ren, const std::string& why);
 
+  // The k of a frame given allocated_seconds (see AutoAdjustImageSampleDistance).
+  int ImageSampleDistanceFor(double allocated_seconds) const;
+
   int NumberOfThreads = 0;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
   int VectorMode = COLOR_FUNCTION;
   int VectorComponent = 0;
   double TransferFunctionTolerance = 2.0 / 255;
+  vtkTypeBool AutoAdjustImageSampleDistance = 1;
+  int MaximumImageSampleDistance = 4;
+  int LastImageSampleDistance = 1;
   double LastRayCastSeconds = 0;
   double LastFrameSeconds = 0;
   double LastPrepareSeconds = 0;
