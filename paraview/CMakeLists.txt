@@ -27,6 +27,13 @@ if(TETCAST_BUILD_TESTS)
             ${CMAKE_CURRENT_BINARY_DIR}/test_output)
   set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
                        RESOURCE_LOCK x_display)
+  # pvpython against a pvserver, the plug-in loaded on both sides.
+  add_test(NAME paraview_client_server
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/client_server.sh
+            ${TETCAST_PARAVIEW_PLUGIN_FILE} ${CMAKE_CURRENT_SOURCE_DIR}/tests
+            ${CMAKE_CURRENT_BINARY_DIR}/test_output/client_server)
+  set_tests_properties(paraview_client_server PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                       RESOURCE_LOCK x_display)
   # Against ParaView's own views: vector components, the opacity convention
   # of its Volume (Projected tetra), image data and rectilinear grids.
   foreach(check vectors opacity structured)
