@@ -45,6 +45,8 @@ def need(path):
     return path
 
 
+# Each check deletes its views before pvbatch exits: two views left to the
+# exit abort it there (GLXBadContext, exit status 1).
 def new_view():
     view = CreateView("RenderView")
     view.ViewSize = [WIDTH, HEIGHT]
@@ -191,6 +193,7 @@ def check_structured():
             print("%s (%s): 'tetcast volume' is not offered  FAILED" % (
                 name, reader.GetDataInformation().GetDataSetTypeAsString()))
             failed = True
+            Delete(view)
             continue
         display.Representation = "tetcast volume"
         ColorBy(display, (association, array))
@@ -201,6 +204,7 @@ def check_structured():
         failed |= not ok
         print("%s (%s) as tetcast volume: mean RGB %.3f%s" % (
             name, reader.GetDataInformation().GetDataSetTypeAsString(), image.mean(), "" if ok else "  FAILED"))
+        Delete(view)
     return failed
 
 
