@@ -625,15 +625,18 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   if (this->IntermixIntersectingGeometry && has_opaque_geometry(ren) && read_depth(window, x0, y0, w, h, in.Depth) &&
     std::any_of(in.Depth.begin(), in.Depth.end(), [](float d) { return d < 1; }))
   {
-    if (k > 1)  // the depth at the pixel each reduced one starts at
+    if (k > 1)
     {
+      // The depth under the centre of each reduced pixel: pixel i of lw
+      // spans [i, i + 1) * w / lw of the viewport, as Draw magnifies it.
       std::vector<float> reduced(size_t(lw) * size_t(lh));
       for (int j = 0; j < lh; ++j)
       {
+        const int fj = std::min(h - 1, int((j + 0.5) * h / lh));
         for (int i = 0; i < lw; ++i)
         {
-          reduced[size_t(j) * size_t(lw) + size_t(i)] =
-            in.Depth[size_t(std::min(j * k, h - 1)) * size_t(w) + size_t(std::min(i * k, w - 1))];
+          const int fi = std::min(w - 1, int((i + 0.5) * w / lw));
+          reduced[size_t(j) * size_t(lw) + size_t(i)] = in.Depth[size_t(fj) * size_t(w) + size_t(fi)];
         }
       }
       in.Depth.swap(reduced);
