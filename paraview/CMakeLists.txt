@@ -1,5 +1,6 @@
-# The ParaView plug-in: a "tetcast volume" representation for unstructured
-# and structured grids, built against the ParaView found at the top level.
+# The ParaView plug-in: a "tetcast volume" representation for unstructured,
+# structured and rectilinear grids and image data, built against the
+# ParaView found at the top level.
 # The plug-in goes to ${PROJECT_BINARY_DIR}/lib/paraview-plugins/
 # TetcastRepresentation/TetcastRepresentation.so; it links the VTK module
 # of vtk/ (libvtkTetcast).
