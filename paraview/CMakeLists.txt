@@ -1,5 +1,6 @@
-# The ParaView plug-in: a "tetcast volume" representation for unstructured
-# and structured grids, built against the ParaView found at the top level.
+# The ParaView plug-in: a "tetcast volume" representation for unstructured,
+# structured and rectilinear grids and image data, built against the
+# ParaView found at the top level.
 # The plug-in goes to ${PROJECT_BINARY_DIR}/lib/paraview-plugins/
 # TetcastRepresentation/TetcastRepresentation.so; it links the VTK module
 # of vtk/ (libvtkTetcast).
@@ -27,4 +28,21 @@ if(TETCAST_BUILD_TESTS)
             ${CMAKE_CURRENT_BINARY_DIR}/test_output)
   set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
                        RESOURCE_LOCK x_display)
+  # pvpython against a pvserver, the plug-in loaded on both sides.
+  add_test(NAME paraview_client_server
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/client_server.sh
+            ${TETCAST_PARAVIEW_PLUGIN_FILE} ${CMAKE_CURRENT_SOURCE_DIR}/tests
+            ${CMAKE_CURRENT_BINARY_DIR}/test_output/client_server)
+  set_tests_properties(paraview_client_server PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                       RESOURCE_LOCK x_display)
+  # Against ParaView's own views: vector components, the opacity convention
+  # of its Volume (Projected tetra), image data and rectilinear grids.
+  foreach(check vectors opacity structured)
+    add_test(NAME paraview_pvbatch_${check}
+      COMMAND bash ${PROJECT_SOURCE_DIR}/vtk/tests/xvfb_retry.sh pvbatch
+              ${CMAKE_CURRENT_SOURCE_DIR}/tests/pvbatch_fidelity.py ${TETCAST_PARAVIEW_PLUGIN_FILE}
+              ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/test_output/${check} ${check})
+    set_tests_properties(paraview_pvbatch_${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                         RESOURCE_LOCK x_display)
+  endforeach()
 endif()

@@ -14,20 +14,30 @@
 #include <vtkDataArray.h>
 #include <vtkDataSet.h>
 #include <vtkInformation.h>
+#include <vtkMath.h>
 #include <vtkMatrix4x4.h>
+#include <vtkNew.h>
 #include <vtkObjectFactory.h>
 #include <vtkOpenGLQuadHelper.h>
 #include <vtkOpenGLRenderWindow.h>
 #include <vtkOpenGLShaderCache.h>
 #include <vtkOpenGLState.h>
 #include <vtkPiecewiseFunction.h>
+#include <vtkProp.h>
+#include <vtkPropCollection.h>
 #include <vtkRenderer.h>
 #include <vtkShaderProgram.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
 #include <vtkTextureObject.h>
 #include <vtkUnstructuredGridBase.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
 #include <vtk_glew.h>
+#include <vtkAutoInit.h>
+
+// The text of Refuse() needs a font renderer, whoever links the module.
+VTK_MODULE_INIT(vtkRenderingFreeType);
 
 #include "tetcast/error.hpp"
 #include "tetcast/mesh.hpp"
@@ -69,20 +79,28 @@ class vtkTetcastVolumeMapper::vtkInternals
 public:
   MeshKey Key;
   MeshKey FailedKey;  // an input that could not be prepared: not retried
+  std::string FailedReason;
   std::shared_ptr<const tetcast::PreparedMesh> Mesh;
   tetcast::FrameBuffers Frame;  // one frame's arrays, kept for the next
   double ScalarRange[2] = {0, 1};
   vtkIdType Tetrahedra = 0;
 
   std::vector<float> Depth;  // rows from the top
+  vtkNew<vtkTextActor> Message;  // why nothing is drawn, shown in the viewport
+  std::string LastRefusal;       // logged once, not at every frame
   vtkTextureObject* Texture = nullptr;
   std::unique_ptr<vtkOpenGLQuadHelper> Quad;
 
   // Blends the premultiplied image over the viewport at (x0, y0).
-  void Draw(vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0);
+  // Blends the premultiplied image over the w x h viewport at (x0, y0),
+  // magnified when it is smaller.
+  void Draw(vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0, int w, int h);
+  double FullResolutionSeconds = 0;  // ray casting, estimated from the last frame
+  std::vector<unsigned char> Staging;  // the drawn rectangle in 8 bits
 
   void ReleaseGraphics(vtkWindow* window)
   {
+    this->Message->ReleaseGraphicsResources(window);
     if (this->Texture)
     {
       this->Texture->ReleaseGraphicsResources(window);
@@ -131,6 +149,29 @@ void vtkTetcastVolumeMapper::SetInputData(vtkUnstructuredGridBase* input)
   this->SetInputDataInternal(0, input);
 }
 
+void vtkTetcastVolumeMapper::SetVectorComponent(int component)
+{
+  component = std::max(component, 0);
+  if (component != this->VectorComponent || this->VectorMode != COMPONENT)
+  {
+    this->VectorComponent = component;
+    this->VectorMode = COMPONENT;
+    this->Modified();
+  }
+}
+
+int vtkTetcastVolumeMapper::ImageSampleDistanceFor(double allocated_seconds) const
+{
+  const double full = this->Internals->FullResolutionSeconds;
+  if (!this->AutoAdjustImageSampleDistance || !(allocated_seconds > 0) || !(full > allocated_seconds))
+  {
+    return 1;
+  }
+  // Ray casting scales with the pixels: k x k fewer for a k-th of the time.
+  const int k = int(std::ceil(std::sqrt(full / allocated_seconds)));
+  return std::clamp(k, 1, this->MaximumImageSampleDistance);
+}
+
 vtkIdType vtkTetcastVolumeMapper::GetNumberOfTetrahedra()
 {
   return this->Internals->Tetrahedra;
@@ -139,6 +180,27 @@ vtkIdType vtkTetcastVolumeMapper::GetNumberOfTetrahedra()
 void vtkTetcastVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
   this->Internals->ReleaseGraphics(window);
+}
+
+void vtkTetcastVolumeMapper::Refuse(vtkRenderer* ren, const std::string& why)
+{
+  vtkInternals& in = *this->Internals;
+  if (why != in.LastRefusal)
+  {
+    vtkErrorMacro(<< why);
+    in.LastRefusal = why;
+  }
+  // An empty view would look like a transfer function that shows nothing:
+  // the reason is written over the viewport, where the volume would be.
+  in.Message->SetInput(("tetcast: " + why).c_str());
+  vtkTextProperty* text = in.Message->GetTextProperty();
+  text->SetFontSize(14);
+  text->SetColor(1.0, 0.75, 0.2);
+  text->SetBackgroundColor(0, 0, 0);
+  text->SetBackgroundOpacity(0.6);
+  in.Message->SetPosition(6, 6);
+  in.Message->RenderOpaqueGeometry(ren);  // lays the text out into its texture
+  in.Message->RenderOverlay(ren);
 }
 
 namespace {
@@ -273,10 +335,15 @@ tetcast::TransferFunction transfer_function(vtkVolumeProperty* property, double 
     samples.push_back(nodes[i]);
   }
 
+  // 255 * (x - lo) / (hi - lo) rounds: at x = hi it can come out as
+  // 255.00000000000003, which tetcast's function refuses. Clamped, as the
+  // colours are (VTK's colour spaces can overshoot [0, 1] by a rounding).
+  auto unit = [](double v) { return std::clamp(v, 0.0, 1.0); };
   std::vector<tetcast::TransferPoint> points;
   for (const Sample& p : samples)
   {
-    points.push_back({ 255 * (p.x - lo) / (hi - lo), p.value.r, p.value.g, p.value.b, p.value.a });
+    points.push_back({ std::clamp(255 * (p.x - lo) / (hi - lo), 0.0, 255.0), unit(p.value.r),
+      unit(p.value.g), unit(p.value.b), p.value.a });
   }
   return tetcast::TransferFunction(std::move(points), "vtkVolumeProperty");
 }
@@ -313,6 +380,58 @@ void transfer_range(vtkVolumeProperty* property, const double data_range[2], dou
   }
 }
 
+// The component of `scalars` rendered, -1 for the magnitude, as `mode`
+// (vtkTetcastVolumeMapper::VectorModeType) says.
+int rendered_component(int mode, int mapper_component, vtkVolumeProperty* property, vtkDataArray* scalars)
+{
+  const int components = scalars->GetNumberOfComponents();
+  if (components == 1)
+  {
+    return 0;
+  }
+  int component = mapper_component;
+  if (mode == vtkTetcastVolumeMapper::COLOR_FUNCTION && property->GetColorChannels(0) == 3)
+  {
+    // What VTK's scalar mapping (vtkScalarsToColors::MapScalars) and
+    // ParaView's colour map editor (X, Y, Z, Magnitude) go by.
+    vtkColorTransferFunction* color = property->GetRGBTransferFunction(0);
+    if (color->GetVectorMode() == vtkScalarsToColors::MAGNITUDE)
+    {
+      return -1;
+    }
+    component = color->GetVectorComponent();
+  }
+  else if (mode == vtkTetcastVolumeMapper::MAGNITUDE)
+  {
+    return -1;
+  }
+  return std::clamp(component, 0, components - 1);
+}
+
+// Whether the renderer shows anything opaque a ray could end at: a visible
+// 3D prop with bounds other than a volume (2D actors are drawn over
+// everything).
+bool has_opaque_geometry(vtkRenderer* ren)
+{
+  vtkPropCollection* props = ren->GetViewProps();
+  vtkCollectionSimpleIterator it;
+  props->InitTraversal(it);
+  while (vtkProp* prop = props->GetNextProp(it))
+  {
+    if (!prop->GetVisibility() || prop->IsA("vtkVolume") || prop->IsA("vtkActor2D") || !prop->HasOpaqueGeometry())
+    {
+      continue;
+    }
+    // An actor of empty data (ParaView's selection, say) has no bounds.
+    const double* bounds = prop->GetBounds();
+    if (bounds && vtkMath::AreBoundsInitialized(bounds))
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
 // The window depth of the renderer's viewport, rows from the top, from the
 // framebuffer being drawn into. False when it cannot be read (a
 // multisampled buffer): then the volume is not intermixed.
@@ -338,6 +457,44 @@ bool read_depth(vtkOpenGLRenderWindow* window, int x0, int y0, int w, int h, std
     std::copy_n(&rows[size_t(h - 1 - j) * size_t(w)], w, &depth[size_t(j) * size_t(w)]);
   }
   return true;
+}
+
+// A rectangle of pixels, [x0, x1) x [y0, y1), rows from the top.
+struct Rect
+{
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+// The smallest rectangle holding every pixel of `image` that is not fully
+// transparent (premultiplied: then all four channels are 0).
+Rect covered(const tetcast::Image& image)
+{
+  Rect box{ image.width, image.height, 0, 0 };
+  for (int j = 0; j < image.height; ++j)
+  {
+    const float* row = image.pixel(0, j);
+    int first = 0, last = image.width - 1;
+    while (first < image.width && row[4 * first + 3] <= 0 && row[4 * first] <= 0 && row[4 * first + 1] <= 0 &&
+      row[4 * first + 2] <= 0)
+    {
+      ++first;
+    }
+    if (first == image.width)
+    {
+      continue;
+    }
+    while (last > first && row[4 * last + 3] <= 0 && row[4 * last] <= 0 && row[4 * last + 1] <= 0 &&
+      row[4 * last + 2] <= 0)
+    {
+      --last;
+    }
+    box.x0 = std::min(box.x0, first);
+    box.x1 = std::max(box.x1, last + 1);
+    box.y0 = std::min(box.y0, j);
+    box.y1 = j + 1;
+  }
+  return box;
 }
 
 const char* kFragmentShader = R"(//VTK::System::Dec
@@ -371,15 +528,16 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     input, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cell));
   if (!scalars)
   {
-    vtkErrorMacro("the input has no scalars to render (select an array)");
+    this->Refuse(ren, "the input has no scalars to render (select an array)");
     return;
   }
 
   vtkInternals& in = *this->Internals;
-  const int component = std::min(this->VectorComponent, scalars->GetNumberOfComponents() - 1);
+  const int component = rendered_component(this->VectorMode, this->VectorComponent, vol->GetProperty(), scalars);
   const MeshKey key{ input, input->GetMTime(), scalars, scalars->GetMTime(), cell != 0, component };
   if (key == in.FailedKey)
   {
+    this->Refuse(ren, in.FailedReason);
     return;
   }
   if (!in.Mesh || !(key == in.Key))
@@ -400,7 +558,8 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       in.Mesh.reset();
       in.Key = {};
       in.FailedKey = key;
-      vtkErrorMacro("cannot render the input: " << e.what());
+      in.FailedReason = std::string("cannot render the input: ") + e.what();
+      this->Refuse(ren, in.FailedReason);
       return;
     }
     scalars->GetRange(in.ScalarRange, component);
@@ -422,9 +581,15 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
 
+  // An interactive frame (a render window asking for more frames a second
+  // than a full one takes) is ray cast on every k-th pixel in x and y and
+  // drawn magnified, as ParaView's LOD and VTK's ray casters do; a still
+  // frame (the window's still update rate) at full resolution.
+  const int k = this->ImageSampleDistanceFor(vol->GetAllocatedRenderTime());
+  const int lw = (w + k - 1) / k, lh = (h + k - 1) / k;
   tetcast::RenderOptions options;
-  options.camera.width = w;
-  options.camera.height = h;
+  options.camera.width = lw;
+  options.camera.height = lh;
   vtkCamera* camera = ren->GetActiveCamera();
   vtkNew<vtkMatrix4x4> view;
   vtkMatrix4x4::Multiply4x4(camera->GetModelViewTransformMatrix(), vol->GetMatrix(), view);
@@ -435,6 +600,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   vtkVolumeProperty* property = vol->GetProperty();
   double range[2];
+  const auto tf_start = Clock::now();
   transfer_range(property, in.ScalarRange, range);
   try
   {
@@ -443,20 +609,42 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   catch (const std::exception& e)
   {
-    vtkErrorMacro("unusable transfer function: " << e.what());
+    this->Refuse(ren, std::string("unusable transfer function: ") + e.what());
     return;
   }
+  const double tf_seconds = seconds_since(tf_start);
   options.scalar_range = std::make_pair(range[0], range[1]);
   options.unit_distance = property->GetScalarOpacityUnitDistance(0);
   options.threads = this->NumberOfThreads;
   options.background = { 0, 0, 0, 0 };
 
-  if (this->IntermixIntersectingGeometry && read_depth(window, x0, y0, w, h, in.Depth) &&
+  // Reading the depth buffer waits for the drawing before it to finish
+  // (0.15 s a frame in pvbatch on a software OpenGL): done only when the
+  // renderer has opaque geometry to intermix.
+  const auto depth_start = Clock::now();
+  if (this->IntermixIntersectingGeometry && has_opaque_geometry(ren) && read_depth(window, x0, y0, w, h, in.Depth) &&
     std::any_of(in.Depth.begin(), in.Depth.end(), [](float d) { return d < 1; }))
   {
+    if (k > 1)
+    {
+      // The depth under the centre of each reduced pixel: pixel i of lw
+      // spans [i, i + 1) * w / lw of the viewport, as Draw magnifies it.
+      std::vector<float> reduced(size_t(lw) * size_t(lh));
+      for (int j = 0; j < lh; ++j)
+      {
+        const int fj = std::min(h - 1, int((j + 0.5) * h / lh));
+        for (int i = 0; i < lw; ++i)
+        {
+          const int fi = std::min(w - 1, int((i + 0.5) * w / lw));
+          reduced[size_t(j) * size_t(lw) + size_t(i)] = in.Depth[size_t(fj) * size_t(w) + size_t(fi)];
+        }
+      }
+      in.Depth.swap(reduced);
+    }
     options.depth_limit = in.Depth;
   }
 
+  const double depth_seconds = seconds_since(depth_start);
   tetcast::RenderResult result;
   const auto cast_start = Clock::now();
   try
@@ -465,42 +653,70 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
   catch (const std::exception& e)
   {
-    vtkErrorMacro("tetcast could not render: " << e.what());
+    this->Refuse(ren, std::string("could not render: ") + e.what());
     return;
   }
   this->LastRayCastSeconds = seconds_since(cast_start);
+  this->LastImageSampleDistance = k;
+  // What a full-resolution frame would take, for the next frame's choice:
+  // ray casting scales with the pixels cast.
+  in.FullResolutionSeconds = this->LastRayCastSeconds * double(w) * double(h) / (double(lw) * double(lh));
+  in.LastRefusal.clear();
 
   this->LastActivePixels = vtkIdType(result.stats.active_pixels);
 
-  in.Draw(window, result.image, x0, y0);
+  const auto draw_start = Clock::now();
+  in.Draw(window, result.image, x0, y0, w, h);
+  const double draw_seconds = seconds_since(draw_start);
   this->TimeToDraw = this->LastFrameSeconds = seconds_since(frame_start);
   if (std::getenv("TETCAST_VTK_LOG"))
   {
     std::fprintf(stderr,
       "vtkTetcastVolumeMapper: %dx%d, %lld pixels in the mesh, %llu samples, %s x%d (lane use %.2f), "
-      "%llu pixels redone, %llu by the fallback, %zu transfer function points; ray casting %.4f s, "
-      "Render() %.4f s\n",
+      "%llu pixels redone, %llu by the fallback, %zu transfer function points, every %d pixel(s); transfer function %.4f s, "
+      "depth %.4f s, ray casting %.4f s, drawing %.4f s, Render() %.4f s\n",
       w, h, static_cast<long long>(this->LastActivePixels),
       static_cast<unsigned long long>(result.stats.samples), result.stats.isa.c_str(), result.stats.lanes,
       result.stats.lane_use, static_cast<unsigned long long>(result.stats.redone_pixels),
-      static_cast<unsigned long long>(result.stats.fallback_pixels), options.transfer.points().size(),
-      this->LastRayCastSeconds,
-      this->LastFrameSeconds);
+      static_cast<unsigned long long>(result.stats.fallback_pixels), options.transfer.points().size(), k,
+      tf_seconds, depth_seconds, this->LastRayCastSeconds, draw_seconds, this->LastFrameSeconds);
   }
 }
 
 void vtkTetcastVolumeMapper::vtkInternals::Draw(
-  vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0)
+  vtkOpenGLRenderWindow* window, const tetcast::Image& image, int x0, int y0, int w, int h)
 {
   if (!this->Texture)
   {
     this->Texture = vtkTextureObject::New();
   }
+  // Only the rectangle the volume covers is uploaded and blended, in 8
+  // bits (what the framebuffer holds): a whole float image made the
+  // OpenGL work of a frame several times larger (in pvbatch on a software
+  // OpenGL, up to a quarter of a second a frame at 1024x1024).
+  const Rect box = covered(image);
+  if (box.empty())
+  {
+    return;
+  }
+  const int bw = box.x1 - box.x0, bh = box.y1 - box.y0;
+  this->Staging.resize(size_t(bw) * size_t(bh) * 4);
+  for (int j = 0; j < bh; ++j)
+  {
+    const float* in = image.pixel(box.x0, box.y0 + j);
+    unsigned char* out = &this->Staging[size_t(j) * size_t(bw) * 4];
+    for (int c = 0; c < 4 * bw; ++c)
+    {
+      out[c] = static_cast<unsigned char>(std::clamp(in[c], 0.0f, 1.0f) * 255.0f + 0.5f);
+    }
+  }
   this->Texture->SetContext(window);
+  const bool magnified = image.width != w || image.height != h;
   this->Texture->SetMinificationFilter(vtkTextureObject::Nearest);
-  this->Texture->SetMagnificationFilter(vtkTextureObject::Nearest);
-  this->Texture->Create2DFromRaw(unsigned(image.width), unsigned(image.height), 4, VTK_FLOAT,
-    const_cast<float*>(image.rgba.data()));
+  this->Texture->SetMagnificationFilter(magnified ? vtkTextureObject::Linear : vtkTextureObject::Nearest);
+  this->Texture->SetWrapS(vtkTextureObject::ClampToEdge);
+  this->Texture->SetWrapT(vtkTextureObject::ClampToEdge);
+  this->Texture->Create2DFromRaw(unsigned(bw), unsigned(bh), 4, VTK_UNSIGNED_CHAR, this->Staging.data());
 
   if (!this->Quad)
   {
@@ -526,7 +742,12 @@ void vtkTetcastVolumeMapper::vtkInternals::Draw(
   state->vtkglDepthMask(GL_FALSE);
   // Premultiplied over: what is there shows through by 1 - alpha.
   state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  state->vtkglViewport(x0, y0, image.width, image.height);
+  // The image's rows start at the top, OpenGL's at the bottom; a reduced
+  // image's pixel i covers [i, i + 1) * w / width of the viewport.
+  const double sx = double(w) / image.width, sy = double(h) / image.height;
+  const int vx0 = int(std::floor(box.x0 * sx)), vx1 = std::min(w, int(std::ceil(box.x1 * sx)));
+  const int vy0 = int(std::floor((image.height - box.y1) * sy)), vy1 = std::min(h, int(std::ceil((image.height - box.y0) * sy)));
+  state->vtkglViewport(x0 + vx0, y0 + vy0, vx1 - vx0, vy1 - vy0);
 
   this->Texture->Activate();
   this->Quad->Program->SetUniformi("volumeImage", this->Texture->GetTextureUnit());
@@ -540,7 +761,10 @@ void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "IntermixIntersectingGeometry: " << this->IntermixIntersectingGeometry << "\n";
   os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
+  os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "AutoAdjustImageSampleDistance: " << this->AutoAdjustImageSampleDistance << "\n";
+  os << indent << "MaximumImageSampleDistance: " << this->MaximumImageSampleDistance << "\n";
   os << indent << "TransferFunctionTolerance: " << this->TransferFunctionTolerance << "\n";
   os << indent << "Tetrahedra: " << this->Internals->Tetrahedra << "\n";
 }

@@ -19,13 +19,17 @@
  * the attenuation is then -ln(1 - opacity).
  *
  * Gradient opacity and shading are not applied. Multi-component arrays
- * are rendered by their component VectorComponent (default 0).
+ * are rendered as VTK maps them through the colour transfer function: by
+ * its VectorMode (magnitude or component) and VectorComponent, which is
+ * what ParaView's colour map sets; SetVectorMode overrides it.
  */
 #ifndef vtkTetcastVolumeMapper_h
 #define vtkTetcastVolumeMapper_h
 
 #include "vtkTetcastModule.h"  // for the export macro
 #include "vtkUnstructuredGridVolumeMapper.h"
+
+#include <string>  // for Refuse
 
 class VTKTETCAST_EXPORT vtkTetcastVolumeMapper : public vtkUnstructuredGridVolumeMapper
 {
@@ -62,11 +66,37 @@ public:
   vtkBooleanMacro(OpacityPerUnitLength, vtkTypeBool);
   ///@}
 
+  /**
+   * What of a multi-component scalar array is rendered.
+   */
+  enum VectorModeType
+  {
+    /** As the volume property's colour transfer function maps vectors (its
+     * vtkScalarsToColors VectorMode and VectorComponent); the default. With
+     * a grey transfer function: VectorComponent. */
+    COLOR_FUNCTION = -1,
+    MAGNITUDE = 0, /**< the Euclidean norm of the components */
+    COMPONENT = 1  /**< the component VectorComponent */
+  };
+
   ///@{
   /**
-   * The component of a multi-component scalar array that is rendered.
+   * What of a multi-component scalar array is rendered (VectorModeType).
    */
-  vtkSetClampMacro(VectorComponent, int, 0, VTK_INT_MAX);
+  vtkSetClampMacro(VectorMode, int, COLOR_FUNCTION, COMPONENT);
+  vtkGetMacro(VectorMode, int);
+  void SetVectorModeToColorFunction() { this->SetVectorMode(COLOR_FUNCTION); }
+  void SetVectorModeToMagnitude() { this->SetVectorMode(MAGNITUDE); }
+  void SetVectorModeToComponent() { this->SetVectorMode(COMPONENT); }
+  ///@}
+
+  ///@{
+  /**
+   * The component rendered in COMPONENT mode (and with a grey transfer
+   * function). Setting it also sets the mode to COMPONENT, so that code
+   * written before VectorMode existed keeps its component.
+   */
+  void SetVectorComponent(int component);
   vtkGetMacro(VectorComponent, int);
   ///@}
 
@@ -83,6 +113,28 @@ public:
   vtkSetClampMacro(TransferFunctionTolerance, double, 1e-4, 1.0);
   vtkGetMacro(TransferFunctionTolerance, double);
   ///@}
+
+  ///@{
+  /**
+   * Interactive frames at reduced resolution (default on): when the time
+   * the renderer allocates to the volume (from the render window's desired
+   * update rate: high while the user drags the camera, tiny for a still
+   * frame) is shorter than a full-resolution frame took, the rays are cast
+   * on every k-th pixel in x and y (k up to MaximumImageSampleDistance,
+   * default 4) and the image is drawn magnified. The still frame that
+   * follows is at full resolution.
+   */
+  vtkSetMacro(AutoAdjustImageSampleDistance, vtkTypeBool);
+  vtkGetMacro(AutoAdjustImageSampleDistance, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustImageSampleDistance, vtkTypeBool);
+  vtkSetClampMacro(MaximumImageSampleDistance, int, 1, 64);
+  vtkGetMacro(MaximumImageSampleDistance, int);
+  ///@}
+
+  /**
+   * The k of the last frame: 1 at full resolution.
+   */
+  vtkGetMacro(LastImageSampleDistance, int);
 
   ///@{
   /**
@@ -122,11 +174,22 @@ protected:
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
 
+  // Reports why nothing is drawn: once in the log, and at every frame in
+  // the viewport (an empty view would pass for an invisible volume).
+  void Refuse(vtkRenderer* ren, const std::string& why);
+
+  // The k of a frame given allocated_seconds (see AutoAdjustImageSampleDistance).
+  int ImageSampleDistanceFor(double allocated_seconds) const;
+
   int NumberOfThreads = 0;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
+  int VectorMode = COLOR_FUNCTION;
   int VectorComponent = 0;
   double TransferFunctionTolerance = 2.0 / 255;
+  vtkTypeBool AutoAdjustImageSampleDistance = 1;
+  int MaximumImageSampleDistance = 4;
+  int LastImageSampleDistance = 1;
   double LastRayCastSeconds = 0;
   double LastFrameSeconds = 0;
   double LastPrepareSeconds = 0;
