@@ -108,7 +108,11 @@ add_library(tetcast
   src/integration/transfer_function.cpp
   src/integration/colormap.cpp
   src/integration/integrator.cpp
-  src/render/render.cpp
+  src/render/prepare.cpp
+  src/render/frame.cpp
+  src/render/cast.cpp
+  src/render/near_zone_cast.cpp
+  src/render/isa_choice.cpp
   src/render/first_image.cpp
   src/render/report_json.cpp
   src/image/image_output.cpp

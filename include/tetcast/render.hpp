@@ -149,7 +149,7 @@ class FrameBuffers {
   uint64_t bytes() const;  // the room held; 0 while a render is using it
   bool release();          // frees it; false (nothing freed) while a render is using it
 
-  struct Arrays;  // (render.cpp)
+  struct Arrays;  // (src/render/frame.cpp)
 
  private:
   friend RenderResult render(const PreparedMesh&, const RenderOptions&, FrameBuffers&);

@@ -292,4 +292,32 @@ void build_pixel_lists(const PreparedMesh& pm, const ScreenPointsF& sp,
               lists, left_out);
 }
 
+void hand_over_lists(const PixelLists& lists, std::span<const uint8_t> marks, uint8_t take,
+                     std::span<const PixelEntry> handover, PixelLists& out) {
+  const int w = lists.width, h = lists.height;
+  const size_t pixels = size_t(w) * h;
+  auto beyond = [](const PixelEntry& e, const PixelEntry& from) {
+    return e.depth > from.depth && e.face != from.face;
+  };
+  out.width = w;
+  out.height = h;
+  out.offset.assign(out.slots() + 1, 0);
+  for (size_t p = 0; p < pixels; ++p) {
+    if (marks[p] != take) continue;
+    uint32_t n = 1;
+    for (const PixelEntry& e : lists.at(int(p % w), int(p / w))) n += beyond(e, handover[p]);
+    out.offset[simd::list_slot(int(p % w), int(p / w), w) + 1] = n;
+  }
+  std::partial_sum(out.offset.begin(), out.offset.end(), out.offset.begin());
+  out.entries.resize(out.offset.back());
+  out.used = out.offset.back();
+  for (size_t p = 0; p < pixels; ++p) {
+    if (marks[p] != take) continue;
+    PixelEntry* next = &out.entries[out.offset[simd::list_slot(int(p % w), int(p / w), w)]];
+    *next++ = handover[p];
+    for (const PixelEntry& e : lists.at(int(p % w), int(p / w)))
+      if (beyond(e, handover[p])) *next++ = e;
+  }
+}
+
 }  // namespace tetcast

@@ -86,4 +86,11 @@ void build_pixel_lists(const PreparedMesh& mesh, const ScreenPointsF& screen,
                        const simd::PacketKernels& kernels, int width, int height,
                        PixelLists& lists, std::span<const uint8_t> left_out = {});
 
+// The lists of rays handed over to the kernels part-way (the near zone's,
+// view/near_zone.hpp): for each pixel whose byte in `marks` equals `take`,
+// its hand-over entry first, then its entries of `lists` beyond it
+// (deeper, and of another face); the other pixels' lists are empty.
+void hand_over_lists(const PixelLists& lists, std::span<const uint8_t> marks, uint8_t take,
+                     std::span<const PixelEntry> handover, PixelLists& out);
+
 }  // namespace tetcast

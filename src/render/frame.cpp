@@ -1,0 +1,261 @@
+// One frame: Prep.II (the view transform and the near zone), visibility
+// and ray casting, each stage timed, in the caller's arrays or its own.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+#include "memory/memory_limit.hpp"
+#include "render/cast.hpp"
+#include "render/execution.hpp"
+#include "render/isa_choice.hpp"
+#include "render/ray_params.hpp"
+#include "tetcast/error.hpp"
+
+namespace tetcast {
+
+// The paper's last resort: a pixel whose ray could not be followed takes
+// the mean of its 8 neighbours that could (premultiplied, so colour and
+// opacity average consistently). Lost pixels are rare enough that this
+// runs serially after the parallel loop.
+void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
+  const int w = image.width, h = image.height;
+  std::vector<float> filled = image.rgba;
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      if (!lost[size_t(j) * w + i]) continue;
+      double sum[4] = {0, 0, 0, 0};
+      int n = 0;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          int x = i + di, y = j + dj;
+          if ((di == 0 && dj == 0) || x < 0 || y < 0 || x >= w || y >= h || lost[size_t(y) * w + x])
+            continue;
+          for (int k = 0; k < 4; ++k) sum[k] += image.pixel(x, y)[k];
+          ++n;
+        }
+      if (n == 0) continue;
+      for (int k = 0; k < 4; ++k) filled[4 * (size_t(j) * w + i) + k] = float(sum[k] / n);
+    }
+  image.rgba.swap(filled);
+}
+
+RayParams ray_params(const RenderOptions& options) {
+  return {&options.transfer, options.integrator, 1 / options.unit_distance, options.max_alpha};
+}
+
+namespace {
+
+// Screen Z of the output depth to window depth, 1 where never reached.
+std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
+  std::vector<float> out(depth.z.size(), 1.0f);
+  tbb::parallel_for(0, f.height, [&](int j) {
+    for (int i = 0; i < f.width; ++i) {
+      const size_t p = size_t(j) * f.width + i;
+      const double z = depth.z[p];
+      if (std::isfinite(z)) out[p] = float(std::clamp(f.window_depth(i + 0.5, j + 0.5, z), 0.0, 1.0));
+    }
+  });
+  return out;
+}
+
+void check_options(const RenderOptions& o) {
+  if (!(o.unit_distance > 0) || !std::isfinite(o.unit_distance))
+    throw Error("unit distance must be positive");
+  if (!(o.max_alpha > 0 && o.max_alpha <= 1)) throw Error("max alpha must be in (0, 1]");
+  for (int k = 0; k < 4; ++k)
+    if (!(o.background[k] >= 0 && o.background[k] <= 1))
+      throw Error("background components must be in [0, 1]");
+  if (o.depth_opacity && !(*o.depth_opacity >= 0 && *o.depth_opacity <= 1))
+    throw Error("depth opacity must be in [0, 1]");
+  if (o.scalar_range && !(o.scalar_range->first < o.scalar_range->second))
+    throw Error("scalar range must have LO < HI");
+}
+
+}  // namespace
+
+// One frame's arrays for each path, and whether a render is using them.
+struct FrameBuffers::Arrays {
+  FrameData<float> packets;
+  FrameData<double> scalar;
+  std::atomic<bool> busy{false};
+  uint64_t room() const { return packets.room() + scalar.room(); }
+};
+
+FrameBuffers::FrameBuffers() : arrays_(std::make_unique<Arrays>()) {}
+FrameBuffers::~FrameBuffers() = default;
+FrameBuffers::FrameBuffers(FrameBuffers&&) noexcept = default;
+FrameBuffers& FrameBuffers::operator=(FrameBuffers&&) noexcept = default;
+
+namespace {
+
+// The arrays for one user at a time: `arrays` is null where there are none
+// or another holds them.
+struct ArraysClaim {
+  FrameBuffers::Arrays* arrays;
+  explicit ArraysClaim(FrameBuffers::Arrays* a) : arrays(a && !a->busy.exchange(true) ? a : nullptr) {}
+  ~ArraysClaim() {
+    if (arrays) arrays->busy = false;
+  }
+  ArraysClaim(const ArraysClaim&) = delete;
+  ArraysClaim& operator=(const ArraysClaim&) = delete;
+};
+
+}  // namespace
+
+uint64_t FrameBuffers::bytes() const {
+  const ArraysClaim claim(arrays_.get());
+  return claim.arrays ? claim.arrays->room() : 0;
+}
+
+bool FrameBuffers::release() {
+  const ArraysClaim claim(arrays_.get());
+  if (!claim.arrays) return false;
+  claim.arrays->packets = {};
+  claim.arrays->scalar = {};
+  return true;
+}
+
+uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
+  check_options(opt);
+  const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
+  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  uint64_t bytes = 0;
+  make_arena(opt.threads).execute([&] {
+    const NearZone zone = build_near_zone(pm, frame);
+    auto measure = [&](auto& data) {
+      prepare_frame(pm, frame, scalar_range(pm, opt), kernels, zone, data);
+      bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
+    };
+    if (kernels) {
+      FrameData<float> data;
+      measure(data);
+    } else {
+      FrameData<double> data;
+      measure(data);
+    }
+  });
+  return bytes;
+}
+
+namespace {
+
+// The frame's memory, estimated before anything is allocated: the image
+// (and output depth), the list offsets (one per slot) with about one entry
+// per pixel (the room the lists leave unused is never paged in), and the
+// projected points with their scalars.
+void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
+  const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
+  // (+1: binning's cursors and rooms, at most 16 blocks x 12 bytes per
+  // 256-pixel tile)
+  const uint64_t per_pixel = 16 + sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
+  // The offsets are per list slot: whole tiles.
+  auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
+  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
+  const uint64_t points = pm.mesh.point_count();
+  const uint64_t estimate = (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
+  memory::require("render", estimate,
+                  "a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+                      " image, its pixel lists and " + std::to_string(points) + " projected points",
+                  opt.max_memory);
+}
+
+// The casts of one frame, after its Prep.II and visibility in `data`.
+template <class T>
+void cast_frame(FrameCast& cast, const FrameData<T>& data, const NearZone& zone,
+                const simd::PacketKernels* kernels) {
+  if constexpr (std::is_same_v<T, float>) {
+    cast_packets(cast, data.screen, data.lists, *kernels, zone);
+    if (zone.active()) {
+      // The near zone's walk is in double precision: the scalar path's
+      // screen points, made here for the packet path.
+      ScreenPoints screen;
+      transform_points(cast.mesh.mesh, cast.frame, cast.range.lo, cast.range.hi, screen);
+      cast_near_zone_packets(cast, zone, screen, data.screen, data.lists, *kernels);
+    }
+  } else {
+    const uint8_t* near = zone.pixel.empty() ? nullptr : zone.pixel.data();
+    cast_scalar(cast, data.screen, data.lists, PixelSelection{near, 0});
+    if (zone.active()) cast_near_zone(cast, zone, data.screen, data.lists, PixelSelection{near, 1});
+  }
+}
+
+RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse) {
+  auto t_total = Clock::now();
+  ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
+  RenderResult result;
+  RenderStats& st = result.stats;
+  st.width = frame.width;
+  st.height = frame.height;
+  st.prep1_s = pm.prep1_seconds;
+  Image& image = result.image;
+  image.width = frame.width;
+  image.height = frame.height;
+  image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
+  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  st.isa = kernels ? kernels->name : "scalar";
+  st.lanes = kernels ? kernels->lanes : 1;
+  DepthOut depth;
+  if (opt.depth_opacity) depth.z.assign(size_t(frame.width) * frame.height, std::numeric_limits<double>::infinity());
+  LostPixels lost;
+  make_arena(opt.threads).execute([&] {
+    // Prep.II (with the near zone and the rays' ends) and visibility
+    // (timed inside), then ray casting.
+    const auto t2 = Clock::now();
+    const NearZone zone = build_near_zone(pm, frame);
+    const RayEnds ends = ray_ends(frame, opt);
+    const double extra_prep2 = seconds_since(t2);
+    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost);
+    auto run = [&](auto& data) {
+      prepare_frame(pm, frame, cast.range, kernels, zone, data, &st);
+      st.prep2_s += extra_prep2;
+      const auto t = Clock::now();
+      cast_frame(cast, data, zone, kernels);
+      st.raycast_s = seconds_since(t);
+      st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z);
+    };
+    // (Arrays kept from an earlier frame are resized, not refilled: every
+    // value a frame reads is written by it first.)
+    FrameData<float> packets;
+    FrameData<double> scalar;
+    if (kernels) run(reuse ? reuse->packets : packets);
+    else run(reuse ? reuse->scalar : scalar);
+  });
+  if (opt.cancel && opt.cancel->load()) throw Error("render: cancelled");
+  if (!lost.mask.empty()) fill_lost_pixels(image, lost.mask);
+  if (opt.depth_opacity) result.depth = window_depths(frame, depth);
+  st.total_s = seconds_since(t_total);
+  return result;
+}
+
+RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse) {
+  check_options(opt);
+  check_frame_memory(pm, opt);
+  // Nothing of the prepared mesh changes during a render: whatever it could
+  // not allocate, the mesh stays as it was for the next call.
+  try {
+    return render_frame(pm, opt, reuse);
+  } catch (const std::bad_alloc&) {
+    throw Error("render: out of memory for a " + std::to_string(opt.camera.width) + " x " +
+                std::to_string(opt.camera.height) + " frame");
+  } catch (const std::length_error&) {
+    throw Error("render: a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+                " frame is larger than an array can be");
+  }
+}
+
+}  // namespace
+
+RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) { return render_checked(pm, opt, nullptr); }
+
+RenderResult render(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers& buffers) {
+  const ArraysClaim claim(buffers.arrays_.get());
+  return render_checked(pm, opt, claim.arrays);  // (in use elsewhere: null, the frame's own arrays)
+}
+
+}  // namespace tetcast

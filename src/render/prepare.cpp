@@ -1,0 +1,83 @@
+// Prep.I: a mesh checked, oriented and linked once for every frame
+// (src/connectivity), and the facts about it that info reports.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include <tbb/info.h>
+
+#include "render/execution.hpp"
+#include "scene/prepared_mesh.hpp"
+#include "tetcast/render.hpp"
+#include "tetcast/error.hpp"
+
+namespace tetcast {
+
+tbb::task_arena& make_arena(int threads) {
+  if (threads < 0) throw Error("thread count must be 0 (all cores) or positive");
+  const int concurrency = threads == 0 ? tbb::info::default_concurrency() : threads;
+  thread_local std::map<int, std::unique_ptr<tbb::task_arena>> arenas;
+  std::unique_ptr<tbb::task_arena>& arena = arenas[concurrency];
+  if (!arena) arena = std::make_unique<tbb::task_arena>(concurrency);
+  return *arena;
+}
+
+std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
+  auto t0 = Clock::now();
+  validate_mesh(mesh);
+  auto pm = std::make_shared<PreparedMesh>();
+  pm->bounds = mesh_bounds(mesh);
+  // Cell data rendered exactly spans the range of its cells' values.
+  const std::vector<double>& scalar = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
+  if (!scalar.empty()) {
+    auto [lo, hi] = std::minmax_element(scalar.begin(), scalar.end());
+    pm->scalar_min = *lo;
+    pm->scalar_max = *hi;
+  }
+  pm->mesh = std::move(mesh);
+  // The source cells only name cells in messages about cell data: for point
+  // data they are dead weight in every later stage.
+  if (pm->mesh.cell_scalar.empty()) pm->mesh.tet_cell = {};
+  make_arena(threads).execute([&] {
+    pm->connectivity = build_connectivity(pm->mesh);
+    if (pm->mesh.tet_count() >= kCurveOrderTets) order_along_curve(pm->mesh, pm->connectivity);
+  });
+  // Tets given as they are (no cells to split) leave the mean cell size to
+  // Prep.I, whose orientation pass has every tet's volume anyway.
+  MeshOrigin& origin = pm->mesh.origin;
+  if (origin.mean_cell_size == 0 && origin.cells > origin.skipped_cells)
+    origin.mean_cell_size = std::cbrt(pm->connectivity.input_volume / double(origin.cells - origin.skipped_cells));
+  pm->prep1_seconds = seconds_since(t0);
+  return pm;
+}
+
+double prepare_seconds(const PreparedMesh& pm) { return pm.prep1_seconds; }
+
+MeshInfo mesh_info(const PreparedMesh& pm) {
+  const Connectivity& c = pm.connectivity;
+  MeshInfo info;
+  info.points = pm.mesh.point_count();
+  info.tets = c.input_tets;
+  info.triangles = c.triangles;
+  info.boundary_triangles = c.input_boundary;
+  info.render_tets = pm.mesh.tet_count();
+  info.render_boundary_triangles = c.boundary_faces.size();
+  info.components = c.components;
+  info.dropped_degenerate = c.dropped_degenerate;
+  info.dropped_inverted = c.dropped_inverted;
+  info.reoriented = c.reoriented;
+  info.bounds = pm.bounds;
+  info.scalar_min = pm.scalar_min;
+  info.scalar_max = pm.scalar_max;
+  info.memory_bytes = vector_bytes(pm.mesh.x) + vector_bytes(pm.mesh.y) + vector_bytes(pm.mesh.z) +
+                      vector_bytes(pm.mesh.scalar) + vector_bytes(pm.mesh.tets) +
+                      vector_bytes(pm.mesh.cell_scalar) + vector_bytes(pm.mesh.tet_cell) +
+                      vector_bytes(c.links) + vector_bytes(c.boundary_faces) +
+                      vector_bytes(c.boundary_points);
+  info.warnings = c.warnings;
+  return info;
+}
+
+}  // namespace tetcast
