@@ -95,6 +95,8 @@ add_library(tetcast
   src/io/vtk_xml_arrays.cpp
   src/io/exodus_reader.cpp
   src/io/structured_grid.cpp
+  src/io/pvd_reader.cpp
+  src/io/time_series.cpp
   src/demo/demo_mesh.cpp
   src/connectivity/connectivity.cpp
   src/connectivity/curve_order.cpp
@@ -109,6 +111,7 @@ add_library(tetcast
   src/integration/integrator.cpp
   src/render/render.cpp
   src/render/first_image.cpp
+  src/render/with_scalars.cpp
   src/image/image_output.cpp
   src/memory/memory_limit.cpp
   simd/dispatch.cpp
@@ -155,7 +158,7 @@ target_include_directories(tetcast_verify PUBLIC ${PROJECT_SOURCE_DIR}/src ${PRO
 target_link_libraries(tetcast_verify PUBLIC tetcast embree TBB::tbb)
 target_compile_options(tetcast_verify PRIVATE -ffp-contract=off -Wall -Wextra)
 
-add_executable(tetcast_cli src/cli/main.cpp)
+add_executable(tetcast_cli src/cli/main.cpp src/cli/animate.cpp)
 set_target_properties(tetcast_cli PROPERTIES OUTPUT_NAME tetcast)
 target_link_libraries(tetcast_cli PRIVATE tetcast tetcast_verify CLI11::CLI11 TBB::tbb)
 target_include_directories(tetcast_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +34,26 @@ using namespace tetcast;
 
 namespace {
 
+// The time steps of the file a mesh was loaded from, found on first use
+// (a plain file would otherwise be read twice by every load).
+class SeriesOfFile {
+ public:
+  SeriesOfFile(std::string path, LoadOptions options) : path_(std::move(path)), options_(std::move(options)) {}
+  const TimeSeries& get() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (!series_) series_ = open_time_series(path_, options_);
+    return *series_;
+  }
+  const std::string& path() const { return path_; }
+  const LoadOptions& options() const { return options_; }
+
+ private:
+  std::string path_;
+  LoadOptions options_;
+  std::mutex mutex_;
+  std::optional<TimeSeries> series_;
+};
+
 // A prepared mesh (Prep.I done) plus what it took to build. Shared so a
 // render running without the GIL keeps it alive even if Python drops the
 // last reference meanwhile.
@@ -42,6 +63,18 @@ struct MeshHandle {
   // Python threads rendering it at once: one of them makes its own).
   std::shared_ptr<FrameBuffers> frame = std::make_shared<FrameBuffers>();
   double build_seconds = 0;  // arrays or file -> TetMesh (before Prep.I)
+  // A mesh loaded from a file: where its other time steps are.
+  std::shared_ptr<SeriesOfFile> series;
+  int time_step = -1;  // the step shown; -1: the one load() read
+
+  // The index of the shown step in time_steps.
+  int step_index() const {
+    if (time_step >= 0 || !series) return std::max(time_step, 0);
+    const TimeSeries& s = series->get();
+    if (s.kind == "file series")
+      return int(std::find(s.files.begin(), s.files.end(), series->path()) - s.files.begin());
+    return s.kind == "file" || s.kind == "pvd" ? int(s.size()) - 1 : 0;
+  }
 
   const TetMesh& mesh() const { return prepared->mesh; }
 };
@@ -402,7 +435,59 @@ MeshHandle load(const std::string& path, const std::string& scalar, const std::s
   py::gil_scoped_release release;
   const auto t0 = std::chrono::steady_clock::now();
   TetMesh mesh = load_mesh(path, options);
-  return prepare_handle(std::move(mesh), seconds_since(t0), threads);
+  const int step = mesh.origin.time_step;
+  MeshHandle h = prepare_handle(std::move(mesh), seconds_since(t0), threads);
+  LoadOptions all = options;
+  all.time_step = -1;
+  h.series = std::make_shared<SeriesOfFile>(path, all);
+  h.time_step = step;
+  return h;
+}
+
+// The mesh with other scalars on the same geometry (no Prep.I).
+MeshHandle with_scalars_of(const MeshHandle& h, const py::array& values, const std::string& association) {
+  if (association != "point" && association != "cell")
+    throw py::value_error("association: '" + association + "' is not 'point' or 'cell'");
+  const py::array_t<double, py::array::c_style | py::array::forcecast> v(values);
+  if (v.ndim() != 1) throw py::value_error("values: expected a 1-D array, got shape " + shape_text(v));
+  MeshHandle out = h;
+  out.frame = std::make_shared<FrameBuffers>();
+  const std::span<const double> span(v.data(), size_t(v.size()));
+  py::gil_scoped_release release;
+  out.prepared = with_scalars(h.prepared, span,
+                              association == "cell" ? ScalarAssociation::cell : ScalarAssociation::point);
+  return out;
+}
+
+// Time step k of the file the mesh came from: its arrays on the prepared
+// geometry, or, where the geometry changed (a moving mesh), prepared again.
+MeshHandle with_time_step_of(const MeshHandle& h, int k, int threads) {
+  if (!h.series) throw Error(h.mesh().source + ": the mesh was not loaded from a file: it has no time steps");
+  py::gil_scoped_release release;
+  const TimeSeries& series = h.series->get();
+  if (k < 0 || size_t(k) >= series.size()) {
+    py::gil_scoped_acquire acquire;
+    throw py::index_error("time step " + std::to_string(k) + " is out of range: there are " +
+                          std::to_string(series.size()));
+  }
+  MeshHandle out = h;
+  out.frame = std::make_shared<FrameBuffers>();
+  out.time_step = k;
+  const LoadOptions& options = h.series->options();
+  LoadOptions arrays = options;
+  arrays.arrays_only = true;
+  CellMesh step = read_time_step(series, size_t(k), arrays);
+  const ScalarSelection selection{options.scalar, options.cell_data};
+  if (scalars_need_prepare(*h.prepared, step, selection).empty()) {
+    out.prepared = with_scalars(h.prepared, step, selection);
+  } else {
+    if (step.point_count() == 0) step = read_time_step(series, size_t(k), options);
+    const auto t0 = std::chrono::steady_clock::now();
+    TetMesh mesh = TetMesh::from_cells(std::move(step), selection);
+    out.build_seconds = seconds_since(t0);
+    out.prepared = prepare(std::move(mesh), threads);
+  }
+  return out;
 }
 
 MeshHandle demo_mesh(int threads) {
@@ -729,7 +814,18 @@ PYBIND11_MODULE(_tetcast, m) {
   py::class_<MeshHandle>(m, "MeshHandle")
       .def_property_readonly("point_count", [](const MeshHandle& h) { return h.mesh().point_count(); })
       .def_property_readonly("tet_count", [](const MeshHandle& h) { return h.mesh().tet_count(); })
-      .def_property_readonly("scalar_name", [](const MeshHandle& h) { return h.mesh().scalar_name; })
+      .def_property_readonly("scalar_name", [](const MeshHandle& h) { return scalar_name(*h.prepared); })
+      .def_property_readonly("time_steps",
+                             [](const MeshHandle& h) {
+                               return h.series ? h.series->get().times : std::vector<double>{};
+                             })
+      .def_property_readonly("time_step", &MeshHandle::step_index)
+      .def_property_readonly("shares_geometry_with",
+                             [](const MeshHandle& h) {
+                               return py::cpp_function([p = h.prepared](const MeshHandle& o) {
+                                 return p->shares_geometry(*o.prepared);
+                               });
+                             })
       .def_property_readonly("source", [](const MeshHandle& h) { return h.mesh().source; })
       .def_property_readonly("build_seconds", [](const MeshHandle& h) { return h.build_seconds; })
       .def_property_readonly("prepare_seconds", [](const MeshHandle& h) { return prepare_seconds(*h.prepared); })
@@ -746,11 +842,13 @@ PYBIND11_MODULE(_tetcast, m) {
       })
       .def("scalars", [](py::object self) {
         const MeshHandle& h = self.cast<const MeshHandle&>();
-        return view(h.mesh().scalar.data(), {py::ssize_t(h.mesh().scalar.size())}, self);
+        const std::vector<double>& v = h.prepared->point_scalars();
+        return view(v.data(), {py::ssize_t(v.size())}, self);
       })
       .def("cell_scalars", [](py::object self) {
         const MeshHandle& h = self.cast<const MeshHandle&>();
-        return view(h.mesh().cell_scalar.data(), {py::ssize_t(h.mesh().cell_scalar.size())}, self);
+        const std::vector<double>& v = h.prepared->cell_scalars();
+        return view(v.data(), {py::ssize_t(v.size())}, self);
       })
       .def("info", &info_of)
       .def_property_readonly("frame_bytes_held", [](const MeshHandle& h) { return h.frame->bytes(); })
@@ -762,6 +860,8 @@ PYBIND11_MODULE(_tetcast, m) {
   m.def("load", &load, py::arg("path"), py::arg("scalar"), py::arg("cell_data"), py::arg("time_step"),
         py::arg("q_file"), py::arg("threads"));
   m.def("demo_mesh", &demo_mesh, py::arg("threads"));
+  m.def("with_scalars", &with_scalars_of, py::arg("mesh"), py::arg("values"), py::arg("association"));
+  m.def("with_time_step", &with_time_step_of, py::arg("mesh"), py::arg("step"), py::arg("threads"));
   m.def("render", &render_mesh, py::arg("mesh"), py::arg("view_dir"), py::arg("up"), py::arg("zoom"),
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
         py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),

@@ -26,6 +26,10 @@ struct LoadOptions {
   // allocating: cells, tetrahedra, neighbours, point arrays) is refused with
   // the estimate in the message.
   uint64_t max_memory = 0;
+  // Only the chosen time step's data arrays, not the points and cells, where
+  // the reader can (Exodus II); the others read the whole file. See
+  // read_time_step.
+  bool arrays_only = false;
 };
 
 // Reads any mesh file tetcast knows, chosen by its content (the extension
@@ -62,6 +66,41 @@ class FileContents {
   void* mapping_ = nullptr;  // unmapped by the destructor
   std::string copy_;         // used when the file cannot be mapped (a pipe)
 };
+
+// The time steps of a file or collection, for animations.
+//  - A ParaView data collection (.pvd): its DataSets by `timestep`, each
+//    step one file (or several `part`s, joined) beside the .pvd.
+//  - A numbered file series (name_0000.vtu, name_0001.vtu, ...): the files
+//    in the same folder whose names differ from `path`'s only in the number
+//    before the extension, ordered by that number, as ParaView groups them.
+//    `path` may be any one of them.
+//  - A file with time steps of its own (Exodus II, Gmsh $NodeData steps,
+//    legacy VTK or XML with TimeValue): its times.
+//  - Else one step (time 0).
+struct TimeSeries {
+  std::string path;                // as given
+  std::string kind;                // "pvd", "file series", "file" or "single"
+  std::vector<double> times;       // one per step
+  std::vector<std::string> files;  // per step, its file ("pvd" and "file series"), else empty
+  size_t size() const { return times.size(); }
+};
+TimeSeries open_time_series(const std::string& path, const LoadOptions& options = {});
+
+// The file names of the numbered series `path` belongs to, ordered by their
+// number ({path} alone when no other file of the series exists).
+std::vector<std::string> file_series(const std::string& path);
+
+// Step `step` of `series`, its arrays at least: for steps inside one file
+// whose reader reads them alone (Exodus II), a CellMesh with only the
+// arrays (no points, no cells) and the times; else the whole step, as
+// read_cells reads it (a .pvd's or a series' step file). Feed it to
+// with_scalars(), or, when it has points and cells that differ from those
+// prepared (geometry_fingerprint), prepare it again: the mesh moves.
+CellMesh read_time_step(const TimeSeries& series, size_t step, const LoadOptions& options = {});
+
+// A hash of the points' coordinates and the cells (types, offsets,
+// connectivity, structured dims), to tell a moving mesh's steps apart.
+uint64_t geometry_fingerprint(const CellMesh& mesh);
 
 // A legacy VTK file (UNSTRUCTURED_GRID of any cells, STRUCTURED_GRID,
 // RECTILINEAR_GRID, STRUCTURED_POINTS; ASCII or BINARY, versions 2.0 to

@@ -80,6 +80,19 @@ struct TetMesh {
   static TetMesh from_cells(CellMesh&& cells, const ScalarSelection& selection = {});
 };
 
+// The values of the array `selection.name` picks in `cells` (as
+// from_cells picks it: NAME or NAME:component, default the active scalars,
+// else the first point array, else the first cell array): one per point or
+// one per cell. Throws Error for an unknown array (listing those there are)
+// or component, and for a file with no arrays.
+struct SelectedScalar {
+  std::vector<double> values;
+  bool cell = false;
+  std::string name;       // the array's
+  std::string component;  // "", "magnitude", "x", ... or a number
+};
+SelectedScalar select_scalar(const CellMesh& cells, const std::string& selection);
+
 // Checks sizes, finite coordinates and scalars, and index ranges.
 // Throws Error naming mesh.source and the first offending item.
 void validate_mesh(const TetMesh& mesh);

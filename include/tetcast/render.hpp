@@ -148,6 +148,39 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads = 0);
 
 MeshInfo mesh_info(const PreparedMesh& mesh);
 
+// Other scalars on a prepared mesh, without Prep.I: a new time step or
+// another array. The result shares `mesh`'s points, tets, links and
+// boundary (nothing of them is copied) and holds only its own scalars; both
+// meshes stay valid and immutable, so either renders on any thread while the
+// other is made. Point values: one per point given to prepare() (in that
+// order; Prep.I's renumbering of large meshes is undone here). Cell values:
+// one per cell of the file the mesh was split from (TetMesh::tet_cell's
+// numbering), or per tet given to prepare() for meshes made from arrays;
+// they are rendered constant within each cell (CellDataMode::exact), each
+// kept tet taking its cell's value. Throws Error for a wrong count or a
+// value that is not finite.
+enum class ScalarAssociation { point, cell };
+std::shared_ptr<const PreparedMesh> with_scalars(const std::shared_ptr<const PreparedMesh>& mesh,
+                                                 std::span<const double> values,
+                                                 ScalarAssociation association = ScalarAssociation::point,
+                                                 std::string name = "");
+// The array `selection` picks among `arrays`' point or cell data (another
+// time step of the file `mesh` was read from, read by read_time_step), as
+// with_scalars above. Throws Error when the values cannot be put on the
+// prepared tets without splitting the cells again: a point count other than
+// the file's, cell data averaged to the points (CellDataMode::average), or
+// a mesh whose split added points (polyhedra); scalars_need_prepare says so
+// beforehand.
+std::shared_ptr<const PreparedMesh> with_scalars(const std::shared_ptr<const PreparedMesh>& mesh,
+                                                 const CellMesh& arrays, const ScalarSelection& selection = {});
+// Why `arrays` cannot go onto `mesh` by with_scalars (empty when they can).
+// A step read whole (with points) must have the prepared points, unmoved,
+// and as many cells.
+std::string scalars_need_prepare(const PreparedMesh& mesh, const CellMesh& arrays,
+                                 const ScalarSelection& selection = {});
+// The name of the scalar a prepared mesh renders.
+const std::string& scalar_name(const PreparedMesh& mesh);
+
 // The defaults of a first image that depend on the mesh, the ones `tetcast
 // render` takes without --unit-distance or --tf: ParaView's unit distance
 // (the bounding-box diagonal over the cube root of the 3D cells read), and

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -227,6 +227,36 @@ class Mesh:
         """(T,) float64 scalar per tet for cell data rendered exactly, else empty (a read-only view)."""
         return self._handle.cell_scalars()
 
+    def set_scalars(self, values: Any, association: str = "point") -> None:
+        """Renders ``values`` from now on, without preparing the mesh again:
+        the points, tets and their links are shared with the mesh as it was
+        (a render running on another thread keeps the old values).
+
+        association "point": one value per point given when the mesh was made
+        (in that order); "cell": one per cell given (cells of any dimension,
+        as numbered in the input), rendered constant within each cell.
+        Raises tetcast.Error for a wrong count or a value that is not finite."""
+        self._handle = _core.with_scalars(self._handle, np.asarray(values, dtype=np.float64), str(association))
+
+    @property
+    def time_steps(self) -> List[float]:
+        """The time values of the file the mesh was loaded from: a .pvd's
+        timesteps, a numbered file series' numbers (name_0000.vtu, ...), or
+        the file's own steps (Exodus II, Gmsh); [0.0] for a file without
+        steps, [] for a mesh made from arrays."""
+        return list(self._handle.time_steps)
+
+    @property
+    def time_step(self) -> int:
+        """The index in time_steps of the step shown."""
+        return int(self._handle.time_step)
+
+    def set_time_step(self, step: int, threads: int = 0) -> None:
+        """Shows time step ``step`` (an index into time_steps): its arrays are
+        read (Exodus II: only them) and put on the prepared mesh. A step whose
+        points or cells differ (a moving mesh) is prepared again."""
+        self._handle = _core.with_time_step(self._handle, int(step), int(threads))
+
     @property
     def n_points(self) -> int:
         return self._handle.point_count
@@ -434,6 +464,31 @@ def orbit(mesh: Mesh, frames: int = 36, view_dir: Sequence[float] = (-1, -1, -1)
     for k in range(int(frames)):
         direction = _rotate(view, unit_axis, 2 * math.pi * k / int(frames))
         yield render(mesh, view_dir=tuple(direction), up=tuple(axis), **render_options)
+
+
+def animate(mesh: Mesh, steps: Optional[Iterable[int]] = None, range_per_step: bool = False,
+            **render_options: Any) -> Iterator[Image]:
+    """Yields one image per time step of the file ``mesh`` was loaded from
+    (``steps``: indices into mesh.time_steps, default all), as ``tetcast
+    animate``: each step's arrays go onto the prepared mesh (see
+    Mesh.set_time_step), which is left at the last step shown. The scalar
+    range is the same for every frame, over all the steps yielded (read
+    once before the first frame), unless ``scalar_range`` is given or
+    ``range_per_step`` is true. Other keywords are those of render()."""
+    chosen = list(range(len(mesh.time_steps))) if steps is None else [int(k) for k in steps]
+    if not chosen:
+        return
+    options = dict(render_options)
+    if "scalar_range" not in options and not range_per_step:
+        lo, hi = math.inf, -math.inf
+        for k in chosen:
+            mesh.set_time_step(k)
+            values = mesh.cell_scalars if mesh.cell_scalars.size else mesh.scalars
+            lo, hi = min(lo, float(values.min())), max(hi, float(values.max()))
+        options["scalar_range"] = (lo, hi)
+    for k in chosen:
+        mesh.set_time_step(k)
+        yield render(mesh, **options)
 
 
 def save(image: Any, path: Union[str, "os.PathLike[str]"]) -> None:

@@ -1,4 +1,4 @@
-// tetcast: the command line. Subcommands info, render, orbit, convert.
+// tetcast: the command line. Subcommands info, render, orbit, animate, convert.
 #include <malloc.h>
 
 #include <algorithm>
@@ -16,6 +16,7 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "cli/animate.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"
 
@@ -566,6 +567,28 @@ int run_verify(const MeshArgs& m, const verify::VerifyOptions& options) {
   return verify::all_agree(reports) ? 0 : 3;
 }
 
+// `animate` (animate.cpp) with this file's options and defaults.
+int run_animate(const MeshArgs& m, const ViewArgs& v, const cli::AnimateArgs& args) {
+  if (m.demo) throw Error("animate needs a file with time steps, not --demo");
+  if (m.path.empty()) throw Error("no mesh given");
+  if (m.time_step >= 0) throw Error("animate takes --time-steps, not --time-step");
+  cli::AnimateContext c;
+  c.path = m.path;
+  c.load = m.load_options();
+  c.selection = {m.scalar, c.load.cell_data};
+  c.options = make_render_options(v);
+  c.options.max_memory = m.max_memory_bytes();
+  c.range_given = c.options.scalar_range.has_value();
+  c.apply_defaults = [&](RenderOptions& o, const std::shared_ptr<const PreparedMesh>& pm) {
+    LoadedMesh lm;
+    lm.prepared = pm;
+    apply_mesh_defaults(o, v, lm);
+  };
+  c.stats_json = [](const RenderStats& s, const MeshInfo& i, double unit) { return stats_json(s, i, unit); };
+  c.write_text = write_text_file;
+  return cli::run_animate(c, args);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -599,6 +622,20 @@ int main(int argc, char** argv) {
   orbit->add_option("-o,--output", out, "Output folder for frame_NNNN.png")->required();
   orbit->add_option("--stats-json", stats_path, "Write every frame's statistics as a JSON array");
 
+  cli::AnimateArgs animate_args;
+  auto* animate = app.add_subcommand(
+      "animate", "Render one frame per time step (a .pvd, a numbered file series, or a file's own steps), "
+                 "keeping the preparation while only the values change");
+  add_mesh_options(animate, mesh_args);
+  add_view_options(animate, view_args);
+  animate->add_option("--time-steps", animate_args.time_steps, "Steps to render: all, A:B or A:B:S (B included)")
+      ->capture_default_str();
+  animate->add_flag("--range-per-step", animate_args.range_per_step,
+                    "Map each step's own scalar range (default: one range over all rendered steps)");
+  animate->add_option("-o,--output", animate_args.output_dir, "Output folder for frame_NNNN.png")->required();
+  animate->add_option("--stats-json", animate_args.stats_path,
+                      "Write each step's read, update and frame times and statistics as a JSON array");
+
   auto* convert = app.add_subcommand("convert", "Write the tetrahedral mesh as binary legacy VTK");
   add_mesh_options(convert, mesh_args);
   convert->add_option("-o,--output", out, "Output .vtk file")->required();
@@ -625,6 +662,7 @@ int main(int argc, char** argv) {
     if (*info) return run_info(mesh_args);
     if (*render_cmd) return run_render(mesh_args, view_args, out, stats_path);
     if (*orbit) return run_orbit(mesh_args, view_args, frames, out, stats_path);
+    if (*animate) return run_animate(mesh_args, view_args, animate_args);
     if (*convert) return run_convert(mesh_args, out);
     if (*verify_cmd) {
       verify_options.isa = parse_isa(verify_isa);

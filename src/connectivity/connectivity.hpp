@@ -93,8 +93,9 @@ Connectivity build_connectivity(TetMesh& mesh);
 // tets by their smallest point), rewriting the tets, their links, the
 // boundary faces and the per-point and per-tet arrays. Walks then touch
 // fewer pages and cache lines on large meshes. The counts and warnings of
-// build_connectivity keep the numbering of the input.
-void order_along_curve(TetMesh& mesh, Connectivity& conn);
+// build_connectivity keep the numbering of the input. `point_source`, when
+// given, gets each new point's old index (for scalars given later).
+void order_along_curve(TetMesh& mesh, Connectivity& conn, std::vector<uint32_t>* point_source = nullptr);
 // Below this size prepare() leaves the order alone: on Blunt Fin (187 k
 // tets) the curve order makes the walk about 11% faster but costs as much
 // time as the rest of Prep.I; on a 6.5 M-tet grid it is 6% and about a

@@ -93,7 +93,7 @@ std::vector<uint32_t> tet_ranks(const TetMesh& mesh) {
 
 }  // namespace
 
-void order_along_curve(TetMesh& mesh, Connectivity& conn) {
+void order_along_curve(TetMesh& mesh, Connectivity& conn, std::vector<uint32_t>* point_source) {
   const size_t n = mesh.tet_count();
   if (n < 2) return;
   {
@@ -103,6 +103,7 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn) {
     memory::resize_huge(rank, order.size());
     parallel_range(order.size(), [&](size_t r) { rank[order[r]] = uint32_t(r); });
     parallel_range(mesh.tets.size(), [&](size_t i) { mesh.tets[i] = rank[mesh.tets[i]]; });
+    if (point_source) *point_source = order;
   }
   const std::vector<uint32_t> rank = tet_ranks(mesh);
   // The links' second halves (the points off the faces, made again at the

@@ -465,7 +465,16 @@ class ExodusReader {
     mesh_.format = "Exodus II";
     ex_init_params init{};
     file_.check(ex_get_init_ext(file_.id(), &init), "the header (ex_get_init)");
-    read_points(init);
+    // Only the arrays of a time step (LoadOptions::arrays_only): the nodes
+    // are counted, the blocks sized, neither is read.
+    if (options_.arrays_only) {
+      if (init.num_nodes < 0 || uint64_t(init.num_nodes) > UINT32_MAX)
+        fail(path_, std::to_string(init.num_nodes) + " nodes: not a count tetcast can hold");
+      nodes_ = size_t(init.num_nodes);
+    } else {
+      read_points(init);
+      nodes_ = mesh_.point_count();
+    }
     read_blocks(init);
     read_times();
     if (mesh_.time_step >= 0) {
@@ -522,6 +531,12 @@ class ExodusReader {
     if (block.nodes_per_element < block.kind.points)
       fail(path_, where + ": " + block.type_name + " elements with " + std::to_string(block.nodes_per_element) +
                       " nodes (too few)");
+    if (options_.arrays_only) {
+      block_cells_.push_back(size_t(block.elements));
+      blocks_.push_back(block);
+      block_index_.push_back(index);
+      return;
+    }
     const std::string connect = "connect" + std::to_string(index + 1);
     if (!has_variable(connect)) fail(path_, where + ": its connectivity (" + connect + ") is missing");
     std::vector<int64_t> nodes(size_t(block.elements) * size_t(block.nodes_per_element));  // checked against the file
@@ -595,7 +610,7 @@ class ExodusReader {
 
   void read_point_data() {
     const std::vector<std::string> names = variable_names(EX_NODAL);
-    const size_t n = mesh_.point_count();
+    const size_t n = nodes_;
     std::vector<DataArray> arrays;
     for (size_t v = 0; v < names.size(); ++v) {
       DataArray a{names[v], 1, std::vector<double>(n, 0.0)};
@@ -686,6 +701,7 @@ class ExodusReader {
 
   std::string path_;
   LoadOptions options_;
+  size_t nodes_ = 0;  // the nodes' count (read or, arrays only, counted)
   ExodusFile file_;
   CellMesh mesh_;
   std::vector<Block> blocks_;           // the blocks whose elements became cells

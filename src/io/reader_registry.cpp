@@ -12,11 +12,12 @@
 namespace tetcast::io {
 
 std::span<const ReaderEntry* const> reader_registry() {
-  static constexpr std::array<const ReaderEntry*, 6> kReaders = {
+  static constexpr std::array<const ReaderEntry*, 7> kReaders = {
       &kLegacyVtkReader,
       &kPlot3dReader,
       &kGmshReader,
       &kTetgenReader,
+      &kPvdReader,  // before VTK XML: a .pvd is XML too, and wins the tie
       &kVtkXmlReader,
       &kExodusReader,
   };

@@ -53,5 +53,6 @@ extern const ReaderEntry kGmshReader;
 extern const ReaderEntry kTetgenReader;
 extern const ReaderEntry kVtkXmlReader;
 extern const ReaderEntry kExodusReader;
+extern const ReaderEntry kPvdReader;
 
 }  // namespace tetcast::io

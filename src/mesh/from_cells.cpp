@@ -246,6 +246,18 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
 
 }  // namespace
 
+SelectedScalar select_scalar(const CellMesh& cells, const std::string& selection) {
+  const ArrayPick pick = pick_array(cells, selection);
+  if (!pick.array) throw Error(cells.source + ": the file has no point or cell arrays");
+  SelectedScalar out;
+  out.cell = pick.cell;
+  out.name = pick.array->name;
+  out.component = pick.component_name;
+  out.values.resize(pick.array->tuples());
+  for (size_t i = 0; i < out.values.size(); ++i) out.values[i] = tuple_value(*pick.array, i, pick.component);
+  return out;
+}
+
 TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& selection) {
   return split_cells(cells, selection, nullptr);
 }

@@ -22,7 +22,7 @@ double mesh_unit_distance(const PreparedMesh& pm) { return default_unit_distance
 TransferFunction mesh_transfer_function(const PreparedMesh& pm, const ColorMap& colors,
                                         std::optional<std::pair<double, double>> range) {
   const double lo = range ? range->first : pm.scalar_min, hi = range ? range->second : pm.scalar_max;
-  const std::vector<double>& values = pm.mesh.cell_scalar.empty() ? pm.mesh.scalar : pm.mesh.cell_scalar;
+  const std::vector<double>& values = pm.cell_scalars().empty() ? pm.point_scalars() : pm.cell_scalars();
   // A typical ray crosses about half the diagonal: that many unit distances.
   const double path_units = 0.5 * std::cbrt(double(std::max<uint64_t>(volume_cells(pm), 1)));
   return auto_transfer_function(values, lo, hi, colors, path_units);

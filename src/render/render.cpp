@@ -205,7 +205,7 @@ void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarR
                    const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
                    RenderStats* timing = nullptr) {
   auto t = Clock::now();
-  transform_points(pm.mesh, frame, range.lo, range.hi, out.screen);
+  transform_points(pm.mesh, pm.point_scalars(), pm.cell_scalars(), frame, range.lo, range.hi, out.screen);
   if (timing) timing->prep2_s = seconds_since(t);
   t = Clock::now();
   if constexpr (std::is_same_v<T, float>)
@@ -624,12 +624,16 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
     pm->scalar_max = *hi;
   }
   pm->mesh = std::move(mesh);
-  // The source cells only name cells in messages about cell data: for point
-  // data they are dead weight in every later stage.
-  if (pm->mesh.cell_scalar.empty()) pm->mesh.tet_cell = {};
+  // Each kept tet's source cell (or input tet) maps the cell values that
+  // with_scalars() may be given later onto the tets Prep.I keeps and
+  // renumbers (4 bytes a tet, counted in MeshInfo::memory_bytes).
+  if (pm->mesh.tet_cell.empty()) {
+    pm->mesh.tet_cell.resize(pm->mesh.tet_count());
+    std::iota(pm->mesh.tet_cell.begin(), pm->mesh.tet_cell.end(), uint32_t(0));
+  }
   make_arena(threads).execute([&] {
     pm->connectivity = build_connectivity(pm->mesh);
-    if (pm->mesh.tet_count() >= kCurveOrderTets) order_along_curve(pm->mesh, pm->connectivity);
+    if (pm->mesh.tet_count() >= kCurveOrderTets) order_along_curve(pm->mesh, pm->connectivity, &pm->point_source);
   });
   // Tets given as they are (no cells to split) leave the mean cell size to
   // Prep.I, whose orientation pass has every tet's volume anyway.
@@ -661,8 +665,11 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   info.memory_bytes = vector_bytes(pm.mesh.x) + vector_bytes(pm.mesh.y) + vector_bytes(pm.mesh.z) +
                       vector_bytes(pm.mesh.scalar) + vector_bytes(pm.mesh.tets) +
                       vector_bytes(pm.mesh.cell_scalar) + vector_bytes(pm.mesh.tet_cell) +
+                      vector_bytes(pm.point_source) +
                       vector_bytes(c.links) + vector_bytes(c.boundary_faces) +
                       vector_bytes(c.boundary_points);
+  if (const PreparedMesh::Scalars* s = pm.replaced_scalars())
+    info.memory_bytes += vector_bytes(s->scalar) + vector_bytes(s->cell_scalar);
   info.warnings = c.warnings;
   return info;
 }
@@ -825,7 +832,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
                          [&](size_t p) { return zone.pixel[p] != 0; }, image, st, depth, lost);
         } else {
           ScreenPoints screen;
-          transform_points(pm.mesh, frame, range.lo, range.hi, screen);
+          transform_points(pm.mesh, pm.point_scalars(), pm.cell_scalars(), frame, range.lo, range.hi, screen);
           cast_near_zone_packets(pm, frame, zone, screen, data.screen, data.lists, *kernels, opt, range, ends,
                                  image, st, depth, lost);
         }

@@ -43,14 +43,15 @@ double plane_t(const FacePlane& p, const WorldRay& ray) {
 }
 
 // The linear field of a tet at a world point (barycentric weights).
-double field_at(const TetMesh& m, const uint32_t* v, const glm::dvec3& q, double lo, double scale) {
+double field_at(const TetMesh& m, const std::vector<double>& scalar, const uint32_t* v, const glm::dvec3& q,
+                double lo, double scale) {
   const glm::dvec3 p0 = point(m, v[0]);
   const glm::dmat3 e(point(m, v[1]) - p0, point(m, v[2]) - p0, point(m, v[3]) - p0);
   const double det = glm::determinant(e);
-  double s0 = m.scalar[v[0]];
+  double s0 = scalar[v[0]];
   if (det == 0) return (s0 - lo) * scale;
   const glm::dvec3 w = glm::inverse(e) * (q - p0);
-  const double s = s0 + w.x * (m.scalar[v[1]] - s0) + w.y * (m.scalar[v[2]] - s0) + w.z * (m.scalar[v[3]] - s0);
+  const double s = s0 + w.x * (scalar[v[1]] - s0) + w.y * (scalar[v[2]] - s0) + w.z * (scalar[v[3]] - s0);
   return (s - lo) * scale;
 }
 
@@ -169,8 +170,8 @@ class HybridRay {
   RayOutcome out_;
 
   double scalar(uint32_t tet, double t) const {
-    if (!m_.cell_scalar.empty()) return in_.screen->cell_s[tet];
-    return field_at(m_, &m_.tets[4 * tet], ray_.origin + t * ray_.direction, in_.scalar_lo, in_.scalar_scale);
+    if (!in_.mesh->cell_scalars().empty()) return in_.screen->cell_s[tet];
+    return field_at(m_, in_.mesh->point_scalars(), &m_.tets[4 * tet], ray_.origin + t * ray_.direction, in_.scalar_lo, in_.scalar_scale);
   }
 
   // The screen-space walk can take the ray into a tet through a face when

@@ -112,7 +112,7 @@ void VisibilityTally::fail(const std::string& what) {
 VisibilityTally compare_visibility(const PreparedMesh& pm, const Camera& camera) {
   Frame d;
   d.frame = make_view_frame(camera, pm.bounds);
-  transform_points(pm.mesh, d.frame, pm.scalar_min, pm.scalar_max, d.screen);
+  transform_points(pm.mesh, pm.point_scalars(), pm.cell_scalars(), d.frame, pm.scalar_min, pm.scalar_max, d.screen);
   build_pixel_lists(pm, d.screen, d.frame.width, d.frame.height, d.lists);
   const EmbreeScene scene(pm, d.screen);
   const auto [zlo, zhi] = std::minmax_element(d.screen.z.begin(), d.screen.z.end());

@@ -284,8 +284,8 @@ struct ScreenOut {
 };
 
 template <class T>
-void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
-                         ScreenArrays<T>& out) {
+void transform_points_to(const TetMesh& mesh, std::span<const double> scalar, std::span<const double> cell_scalar,
+                         const ViewFrame& f, double lo, double hi, ScreenArrays<T>& out) {
   const size_t n = mesh.point_count();
   out.x.resize(n);
   out.y.resize(n);
@@ -294,7 +294,7 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
   if constexpr (std::is_same_v<T, float>) out.rows.resize(4 * n);
   const ScreenOut<T> o{out.x.data(), out.y.data(), out.z.data(), out.s.data(), out.rows.data()};
   const double *__restrict mx = mesh.x.data(), *__restrict my = mesh.y.data(), *__restrict mz = mesh.z.data();
-  const double* __restrict ms = mesh.scalar.data();
+  const double* __restrict ms = scalar.data();
   const double inv = 1 / f.pixel_size, inv_x = 1 / f.pixel_width;
   const double half_w = 0.5 * f.width, half_h = 0.5 * f.height;
   const double scale = hi > lo ? 255 / (hi - lo) : 0;
@@ -323,10 +323,10 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
       }
     });
   }
-  out.cell_s.resize(mesh.cell_scalar.size());
+  out.cell_s.resize(cell_scalar.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, out.cell_s.size(), 8192), [&](auto range) {
     for (size_t t = range.begin(); t != range.end(); ++t)
-      out.cell_s[t] = to_screen<T>((mesh.cell_scalar[t] - lo) * scale);
+      out.cell_s[t] = to_screen<T>((cell_scalar[t] - lo) * scale);
   });
 }
 
@@ -334,12 +334,22 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
 
 void transform_points(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
                       ScreenPoints& out) {
-  transform_points_to(mesh, f, lo, hi, out);
+  transform_points_to(mesh, mesh.scalar, mesh.cell_scalar, f, lo, hi, out);
 }
 
 void transform_points(const TetMesh& mesh, const ViewFrame& f, double lo, double hi,
                       ScreenPointsF& out) {
-  transform_points_to(mesh, f, lo, hi, out);
+  transform_points_to(mesh, mesh.scalar, mesh.cell_scalar, f, lo, hi, out);
+}
+
+void transform_points(const TetMesh& mesh, std::span<const double> scalar, std::span<const double> cell_scalar,
+                      const ViewFrame& f, double lo, double hi, ScreenPoints& out) {
+  transform_points_to(mesh, scalar, cell_scalar, f, lo, hi, out);
+}
+
+void transform_points(const TetMesh& mesh, std::span<const double> scalar, std::span<const double> cell_scalar,
+                      const ViewFrame& f, double lo, double hi, ScreenPointsF& out) {
+  transform_points_to(mesh, scalar, cell_scalar, f, lo, hi, out);
 }
 
 }  // namespace tetcast

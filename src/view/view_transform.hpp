@@ -19,6 +19,7 @@
 // Points behind the eye have no image: the near zone (near_zone.hpp) keeps
 // the rays that could meet them off the screen-space path.
 #include <limits>
+#include <span>
 #include <vector>
 
 #include <glm/mat3x3.hpp>
@@ -113,5 +114,11 @@ void transform_points(const TetMesh& mesh, const ViewFrame& frame, double lo, do
                       ScreenPoints& out);
 void transform_points(const TetMesh& mesh, const ViewFrame& frame, double lo, double hi,
                       ScreenPointsF& out);
+// The same with other scalars than the mesh's (one per point; one per tet
+// for cell data rendered exactly, else empty).
+void transform_points(const TetMesh& mesh, std::span<const double> scalar, std::span<const double> cell_scalar,
+                      const ViewFrame& frame, double lo, double hi, ScreenPoints& out);
+void transform_points(const TetMesh& mesh, std::span<const double> scalar, std::span<const double> cell_scalar,
+                      const ViewFrame& frame, double lo, double hi, ScreenPointsF& out);
 
 }  // namespace tetcast

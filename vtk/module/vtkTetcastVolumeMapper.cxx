@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,6 +25,11 @@
 #include <vtkRenderer.h>
 #include <vtkShaderProgram.h>
 #include <vtkTextureObject.h>
+#include <vtkCellArray.h>
+#include <vtkIdTypeArray.h>
+#include <vtkPointSet.h>
+#include <vtkPoints.h>
+#include <vtkUnstructuredGrid.h>
 #include <vtkUnstructuredGridBase.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
@@ -50,15 +56,117 @@ glm::dmat4 to_glm(const vtkMatrix4x4* m) {
   return g;
 }
 
-// What the prepared mesh was made from: when any of it changes, the mesh
-// is converted, split and prepared again.
-struct MeshKey {
+// What the prepared geometry was made from: the points and the cells,
+// each by its own modification time. A change of the point or cell data
+// alone (a new time step, another array) keeps the preparation.
+struct GeometryKey {
   vtkDataSet* input = nullptr;
-  vtkMTimeType input_time = 0;
+  vtkObject* points = nullptr;  // the vtkPoints (point sets), else the data set
+  vtkMTimeType points_time = 0;
+  vtkObject* cells = nullptr;  // the vtkCellArray (unstructured grids), else the data set
+  vtkMTimeType cells_time = 0;
+  vtkObject* types = nullptr;
+  vtkMTimeType types_time = 0;
+  vtkIdType point_count = 0, cell_count = 0;
+  bool operator==(const GeometryKey&) const = default;
+};
+
+// The time of `o` itself, without its data arrays (vtkDataSet::GetMTime
+// adds those of its point and cell data).
+vtkMTimeType own_time(vtkObject* o) { return o ? o->vtkObject::GetMTime() : 0; }
+
+GeometryKey geometry_key(vtkDataSet* input) {
+  GeometryKey k;
+  k.input = input;
+  k.point_count = input->GetNumberOfPoints();
+  k.cell_count = input->GetNumberOfCells();
+  vtkPointSet* points = vtkPointSet::SafeDownCast(input);
+  k.points = points && points->GetPoints() ? static_cast<vtkObject*>(points->GetPoints()) : input;
+  k.points_time = k.points == input ? own_time(input) : k.points->GetMTime();
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(input);
+  if (grid && grid->GetCells() && grid->GetCellTypesArray())
+  {
+    k.cells = grid->GetCells();
+    k.cells_time = k.cells->GetMTime();
+    k.types = grid->GetCellTypesArray();
+    k.types_time = k.types->GetMTime();
+  }
+  else
+  {
+    // Structured data: the dimensions, origin and spacing are the set's own.
+    k.cells = input;
+    k.cells_time = own_time(input);
+  }
+  return k;
+}
+
+// A readers' new step often brings new point and cell arrays with the same
+// content (a .pvd's next file, an Exodus reader's output): a hash of their
+// bytes tells such a step from a moving mesh without preparing again.
+uint64_t hash_bytes(uint64_t h, const void* data, size_t bytes)
+{
+  const unsigned char* p = static_cast<const unsigned char*>(data);
+  size_t i = 0;
+  for (; i + 8 <= bytes; i += 8)
+  {
+    uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    h = (h ^ w) * 1099511628211ull;
+  }
+  for (; i < bytes; ++i)
+  {
+    h = (h ^ p[i]) * 1099511628211ull;
+  }
+  return (h ^ bytes) * 1099511628211ull;
+}
+
+uint64_t hash_array(uint64_t h, vtkDataArray* a)
+{
+  if (!a)
+  {
+    return h;
+  }
+  const size_t bytes = size_t(a->GetNumberOfValues()) * size_t(a->GetDataTypeSize());
+  if (void* p = a->GetVoidPointer(0); p && bytes)
+  {
+    return hash_bytes(h, p, bytes);
+  }
+  return h;
+}
+
+// 0 when the geometry cannot be hashed (structured data: its key is exact).
+uint64_t geometry_hash(vtkDataSet* input)
+{
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(input);
+  if (!grid || !grid->GetPoints() || !grid->GetCells())
+  {
+    return 0;
+  }
+  uint64_t h = 1469598103934665603ull;
+  h = hash_array(h, grid->GetPoints()->GetData());
+  h = hash_array(h, grid->GetCells()->GetOffsetsArray());
+  h = hash_array(h, grid->GetCells()->GetConnectivityArray());
+  h = hash_array(h, grid->GetCellTypesArray());
+  if (vtkIdTypeArray* faces = grid->GetFaces())
+  {
+    h = hash_array(h, faces);
+  }
+  return h | 1;
+}
+
+// The values rendered.
+struct ScalarsKey {
   vtkDataArray* scalars = nullptr;
   vtkMTimeType scalars_time = 0;
   bool cell = false;
   int component = 0;
+  bool operator==(const ScalarsKey&) const = default;
+};
+
+// What could not be prepared (not retried until it changes).
+struct MeshKey {
+  GeometryKey geometry;
+  ScalarsKey scalars;
   bool operator==(const MeshKey&) const = default;
 };
 
@@ -69,6 +177,10 @@ class vtkTetcastVolumeMapper::vtkInternals
 public:
   MeshKey Key;
   MeshKey FailedKey;  // an input that could not be prepared: not retried
+  uint64_t GeometryHash = 0;
+  // The mesh as prepared, and as rendered (its geometry with the current
+  // scalars, tetcast::with_scalars).
+  std::shared_ptr<const tetcast::PreparedMesh> Prepared;
   std::shared_ptr<const tetcast::PreparedMesh> Mesh;
   tetcast::FrameBuffers Frame;  // one frame's arrays, kept for the next
   double ScalarRange[2] = {0, 1};
@@ -377,27 +489,74 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   vtkInternals& in = *this->Internals;
   const int component = std::min(this->VectorComponent, scalars->GetNumberOfComponents() - 1);
-  const MeshKey key{ input, input->GetMTime(), scalars, scalars->GetMTime(), cell != 0, component };
+  const MeshKey key{ geometry_key(input), ScalarsKey{ scalars, scalars->GetMTime(), cell != 0, component } };
   if (key == in.FailedKey)
   {
     return;
   }
   if (!in.Mesh || !(key == in.Key))
   {
-    in.Frame.release();  // the old mesh's frame: not held while the new one is prepared
     const auto start = Clock::now();
+    const bool log = std::getenv("TETCAST_VTK_LOG") != nullptr;
     try
     {
-      const std::string name = scalars->GetName() ? scalars->GetName() : "scalars";
-      tetcast::TetMesh tets = tetcast::TetMesh::from_cells(
-        tetcast_vtk::to_cell_mesh(input, scalars, cell != 0, component, name),
-        tetcast::ScalarSelection{ name });
-      in.Tetrahedra = vtkIdType(tets.tet_count());
-      in.Mesh = tetcast::prepare(std::move(tets), this->NumberOfThreads);
+      // New values on the same geometry: no split, no Prep.I. The points
+      // and cells are the same when their times are, or (new arrays of a
+      // new step) when their bytes are.
+      bool same_geometry = in.Prepared && key.geometry == in.Key.geometry;
+      if (in.Prepared && !same_geometry)
+      {
+        const uint64_t h = geometry_hash(input);
+        same_geometry = h != 0 && h == in.GeometryHash &&
+          key.geometry.point_count == in.Key.geometry.point_count &&
+          key.geometry.cell_count == in.Key.geometry.cell_count;
+      }
+      const std::vector<double> values = [&] {
+        std::vector<double> v(size_t(scalars->GetNumberOfTuples()));
+        for (vtkIdType t = 0; t < scalars->GetNumberOfTuples(); ++t)
+        {
+          v[size_t(t)] = scalars->GetComponent(t, component);
+        }
+        return v;
+      }();
+      const tetcast::MeshOrigin& origin = in.Prepared ? in.Prepared->mesh.origin : tetcast::MeshOrigin{};
+      if (same_geometry && origin.added_points == 0)
+      {
+        in.Mesh = tetcast::with_scalars(in.Prepared, values,
+          cell ? tetcast::ScalarAssociation::cell : tetcast::ScalarAssociation::point);
+        if (log)
+        {
+          std::fprintf(stderr, "vtkTetcastVolumeMapper: new scalars on the prepared mesh in %.3f s\n",
+            seconds_since(start));
+        }
+      }
+      else
+      {
+        in.Frame.release();  // the old mesh's frame: not held while the new one is prepared
+        in.Mesh.reset();
+        in.Prepared.reset();
+        const std::string name = scalars->GetName() ? scalars->GetName() : "scalars";
+        tetcast::TetMesh tets = tetcast::TetMesh::from_cells(
+          tetcast_vtk::to_cell_mesh(input, scalars, cell != 0, component, name),
+          tetcast::ScalarSelection{ name });
+        in.Tetrahedra = vtkIdType(tets.tet_count());
+        in.Prepared = tetcast::prepare(std::move(tets), this->NumberOfThreads);
+        in.Mesh = in.Prepared;
+        in.GeometryHash = geometry_hash(input);
+        this->LastPrepareSeconds = seconds_since(start);
+        // For tests and diagnosis (e.g. which piece each MPI rank renders).
+        if (log)
+        {
+          std::fprintf(stderr, "vtkTetcastVolumeMapper: prepared %lld tets from %lld cells in %.3f s\n",
+            static_cast<long long>(in.Tetrahedra), static_cast<long long>(input->GetNumberOfCells()),
+            this->LastPrepareSeconds);
+        }
+      }
     }
     catch (const std::exception& e)
     {
       in.Mesh.reset();
+      in.Prepared.reset();
       in.Key = {};
       in.FailedKey = key;
       vtkErrorMacro("cannot render the input: " << e.what());
@@ -405,14 +564,6 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     }
     scalars->GetRange(in.ScalarRange, component);
     in.Key = key;
-    this->LastPrepareSeconds = seconds_since(start);
-    // For tests and diagnosis (e.g. which piece each MPI rank renders).
-    if (std::getenv("TETCAST_VTK_LOG"))
-    {
-      std::fprintf(stderr, "vtkTetcastVolumeMapper: prepared %lld tets from %lld cells in %.3f s\n",
-        static_cast<long long>(in.Tetrahedra), static_cast<long long>(input->GetNumberOfCells()),
-        this->LastPrepareSeconds);
-    }
   }
 
   int w = 0, h = 0, x0 = 0, y0 = 0;
