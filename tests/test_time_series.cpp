@@ -347,7 +347,7 @@ TEST(TimeSeries, AnimateCommand) {
   REQUIRE_PARAVIEW();
   const fs::path out = test::temp_dir("time_series_cli");
   const fs::path tf = out / "tf.txt";
-  std::ofstream(tf.string()) << "-2 0 0 1 0.2\n0 0 1 0 0.6\n4 1 0 0 1\n";
+  std::ofstream(tf.string()) << "0 0 0 1 0.2\n128 0 1 0 0.6\n255 1 0 0 1\n";
   const std::string pvd = (pv.dir / "fixed.pvd").string();
   const std::string common = " --size 40x32 --tf '" + tf.string() + "' --scalar f";
   const test::CommandResult r = test::run_cli("animate '" + pvd + "'" + common + " -o '" + (out / "frames").string() +
