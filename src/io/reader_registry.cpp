@@ -70,7 +70,10 @@ CellMesh read_cells(const std::string& path, const LoadOptions& options) {
   const memory::ReadLimitScope limit(options.max_memory);
   CellMesh mesh;
   try {
-    mesh = reader.read(path, options);
+    // (Arrays alone are read_time_step's: a mesh needs its points.)
+    LoadOptions whole = options;
+    whole.arrays_only = false;
+    mesh = reader.read(path, whole);
   } catch (const std::bad_alloc&) {
     // What the estimate could not foresee (e.g. arrays per cell).
     throw Error(path + ": out of memory while reading (the limit is " +
