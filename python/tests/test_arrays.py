@@ -196,8 +196,8 @@ def test_tets_taken_directly_equal_the_tetrahedralisation_stage(box):
     assert np.array_equal(tetcast.render(direct, **VIEW), tetcast.render(staged, **VIEW))
     a, b = direct.info(), staged.info()
     assert a.pop("mean_cell_size") == pytest.approx(b.pop("mean_cell_size"), rel=1e-9)
-    # The staged mesh also keeps each tet's source cell (4 bytes a tet).
-    assert b.pop("memory_bytes") - a.pop("memory_bytes") == 4 * direct.n_tets
+    # Both keep each tet's source cell (4 bytes a tet), for values given later.
+    assert b.pop("memory_bytes") == a.pop("memory_bytes")
     for key in ("build_seconds", "prepare_seconds", "bytes_per_tet", "render_bytes_per_tet"):
         a.pop(key), b.pop(key)
     assert a == b
