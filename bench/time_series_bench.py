@@ -96,7 +96,8 @@ def generate(folder, n, steps):
         f.write("\n".join(lines))
     writer = vtkExodusIIWriter()
     writer.SetFileName(os.path.join(folder, "grid.exo"))
-    writer.SetInputConnection(Series(ug, pts, centres, times).GetOutputPort())
+    source = Series(ug, pts, centres, times)  # held: the pipeline does not keep the Python object alive
+    writer.SetInputConnection(source.GetOutputPort())
     writer.WriteAllTimeStepsOn()
     writer.Write()
     return ug.GetNumberOfCells()
@@ -124,8 +125,7 @@ def main():
         subprocess.run([a.tetcast, "animate", path, "-o", os.path.join(a.dir, "frames_" + name),
                         "--stats-json", stats] + view, check=True, stderr=subprocess.DEVNULL)
         steps = json.load(open(stats))
-        print("\n%s (%d tets): per step, seconds" % (name, steps[0]["stats"]["render_tets"]
-                                                      if "render_tets" in steps[0]["stats"] else -1))
+        print("\n%s: per step, seconds (animate's stats; reprepare: the whole `tetcast render` process)" % name)
         print("%4s %8s %8s %8s %8s %10s %10s" % ("step", "read", "update", "frame", "sum", "target", "reprepare"))
         ratios, sums, again = [], [], []
         for s in steps:

@@ -178,6 +178,7 @@ public:
   MeshKey Key;
   MeshKey FailedKey;  // an input that could not be prepared: not retried
   uint64_t GeometryHash = 0;
+  uint64_t AddedPoints = 0;  // by the split, inside polyhedra
   // The mesh as prepared, and as rendered (its geometry with the current
   // scalars, tetcast::with_scalars).
   std::shared_ptr<const tetcast::PreparedMesh> Prepared;
@@ -519,8 +520,9 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         }
         return v;
       }();
-      const tetcast::MeshOrigin& origin = in.Prepared ? in.Prepared->mesh.origin : tetcast::MeshOrigin{};
-      if (same_geometry && origin.added_points == 0)
+      // (Points the split added inside polyhedra take means of their
+      // cells' values: those need the split again.)
+      if (same_geometry && in.AddedPoints == 0)
       {
         in.Mesh = tetcast::with_scalars(in.Prepared, values,
           cell ? tetcast::ScalarAssociation::cell : tetcast::ScalarAssociation::point);
@@ -540,6 +542,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
           tetcast_vtk::to_cell_mesh(input, scalars, cell != 0, component, name),
           tetcast::ScalarSelection{ name });
         in.Tetrahedra = vtkIdType(tets.tet_count());
+        in.AddedPoints = tets.origin.added_points;
         in.Prepared = tetcast::prepare(std::move(tets), this->NumberOfThreads);
         in.Mesh = in.Prepared;
         in.GeometryHash = geometry_hash(input);
