@@ -303,6 +303,39 @@ TEST(TimeSeries, MovingMeshIsToldApart) {
   EXPECT_EQ(geometry_fingerprint(first), geometry_fingerprint(read_time_step(series, 0)));
 }
 
+// Broken collections: a clear error naming the file, no crash.
+TEST(TimeSeries, BadCollectionsAreRefused) {
+  const fs::path dir = test::temp_dir("time_series_bad");
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream((dir / name).string()) << text;
+    return (dir / name).string();
+  };
+  auto message = [](const std::string& path) {
+    try {
+      read_cells(path);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = "<VTKFile type=\"Collection\" version=\"0.1\"><Collection>";
+  const std::string self = write("self.pvd", head + "<DataSet timestep=\"0\" file=\"self.pvd\"/></Collection></VTKFile>");
+  EXPECT_NE(message(self).find("is a collection itself"), std::string::npos) << message(self);
+  const std::string missing = write("missing.pvd", head + "<DataSet timestep=\"0\" file=\"nowhere.vtu\"/></Collection></VTKFile>");
+  EXPECT_NE(message(missing).find("nowhere.vtu"), std::string::npos) << message(missing);
+  const std::string empty = write("empty.pvd", head + "</Collection></VTKFile>");
+  EXPECT_NE(message(empty).find("lists no DataSet"), std::string::npos) << message(empty);
+  const std::string no_file = write("nofile.pvd", head + "<DataSet timestep=\"0\"/></Collection></VTKFile>");
+  EXPECT_NE(message(no_file).find("names no file"), std::string::npos) << message(no_file);
+  const std::string bad_time = write("badtime.pvd", head + "<DataSet timestep=\"soon\" file=\"a.vtu\"/></Collection></VTKFile>");
+  EXPECT_NE(message(bad_time).find("not a number"), std::string::npos) << message(bad_time);
+  const std::string broken = write("broken.pvd", head + "<DataSet");
+  EXPECT_NE(message(broken).find("broken.pvd"), std::string::npos) << message(broken);
+  const test::CommandResult r = test::run_cli("animate '" + self + "' -o '" + (dir / "frames").string() + "'");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("self.pvd"), std::string::npos) << r.output;
+}
+
 // A file VTK's Exodus writer wrote with three time steps (see
 // exodus_vtk_writer.py): a step's arrays read alone equal the step read
 // whole, and render as the step prepared afresh.

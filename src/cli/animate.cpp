@@ -109,7 +109,6 @@ std::vector<size_t> parse_time_steps(const std::string& spec, size_t count) {
 int run_animate(const AnimateContext& c, const AnimateArgs& args) {
   const TimeSeries series = open_time_series(c.path, c.load);
   const std::vector<size_t> steps = parse_time_steps(args.time_steps, series.size());
-  std::filesystem::create_directories(args.output_dir);
   Progress progress(steps.size());
   progress.say(c.path + ": " + std::to_string(series.size()) + " time step" + (series.size() == 1 ? "" : "s") +
                " (" + series.kind + "), rendering " + std::to_string(steps.size()));
@@ -180,6 +179,7 @@ int run_animate(const AnimateContext& c, const AnimateArgs& args) {
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04zu.png", k);
     t = Clock::now();
+    if (k == 0) std::filesystem::create_directories(args.output_dir);  // once a frame is there to write
     write_image(r.image, (std::filesystem::path(args.output_dir) / name).string());
     const double write_s = seconds_since(t);
     json += "  {\"step\": " + std::to_string(step) + ", \"time\": " + json_number(series.times[step]) +

@@ -41,6 +41,9 @@ CellMesh read_pvd(const std::string& path, const LoadOptions& options) {
   inner.time_step = -1;
   CellMesh mesh;
   for (size_t p = 0; p < steps[k].files.size(); ++p) {
+    // A collection naming a collection (itself, say) would never end.
+    if (&choose_reader(steps[k].files[p], inner) == &kPvdReader)
+      fail(path, "DataSet file \"" + steps[k].files[p] + "\" is a collection itself: not read");
     CellMesh part = read_cells(steps[k].files[p], inner);
     if (p == 0) {
       mesh = std::move(part);
