@@ -27,4 +27,10 @@ if(TETCAST_BUILD_TESTS)
             ${CMAKE_CURRENT_BINARY_DIR}/test_output)
   set_tests_properties(paraview_pvbatch_one_vs_two_ranks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
                        RESOURCE_LOCK x_display)
+  # ParaView's animation over a .pvd: one preparation, new scalars per step.
+  add_test(NAME paraview_time_steps_keep_preparation
+    COMMAND bash ${PROJECT_SOURCE_DIR}/vtk/tests/xvfb_retry.sh pvbatch
+            ${CMAKE_CURRENT_SOURCE_DIR}/tests/pvbatch_time_steps.py ${TETCAST_PARAVIEW_PLUGIN_FILE}
+            ${CMAKE_CURRENT_BINARY_DIR}/test_output/time_steps)
+  set_tests_properties(paraview_time_steps_keep_preparation PROPERTIES TIMEOUT 600 RESOURCE_LOCK x_display)
 endif()
