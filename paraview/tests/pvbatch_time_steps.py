@@ -10,6 +10,7 @@ redirected to a file here) must say it prepared the mesh once and put new
 scalars on it at every later step; each step's screenshot must differ from
 the previous one. Exit status 0 on success.
 """
+import builtins
 import os
 import sys
 
@@ -17,9 +18,9 @@ plugin, out = sys.argv[1:3]
 os.makedirs(out, exist_ok=True)
 os.environ["TETCAST_VTK_LOG"] = "1"
 log_path = os.path.join(out, "mapper.log")
-log = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
 saved_stderr = os.dup(2)
-os.dup2(log, 2)
+os.dup2(log_fd, 2)
 
 from paraview.simple import (ColorBy, CreateView, GetAnimationScene, GetColorTransferFunction, LoadPlugin,  # noqa: E402
                              OpenDataFile, ProgrammableSource, Render, SaveData, SaveScreenshot, Show,
@@ -54,7 +55,7 @@ image.GetPointData().AddArray(f)
 pvd = os.path.join(out, "series.pvd")
 SaveData(pvd, proxy=Tetrahedralize(Input=source), WriteTimeSteps=1)
 
-LoadPlugin(plugin, remote=True, ns=globals())
+LoadPlugin(plugin, remote=True)
 view = CreateView("RenderView")
 view.ViewSize = [160, 120]
 view.OrientationAxesVisibility = 0
@@ -75,7 +76,7 @@ for k, t in enumerate(TIMES):
     shots.append(shot)
 
 os.dup2(saved_stderr, 2)
-os.close(log)
+os.close(log_fd)
 lines = open(log_path).read().splitlines()
 prepared = [line for line in lines if "vtkTetcastVolumeMapper: prepared" in line]
 replaced = [line for line in lines if "new scalars on the prepared mesh" in line]
@@ -90,7 +91,8 @@ def pixels(path):
 
 
 images = [pixels(s) for s in shots]
-changed = all((images[k] != images[k - 1]).any() for k in range(1, len(images)))
+# (builtins': pvbatch's namespace has VTK's numpy algorithms under these names)
+changed = builtins.all(bool((images[k] != images[k - 1]).any()) for k in range(1, len(images)))
 print("every step's image differs from the one before: %s" % changed)
 ok = len(prepared) == 1 and len(replaced) >= len(TIMES) - 1 and changed
 sys.exit(0 if ok else 1)
