@@ -49,7 +49,7 @@ void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarR
                    const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
                    RenderStats* timing) {
   auto t = Clock::now();
-  transform_points(pm.mesh, frame, range.lo, range.hi, out.screen);
+  transform_points(pm.mesh, pm.point_scalars(), pm.cell_scalars(), frame, range.lo, range.hi, out.screen);
   if (timing) timing->prep2_s = seconds_since(t);
   t = Clock::now();
   if constexpr (std::is_same_v<T, float>)

@@ -175,7 +175,8 @@ void cast_frame(FrameCast& cast, const FrameData<T>& data, const NearZone& zone,
       // The near zone's walk is in double precision: the scalar path's
       // screen points, made here for the packet path.
       ScreenPoints screen;
-      transform_points(cast.mesh.mesh, cast.frame, cast.range.lo, cast.range.hi, screen);
+      transform_points(cast.mesh.mesh, cast.mesh.point_scalars(), cast.mesh.cell_scalars(), cast.frame, cast.range.lo,
+                       cast.range.hi, screen);
       cast_near_zone_packets(cast, zone, screen, data.screen, data.lists, *kernels);
     }
   } else {
