@@ -483,6 +483,7 @@ class ExodusReader {
     memory::check_file(path_, uint64_t(init.num_nodes), init.num_elem > 0 ? uint64_t(init.num_elem) : 0, 0);
     if (!has_variable("coordx") && !has_variable("coord")) fail(path_, "the nodes have no coordinates");
     const size_t n = size_t(init.num_nodes);
+    memory::charge(path_, 24 * uint64_t(n), "the coordinates of " + std::to_string(n) + " nodes");
     mesh_.x.assign(n, 0.0);
     mesh_.y.assign(n, 0.0);
     mesh_.z.assign(n, 0.0);
@@ -524,7 +525,11 @@ class ExodusReader {
                       " nodes (too few)");
     const std::string connect = "connect" + std::to_string(index + 1);
     if (!has_variable(connect)) fail(path_, where + ": its connectivity (" + connect + ") is missing");
-    std::vector<int64_t> nodes(size_t(block.elements) * size_t(block.nodes_per_element));  // checked against the file
+    const uint64_t values = uint64_t(block.elements) * uint64_t(block.nodes_per_element);  // checked against the file
+    // The block as the library gives it, and its cells as kept.
+    memory::charge(path_, 8 * values + uint64_t(block.elements) * (9 + 4 * uint64_t(block.kind.points)),
+                   where + "'s connectivity");
+    std::vector<int64_t> nodes(values);
     file_.check(ex_get_conn(file_.id(), EX_ELEM_BLOCK, id, nodes.data(), nullptr, nullptr), where + "'s connectivity");
     add_cells(block, nodes);
     blocks_.push_back(block);
@@ -596,8 +601,13 @@ class ExodusReader {
   void read_point_data() {
     const std::vector<std::string> names = variable_names(EX_NODAL);
     const size_t n = mesh_.point_count();
+    // All of them at once first: unwritten variables take no room in an
+    // HDF5 file, so the file's size does not bound them.
+    memory::check_room(path_, 8 * uint64_t(n) * names.size(),
+                       std::to_string(names.size()) + " nodal variables of " + std::to_string(n) + " nodes");
     std::vector<DataArray> arrays;
     for (size_t v = 0; v < names.size(); ++v) {
+      memory::charge(path_, 8 * uint64_t(n), "nodal variable \"" + names[v] + "\"");
       DataArray a{names[v], 1, std::vector<double>(n, 0.0)};
       if (n) {
         if (!has_variable("vals_nod_var" + std::to_string(v + 1)) && !has_variable("vals_nod_var"))
@@ -607,7 +617,7 @@ class ExodusReader {
       }
       arrays.push_back(std::move(a));
     }
-    mesh_.point_data = group_vectors(std::move(arrays));
+    mesh_.point_data = group_vectors(path_, std::move(arrays));
   }
 
   void read_cell_data() {
@@ -619,8 +629,12 @@ class ExodusReader {
     std::vector<int> truth(size_t(block_count) * names.size(), 1);
     file_.check(ex_get_truth_table(file_.id(), EX_ELEM_BLOCK, int(block_count), int(names.size()), truth.data()),
                 "the element variable truth table");
+    const uint64_t cells = mesh_.cell_count();
+    memory::check_room(path_, 8 * cells * names.size(),
+                       std::to_string(names.size()) + " element variables of " + std::to_string(cells) + " elements");
     std::vector<DataArray> arrays;
     for (size_t v = 0; v < names.size(); ++v) {
+      memory::charge(path_, 8 * cells, "element variable \"" + names[v] + "\"");
       DataArray a{names[v], 1, {}};
       a.values.reserve(mesh_.cell_count());
       std::vector<std::string> missing;
@@ -646,19 +660,22 @@ class ExodusReader {
       }
       arrays.push_back(std::move(a));
     }
-    mesh_.cell_data = group_vectors(std::move(arrays));
+    mesh_.cell_data = group_vectors(path_, std::move(arrays));
   }
 
   // Components written as NAME_x NAME_y NAME_z (or NAMEX NAMEY NAMEZ, any
   // case), one after the other, become one 3-component array NAME.
-  static std::vector<DataArray> group_vectors(std::vector<DataArray> arrays) {
+  static std::vector<DataArray> group_vectors(const std::string& path, std::vector<DataArray> arrays) {
     std::vector<DataArray> out;
     for (size_t i = 0; i < arrays.size();) {
       std::string prefix;
       if (i + 2 < arrays.size() && vector_triple(arrays[i].name, arrays[i + 1].name, arrays[i + 2].name, prefix)) {
+        memory::charge(path, 24 * uint64_t(arrays[i].values.size()), "the vector \"" + prefix + "\"");
         DataArray v{prefix, 3, std::vector<double>(arrays[i].values.size() * 3)};
         for (size_t t = 0; t < arrays[i].values.size(); ++t)
           for (size_t c = 0; c < 3; ++c) v.values[3 * t + c] = arrays[i + c].values[t];
+        for (size_t c = 0; c < 3; ++c) std::vector<double>().swap(arrays[i + c].values);
+        memory::release(24 * uint64_t(v.tuples()));  // the components, now freed
         out.push_back(std::move(v));
         i += 3;
       } else {
@@ -699,18 +716,26 @@ bool hdf5_file(const std::string& path) {
 }
 
 // The mesh a child process read, sent through a pipe: sizes, then bytes.
+// With `count_only`, only the size is added up (to count the message
+// against the memory limit before it is made).
 class MeshWriter {
  public:
+  explicit MeshWriter(bool count_only = false) : count_only_(count_only) {}
   std::string bytes;
-  void number(uint64_t v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  uint64_t size = 0;
+  void put(const void* p, size_t n) {
+    size += n;
+    if (!count_only_) bytes.append(static_cast<const char*>(p), n);
+  }
+  void number(uint64_t v) { put(&v, sizeof v); }
   void text(const std::string& t) {
     number(t.size());
-    bytes += t;
+    put(t.data(), t.size());
   }
   template <class T>
   void values(const std::vector<T>& v) {
     number(v.size());
-    bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    put(v.data(), v.size() * sizeof(T));
   }
   void arrays(const std::vector<DataArray>& list) {
     number(list.size());
@@ -729,6 +754,9 @@ class MeshWriter {
     number(m.warnings.size());
     for (const std::string& w : m.warnings) text(w);
   }
+
+ private:
+  bool count_only_;
 };
 
 // Reads what MeshWriter wrote, checking every size against the bytes left
@@ -830,38 +858,76 @@ CellMesh read_in_a_child(const std::string& path, const LoadOptions& options) {
     for (const int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
     const int devnull = ::open("/dev/null", O_WRONLY);
     if (devnull >= 0) ::dup2(devnull, STDERR_FILENO);
+    // Every message is its length, then 'M' and the mesh or 'E' and an error.
+    auto send = [&](char kind, std::string_view payload) {
+      const uint64_t length = payload.size() + 1;
+      write_all(pipe_fds[1], std::string_view(reinterpret_cast<const char*>(&length), sizeof length));
+      write_all(pipe_fds[1], std::string_view(&kind, 1));
+      write_all(pipe_fds[1], payload);
+    };
     int code = 0;
     try {
+      const CellMesh mesh = read_checked(path, options);
+      // The message holds the mesh once more (this process's limit is the
+      // read's: it was forked with it).
+      MeshWriter size(true);
+      size.mesh(mesh);
+      memory::charge(path, size.size, "the mesh once more, to send it from the process that read the HDF5 file");
       MeshWriter out;
-      out.bytes = "M";
-      out.mesh(read_checked(path, options));
-      write_all(pipe_fds[1], out.bytes);
+      out.bytes.reserve(size.size);
+      out.mesh(mesh);
+      send('M', out.bytes);
     } catch (const Error& e) {
-      write_all(pipe_fds[1], std::string("E") + e.what());
+      send('E', e.what());
+    } catch (const std::bad_alloc&) {
+      send('E', path + ": out of memory while reading (the limit is " + memory::format_bytes(memory::read_bytes_used() + memory::read_bytes_left()) + ")");
     } catch (...) {
       code = 3;
     }
     ::_exit(code);
   }
   ::close(pipe_fds[1]);
+  // The message's length first: what it takes here is counted before it is
+  // read (and again for the mesh made from it).
   std::string message;
+  std::optional<memory::TemporaryCharge> message_room;
+  uint64_t length = 0;
+  size_t have = 0;
   char buffer[65536];
   for (;;) {
     const ssize_t n = ::read(pipe_fds[0], buffer, sizeof buffer);
-    if (n > 0) message.append(buffer, size_t(n));
-    else if (n == 0 || errno != EINTR) break;
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    size_t at = 0;
+    while (have < sizeof length && at < size_t(n)) reinterpret_cast<char*>(&length)[have++] = buffer[at++];
+    if (have == sizeof length && !message_room) {
+      try {
+        message_room.emplace(path, length, "the mesh the process that read the HDF5 file sends");
+        message.reserve(length);
+      } catch (...) {
+        ::close(pipe_fds[0]);  // the child stops on a broken pipe
+        ::waitpid(child, nullptr, 0);
+        throw;
+      }
+    }
+    message.append(buffer + at, size_t(n) - at);
   }
   ::close(pipe_fds[0]);
   int status = 0;
   while (::waitpid(child, &status, 0) < 0)
     if (errno != EINTR) fail(path, "lost the process that read the HDF5 file");
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || message.empty())
+  // Killed (the system's out-of-memory killer sends SIGKILL): not the file's fault.
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+    fail(path, "the process that read this HDF5 file was killed (signal 9), most likely because the system ran out of "
+               "memory (try a lower --max-memory)");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || message.empty() || message.size() != length)
     fail(path, "the HDF5 library failed on this file (" +
                    (WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
                                         : "exit status " + std::to_string(WEXITSTATUS(status))) +
                    "): it is corrupt");
   if (message[0] == 'E') throw Error(message.substr(1));
   if (message[0] != 'M') fail(path, "the process that read this HDF5 file sent nonsense: the file is corrupt");
+  memory::charge(path, message.size(), "the mesh the process that read the HDF5 file sent");
   CellMesh mesh = MeshReader(path, std::string_view(message).substr(1)).mesh();
   mesh.source = path;
   mesh.format = "Exodus II";

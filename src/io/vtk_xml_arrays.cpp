@@ -9,6 +9,8 @@
 // padding) or together with the data; the stream below decodes both.
 #include "io/vtk_xml_arrays.hpp"
 
+#include "memory/memory_limit.hpp"
+
 extern "C" {  // a C library whose header does not say so
 #include <b64/cdecode.h>
 }
@@ -18,11 +20,15 @@ extern "C" {  // a C library whose header does not say so
 #include <memory>
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
 #include <charconv>
 #include <climits>
+#include <limits>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -294,8 +300,10 @@ uint64_t max_expansion(Compressor c) {
   }
 }
 
+// `lzma_memory`: what the LZMA decoder may allocate (its dictionary, whose
+// size the stream declares).
 void decompress_block(const ArrayRef& a, Compressor c, uint64_t block, const uint8_t* in, size_t in_size,
-                      uint8_t* out, size_t out_size) {
+                      uint8_t* out, size_t out_size, uint64_t lzma_memory) {
   const std::string where = "the " + std::string(compressor_name(c)) + " block " + str(block);
   switch (c) {
     case Compressor::zlib: {
@@ -323,11 +331,13 @@ void decompress_block(const ArrayRef& a, Compressor c, uint64_t block, const uin
       return;
     }
     case Compressor::lzma: {
-      uint64_t memlimit = uint64_t(256) << 20;  // VTK's presets need at most 65 MiB
+      uint64_t memlimit = std::max<uint64_t>(lzma_memory, 1);
       size_t in_pos = 0, out_pos = 0;
       const lzma_ret rc = lzma_stream_buffer_decode(&memlimit, 0, nullptr, in, &in_pos, in_size, out, &out_pos, out_size);
-      if (rc != LZMA_OK || out_pos != out_size)
-        fail(a, where + " is corrupt" + (rc == LZMA_MEMLIMIT_ERROR ? " (it needs more than 256 MiB to decode)" : ""));
+      if (rc == LZMA_MEMLIMIT_ERROR)
+        fail(a, where + " needs more than " + memory::format_bytes(lzma_memory) +
+                    " to decode (its dictionary), more than the memory limit leaves");
+      if (rc != LZMA_OK || out_pos != out_size) fail(a, where + " is corrupt");
       return;
     }
     default: fail(a, "no compressor");
@@ -369,7 +379,16 @@ void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in,
   // than the block size, so the buffer is sized by what is really there.
   const uint64_t unit = std::min(block_size, total);
   const uint64_t batch = nblocks == 0 ? 1 : std::clamp<uint64_t>((uint64_t(4) << 20) / std::max<uint64_t>(unit, 1), 1, nblocks);
+  // The block size is the file's: a block of gigabytes is counted first.
+  const memory::TemporaryCharge buffers(a.what, (in.raw() ? 1 : 2) * batch * unit,
+                                        "the decompressed blocks (" + str(unit) + " bytes each)");
   std::vector<uint8_t> out(static_cast<size_t>(batch * unit)), packed;
+  // Each block decoded at once may take its own LZMA dictionary: VTK's
+  // presets need at most 65 MiB, a file may ask for more.
+  const uint64_t decoders = std::min<uint64_t>(batch, uint64_t(std::max(1, tbb::this_task_arena::max_concurrency())));
+  const uint64_t lzma_memory = std::min<uint64_t>(uint64_t(256) << 20, memory::read_bytes_left() / decoders);
+  const memory::TemporaryCharge dictionaries(
+      a.what, e.compressor == Compressor::lzma ? decoders * lzma_memory : 0, "the LZMA decoders");
   std::vector<const uint8_t*> src(static_cast<size_t>(batch));
   for (uint64_t b0 = 0; b0 < nblocks; b0 += batch) {
     const uint64_t b1 = std::min(nblocks, b0 + batch);
@@ -388,7 +407,8 @@ void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in,
     }
     auto one = [&](uint64_t b) {
       const size_t out_size = size_t(b + 1 == nblocks ? last : block_size);
-      decompress_block(a, e.compressor, b, src[b - b0], size_t(sizes[b]), out.data() + (b - b0) * unit, out_size);
+      decompress_block(a, e.compressor, b, src[b - b0], size_t(sizes[b]), out.data() + (b - b0) * unit, out_size,
+                       lzma_memory);
     };
     if (b1 - b0 == 1) one(b0);
     else tbb::parallel_for(b0, b1, one);
@@ -407,6 +427,10 @@ void decode_ascii(const ArrayRef& a, uint64_t expected, const std::function<void
   const bool real = a.type == ScalarType::f32 || a.type == ScalarType::f64;
   const bool unsigned64 = a.type == ScalarType::u64;
   const ScalarType out_type = real ? ScalarType::f64 : unsigned64 ? ScalarType::u64 : ScalarType::i64;
+  // The largest magnitude the array's type holds: values beyond it (and
+  // infinities) are refused, NaN is left to the array's users.
+  const double max_real = a.type == ScalarType::f32 ? double(std::numeric_limits<float>::max())
+                                                    : std::numeric_limits<double>::max();
   constexpr size_t kChunk = 4096;
   union {
     double f[kChunk];
@@ -434,7 +458,17 @@ void decode_ascii(const ArrayRef& a, uint64_t expected, const std::function<void
     std::from_chars_result r;
     if (real) {
       r = std::from_chars(p, q, buf.f[filled]);
-      if (r.ec == std::errc::result_out_of_range) r.ec = std::errc(), r.ptr = q, buf.f[filled] = 0;  // denormals
+      if (r.ec == std::errc::result_out_of_range && r.ptr == q) {
+        // Too small (subnormal or below): its nearest double, as strtod
+        // gives it. Too large: refused, like the other readers do (read as
+        // 0 it would be a silently wrong value).
+        const std::string token(p, q);
+        r.ec = std::errc(), buf.f[filled] = std::strtod(token.c_str(), nullptr);
+      }
+      if (r.ec == std::errc() && r.ptr == q && !(std::abs(buf.f[filled]) <= max_real) && !std::isnan(buf.f[filled]))
+        fail(a, "ascii value " + str(count) + " \"" + std::string(p, size_t(std::min<ptrdiff_t>(q - p, 40))) +
+                    "\" is out of the range of " + scalar_name(a.type) + " (its magnitude is above " +
+                    (a.type == ScalarType::f32 ? "3.4e38" : "1.8e308") + ")");
     } else if (unsigned64) {
       r = std::from_chars(p, q, buf.u[filled]);
     } else {

@@ -165,6 +165,14 @@ void reserve_for(std::vector<T>& v, size_t n) {
   if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
+// reserve_for an array the file sizes, counted against the read's memory
+// limit first (memory::charge): `what` names the file and the array.
+template <class T>
+void reserve_counted(const std::string& what, std::vector<T>& v, size_t n) {
+  memory::charge(what, uint64_t(n) * sizeof(T), std::to_string(n) + " values");
+  reserve_for(v, n);
+}
+
 // Appends conv(0) .. conv(n-1) through a small buffer that stays in cache.
 template <class T, class Conv>
 void append_converted(std::vector<T>& dst, size_t n, Conv&& conv) {
@@ -248,6 +256,7 @@ void read_points(const XmlFile& f, pugi::xml_node points, uint64_t npoints, cons
   decode_into(
       f, a, 3 * npoints,
       [&] {
+        memory::charge(a.what, 24 * npoints, std::to_string(npoints) + " points");
         reserve_for(m.x, npoints);
         reserve_for(m.y, npoints);
         reserve_for(m.z, npoints);
@@ -293,7 +302,11 @@ void read_data_arrays(const XmlFile& f, pugi::xml_node data, uint64_t tuples, co
     arr.components = int(nc);
     const ArrayRef a = array_ref(f, da, what, *t);
     try {
-      decode_into(f, a, tuples * uint64_t(nc), [&] { reserve_for(arr.values, tuples * uint64_t(nc)); },
+      decode_into(f, a, tuples * uint64_t(nc), [&] {
+                    memory::charge(a.what, tuples * uint64_t(nc) * sizeof(double),
+                                   std::to_string(tuples) + " tuples of " + std::to_string(nc) + " components");
+                    reserve_for(arr.values, tuples * uint64_t(nc));
+                  },
                   [&](uint64_t, const auto* v, size_t n) {
                     append_converted(arr.values, n, [&](size_t k) { return double(v[k]); });
                   });
@@ -315,8 +328,28 @@ void take_active_scalars(pugi::xml_node data, const std::vector<DataArray>& arra
     if (a.name == name) m.active_scalars = name;
 }
 
+// What a PointData or CellData element's numeric arrays take as doubles,
+// by their declared component counts (saturating: counts are the file's).
+uint64_t declared_bytes(pugi::xml_node data, uint64_t tuples) {
+  uint64_t total = 0;
+  for (pugi::xml_node da : data.children("DataArray")) {
+    if (!io::vtkxml::parse_scalar_type(da.attribute("type").as_string())) continue;
+    const uint64_t nc = uint64_t(std::clamp<long long>(da.attribute("NumberOfComponents").as_llong(1), 1, 1 << 16));
+    const uint64_t bytes = tuples > (UINT64_MAX / 8) / nc ? UINT64_MAX : tuples * nc * 8;
+    total = bytes > UINT64_MAX - total ? UINT64_MAX : total + bytes;
+  }
+  return total;
+}
+
 void read_piece_data(const XmlFile& f, pugi::xml_node piece, uint64_t npoints, uint64_t ncells,
                      const std::string& where, CellMesh& m) {
+  // All arrays together first, from their declarations, so that a file whose
+  // arrays do not fit is refused before any of them is decoded. (Each is
+  // counted again as it is allocated.)
+  const pugi::xml_node pd = piece.child("PointData"), cd = piece.child("CellData");
+  const uint64_t declared = declared_bytes(pd, npoints);
+  const uint64_t all = declared > UINT64_MAX - declared_bytes(cd, ncells) ? UINT64_MAX : declared + declared_bytes(cd, ncells);
+  memory::check_room(f.path + ": " + where, all, "its point and cell arrays as declared");
   read_data_arrays(f, piece.child("PointData"), npoints, where, m.point_data, m);
   read_data_arrays(f, piece.child("CellData"), ncells, where, m.cell_data, m);
   take_active_scalars(piece.child("PointData"), m.point_data, m);
@@ -340,7 +373,7 @@ void read_polyhedra(const XmlFile& f, pugi::xml_node cells, uint64_t npoints, co
   const size_t ncells = m.types.size();
   const ArrayRef fa = structural_array(f, fo_node, "DataArray \"faceoffsets\" of " + where, 1);
   std::vector<int64_t> ends;
-  decode_into(f, fa, ncells, [&] { ends.resize(ncells); }, [&](uint64_t first, const auto* v, size_t n) {
+  decode_into(f, fa, ncells, [&] { memory::charge(fa.what, 8 * ncells, "the face offsets"); ends.resize(ncells); }, [&](uint64_t first, const auto* v, size_t n) {
     for (size_t k = 0; k < n; ++k) ends[first + k] = checked_integer(fa, v[k], first + k, -1, int64_t(1) << 48);
   });
   int64_t total = 0;
@@ -351,7 +384,7 @@ void read_polyhedra(const XmlFile& f, pugi::xml_node cells, uint64_t npoints, co
   }
   const ArrayRef aa = structural_array(f, faces_node, "DataArray \"faces\" of " + where, 1);
   std::vector<int64_t> stream;
-  decode_into(f, aa, uint64_t(total), [&] { stream.resize(size_t(total)); }, [&](uint64_t first, const auto* v, size_t n) {
+  decode_into(f, aa, uint64_t(total), [&] { memory::charge(aa.what, 8 * uint64_t(total), "the face stream"); stream.resize(size_t(total)); }, [&](uint64_t first, const auto* v, size_t n) {
     for (size_t k = 0; k < n; ++k) stream[first + k] = checked_integer(aa, v[k], first + k, 0, int64_t(UINT32_MAX));
   });
   m.face_offsets.assign(1, 0);
@@ -397,7 +430,7 @@ void read_cells_element(const XmlFile& f, pugi::xml_node cells, uint64_t npoints
     f.fail(where + ": <Cells> needs DataArrays named connectivity, offsets and types");
 
   const ArrayRef oa = structural_array(f, off_node, "DataArray \"offsets\" of " + where, 1);
-  decode_into(f, oa, ncells, [&] { reserve_for(m.offsets, ncells + 1); }, [&](uint64_t first, const auto* v, size_t n) {
+  decode_into(f, oa, ncells, [&] { reserve_counted(oa.what, m.offsets, ncells + 1); }, [&](uint64_t first, const auto* v, size_t n) {
     append_converted(m.offsets, n, [&](size_t k) {
       return uint64_t(checked_integer(oa, v[k], first + k, 0, int64_t(1) << 48));
     });
@@ -406,7 +439,7 @@ void read_cells_element(const XmlFile& f, pugi::xml_node cells, uint64_t npoints
     if (m.offsets[c + 1] < m.offsets[c]) f.fail(where + ": offsets decrease at cell " + str(c));
 
   const ArrayRef ta = structural_array(f, types_node, "DataArray \"types\" of " + where, 1);
-  decode_into(f, ta, ncells, [&] { reserve_for(m.types, ncells); }, [&](uint64_t first, const auto* v, size_t n) {
+  decode_into(f, ta, ncells, [&] { reserve_counted(ta.what, m.types, ncells); }, [&](uint64_t first, const auto* v, size_t n) {
     append_converted(m.types, n, [&](size_t k) {
       const int64_t t = checked_integer(ta, v[k], first + k, 0, 255);
       if (cell_dimension(int(t)) < 0)
@@ -419,7 +452,7 @@ void read_cells_element(const XmlFile& f, pugi::xml_node cells, uint64_t npoints
   const uint64_t nconn = m.offsets.back();
   if (npoints == 0 && nconn > 0) f.fail(where + ": the cells name points, but there are none");
   const int64_t max_id = int64_t(npoints) - 1;
-  decode_into(f, ca, nconn, [&] { reserve_for(m.connectivity, nconn); }, [&](uint64_t first, const auto* v, size_t n) {
+  decode_into(f, ca, nconn, [&] { reserve_counted(ca.what, m.connectivity, nconn); }, [&](uint64_t first, const auto* v, size_t n) {
     using T = std::decay_t<decltype(v[0])>;
     if constexpr (std::is_floating_point_v<T>) {
       append_converted(m.connectivity, n, [&](size_t k) { return uint32_t(checked_integer(ca, v[k], first + k, 0, max_id)); });
@@ -508,13 +541,14 @@ void read_rectilinear_points(const XmlFile& f, pugi::xml_node piece, const Exten
     const ArrayRef r = structural_array(f, da, "DataArray " + in_quotes(da.attribute("Name").as_string("coordinates")) + " of " + where, 1);
     const uint64_t n = uint64_t(x.dim(a));
     std::vector<double>& out = axis[a];
-    decode_into(f, r, n, [&] { out.resize(n); }, [&](uint64_t first, const auto* v, size_t k) {
+    decode_into(f, r, n, [&] { memory::charge(r.what, 8 * n, "the coordinates"); out.resize(n); }, [&](uint64_t first, const auto* v, size_t k) {
       for (size_t i = 0; i < k; ++i) out[first + i] = double(v[i]);
     });
     ++a;
   }
   if (a != 3) f.fail(where + ": <Coordinates> needs 3 DataArrays, it has " + std::to_string(a));
   const size_t ni = axis[0].size(), nj = axis[1].size(), nk = axis[2].size();
+  memory::charge(f.path + ": " + where, 24 * uint64_t(ni * nj * nk), "the points of the grid");
   m.x.resize(ni * nj * nk);
   m.y.resize(m.x.size());
   m.z.resize(m.x.size());
@@ -530,6 +564,7 @@ void image_points(const XmlFile& f, pugi::xml_node grid, const Extent& x, const 
   if (grid.attribute("Spacing")) spacing = numbers_attribute<double>(f, grid, "Spacing", 3, where);
   if (grid.attribute("Direction")) dir = numbers_attribute<double>(f, grid, "Direction", 9, where);
   const size_t n = size_t(x.dim(0)) * size_t(x.dim(1)) * size_t(x.dim(2));
+  memory::charge(f.path + ": " + where, 24 * uint64_t(n), "the points of the image");
   m.x.resize(n);
   m.y.resize(n);
   m.z.resize(n);

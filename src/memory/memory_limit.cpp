@@ -1,5 +1,6 @@
 #include "memory/memory_limit.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -11,7 +12,7 @@ namespace tetcast::memory {
 
 namespace {
 
-thread_local uint64_t t_read_limit = 0;
+thread_local ReadLimitScope* t_read = nullptr;
 
 // Saturating arithmetic: header counts can be anything up to 2^64.
 uint64_t add(uint64_t a, uint64_t b) { return a > UINT64_MAX - b ? UINT64_MAX : a + b; }
@@ -71,8 +72,11 @@ uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity) {
   return add(add(cells_read, tet_bytes), point_bytes);
 }
 
-ReadLimitScope::ReadLimitScope(uint64_t limit) : previous_(t_read_limit) { t_read_limit = limit; }
-ReadLimitScope::~ReadLimitScope() { t_read_limit = previous_; }
+ReadLimitScope::ReadLimitScope(uint64_t limit)
+    : limit_(effective_limit(limit)), given_(limit != 0), previous_(t_read) {
+  t_read = this;
+}
+ReadLimitScope::~ReadLimitScope() { t_read = previous_; }
 
 void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity) {
   const uint64_t estimate = mesh_estimate(points, cells, connectivity);
@@ -80,7 +84,34 @@ void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64
           "the header declares " + std::to_string(points) + " points" +
               (cells ? " and " + std::to_string(cells) + " cells" : std::string()) +
               ": the cells as read, their tetrahedra with neighbours and the point arrays",
-          t_read_limit);
+          t_read && t_read->given() ? t_read->limit() : 0);
 }
+
+void ReadLimitScope::charge(const std::string& what, uint64_t bytes, const std::string& why) {
+  const uint64_t total = add(used_, bytes);
+  if (total > limit_)
+    throw Error(what + ": needs about " + format_bytes(total) + " (" + why + ": " + format_bytes(bytes) +
+                (used_ ? ", besides " + format_bytes(used_) + " the read has taken so far" : std::string()) +
+                "); the limit is " + format_bytes(limit_) +
+                (given_ ? " (max memory)" : " (the memory this machine has available)"));
+  used_ = total;
+}
+
+void charge(const std::string& what, uint64_t bytes, const std::string& why) {
+  if (t_read) t_read->charge(what, bytes, why);
+  else require(what, bytes, why, 0);
+}
+
+void release(uint64_t bytes) {
+  if (t_read) t_read->release(bytes);
+}
+
+void check_room(const std::string& what, uint64_t bytes, const std::string& why) {
+  charge(what, bytes, why);
+  release(bytes);
+}
+
+uint64_t read_bytes_used() { return t_read ? t_read->used() : 0; }
+uint64_t read_bytes_left() { return t_read ? t_read->left() : effective_limit(0); }
 
 }  // namespace tetcast::memory

@@ -28,9 +28,11 @@ void require(const std::string& what, uint64_t estimate, const std::string& why,
 // arrays (structured: cells come from the grid, connectivity is implicit).
 uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity);
 
-// The limit of the read in progress on this thread (read_cells sets it from
-// LoadOptions::max_memory for the time of the read, so that every reader can
-// check its header's counts without a new parameter).
+// The read in progress on this thread (read_cells opens one for the time of
+// the read, so that every reader can count what it allocates without a new
+// parameter): its limit, fixed when the read starts (LoadOptions::max_memory,
+// else what the machine has available then), and the bytes its arrays have
+// taken so far. Scopes nest; a forked child keeps its parent's.
 class ReadLimitScope {
  public:
   explicit ReadLimitScope(uint64_t limit);
@@ -38,12 +40,53 @@ class ReadLimitScope {
   ReadLimitScope(const ReadLimitScope&) = delete;
   ReadLimitScope& operator=(const ReadLimitScope&) = delete;
 
+  uint64_t limit() const { return limit_; }
+  bool given() const { return given_; }
+  uint64_t used() const { return used_; }
+  uint64_t left() const { return limit_ - (used_ < limit_ ? used_ : limit_); }
+  void charge(const std::string& what, uint64_t bytes, const std::string& why);
+  void release(uint64_t bytes) { used_ -= bytes < used_ ? bytes : used_; }
+
  private:
-  uint64_t previous_;
+  uint64_t limit_;
+  bool given_;  // the limit was given (max memory), not the machine's
+  uint64_t used_ = 0;
+  ReadLimitScope* previous_;
 };
 
 // For the readers: refuses the file when the counts its header declares
 // need more than the read's limit. Returns quietly otherwise.
 void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity);
+
+// For the readers, before allocating an array, a decompressed block or any
+// buffer whose size the file decides: counts `bytes` against the read's
+// limit together with everything counted before, and throws
+// Error("WHAT: needs about X (WHY, besides Y taken so far); the limit is Z
+// (...)") when the sum is above it. `what` names the file (and the array).
+// Without a read in progress, `bytes` alone is checked.
+void charge(const std::string& what, uint64_t bytes, const std::string& why);
+// Gives back what charge() counted, for a buffer that is freed.
+void release(uint64_t bytes);
+// charge() and release() at once: whether `bytes` more would still fit.
+void check_room(const std::string& what, uint64_t bytes, const std::string& why);
+
+// charge() for a temporary buffer, released when the scope ends.
+class TemporaryCharge {
+ public:
+  TemporaryCharge(const std::string& what, uint64_t bytes, const std::string& why) : bytes_(bytes) {
+    charge(what, bytes, why);
+  }
+  ~TemporaryCharge() { release(bytes_); }
+  TemporaryCharge(const TemporaryCharge&) = delete;
+  TemporaryCharge& operator=(const TemporaryCharge&) = delete;
+
+ private:
+  uint64_t bytes_;
+};
+
+// The bytes the read in progress has counted so far (0 without one), and
+// what its limit leaves (the machine's available memory without one).
+uint64_t read_bytes_used();
+uint64_t read_bytes_left();
 
 }  // namespace tetcast::memory
