@@ -474,9 +474,11 @@ void write_text_file(const std::string& path, const std::string& text) {
 int run_info(const MeshArgs& m) {
   LoadedMesh lm = load_and_prepare(m, 0);
   const PreparedMesh& pm = *lm.prepared;
-  // Memory at render time for the default view and size (512^2).
-  std::cout << info_json(mesh_info(pm), frame_bytes(pm, RenderOptions{}),
-                         origin_json(lm));
+  // Memory at render time for the default view and size (512^2), measured
+  // under the same --max-memory.
+  RenderOptions default_view;
+  default_view.max_memory = m.max_memory_bytes();
+  std::cout << info_json(mesh_info(pm), frame_bytes(pm, default_view), origin_json(lm));
   return 0;
 }
 

@@ -183,6 +183,53 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
   return ends;
 }
 
+// The frame's memory, estimated before anything is allocated: the image
+// (and output depth), the list offsets (one per slot) with about one entry
+// per pixel (the room the lists leave unused is never paged in), and the
+// projected points with their scalars. `entries`: with the one entry per
+// pixel (else without any).
+uint64_t frame_estimate(const PreparedMesh& pm, const RenderOptions& opt, bool entries) {
+  const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
+  // (+1: binning's cursors and rooms, at most 16 blocks x 12 bytes per
+  // 256-pixel tile)
+  const uint64_t per_pixel = 16 + (entries ? sizeof(PixelEntry) : 0) + 1 + (opt.depth_opacity ? 4 : 0);
+  // The offsets are per list slot: whole tiles.
+  auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
+  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
+  const uint64_t points = pm.mesh.point_count();
+  return (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
+}
+
+void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
+  const uint64_t points = pm.mesh.point_count();
+  memory::require("render", frame_estimate(pm, opt, true),
+                  "a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+                      " image, its pixel lists and " + std::to_string(points) + " projected points",
+                  opt.max_memory);
+}
+
+// The entries the pixel lists may have: what the limit leaves beside the
+// rest of the frame. Visibility stops at that many (PixelListsTooLarge)
+// before writing more, so the lists of a mesh whose faces overlap
+// thousands of times are refused within the limit, not after it.
+uint64_t entry_budget(const PreparedMesh& pm, const RenderOptions& opt) {
+  const uint64_t limit = memory::effective_limit(opt.max_memory);
+  const uint64_t rest = frame_estimate(pm, opt, false);
+  return limit > rest ? (limit - rest) / sizeof(PixelEntry) : 0;
+}
+
+// The Error for lists beyond the budget, naming the mesh and the memory.
+Error lists_too_large(const PreparedMesh& pm, const RenderOptions& opt, const PixelListsTooLarge& e) {
+  const uint64_t limit = memory::effective_limit(opt.max_memory);
+  return Error(pm.mesh.source + ": render: needs more than " +
+               memory::format_bytes(frame_estimate(pm, opt, false) + e.entries * sizeof(PixelEntry)) + " (a " +
+               std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+               " image whose pixel lists have more than " + std::to_string(e.max_entries) +
+               " entries: the rays cross that many boundary faces, as where many cells overlap); the limit is " +
+               memory::format_bytes(limit) +
+               (opt.max_memory ? " (max memory)" : " (the memory this machine has available)"));
+}
+
 // Prep.II and visibility of one frame: float screen points for the packet
 // kernels, double for the scalar path (kernels null). The near zone's
 // boundary faces are left out of the lists.
@@ -203,15 +250,15 @@ struct FrameData {
 template <class T>
 void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarRange& range,
                    const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
-                   RenderStats* timing = nullptr) {
+                   uint64_t max_entries, RenderStats* timing = nullptr) {
   auto t = Clock::now();
   transform_points(pm.mesh, frame, range.lo, range.hi, out.screen);
   if (timing) timing->prep2_s = seconds_since(t);
   t = Clock::now();
   if constexpr (std::is_same_v<T, float>)
-    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists, zone.before_near);
+    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists, zone.before_near, max_entries);
   else
-    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists, zone.before_near);
+    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists, zone.before_near, max_entries);
   if (timing) timing->visibility_s = seconds_since(t);
 }
 
@@ -370,8 +417,10 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
     // The reference path from the start: double screen points and their
     // own pixel lists (the float lists can disagree exactly where the
     // packet walk gave up).
+    // (Its lists come beside the float ones: the budget is what those left.)
     FrameData<double> redo_frame;
-    prepare_frame(pm, frame, range, nullptr, zone, redo_frame);
+    const uint64_t budget = entry_budget(pm, opt);
+    prepare_frame(pm, frame, range, nullptr, zone, redo_frame, budget > lists.used ? budget - lists.used : 0);
     auto wanted = [&](int i, int j) { return redo[size_t(j) * grid.width + i] != 0; };
     cast_scalar(pm, redo_frame.screen, redo_frame.lists, opt, frame, ends, wanted, image, stats, depth,
                 lost_pixels);
@@ -709,49 +758,7 @@ bool FrameBuffers::release() {
   return true;
 }
 
-uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
-  check_options(opt);
-  const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
-  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  uint64_t bytes = 0;
-  make_arena(opt.threads).execute([&] {
-    const NearZone zone = build_near_zone(pm, frame);
-    auto measure = [&](auto& data) {
-      prepare_frame(pm, frame, scalar_range(pm, opt), kernels, zone, data);
-      bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
-    };
-    if (kernels) {
-      FrameData<float> data;
-      measure(data);
-    } else {
-      FrameData<double> data;
-      measure(data);
-    }
-  });
-  return bytes;
-}
-
 namespace {
-
-// The frame's memory, estimated before anything is allocated: the image
-// (and output depth), the list offsets (one per slot) with about one entry
-// per pixel (the room the lists leave unused is never paged in), and the
-// projected points with their scalars.
-void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
-  const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
-  // (+1: binning's cursors and rooms, at most 16 blocks x 12 bytes per
-  // 256-pixel tile)
-  const uint64_t per_pixel = 16 + sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
-  // The offsets are per list slot: whole tiles.
-  auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
-  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
-  const uint64_t points = pm.mesh.point_count();
-  const uint64_t estimate = (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
-  memory::require("render", estimate,
-                  "a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
-                      " image, its pixel lists and " + std::to_string(points) + " projected points",
-                  opt.max_memory);
-}
 
 RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse);
 
@@ -766,6 +773,8 @@ RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, Fr
   // not allocate, the mesh stays as it was for the next call.
   try {
     return render_frame(pm, opt, reuse);
+  } catch (const PixelListsTooLarge& e) {
+    throw lists_too_large(pm, opt, e);
   } catch (const std::bad_alloc&) {
     throw Error("render: out of memory for a " + std::to_string(opt.camera.width) + " x " +
                 std::to_string(opt.camera.height) + " frame");
@@ -776,6 +785,37 @@ RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, Fr
 }
 
 }  // namespace
+
+uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
+  check_options(opt);
+  check_frame_memory(pm, opt);
+  const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
+  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  uint64_t bytes = 0;
+  // The frame's lists are built to be measured: the same limits as a render.
+  try {
+    make_arena(opt.threads).execute([&] {
+      const NearZone zone = build_near_zone(pm, frame);
+      auto measure = [&](auto& data) {
+        prepare_frame(pm, frame, scalar_range(pm, opt), kernels, zone, data, entry_budget(pm, opt));
+        bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
+      };
+      if (kernels) {
+        FrameData<float> data;
+        measure(data);
+      } else {
+        FrameData<double> data;
+        measure(data);
+      }
+    });
+  } catch (const PixelListsTooLarge& e) {
+    throw lists_too_large(pm, opt, e);
+  } catch (const std::bad_alloc&) {
+    throw Error(pm.mesh.source + ": out of memory for the pixel lists of a " + std::to_string(opt.camera.width) +
+                " x " + std::to_string(opt.camera.height) + " frame");
+  }
+  return bytes;
+}
 
 RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) { return render_checked(pm, opt, nullptr); }
 
@@ -813,7 +853,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
     const RayEnds ends = ray_ends(frame, opt);
     const double extra_prep2 = seconds_since(t2);
     auto run = [&](auto& data, auto&& cast) {
-      prepare_frame(pm, frame, range, kernels, zone, data, &st);
+      prepare_frame(pm, frame, range, kernels, zone, data, entry_budget(pm, opt), &st);
       st.prep2_s += extra_prep2;
       const auto t = Clock::now();
       cast(data);

@@ -1,6 +1,7 @@
 #include "visibility/visibility.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -8,6 +9,7 @@
 #include <numeric>
 #include <string>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "render/prepared_mesh.hpp"
@@ -190,11 +192,14 @@ void sort_by_depth(PixelEntry* first, PixelEntry* last) {
   }
 }
 
-// A thread's room for one tile's hits as the tests find them, reused from
-// tile to tile (so it stays in cache) and frame to frame (kept for the
-// thread's lifetime: made afresh each frame, its pages were faulted in by
-// both threads at once, and Blunt Fin's lists took 1.17 ms instead of 1.09
-// to build on two threads), grown without being filled first.
+// A thread's room for one batch of a tile's hits as the tests find them,
+// reused from tile to tile (so it stays in cache) and frame to frame (kept
+// for the thread's lifetime: made afresh each frame, its pages were faulted
+// in by both threads at once, and Blunt Fin's lists took 1.17 ms instead of
+// 1.09 to build on two threads), grown without being filled first. A batch
+// has room for at most kBatchRoom hits, so the scratch stays small however
+// many faces overlap in one tile.
+constexpr uint64_t kBatchRoom = uint64_t(1) << 16;
 struct HitScratch {
   std::unique_ptr<PixelEntry[]> entries;
   std::unique_ptr<uint16_t[]> pixels;
@@ -207,38 +212,100 @@ struct HitScratch {
   }
 };
 
-// One tile's lists, written at `out`: the hits in the order found, put in
-// pixel order by a counting sort (which keeps the order found within a
-// pixel), then each pixel's list sorted by depth. `offset` gets the tile's
-// kTileSlots offsets, from `first` (the index of out[0]). Returns the
-// number of entries.
-template <class TileHits, class T>
-uint32_t tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
-                    HitScratch& scratch, uint64_t room, PixelEntry* out, uint32_t first, uint32_t* offset) {
-  scratch.reserve(room + simd::kTileHitSlack);
-  const uint32_t found = tile_hits(sp, tile, scratch.entries.get(), scratch.pixels.get());
-  uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
-  for (uint32_t n = 0; n < found; ++n) ++hits[scratch.pixels[n]];
-  uint32_t end = 0;
-  for (int local = 0; local < simd::kTilePixels; ++local) {
-    offset[local] = first + end;
-    cursor[local] = end;
-    end += hits[local];
+// The entry array and what the tiles have claimed of it: a tile claims its
+// range once it knows its hits, so nothing is written beyond `capacity`.
+struct EntryClaims {
+  PixelEntry* entries;
+  uint64_t capacity;     // entries the array has
+  uint64_t max_entries;  // the caller's limit (capacity is at most this)
+  std::atomic<uint64_t> claimed{0};
+
+  uint32_t claim(uint32_t n) {
+    const uint64_t first = claimed.fetch_add(n);
+    if (first + n > capacity) {
+      if (first + n > max_entries) throw PixelListsTooLarge(first + n, max_entries);
+      throw Error("visibility: the pixel lists have more than 2^32 entries; render a smaller image");
+    }
+    return uint32_t(first);
   }
-  offset[simd::kTilePixels] = first + end;
-  for (uint32_t n = 0; n < found; ++n) out[cursor[scratch.pixels[n]]++] = scratch.entries[n];
+};
+
+// A tile's items cut into batches of at most kBatchRoom pixel centres: the
+// items [ends[b-1], ends[b]).
+void cut_batches(const simd::VisibilityTile& tile, std::vector<uint32_t>& ends) {
+  ends.clear();
+  uint64_t room = 0;
+  for (uint32_t n = 0; n < tile.count; ++n) {
+    const uint64_t centres = clipped(tile.candidates[tile.items[n]], tile.rect).centres();
+    if (room + centres > kBatchRoom && n > 0) ends.push_back(n), room = 0;
+    room += centres;
+  }
+  ends.push_back(tile.count);
+}
+
+simd::VisibilityTile batch_of(const simd::VisibilityTile& tile, uint32_t begin, uint32_t end) {
+  return {tile.rect, tile.candidates, tile.items + begin, end - begin};
+}
+
+// One tile's lists: the hits in the order found, put in pixel order by a
+// counting sort (which keeps the order found within a pixel), then each
+// pixel's list sorted by depth. `offset` gets the tile's kTileSlots
+// offsets. A tile with room for more than kBatchRoom hits is tested in
+// batches twice: once to count its hits per pixel, once to place them
+// (the tests are deterministic, so both passes find the same hits).
+template <class TileHits, class T>
+void tile_lists(const ScreenArrays<T>& sp, const simd::VisibilityTile& tile, TileHits& tile_hits,
+                HitScratch& scratch, uint64_t room, EntryClaims& out, uint32_t* offset) {
+  const bool batched = room > kBatchRoom;
+  scratch.reserve(std::min(room, kBatchRoom) + simd::kTileHitSlack);
+  uint32_t hits[simd::kTilePixels] = {}, cursor[simd::kTilePixels];
+  thread_local std::vector<uint32_t> ends;
+  uint32_t found = 0;
+  if (!batched) {
+    found = tile_hits(sp, tile, scratch.entries.get(), scratch.pixels.get());
+    for (uint32_t n = 0; n < found; ++n) ++hits[scratch.pixels[n]];
+  } else {
+    cut_batches(tile, ends);
+    uint32_t begin = 0;
+    for (const uint32_t end : ends) {
+      const uint32_t n = tile_hits(sp, batch_of(tile, begin, end), scratch.entries.get(), scratch.pixels.get());
+      for (uint32_t k = 0; k < n; ++k) ++hits[scratch.pixels[k]];
+      found += n;
+      begin = end;
+    }
+  }
+  const uint32_t first = out.claim(found);
+  PixelEntry* const lists = out.entries + first;
+  uint32_t at = 0;
+  for (int local = 0; local < simd::kTilePixels; ++local) {
+    offset[local] = first + at;
+    cursor[local] = at;
+    at += hits[local];
+  }
+  offset[simd::kTilePixels] = first + at;
+  if (!batched) {
+    for (uint32_t n = 0; n < found; ++n) lists[cursor[scratch.pixels[n]]++] = scratch.entries[n];
+  } else {
+    uint32_t begin = 0;
+    for (const uint32_t end : ends) {
+      const uint32_t n = tile_hits(sp, batch_of(tile, begin, end), scratch.entries.get(), scratch.pixels.get());
+      for (uint32_t k = 0; k < n; ++k) lists[cursor[scratch.pixels[k]]++] = scratch.entries[k];
+      begin = end;
+    }
+  }
   for (int local = 0; local < simd::kTilePixels; ++local)
-    if (hits[local] > 1) sort_by_depth(out + cursor[local] - hits[local], out + cursor[local]);
-  return found;
+    if (hits[local] > 1) sort_by_depth(lists + cursor[local] - hits[local], lists + cursor[local]);
 }
 
 // One pass over the tiles, in parallel, with `tile_hits` doing the
-// point-in-triangle tests. Every tile has room in the entries for the most
-// hits it can have (added up over the tiles first) and writes its lists
-// and offsets there.
+// point-in-triangle tests. The entry array has room for the most hits the
+// tiles can have (added up over the tiles first), or for `max_entries` if
+// that is less; each tile claims its range in it and writes its lists and
+// offsets there.
 template <class T, class TileHits>
 void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, int height,
-                 TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out) {
+                 TileHits&& tile_hits, PixelLists& lists, std::span<const uint8_t> left_out,
+                 uint64_t max_entries) {
   lists.width = width;
   lists.height = height;
   front_candidates(pm, sp, width, height, left_out, lists.candidates);
@@ -250,46 +317,42 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
                                 bins.items.data() + bins.offset[t], bins.offset[t + 1] - bins.offset[t]};
   };
   const std::vector<uint64_t>& room_start = bins.room_start;
-  if (room_start.back() > std::numeric_limits<uint32_t>::max())
-    throw Error("visibility: the pixel lists of a " + std::to_string(width) + " x " + std::to_string(height) +
-                " image would need room for more than 2^32 entries; render a smaller image");
+  const uint64_t capacity = std::min({room_start.back(), max_entries, uint64_t(std::numeric_limits<uint32_t>::max())});
   // Not filled first: only what the tiles write is paged in.
   // (Room kept from an earlier frame is cleared first, so growing it copies
   // nothing and allocates only this frame's room.)
   lists.entries.clear();
-  lists.entries.resize(room_start.back());
+  lists.entries.resize(capacity);
   lists.offset.clear();
   lists.offset.resize(size_t(tiles) * simd::kTileSlots);
 
-  std::vector<uint32_t> used(tiles);
+  EntryClaims claims{lists.entries.data(), capacity, max_entries};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
     thread_local HitScratch scratch;
-    for (int t = range.begin(); t != range.end(); ++t) {
-      const uint32_t first = uint32_t(room_start[t]);
-      used[t] = tile_lists(sp, tile_at(t), tile_hits, scratch, room_start[t + 1] - room_start[t],
-                           lists.entries.data() + first, first, &lists.offset[size_t(t) * simd::kTileSlots]);
-    }
+    for (int t = range.begin(); t != range.end(); ++t)
+      tile_lists(sp, tile_at(t), tile_hits, scratch, room_start[t + 1] - room_start[t], claims,
+                 &lists.offset[size_t(t) * simd::kTileSlots]);
   });
-  lists.used = std::accumulate(used.begin(), used.end(), uint64_t(0));
+  lists.used = claims.claimed.load();
 }
 
 }  // namespace
 
 void build_pixel_lists(const PreparedMesh& pm, const ScreenPoints& sp, int width, int height,
-                       PixelLists& lists, std::span<const uint8_t> left_out) {
-  build_lists(pm, sp, width, height, scalar_tile_hits, lists, left_out);
+                       PixelLists& lists, std::span<const uint8_t> left_out, uint64_t max_entries) {
+  build_lists(pm, sp, width, height, scalar_tile_hits, lists, left_out, max_entries);
 }
 
 void build_pixel_lists(const PreparedMesh& pm, const ScreenPointsF& sp,
                        const simd::PacketKernels& kernels, int width, int height,
-                       PixelLists& lists, std::span<const uint8_t> left_out) {
+                       PixelLists& lists, std::span<const uint8_t> left_out, uint64_t max_entries) {
   const simd::ScreenF screen{sp.x.data(), sp.y.data(), sp.z.data(), sp.s.data()};
   build_lists(pm, sp, width, height,
               [&](const ScreenPointsF&, const simd::VisibilityTile& tile, PixelEntry* entries,
                   uint16_t* pixels) {
                 return kernels.tile_hits(screen, tile, entries, pixels);
               },
-              lists, left_out);
+              lists, left_out, max_entries);
 }
 
 }  // namespace tetcast

@@ -6,10 +6,12 @@
 // one array of entries, so a pixel's list is entries[offset[q] ..
 // offset[q+1]) with q = list_slot(i, j, width): tile by tile (see
 // simd/packet_kernels.hpp). Each tile's lists are one range of `entries`,
-// placed at room reserved for the most hits the tile can have, so tiles are
-// built independently, in parallel; the room a tile does not use is never
-// written (nor, where the memory is fresh, paged in). The lists do not depend on
-// the number of threads.
+// claimed in the entry array once the tile's hits are known, so tiles are
+// built independently, in parallel; the array has room for the most hits
+// the tiles can have (or for what a memory limit allows, if less), and the
+// room not used is never written (nor, where the memory is fresh, paged in).
+// The lists do not depend on the number of threads (where each tile's lists
+// lie in the array does).
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -17,6 +19,7 @@
 #include <vector>
 
 #include "simd/packet_kernels.hpp"
+#include "tetcast/error.hpp"
 #include "view/view_transform.hpp"
 
 namespace tetcast {
@@ -71,6 +74,18 @@ struct PixelLists {
   }
 };
 
+// Thrown when the lists have more entries than `max_entries` allows: the
+// tiles stop claiming room as soon as their hits pass it, so no more than
+// that is ever written. `entries` is how many were found by then (a lower
+// bound of the lists' size).
+class PixelListsTooLarge : public Error {
+ public:
+  PixelListsTooLarge(uint64_t entries, uint64_t max_entries)
+      : Error("visibility: the pixel lists have more than " + std::to_string(max_entries) + " entries"),
+        entries(entries), max_entries(max_entries) {}
+  uint64_t entries, max_entries;
+};
+
 // Square screen tiles: the unit of parallel work in visibility and ray casting.
 using simd::kTileSize;
 
@@ -78,12 +93,18 @@ using simd::kTileSize;
 // or empty: none) are left out: the near zone's points in front of the
 // near plane (view/near_zone.hpp).
 //
+// `max_entries`: the most entries the lists may have (a memory limit);
+// beyond it PixelListsTooLarge is thrown. More than 2^32 entries is an
+// Error in any case.
+//
 // The scalar reference, on double screen points.
 void build_pixel_lists(const PreparedMesh& mesh, const ScreenPoints& screen, int width,
-                       int height, PixelLists& lists, std::span<const uint8_t> left_out = {});
+                       int height, PixelLists& lists, std::span<const uint8_t> left_out = {},
+                       uint64_t max_entries = UINT64_MAX);
 // The packet kernels' version, on float screen points.
 void build_pixel_lists(const PreparedMesh& mesh, const ScreenPointsF& screen,
                        const simd::PacketKernels& kernels, int width, int height,
-                       PixelLists& lists, std::span<const uint8_t> left_out = {});
+                       PixelLists& lists, std::span<const uint8_t> left_out = {},
+                       uint64_t max_entries = UINT64_MAX);
 
 }  // namespace tetcast
