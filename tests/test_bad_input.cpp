@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
+
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
@@ -241,6 +243,48 @@ TEST(BadInput, DegenerateTetIsDroppedWithAWarning) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("degenerate"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\"dropped_degenerate_tets\": 1"), std::string::npos) << r.output;
+}
+
+// --- files that are not regular ------------------------------------------------------------
+
+// A command run with a time limit and an address-space limit, so that a
+// reader that blocked on a FIFO or read /dev/zero without end fails the test
+// instead of hanging it or taking the machine's memory.
+CommandResult run_bounded(const std::string& args) {
+  return tetcast::test::run_command("ulimit -v 4000000; timeout 60 '" + std::string(TETCAST_CLI_PATH) + "' " + args +
+                                    " 2>&1");
+}
+
+// A FIFO as the mesh blocked in open() waiting for a writer; /dev/zero
+// (here behind a .vtk name, so the legacy reader takes it) was read until
+// memory ran out. Both are refused before they are read, saying what they are.
+TEST(BadInput, FifoAndDeviceAsTheMeshAreRefused) {
+  const fs::path fifo = scratch() / "fifo.vtk";
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const CommandResult from_fifo = run_bounded("info " + quote(fifo));
+  expect_failure(from_fifo, fifo, {"not a regular file", "FIFO"});
+  const fs::path zero = scratch() / "zero.vtk";
+  fs::remove(zero);
+  fs::create_symlink("/dev/zero", zero);
+  expect_failure(run_bounded("info " + quote(zero)), zero, {"not a regular file", "character device"});
+  expect_failure(run_bounded("info /dev/zero"), "/dev/zero", {"not a regular file", "character device"});
+}
+
+// The same for the transfer function given with --tf (text or JSON: the
+// JSON test read /dev/zero to its end, a FIFO blocked it).
+TEST(BadInput, FifoAndDeviceAsTheTransferFunctionAreRefused) {
+  const fs::path mesh = write_file("tf_mesh.vtk", ascii_vtk(kPoints, kCells));
+  const fs::path fifo = scratch() / "tf_fifo";
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const fs::path image = scratch() / "tf.png";
+  fs::remove(image);
+  expect_failure(run_bounded("render " + quote(mesh) + " --tf " + quote(fifo) + " -o " + quote(image)), fifo,
+                 {"not a regular file", "FIFO"});
+  expect_failure(run_bounded("render " + quote(mesh) + " --tf /dev/zero -o " + quote(image)), "/dev/zero",
+                 {"not a regular file", "character device"});
+  EXPECT_FALSE(fs::exists(image));
 }
 
 }  // namespace

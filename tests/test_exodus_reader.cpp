@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include <exodusII.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -360,6 +361,49 @@ TEST(ExodusReader, BlockWithoutAnElementVariableGetsZeroAndAWarning) {
   EXPECT_TRUE(std::any_of(m.warnings.begin(), m.warnings.end(), [](const std::string& w) {
     return w.find("\"pressure\" is not defined on block") != std::string::npos;
   }));
+}
+
+// A file written with the Exodus library: two tets in block 1 (unless
+// `with_tets` is false) and one element of a type tetcast does not know in
+// block 2; classic netCDF or HDF5.
+fs::path unknown_type_file(const std::string& name, bool hdf5, bool with_tets) {
+  const fs::path path = scratch() / name;
+  int cpu = 8, io = 8;
+  const int id = ex_create(path.c_str(), EX_CLOBBER | (hdf5 ? EX_NETCDF4 : 0), &cpu, &io);
+  EXPECT_GE(id, 0);
+  EXPECT_GE(ex_put_init(id, "unknown type", 3, 5, with_tets ? 3 : 1, with_tets ? 2 : 1, 0, 0), 0);
+  const double x[5] = {0, 1, 0, 0, 1}, y[5] = {0, 0, 1, 0, 1}, z[5] = {0, 0, 0, 1, 1};
+  EXPECT_GE(ex_put_coord(id, x, y, z), 0);
+  if (with_tets) {
+    EXPECT_GE(ex_put_block(id, EX_ELEM_BLOCK, 1, "TETRA", 2, 4, 0, 0, 0), 0);
+    const int tets[8] = {1, 2, 3, 4, 2, 3, 4, 5};
+    EXPECT_GE(ex_put_conn(id, EX_ELEM_BLOCK, 1, tets, nullptr, nullptr), 0);
+  }
+  EXPECT_GE(ex_put_block(id, EX_ELEM_BLOCK, 2, "SUPERELEMENT", 1, 3, 0, 0, 0), 0);
+  const int element[3] = {1, 2, 3};
+  EXPECT_GE(ex_put_conn(id, EX_ELEM_BLOCK, 2, element, nullptr, nullptr), 0);
+  ex_close(id);
+  return path;
+}
+
+// The warning about a block of an unknown element type names the block and
+// counts its elements, from either container (HDF5 files are read in a
+// child process, which sends the warnings back); where nothing is left to
+// render, the error says so instead of "the file has no cells".
+TEST(ExodusReader, UnknownElementTypesAreCountedInTheWarningAndTheError) {
+  const std::string warning = "the 1 elements of block 2 (type \"SUPERELEMENT\") are left out";
+  for (const bool hdf5 : {false, true}) {
+    SCOPED_TRACE(hdf5 ? "HDF5" : "classic");
+    const fs::path both = unknown_type_file(hdf5 ? "unknown_h.exo" : "unknown_c.exo", hdf5, true);
+    const CellMesh m = read_cells(both.string());
+    EXPECT_EQ(m.cell_count(), 2u);
+    EXPECT_TRUE(std::any_of(m.warnings.begin(), m.warnings.end(),
+                            [&](const std::string& w) { return w.find(warning) != std::string::npos; }));
+    const fs::path only = unknown_type_file(hdf5 ? "only_unknown_h.exo" : "only_unknown_c.exo", hdf5, false);
+    const std::string message = error_of(only.string());
+    EXPECT_NE(message.find("no 3D cells"), std::string::npos) << message;
+    EXPECT_NE(message.find(warning), std::string::npos) << message;
+  }
 }
 
 TEST(ExodusReader, QuadraticNodeOrderIsVtkReaders) {

@@ -653,6 +653,36 @@ TEST(GmshReader, BinaryByteOrderAndUnknownType) {
   }
 }
 
+// The warning about elements of unknown types was lost wherever an error
+// followed: a file of such elements only was "no 3D cells (the file has no
+// cells)", and the command line printed the reader's warnings only once
+// the mesh was prepared. The error now carries them, with their count, and
+// the command line prints them before preparing.
+TEST(GmshReader, UnknownTypesAreCountedWhenNothingIsLeftOrPreparingFails) {
+  const std::string nodes = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n$EndNodes\n";
+  const fs::path only_unknown = scratch() / "only_unknown.msh";
+  test::write_file(only_unknown, nodes + "$Elements\n3\n1 77 0 1 2 3\n2 77 0 2 3 4\n3 78 0 1 2\n$EndElements\n");
+  std::string message;
+  try {
+    (void)load_mesh(only_unknown.string());
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("no 3D cells"), std::string::npos) << message;
+  EXPECT_NE(message.find("skipped 2 elements of Gmsh type 77"), std::string::npos) << message;
+  EXPECT_NE(message.find("skipped 1 elements of Gmsh type 78"), std::string::npos) << message;
+
+  // A flat tet (preparing refuses the mesh) beside an element of type 77.
+  const fs::path flat = scratch() / "unknown_and_flat.msh";
+  test::write_file(flat, "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 1 1 0\n"
+                         "$EndNodes\n$Elements\n2\n1 4 0 1 2 3 4\n2 77 0 1 2 3\n$EndElements\n");
+  const test::CommandResult r = test::run_cli("info '" + flat.string() + "'");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("tetcast: warning: " + flat.string() + ": skipped 1 elements of Gmsh type 77"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST(GmshReader, RecognisedByContent) {
   const fs::path path = scratch() / "no_extension.dat";
   test::write_file(path, kSparse22);

@@ -1,6 +1,7 @@
 // Hostile geometry: each case renders as the brute-force reference does on
 // the same tets, or is refused with a message that says why; never a hang,
 // a crash or a silent hole.
+#include <array>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -225,6 +226,22 @@ TEST(Hostile, TetInsideOnePixel) {
   test::set_smooth_scalar(m);
   auto pm = prepare(std::move(m));
   render_against_reference(*pm, 0.5);
+}
+
+// One tet repeated 600 times: every face is shared by 600 tets (so each
+// copy is a part of its own and every ray enters all of them), and a tile's
+// candidates have room for far more than 65536 hits, which visibility tests
+// in batches, counting the hits first and placing them after. The image is
+// the one tet's, as the reference integrates each stretch once.
+TEST(Hostile, ManyCopiesOfOneTet) {
+  TetMesh m;
+  for (auto [x, y, z] : {std::array{0.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}})
+    m.x.push_back(x), m.y.push_back(y), m.z.push_back(z);
+  for (int c = 0; c < 600; ++c) m.tets.insert(m.tets.end(), {0u, 1u, 2u, 3u});
+  test::set_smooth_scalar(m);
+  auto pm = prepare(std::move(m));
+  const Outcome out = render_against_reference(*pm, 0.5);
+  EXPECT_GT(out.overlapping, 0u);
 }
 
 // A neighbour table that sends the walk round in a circle (as a corrupt

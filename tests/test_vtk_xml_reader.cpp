@@ -6,6 +6,7 @@
 // after welding), the VTK XML samples, and bad input.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -384,6 +385,53 @@ TEST_F(VtkFiles, BadInputIsRefusedWithTheFileArrayAndProblem) {
 }
 
 // --- a second writer: meshio ----------------------------------------------------
+
+// One tet in ASCII with the given text for one point coordinate and the
+// values of a Float64 and a Float32 point array.
+std::string ascii_tet(const std::string& coordinate, const std::string& f64, const std::string& f32) {
+  return R"(<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian">
+  <UnstructuredGrid><Piece NumberOfPoints="4" NumberOfCells="1">
+    <PointData>
+      <DataArray type="Float64" Name="wide" format="ascii">)" + f64 + R"(</DataArray>
+      <DataArray type="Float32" Name="narrow" format="ascii">)" + f32 + R"(</DataArray>
+    </PointData>
+    <Points><DataArray type="Float64" Name="Points" NumberOfComponents="3" format="ascii">)" + coordinate +
+         R"( 0 0 1 0 0 0 1 0 0 0 1</DataArray></Points>
+    <Cells>
+      <DataArray type="Int32" Name="connectivity" format="ascii">0 1 2 3</DataArray>
+      <DataArray type="Int32" Name="offsets" format="ascii">4</DataArray>
+      <DataArray type="UInt8" Name="types" format="ascii">10</DataArray>
+    </Cells>
+  </Piece></UnstructuredGrid>
+</VTKFile>
+)";
+}
+
+// ASCII values beyond the array type's range were read as 0 (1e400) or
+// kept (1e39 in a Float32 array); the legacy, Gmsh and TetGen readers refuse
+// them, and so does this one, naming the file, the array and the value.
+// Values below the smallest normal number are read as strtod reads them.
+TEST(VtkXmlAscii, ValuesBeyondTheTypesRangeAreRefused) {
+  const fs::path dir = test::temp_dir("vtk_xml_range");
+  const fs::path good = dir / "good.vtu";
+  spit(good, ascii_tet("0", "1 2 3 1e-320", "1 2 3 1e-38"));
+  const CellMesh m = read_cells(good.string());
+  ASSERT_EQ(m.point_data.size(), 2u);
+  EXPECT_EQ(m.point_data[0].values[3], std::strtod("1e-320", nullptr));
+  EXPECT_GT(m.point_data[0].values[3], 0.0);
+  EXPECT_EQ(m.point_data[1].values[3], 1e-38);
+
+  const fs::path huge_point = dir / "huge_point.vtu";
+  spit(huge_point, ascii_tet("1e400", "1 2 3 4", "1 2 3 4"));
+  EXPECT_REFUSED(huge_point, "\"Points\"", "\"1e400\"", "out of the range of Float64");
+  const fs::path huge_scalar = dir / "huge_scalar.vtu";
+  spit(huge_scalar, ascii_tet("0", "1 -1e400 3 4", "1 2 3 4"));
+  EXPECT_REFUSED(huge_scalar, "\"wide\"", "ascii value 1", "\"-1e400\"", "out of the range of Float64");
+  const fs::path huge_float = dir / "huge_float.vtu";
+  spit(huge_float, ascii_tet("0", "1 2 3 4", "1 2 1e39 4"));
+  EXPECT_REFUSED(huge_float, "\"narrow\"", "ascii value 2", "\"1e39\"", "out of the range of Float32");
+}
 
 TEST(VtkXmlMeshio, MeshioFilesReadAsMeshioWroteThem) {
   const char* py = "/usr/bin/python3";

@@ -37,9 +37,18 @@ CellMesh read_cells(const std::string& path, const LoadOptions& options = {});
 // array that options.scalar picks. Throws Error on bad input.
 TetMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 
+// Throws Error unless `path` names a regular file (after symbolic links):
+// "PATH: cannot open: <reason>" if it is missing or a directory, "PATH: not
+// a regular file (a FIFO)" and the like for pipes, devices and sockets,
+// which would block or never end. Checked before the file is opened, for
+// every file tetcast reads (meshes, their pieces, transfer functions).
+void require_regular_file(const std::string& path);
+
 // The whole content of a file, for the readers: mapped read-only when
-// possible (much cheaper than copying), else read into memory. Throws Error
-// "PATH: cannot open: <reason>" if it is missing, unreadable or a directory.
+// possible (much cheaper than copying). Throws Error "PATH: cannot open:
+// <reason>" if it is missing, unreadable or a directory, and refuses files
+// that are not regular as require_regular_file does (opened without
+// blocking, so a FIFO with no writer does not hang).
 class FileContents {
  public:
   explicit FileContents(const std::string& path);

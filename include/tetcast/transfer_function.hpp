@@ -96,7 +96,8 @@ std::vector<std::string> builtin_colormap_names();  // the full names
 // Throws Error naming `source` and the problem.
 ColorMap parse_colormap_json(std::string_view json, const std::string& source);
 ColorMap load_colormap_json(const std::string& path);
-// True when the file's first non-blank byte is '[' or '{'.
+// True when the file's first non-blank byte is '[' or '{'. Like the loads,
+// throws Error for a path that is not a regular file (require_regular_file).
 bool is_json_file(const std::string& path);
 
 // The automatic opacity, from the histogram of the values the rays will

@@ -273,9 +273,13 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   out.warnings = mesh.origin.warnings;
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
     out.warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
-  out.prepared = prepare(std::move(mesh), threads);
-  for (const std::string& w : mesh_info(*out.prepared).warnings) out.warnings.push_back(w);
+  // The reader's warnings first: they still appear when preparing fails.
   for (const std::string& w : out.warnings) std::cerr << "tetcast: warning: " << w << "\n";
+  out.prepared = prepare(std::move(mesh), threads);
+  for (const std::string& w : mesh_info(*out.prepared).warnings) {
+    out.warnings.push_back(w);
+    std::cerr << "tetcast: warning: " << w << "\n";
+  }
   return out;
 }
 

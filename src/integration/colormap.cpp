@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tetcast/error.hpp"
+#include "tetcast/io.hpp"
 #include "tetcast/transfer_function.hpp"
 
 namespace tetcast {
@@ -432,8 +433,7 @@ ColorMap parse_colormap_json(std::string_view text, const std::string& source) {
 
 namespace {
 std::string read_text(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw Error(path + ": cannot open: is a directory");
+  require_regular_file(path);  // (a FIFO would block, /dev/zero never end)
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
   std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -445,6 +445,7 @@ std::string read_text(const std::string& path) {
 ColorMap load_colormap_json(const std::string& path) { return parse_colormap_json(read_text(path), path); }
 
 bool is_json_file(const std::string& path) {
+  require_regular_file(path);
   std::ifstream in(path, std::ios::binary);
   char c;
   while (in.get(c))

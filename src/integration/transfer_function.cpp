@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "tetcast/error.hpp"
+#include "tetcast/io.hpp"
 
 namespace tetcast {
 namespace {
@@ -93,9 +94,9 @@ TransferFunction::TransferFunction(std::vector<TransferPoint> points, std::strin
 }
 
 TransferFunction TransferFunction::load(const std::string& path) {
-  // An ifstream "opens" a directory and then reads nothing; say what it is.
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw Error(path + ": cannot open: is a directory");
+  // Before an ifstream opens it: a directory "opens" and reads nothing, a
+  // FIFO blocks, a device never ends.
+  require_regular_file(path);
   if (is_json_file(path)) {
     ColorMap map = load_colormap_json(path);
     // Without "Points", ParaView's default opacity: 0 to 1 over the range.

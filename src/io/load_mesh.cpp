@@ -5,6 +5,7 @@
 #include <cstring>
 #include <new>
 #include <string_view>
+#include <vector>
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -23,6 +24,23 @@ namespace {
   throw Error(path + ": cannot open: " + std::strerror(error));
 }
 
+// What a file that is not regular is, for messages.
+const char* file_kind(mode_t mode) {
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a file";
+}
+
+// The check of require_regular_file on a file's status.
+void check_regular(const std::string& path, const struct stat& info) {
+  if (S_ISDIR(info.st_mode)) cannot_open(path, EISDIR);
+  if (!S_ISREG(info.st_mode))
+    throw Error(path + ": not a regular file (" + file_kind(info.st_mode) +
+                "); tetcast reads meshes and transfer functions from regular files only");
+}
+
 // Closes the descriptor on every path out of the constructor.
 struct FileDescriptor {
   int fd;
@@ -33,19 +51,26 @@ struct FileDescriptor {
 
 }  // namespace
 
+void require_regular_file(const std::string& path) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) cannot_open(path, errno);
+  check_regular(path, info);
+}
+
 FileContents::FileContents(const std::string& path) { open(path, SIZE_MAX); }
 
 FileContents::FileContents(const std::string& path, size_t max_bytes) { open(path, max_bytes); }
 
 void FileContents::open(const std::string& path, size_t max_bytes) {
-  FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  // Without blocking: opening a FIFO waits for a writer. (A directory
+  // opens fine on Linux; only reading it fails, so it is said now too.)
+  FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)};
   if (file.fd < 0) cannot_open(path, errno);
   struct stat info {};
   if (::fstat(file.fd, &info) != 0) cannot_open(path, errno);
-  // A directory opens fine on Linux; only reading it fails, so say it now.
-  if (S_ISDIR(info.st_mode)) cannot_open(path, EISDIR);
-  file_size_ = S_ISREG(info.st_mode) ? uint64_t(info.st_size) : 0;
-  if (S_ISREG(info.st_mode) && info.st_size > 0) {
+  check_regular(path, info);
+  file_size_ = uint64_t(info.st_size);
+  if (info.st_size > 0) {
     // Mapping avoids copying the file and touching fresh memory for it.
     const size_t size = std::min<uint64_t>(uint64_t(info.st_size), max_bytes);
     void* p = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd, 0);
@@ -57,14 +82,14 @@ void FileContents::open(const std::string& path, size_t max_bytes) {
     }
   }
   read_all(path, file.fd, max_bytes);
-  if (!S_ISREG(info.st_mode)) file_size_ = size_;
 }
 
 FileContents::~FileContents() {
   if (mapping_) ::munmap(mapping_, size_);
 }
 
-// The fallback for files that cannot be mapped: pipes, special files.
+// The fallback for files that cannot be mapped (empty ones, or where
+// mapping fails).
 void FileContents::read_all(const std::string& path, int fd, size_t max_bytes) {
   copy_.resize(std::min<size_t>(1 << 16, max_bytes));
   size_t used = 0;
@@ -94,8 +119,16 @@ TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
                   std::to_string(points) + " points and " + std::to_string(count) +
                       " cells: their tetrahedra with neighbours and the point arrays",
                   options.max_memory);
+  // What the reader left out (elements of unknown types, arrays it could
+  // not read) explains a mesh with nothing left to render: an error says it.
+  const std::vector<std::string> warnings = cells.warnings;
   try {
     return TetMesh::from_cells(std::move(cells), {options.scalar, options.cell_data});
+  } catch (const Error& e) {
+    if (warnings.empty()) throw;
+    std::string message = e.what();
+    for (const std::string& w : warnings) message += "; " + w;
+    throw Error(message);
   } catch (const std::bad_alloc&) {
     throw Error(path + ": out of memory while splitting the cells into tetrahedra (the limit is " +
                 memory::format_bytes(memory::effective_limit(options.max_memory)) + ")");

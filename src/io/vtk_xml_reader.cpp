@@ -626,18 +626,9 @@ const char* kind_extension(const std::string& type) {
   return nullptr;
 }
 
-bool fs_exists(const std::string& path) {
-  std::error_code ec;
-  return std::filesystem::exists(path, ec);
-}
-
 // Pieces must be plain files: a device or a pipe named by a piece could
 // block or never end.
-void check_regular_file(const std::string& path) {
-  std::error_code ec;
-  if (fs_exists(path) && !std::filesystem::is_regular_file(path, ec))
-    throw Error(path + ": not a regular file");
-}
+void check_regular_file(const std::string& path) { require_regular_file(path); }
 
 bool is_serial_grid(const std::string& t) {
   return t == "UnstructuredGrid" || t == "StructuredGrid" || t == "RectilinearGrid" || t == "ImageData";

@@ -224,7 +224,7 @@ Error lists_too_large(const PreparedMesh& pm, const RenderOptions& opt, const Pi
   return Error(pm.mesh.source + ": render: needs more than " +
                memory::format_bytes(frame_estimate(pm, opt, false) + e.entries * sizeof(PixelEntry)) + " (a " +
                std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
-               " image whose pixel lists have more than " + std::to_string(e.max_entries) +
+               " image whose pixel lists need room for more than " + std::to_string(e.max_entries) +
                " entries: the rays cross that many boundary faces, as where many cells overlap); the limit is " +
                memory::format_bytes(limit) +
                (opt.max_memory ? " (max memory)" : " (the memory this machine has available)"));

@@ -104,12 +104,17 @@ struct TileBins {
   std::vector<uint64_t> room_start;
 };
 
+// A tile's item takes 4 bytes, an entry 16: the items count against the
+// entries' limit at a quarter of an entry each.
+constexpr uint64_t kItemsPerEntry = sizeof(PixelEntry) / sizeof(uint32_t);
+
 // Each tile's items in candidate order. The candidates are cut into a fixed
 // number of blocks (not one per thread, so nothing depends on threads),
 // counted per block and tile in parallel (with the tiles' room, while the
 // candidates are in cache), then filled in parallel, each block from where
-// the blocks before it end in each tile.
-TileBins bin_to_tiles(std::span<const TriangleCandidate> cands, int width, int height) {
+// the blocks before it end in each tile. More items than `max_entries`
+// allows (as above) are refused before they are allocated.
+TileBins bin_to_tiles(std::span<const TriangleCandidate> cands, int width, int height, uint64_t max_entries) {
   TileBins bins;
   bins.tiles_x = simd::tiles_across(width);
   bins.tiles_y = simd::tiles_across(height);
@@ -149,6 +154,10 @@ TileBins bin_to_tiles(std::span<const TriangleCandidate> cands, int width, int h
     bins.offset[t + 1] = at;
     bins.room_start[t + 1] = bins.room_start[t] + tile_room;
   }
+  // (Every item has a pixel centre of its tile, so the items are never
+  // more than the room; but many faces across many tiles are many items.)
+  if (max_entries < UINT64_MAX / kItemsPerEntry && bins.offset.back() > max_entries * kItemsPerEntry)
+    throw PixelListsTooLarge(bins.offset.back() / kItemsPerEntry, max_entries);
   bins.items.resize(bins.offset.back());
   tbb::parallel_for(size_t(0), blocks, [&](size_t b) {
     uint32_t* at = &cursor[b * tiles];
@@ -310,14 +319,17 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   lists.height = height;
   front_candidates(pm, sp, width, height, left_out, lists.candidates);
   const auto& cands = lists.candidates;
-  const TileBins bins = bin_to_tiles({cands.data(), cands.size()}, width, height);
+  const TileBins bins = bin_to_tiles({cands.data(), cands.size()}, width, height, max_entries);
   const int tiles = bins.tiles_x * bins.tiles_y;
   auto tile_at = [&](int t) {
     return simd::VisibilityTile{simd::tile_rect(t % bins.tiles_x, t / bins.tiles_x, width, height), cands.data(),
                                 bins.items.data() + bins.offset[t], bins.offset[t + 1] - bins.offset[t]};
   };
   const std::vector<uint64_t>& room_start = bins.room_start;
-  const uint64_t capacity = std::min({room_start.back(), max_entries, uint64_t(std::numeric_limits<uint32_t>::max())});
+  // What the items took is not left for the entries.
+  const uint64_t items_taken = (bins.items.size() + kItemsPerEntry - 1) / kItemsPerEntry;
+  const uint64_t entries_left = max_entries == UINT64_MAX ? max_entries : max_entries - std::min(max_entries, items_taken);
+  const uint64_t capacity = std::min({room_start.back(), entries_left, uint64_t(std::numeric_limits<uint32_t>::max())});
   // Not filled first: only what the tiles write is paged in.
   // (Room kept from an earlier frame is cleared first, so growing it copies
   // nothing and allocates only this frame's room.)
@@ -326,7 +338,7 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   lists.offset.clear();
   lists.offset.resize(size_t(tiles) * simd::kTileSlots);
 
-  EntryClaims claims{lists.entries.data(), capacity, max_entries};
+  EntryClaims claims{lists.entries.data(), capacity, entries_left};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
     thread_local HitScratch scratch;
     for (int t = range.begin(); t != range.end(); ++t)
