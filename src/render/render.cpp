@@ -218,10 +218,15 @@ uint64_t entry_budget(const PreparedMesh& pm, const RenderOptions& opt) {
   return limit > rest ? (limit - rest) / sizeof(PixelEntry) : 0;
 }
 
+// "FILE: render", or "render" for a mesh made in memory.
+std::string render_of(const PreparedMesh& pm) {
+  return pm.mesh.source.empty() || pm.mesh.source == "<memory>" ? "render" : pm.mesh.source + ": render";
+}
+
 // The Error for lists beyond the budget, naming the mesh and the memory.
 Error lists_too_large(const PreparedMesh& pm, const RenderOptions& opt, const PixelListsTooLarge& e) {
   const uint64_t limit = memory::effective_limit(opt.max_memory);
-  return Error(pm.mesh.source + ": render: needs more than " +
+  return Error(render_of(pm) + ": needs more than " +
                memory::format_bytes(frame_estimate(pm, opt, false) + e.entries * sizeof(PixelEntry)) + " (a " +
                std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
                " image whose pixel lists need room for more than " + std::to_string(e.max_entries) +
@@ -811,7 +816,7 @@ uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
   } catch (const PixelListsTooLarge& e) {
     throw lists_too_large(pm, opt, e);
   } catch (const std::bad_alloc&) {
-    throw Error(pm.mesh.source + ": out of memory for the pixel lists of a " + std::to_string(opt.camera.width) +
+    throw Error(render_of(pm) + ": out of memory for the pixel lists of a " + std::to_string(opt.camera.width) +
                 " x " + std::to_string(opt.camera.height) + " frame");
   }
   return bytes;

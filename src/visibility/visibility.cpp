@@ -226,13 +226,14 @@ struct HitScratch {
 struct EntryClaims {
   PixelEntry* entries;
   uint64_t capacity;     // entries the array has
-  uint64_t max_entries;  // the caller's limit (capacity is at most this)
+  uint64_t max_entries;  // the caller's limit
+  uint64_t taken;        // of it, what the tiles' items took (in entries)
   std::atomic<uint64_t> claimed{0};
 
   uint32_t claim(uint32_t n) {
     const uint64_t first = claimed.fetch_add(n);
     if (first + n > capacity) {
-      if (first + n > max_entries) throw PixelListsTooLarge(first + n, max_entries);
+      if (taken + first + n > max_entries) throw PixelListsTooLarge(taken + first + n, max_entries);
       throw Error("visibility: the pixel lists have more than 2^32 entries; render a smaller image");
     }
     return uint32_t(first);
@@ -338,7 +339,7 @@ void build_lists(const PreparedMesh& pm, const ScreenArrays<T>& sp, int width, i
   lists.offset.clear();
   lists.offset.resize(size_t(tiles) * simd::kTileSlots);
 
-  EntryClaims claims{lists.entries.data(), capacity, entries_left};
+  EntryClaims claims{lists.entries.data(), capacity, max_entries, max_entries - entries_left};
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](auto range) {
     thread_local HitScratch scratch;
     for (int t = range.begin(); t != range.end(); ++t)
