@@ -26,10 +26,10 @@ extern "C" {  // a C library whose header does not say so
 #include <array>
 #include <charconv>
 #include <climits>
-#include <limits>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 namespace tetcast::io::vtkxml {
