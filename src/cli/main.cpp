@@ -286,11 +286,14 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   LoadedMesh out;
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
     out.own_warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
+  // The reader's warnings first: they still appear when preparing fails.
+  for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "
+";
   out.prepared = prepare(std::move(mesh), threads);
-  std::vector<std::string> all = out.prepared->mesh.origin.warnings;
-  for (const std::string& w : mesh_info(*out.prepared).warnings) all.push_back(w);
-  all.insert(all.end(), out.own_warnings.begin(), out.own_warnings.end());
-  for (const std::string& w : all) std::cerr << "tetcast: warning: " << w << "\n";
+  std::vector<std::string> later = mesh_info(*out.prepared).warnings;
+  later.insert(later.end(), out.own_warnings.begin(), out.own_warnings.end());
+  for (const std::string& w : later) std::cerr << "tetcast: warning: " << w << "
+";
   return out;
 }
 
@@ -331,7 +334,9 @@ void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& 
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
   LoadedMesh lm = load_and_prepare(m, 0);
-  std::cout << mesh_info_json(*lm.prepared, lm.own_warnings);
+  // Memory at render time for the default view, measured under the same
+  // --max-memory.
+  std::cout << mesh_info_json(*lm.prepared, lm.own_warnings, m.max_memory_bytes());
   return 0;
 }
 

@@ -80,16 +80,32 @@ struct FrameData {
 };
 
 // Fills `out` (kernels null: the double-precision data of the scalar path);
-// the near zone's boundary faces are left out of the lists. With `timing`,
-// the two stages' times go there.
+// the near zone's boundary faces are left out of the lists, which may have
+// at most `max_entries` entries (else visibility throws
+// PixelListsTooLarge). With `timing`, the two stages' times go there.
 template <class T>
 void prepare_frame(const PreparedMesh& mesh, const ViewFrame& frame, const ScalarRange& range,
                    const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
-                   RenderStats* timing = nullptr);
+                   uint64_t max_entries, RenderStats* timing = nullptr);
 extern template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&,
-                                   const simd::PacketKernels*, const NearZone&, FrameData<float>&, RenderStats*);
+                                   const simd::PacketKernels*, const NearZone&, FrameData<float>&, uint64_t,
+                                   RenderStats*);
 extern template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&,
-                                   const simd::PacketKernels*, const NearZone&, FrameData<double>&, RenderStats*);
+                                   const simd::PacketKernels*, const NearZone&, FrameData<double>&, uint64_t,
+                                   RenderStats*);
+
+// The frame's memory, estimated before anything is allocated: the image
+// (and output depth), the list offsets (one per slot) with about one entry
+// per pixel (the room the lists leave unused is never paged in), and the
+// projected points with their scalars. `entries`: with the one entry per
+// pixel (else without any).
+uint64_t frame_estimate(const PreparedMesh& mesh, const RenderOptions& options, bool entries);
+
+// The entries the pixel lists may have: what the memory limit leaves beside
+// the rest of the frame. Visibility stops at that many (PixelListsTooLarge)
+// before writing more, so the lists of a mesh whose faces overlap
+// thousands of times are refused within the limit, not after it.
+uint64_t entry_budget(const PreparedMesh& mesh, const RenderOptions& options);
 
 // Premultiplied colour over the background, clamped, into the image.
 class Compositor {
