@@ -1,7 +1,12 @@
 // Hostile geometry: each case renders as the brute-force reference does on
 // the same tets, or is refused with a message that says why; never a hang,
 // a crash or a silent hole.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -252,6 +257,205 @@ TEST(Hostile, WalkStepBoundEndsACycle) {
     std::cout << "[hostile] cycle, " << isa_name(isa) << ": lost " << r.stats.lost_pixels << ", redone "
               << r.stats.redone_pixels << "\n";
   }
+}
+
+
+// ---- Float range -----------------------------------------------------------
+//
+// The packet kernels work in float (range 1e-38 to 3e38, 24 bits) while the
+// mesh, the camera and the transfer function are double. Whatever the scale
+// of the coordinates, the scalars or the attenuations, every instruction set
+// must give the image of the double-precision scalar path and of the brute
+// force reference, with no NaN pixel.
+
+// The instruction sets this CPU has, the scalar path first.
+std::vector<Isa> available_isas() {
+  std::vector<Isa> out{Isa::scalar};
+  for (Isa isa : {Isa::sse4, Isa::avx2, Isa::avx512})
+    if (isa_supported(isa)) out.push_back(isa);
+  return out;
+}
+
+double largest_difference(const std::vector<float>& a, const std::vector<float>& b) {
+  double worst = a.size() == b.size() ? 0 : 1e30;
+  for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) {
+    const double d = std::abs(double(a[k]) - double(b[k]));
+    if (!(d <= worst)) worst = std::isnan(d) ? 1e30 : d;  // (NaN counts as the largest)
+  }
+  return worst;
+}
+
+// A view of `pm` rendered on every instruction set, against the scalar path
+// and the brute-force reference (images and output depths): returns the
+// largest channel difference from either; the mean opacity of the scalar
+// image goes to `opacity`.
+double every_isa_against_references(const PreparedMesh& pm, RenderOptions o, const std::string& label,
+                                    double* opacity = nullptr) {
+  o.isa = Isa::scalar;
+  const RenderResult scalar = render(pm, o);
+  const test::ReferenceImage ref = test::reference_render(pm, o);
+  double worst = 0, mean_alpha = 0;
+  for (size_t k = 3; k < scalar.image.rgba.size(); k += 4) mean_alpha += scalar.image.rgba[k];
+  mean_alpha /= double(scalar.image.rgba.size() / 4);
+  if (opacity) *opacity = mean_alpha;
+  for (Isa isa : available_isas()) {
+    o.isa = isa;
+    const RenderResult r = isa == Isa::scalar ? scalar : render(pm, o);
+    size_t nan = 0;
+    for (float v : r.image.rgba) nan += !std::isfinite(v);
+    EXPECT_EQ(nan, 0u) << label << ", " << isa_name(isa) << ": non-finite channels";
+    EXPECT_EQ(r.stats.lost_pixels, 0u) << label << ", " << isa_name(isa);
+    const double vs_scalar = largest_difference(r.image.rgba, scalar.image.rgba);
+    const double vs_ref = largest_difference(r.image.rgba, ref.image.rgba);
+    EXPECT_LE(vs_scalar, 1e-3) << label << ", " << isa_name(isa) << " against the scalar path";
+    EXPECT_LE(vs_ref, 1e-3) << label << ", " << isa_name(isa) << " against brute force";
+    worst = std::max({worst, vs_scalar, vs_ref});
+    if (o.depth_opacity) {
+      // Window depths: a pixel whose opacity reaches the threshold within
+      // rounding on one path and not the other may differ more; few do.
+      size_t differ = 0;
+      for (size_t p = 0; p < r.depth.size(); ++p) differ += std::abs(r.depth[p] - ref.depth[p]) > 1e-3;
+      EXPECT_LE(differ, r.depth.size() / 200) << label << ", " << isa_name(isa) << ": output depths";
+    }
+  }
+  return worst;
+}
+
+// The views of the float range tests, for a mesh in the unit cube scaled
+// by `scale`: the fitted orthographic view, a perspective camera outside
+// the mesh with output depth, the same with a depth limit, and one inside
+// it (the near zone).
+struct ScaledView {
+  std::string name;
+  RenderOptions options;
+  std::vector<float> depth_limit;
+};
+
+std::vector<ScaledView> scaled_views(double scale) {
+  std::vector<ScaledView> views;
+  RenderOptions o;
+  o.camera.width = 56;
+  o.camera.height = 48;
+  o.camera.view_dir = {-1, -0.7, -0.4};
+  o.unit_distance = 0.3 * scale;
+  o.transfer = test::modest_transfer();
+  views.push_back({"fitted", o, {}});
+  SceneCamera c;
+  c.position = glm::dvec3(2.3, -1.4, 1.6) * scale;
+  c.focal_point = glm::dvec3(0.5, 0.45, 0.5) * scale;
+  c.view_up = {0, 0, 1};
+  c.view_angle = 35;
+  o.camera.scene = c;
+  o.depth_opacity = 0.3;
+  views.push_back({"perspective", o, {}});
+  // A plane of opaque geometry through the middle of the mesh, as a
+  // z-buffer holds it.
+  ScaledView limited{"perspective, depth limit", o, {}};
+  limited.depth_limit.assign(size_t(o.camera.width) * o.camera.height, 0.0f);
+  for (int j = 0; j < o.camera.height; ++j)
+    for (int i = 0; i < o.camera.width; ++i)
+      limited.depth_limit[size_t(j) * o.camera.width + i] = i < o.camera.width / 2 ? 0.9992f : 1.0f;
+  views.push_back(limited);
+  c.position = glm::dvec3(0.45, 0.4, 0.35) * scale;
+  c.focal_point = glm::dvec3(1.2, 1.1, 1.0) * scale;
+  c.clipping_range = std::make_pair(0.01 * scale, 10 * scale);
+  o.camera.scene = c;
+  o.depth_opacity.reset();
+  views.push_back({"inside", o, {}});
+  return views;
+}
+
+// The same grid scaled from 1e-39 (below float's smallest normal number)
+// to 1e33 (its square above float's largest): the camera and the unit
+// distance follow, so the image is the same at every scale.
+TEST(Hostile, EveryScaleRendersAsTheDoublePathOnEveryIsa) {
+  const TetMesh base = test::jittered_grid();
+  std::vector<std::vector<float>> unit_images;
+  for (double scale : {1.0, 1e-39, 1e-20, 1e20, 1e33}) {
+    auto pm = prepare(transformed(base, scale, 0));
+    const std::vector<ScaledView> views = scaled_views(scale);
+    for (size_t v = 0; v < views.size(); ++v)
+      for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
+        RenderOptions o = views[v].options;
+        o.integrator = integrator;
+        o.depth_limit = views[v].depth_limit;
+        char label[160];
+        std::snprintf(label, sizeof label, "scale %g, %s view, %s", scale, views[v].name.c_str(),
+                      integrator == Integrator::exact ? "exact" : "paper");
+        double opacity = 0;
+        const double worst = every_isa_against_references(*pm, o, label, &opacity);
+        EXPECT_GT(opacity, 0.05) << label << ": an empty image";
+        // The scalar path at this scale against the scalar path at 1 (the
+        // exact model only: the paper integrator's colour is emitted per
+        // world unit of length, not per unit distance, so its image
+        // depends on the scale).
+        if (integrator == Integrator::exact) {
+          o.isa = Isa::scalar;
+          const std::vector<float> image = render(*pm, o).image.rgba;
+          if (scale == 1.0) unit_images.push_back(image);
+          else EXPECT_LE(largest_difference(image, unit_images[v]), 1e-3) << label << " against scale 1";
+        }
+        std::cout << "[hostile] " << label << ": largest difference " << worst << ", mean opacity " << opacity
+                  << "\n";
+      }
+  }
+}
+
+// Scalars at the ends of double's range (+-1e308: their range overflows):
+// normalised to [0, 255] without overflow, as point data and as cell data.
+TEST(Hostile, ScalarsNearDoublesLimitsRenderOnEveryIsa) {
+  TetMesh m = test::jittered_grid();
+  double largest = 0;
+  for (double& s : m.scalar) largest = std::max(largest, std::abs(s));
+  for (double& s : m.scalar) s *= 1.7e308 / largest;
+  auto pm = prepare(TetMesh(m));
+  EXPECT_GT(pm->scalar_max - pm->scalar_min, std::numeric_limits<double>::max());  // (overflows)
+  for (const ScaledView& v : scaled_views(1.0)) {
+    RenderOptions o = v.options;
+    o.depth_limit = v.depth_limit;
+    double opacity = 0;
+    every_isa_against_references(*pm, o, "scalars +-1.7e308, " + v.name + " view", &opacity);
+    EXPECT_GT(opacity, 0.05) << v.name;
+    o.scalar_range = std::make_pair(-1e308, 1e308);  // points beyond it too
+    every_isa_against_references(*pm, o, "scalars +-1.7e308, range +-1e308, " + v.name + " view");
+  }
+  // Cell data: each tet the mean of its points.
+  TetMesh cells = m;
+  cells.cell_scalar.resize(cells.tet_count());
+  for (size_t t = 0; t < cells.tet_count(); ++t) {
+    double sum = 0;
+    for (int k = 0; k < 4; ++k) sum += 0.25 * cells.scalar[cells.tets[4 * t + k]];
+    cells.cell_scalar[t] = sum;
+  }
+  auto pc = prepare(std::move(cells));
+  every_isa_against_references(*pc, scaled_views(1.0)[0].options, "cell scalars +-1.7e308");
+}
+
+// Attenuations beyond float's range (1e39 and more per unit distance), at
+// control points beside modest ones: an opaque surface where the scalar
+// reaches them, the same on every path.
+TEST(Hostile, HugeAttenuationsRenderOnEveryIsa) {
+  for (double huge : {1e39, 1e300, 1.7e308})
+    for (double scale : {1.0, 1e-39, 1e33}) {
+      auto pm = prepare(transformed(test::jittered_grid(), scale, 0));
+      for (const ScaledView& v : scaled_views(scale))
+        for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
+          RenderOptions o = v.options;
+          o.depth_limit = v.depth_limit;
+          o.integrator = integrator;
+          o.transfer = TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
+                                         {100, 0.1, 0.9, 0.7, 0.8},
+                                         {150, 0.9, 0.9, 0.1, huge},
+                                         {200, 0.9, 0.3, 0.1, 0.5},
+                                         {255, 1.0, 1.0, 1.0, huge}});
+          char label[160];
+          std::snprintf(label, sizeof label, "attenuation %g, scale %g, %s view, %s", huge, scale, v.name.c_str(),
+                        integrator == Integrator::exact ? "exact" : "paper");
+          double opacity = 0;
+          every_isa_against_references(*pm, o, label, &opacity);
+          EXPECT_GT(opacity, 0.05) << label;
+        }
+    }
 }
 
 }  // namespace

@@ -531,13 +531,96 @@ TEST_P(PacketTest, PixelListsMatchTheReference) {
           active += !a.empty();
           // Where a centre lies on the edge two boundary triangles share,
           // float and double may give it to either (same depth, other face).
+          // (The float lists' depths are in the float frame's unit.)
           bool same = a.size() == b.size();
           for (size_t k = 0; same && k < a.size(); ++k)
-            same = std::abs(b[k].depth - a[k].depth) <= 1e-4 * (1 + std::abs(a[k].depth));
+            same = std::abs(b[k].depth / sf.z_scale - a[k].depth) <= 1e-4 * (1 + std::abs(a[k].depth));
           differ += !same;
         }
       if (w * h >= 100) EXPECT_GT(active, size_t(w * h) / 20) << w << "x" << h;
       EXPECT_LE(differ, size_t(w * h) / 500 + 1) << w << "x" << h;
+    }
+  }
+}
+
+// Attenuations beyond float's range (1e39 and 1e300 per unit distance, as
+// a transfer function may give them) reach the kernels bounded, so that no
+// product in either integrator overflows: no NaN, even for segments of no
+// length (where 0 * inf would be one), and the colours the compositor
+// keeps (clamped to [0, 1]) are those of the double integrators.
+TEST_P(PacketTest, HugeAttenuationsGiveNoNaN) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> scalar(0, 255), unit(0, 1);
+  for (double huge : {1e39, 1e300})
+    for (Integrator integrator : {Integrator::exact, Integrator::paper}) {
+      RenderOptions o;
+      o.integrator = integrator;
+      o.transfer = TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
+                                     {100, 0.1, 0.9, 0.7, 0.8},
+                                     {150, 0.9, 0.9, 0.1, huge},
+                                     {255, 1.0, 1.0, 1.0, huge}});
+      const IntegratorOnly walk(o);
+      const size_t n = 2000;
+      std::vector<float> s0(n), s1(n), len(n), rgba(4 * n, 0.0f);
+      for (size_t k = 0; k < n; ++k) {
+        s0[k] = float(scalar(rng));
+        s1[k] = k % 5 == 0 ? s0[k] : float(scalar(rng));
+        len[k] = k % 4 == 0 ? 0.0f : float(std::pow(10.0, -9 + 9.5 * unit(rng)));
+      }
+      kernels().integrate_segments(walk.inputs(), s0.data(), s1.data(), len.data(), uint32_t(n), rgba.data());
+      size_t differ = 0;
+      for (size_t k = 0; k < n; ++k) {
+        RayColor c;
+        if (integrator == Integrator::exact) integrate_exact(o.transfer, s0[k], s1[k], len[k], 1, c);
+        else integrate_paper(o.transfer.at(s0[k]), o.transfer.at(s1[k]), len[k], c);
+        const double want[4] = {c.r, c.g, c.b, c.a};
+        for (int ch = 0; ch < 4; ++ch) {
+          ASSERT_FALSE(std::isnan(rgba[4 * k + ch])) << "segment " << k << " length " << len[k];
+          const double got = std::clamp(double(rgba[4 * k + ch]), 0.0, 1.0);
+          differ += std::abs(got - std::clamp(want[ch], 0.0, 1.0)) > 1e-3;
+        }
+      }
+      // (Where the exact model's attenuation rises from 0.8 to 1e39 within
+      // a piece, the colour's weight shifts by about 1/sqrt(bound): none.)
+      EXPECT_EQ(differ, 0u) << huge << (integrator == Integrator::exact ? " exact" : " paper");
+    }
+}
+
+// The float frame is in a unit of the mesh's own size (ViewFrame::unit, a
+// power of two), so a mesh scaled by a power of two, with its camera and
+// unit distance, gives the kernels the same numbers, and the same image
+// bit for bit: from 2^-130 (about 1e-39, below float's smallest normal
+// number, where the attenuation per world unit overflows float) to 2^110
+// (about 1e33, where squared lengths do). Orthographic and perspective.
+TEST_P(PacketTest, EveryPowerOfTwoScaleGivesTheSameImage) {
+  const TetMesh base = jittered_grid();
+  auto render_at = [&](int exponent, bool perspective) {
+    const double scale = std::ldexp(1.0, exponent);
+    TetMesh m = base;
+    for (auto* c : {&m.x, &m.y, &m.z})
+      for (double& v : *c) v *= scale;
+    auto pm = prepare(std::move(m));
+    RenderOptions o = options(Camera{}, *pm, kSettings[0], GetParam());
+    o.camera.width = 56;
+    o.camera.height = 48;
+    o.camera.view_dir = {-1, -0.7, -0.4};
+    if (perspective) {
+      SceneCamera c;
+      c.position = glm::dvec3(2.25, -1.5, 1.625) * scale;
+      c.focal_point = glm::dvec3(0.5, 0.5, 0.5) * scale;
+      c.view_up = {0, 0, 1};
+      o.camera.scene = c;
+    }
+    return render(*pm, o);
+  };
+  for (bool perspective : {false, true}) {
+    const RenderResult unit = render_at(0, perspective);
+    EXPECT_GT(unit.stats.active_pixels, 1000u);
+    for (int exponent : {-130, -66, 66, 110}) {
+      const RenderResult r = render_at(exponent, perspective);
+      EXPECT_EQ(r.image.rgba, unit.image.rgba) << "scale 2^" << exponent << (perspective ? ", perspective" : "");
+      EXPECT_EQ(r.stats.samples, unit.stats.samples) << "scale 2^" << exponent;
+      EXPECT_EQ(r.stats.redone_pixels, 0u) << "scale 2^" << exponent;
     }
   }
 }

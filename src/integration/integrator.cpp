@@ -348,6 +348,16 @@ void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double
   }
 }
 
+// Attenuations per unit length beyond double's range (a transfer function's
+// 1e300 over a unit distance of 1e-10) or near it: such a piece is opaque
+// where it starts, and the formulas must not meet inf - inf or 0 * inf.
+// An optical depth of 1e30 leaves a mean transmittance Psi below 1e-15: a
+// piece deeper than that is integrated as one of that depth, with the
+// same shape (attenuations in the same ratio), which changes the colour by
+// less than 1e-15 (4e-8 where the attenuation rises from 0).
+constexpr double kOpaqueDepth = 1e30;
+constexpr double kLargestAttenuation = 1e300;  // (per unit length: the paper's formulas)
+
 }  // namespace
 
 namespace detail {
@@ -360,7 +370,8 @@ double mean_transmittance(double a, double b) { return transmittance(a, b).psi; 
 void integrate_paper(const ColorAttenuation& front, const ColorAttenuation& back, double length,
                      RayColor& acc) {
   // bunyk97.md: O' = o, C' = c (1 - O) with c, o linear over the segment.
-  const double dz = length, oc = front.a, on = back.a, o_prev = acc.a;
+  const double dz = length, o_prev = acc.a;
+  const double oc = std::min(front.a, kLargestAttenuation), on = std::min(back.a, kLargestAttenuation);
   const double k1 = 0.5 * (1 - o_prev) * dz, k2 = dz * dz / 24;
   auto channel = [&](double cc, double cn) {
     return k1 * (cc + cn) - k2 * (3 * cc * oc + 5 * cn * oc + cc * on + 3 * cn * on);
@@ -376,7 +387,14 @@ void integrate_linear_piece(const ColorAttenuation& front, const ColorAttenuatio
   // T(u) = exp(-(a u + b u^2)) along the piece (u in [0,1]); the emitted light
   // I = \int c tau T ds = \int_0^1 c (-dT/du) du = c_f - c_b zeta + (c_b - c_f) Psi
   //   = c_f (1 - Psi) + c_b (Psi - zeta), composited behind what is in front.
-  const double a = length * front.a, b = 0.5 * length * (back.a - front.a);
+  double a = length * front.a, b = 0.5 * length * (back.a - front.a);
+  const double most = std::max(front.a, back.a);
+  if (length * most > kOpaqueDepth) [[unlikely]] {  // (also where a product overflowed)
+    const double tf = std::min(front.a, kLargestAttenuation), tb = std::min(back.a, kLargestAttenuation);
+    const double scaled = kOpaqueDepth / std::max(tf, tb);
+    a = scaled * tf;
+    b = 0.5 * scaled * (tb - tf);
+  }
   const Transmittance t = transmittance(a, b);
   const double visible = 1 - acc.a;
   const double wf = visible * t.one_minus_psi, wb = visible * t.psi_minus_zeta;

@@ -151,7 +151,7 @@ ScalarRange scalar_range(const PreparedMesh& pm, const RenderOptions& opt) {
 // geometry of options.depth_limit where that is nearer. Empty: nowhere.
 struct RayEnds {
   std::vector<double> z;       // per pixel, or empty: `everywhere` for all
-  std::vector<float> z_float;  // for the packet kernels
+  std::vector<float> z_float;  // for the packet kernels, in the float frame's Z (ViewFrame::unit)
   double everywhere = std::numeric_limits<double>::infinity();
   double at(size_t p) const { return z.empty() ? everywhere : z[p]; }
   uint64_t bytes() const { return vector_bytes(z) + vector_bytes(z_float); }
@@ -177,7 +177,7 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
         if (d >= 0 && d < 1) z = std::min(z, f.z_of_window_depth(i + 0.5, j + 0.5, d));
       }
       ends.z[p] = z;
-      ends.z_float[p] = float(std::clamp(z, -1e30, 1e30));
+      ends.z_float[p] = float(std::clamp(z * f.float_z_scale(), -1e30, 1e30));  // (the kernels' unit)
     }
   });
   return ends;
@@ -332,6 +332,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   // GCC reloaded them for every pixel.
   const uint8_t* zone_pixel = zone.pixel.empty() ? nullptr : zone.pixel.data();
   double* depth_out = depth.z.empty() ? nullptr : depth.z.data();
+  const double z_unscale = 1 / sp.z_scale;  // the kernels' depths to screen Z (exact)
   tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](auto range) {
     float rgba[4 * simd::kTilePixels];
     uint8_t flags[simd::kTilePixels];
@@ -356,7 +357,7 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
             continue;
           }
           if (zone_pixel && zone_pixel[size_t(j) * grid.width + i]) continue;
-          if (depth_out) depth_out[size_t(j) * grid.width + i] = tile_depth[local];
+          if (depth_out) depth_out[size_t(j) * grid.width + i] = tile_depth[local] * z_unscale;
         }
       }
     }
@@ -378,20 +379,22 @@ void cast_packets(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLi
   }
 }
 
+// `list_z_scale`: the depths of the pixel lists the walk is given are screen
+// Z times it (the float frame's lists, ScreenArrays::z_scale).
 WorldRayInputs world_inputs(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
-                            const ScreenPoints& screen, const ScalarRange& range) {
-  return {&pm, &frame, &zone, &screen, range.lo, range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+                            const ScreenPoints& screen, const ScalarRange& range, double list_z_scale) {
+  return {&pm, &frame, &zone, &screen, ScalarNormalisation(range.lo, range.hi), list_z_scale};
 }
 
 // Near-zone rays for which wanted(p) holds, whole on the near zone's walk,
-// in parallel over rows.
+// in parallel over rows. The lists' depths are screen Z times list_z_scale.
 template <class Wanted>
 void cast_near_zone(const PreparedMesh& pm, const ViewFrame& frame, const NearZone& zone,
-                    const ScreenPoints& screen, const PixelLists& lists, const RenderOptions& opt,
-                    const ScalarRange& range, const RayEnds& ends, Wanted&& wanted, Image& image,
-                    RenderStats& stats, DepthOut& depth, LostPixels& lost_pixels) {
+                    const ScreenPoints& screen, const PixelLists& lists, double list_z_scale,
+                    const RenderOptions& opt, const ScalarRange& range, const RayEnds& ends, Wanted&& wanted,
+                    Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost_pixels) {
   const int w = frame.width, h = frame.height;
-  const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
+  const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range, list_z_scale);
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   std::vector<TileCounts> counts(h);
@@ -430,7 +433,9 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
                             Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost_pixels) {
   const int w = frame.width, h = frame.height;
   const size_t pixels = size_t(w) * h;
-  const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range);
+  // The lists are the float frame's: the near zone's walk takes and gives
+  // their depths in its unit.
+  const WorldRayInputs in = world_inputs(pm, frame, zone, screen, range, screen_f.z_scale);
   const RayParams params{&opt.transfer, opt.integrator, 1 / opt.unit_distance, opt.max_alpha};
   const Compositor compositor(opt.background);
   // 0: not here, 1: the kernels go on, 2: cast whole on the near zone's walk.
@@ -532,15 +537,15 @@ void cast_near_zone_packets(const PreparedMesh& pm, const ViewFrame& frame, cons
           ++tile_counts[t].active;
           const float* c = &rgba[4 * local];
           compositor.store(image, i, j, c[0], c[1], c[2], c[3]);
-          depth.set(p, tile_depth[local]);
+          depth.set(p, tile_depth[local] / screen_f.z_scale);
         }
     }
   });
   add_counts(counts, stats);
   add_counts(tile_counts, stats);
   // Rays the kernels handed back count once, when cast whole.
-  cast_near_zone(pm, frame, zone, screen, lists, opt, range, ends, [&](size_t p) { return mode[p] == 2; }, image,
-                 stats, depth, lost_pixels);
+  cast_near_zone(pm, frame, zone, screen, lists, screen_f.z_scale, opt, range, ends,
+                 [&](size_t p) { return mode[p] == 2; }, image, stats, depth, lost_pixels);
 }
 
 // Screen Z of the output depth to window depth, 1 where never reached.
@@ -821,7 +826,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
         // The near zone's walk is in double precision: the scalar path's
         // screen points, made here for the packet path.
         if constexpr (std::is_same_v<std::decay_t<decltype(data.screen)>, ScreenPoints>) {
-          cast_near_zone(pm, frame, zone, data.screen, data.lists, opt, range, ends,
+          cast_near_zone(pm, frame, zone, data.screen, data.lists, data.screen.z_scale, opt, range, ends,
                          [&](size_t p) { return zone.pixel[p] != 0; }, image, st, depth, lost);
         } else {
           ScreenPoints screen;

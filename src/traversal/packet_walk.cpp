@@ -23,6 +23,21 @@ constexpr int kSpecialPerUnit = 16, kSpecialIntervals = 12 * kSpecialPerUnit;
 // per tet (its links) since round 12.
 constexpr size_t kPrefetchAboveBytes = size_t(32) << 20;
 
+// Bounds on what the kernels are given per unit of the float frame, so
+// that no product in their integrators overflows float (no inf, so no
+// inf - inf or 0 * inf): lengths there are at most a few hundred units (a
+// ray across the mesh, at most 1/cos of the widest view angle). The exact
+// model's optical depths stay below 1e33; a piece of attenuation 1e30 per
+// unit is opaque after 1e-15 of a unit (far below the resolution of float
+// depths), just as one of the larger value it stands for, and the colour
+// where it becomes so differs by less than 1e-5 for pieces down to 1e-20
+// units. The paper's formulas multiply colour (emitted per unit length),
+// attenuation and squared length: 1e16 each keeps that below 1e37 (for
+// huge attenuations the formulas give a colour far below 0 either way,
+// which the compositor clamps).
+constexpr double kLargestExactAttenuation = 1e30;
+constexpr double kLargestPaperValue = 1e16;
+
 // Cubic Hermite pieces of f on [i/16, (i+1)/16], from the double-precision
 // functions and their derivatives (erfcx' = 2x erfcx - 2/sqrt(pi),
 // D' = 1 - 2x D): error below about 5e-7 (h^4/384 |f''''|, largest at x = 0).
@@ -42,20 +57,33 @@ void append_cubics(double (*f)(double), double (*df)(double, double), std::vecto
 
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
                        const RenderOptions& opt, const WalkFrame& wf) {
-  const double inv_unit_ = 1 / opt.unit_distance;
+  // The kernels' lengths are in the float frame's unit (ScreenArrays::
+  // unit world units): attenuation per world unit times it, and so the
+  // paper integrator's colour, which is emitted per unit of length. The
+  // slopes come from the bounded values, so that the function stays
+  // continuous where one was bounded.
+  const double inv_unit = 1 / opt.unit_distance, length_unit = sp.unit;
+  const bool paper = opt.integrator == Integrator::paper;
+  const double largest = paper ? kLargestPaperValue : kLargestExactAttenuation;
+  auto kernel_values = [&](const TransferPoint& q, double v[4]) {
+    const double rgb[3] = {q.r, q.g, q.b};
+    for (int c = 0; c < 3; ++c) v[c] = paper ? std::min(rgb[c] * length_unit, largest) : rgb[c];
+    v[3] = std::min(q.a * inv_unit * length_unit, largest);
+  };
   const auto& p = opt.transfer.points();
   for (const TransferPoint& q : p) lo_.push_back(float(q.s));
   for (size_t k = 0; k + 1 < p.size(); ++k) {
-    const double f[4] = {p[k].r, p[k].g, p[k].b, p[k].a * inv_unit_};
-    const double b[4] = {p[k + 1].r, p[k + 1].g, p[k + 1].b, p[k + 1].a * inv_unit_};
+    double f[4], b[4];
+    kernel_values(p[k], f);
+    kernel_values(p[k + 1], b);
     const double ds = p[k + 1].s - p[k].s;
     for (int c = 0; c < 4; ++c) {
       value_[c].push_back(float(f[c]));
       slope_[c].push_back(ds > 0 ? float((b[c] - f[c]) / ds) : 0.0f);
     }
   }
-  const TransferPoint& last = p.back();
-  const double end[4] = {last.r, last.g, last.b, last.a * inv_unit_};
+  double end[4];
+  kernel_values(p.back(), end);
   for (int c = 0; c < 4; ++c) {
     value_[c].push_back(float(end[c]));
     slope_[c].push_back(0.0f);
@@ -84,7 +112,8 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
       for (int c = 0; c < 3; ++c) inputs_.ray_matrix[3 * r + c] = float(wf.frame->ray_matrix[c][r]);
   }
   inputs_.z_end = wf.z_end;
-  inputs_.z_far = std::isfinite(wf.z_far) ? float(std::clamp(wf.z_far, -1e30, 1e30)) : float(wf.z_far);
+  const double z_far = wf.z_far * sp.z_scale;  // in the float frame's Z
+  inputs_.z_far = std::isfinite(z_far) ? float(std::clamp(z_far, -1e30, 1e30)) : float(z_far);
   inputs_.skip = wf.skip;
   if (opt.depth_opacity) inputs_.depth_opacity = float(*opt.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);

@@ -42,16 +42,17 @@ double plane_t(const FacePlane& p, const WorldRay& ray) {
   return nd == 0 ? kInf : glm::dot(p.normal, p.base - ray.origin) / nd;
 }
 
-// The linear field of a tet at a world point (barycentric weights).
-double field_at(const TetMesh& m, const uint32_t* v, const glm::dvec3& q, double lo, double scale) {
+// The linear field of a tet at a world point (barycentric weights),
+// normalised (interpolated halved where the range overflows).
+double field_at(const TetMesh& m, const uint32_t* v, const glm::dvec3& q, const ScalarNormalisation& n) {
   const glm::dvec3 p0 = point(m, v[0]);
   const glm::dmat3 e(point(m, v[1]) - p0, point(m, v[2]) - p0, point(m, v[3]) - p0);
   const double det = glm::determinant(e);
-  double s0 = m.scalar[v[0]];
-  if (det == 0) return (s0 - lo) * scale;
+  const double s0 = m.scalar[v[0]] * n.half;
+  if (det == 0) return n.of_halved(s0);
   const glm::dvec3 w = glm::inverse(e) * (q - p0);
-  const double s = s0 + w.x * (m.scalar[v[1]] - s0) + w.y * (m.scalar[v[2]] - s0) + w.z * (m.scalar[v[3]] - s0);
-  return (s - lo) * scale;
+  auto d = [&](int k) { return m.scalar[v[k]] * n.half - s0; };
+  return n.of_halved(s0 + w.x * d(1) + w.y * d(2) + w.z * d(3));
 }
 
 // A boundary face the ray enters through, at depth t.
@@ -91,7 +92,9 @@ std::vector<Entry> ray_entries(const WorldRayInputs& in, const WorldRay& ray, do
                                std::span<const PixelEntry> list) {
   std::vector<Entry> out;
   out.reserve(list.size() + 4);
-  for (size_t k = 0; k < list.size(); ++k) out.push_back({in.frame->ray_t(X, Y, list[k].depth), list[k].face, int64_t(k)});
+  const double to_screen_z = 1 / in.list_z_scale;  // (a power of two: exact)
+  for (size_t k = 0; k < list.size(); ++k)
+    out.push_back({in.frame->ray_t(X, Y, list[k].depth * to_screen_z), list[k].face, int64_t(k)});
   const TetMesh& m = in.mesh->mesh;
   const NearZone& zone = *in.zone;
   for (size_t k = 0; k < zone.boundary_faces.size(); ++k) {
@@ -170,7 +173,7 @@ class HybridRay {
 
   double scalar(uint32_t tet, double t) const {
     if (!m_.cell_scalar.empty()) return in_.screen->cell_s[tet];
-    return field_at(m_, &m_.tets[4 * tet], ray_.origin + t * ray_.direction, in_.scalar_lo, in_.scalar_scale);
+    return field_at(m_, &m_.tets[4 * tet], ray_.origin + t * ray_.direction, in_.scalar);
   }
 
   // The screen-space walk can take the ray into a tet through a face when
@@ -311,7 +314,8 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
   }
   for (;;) {
     if (stop.kind == Stop::done) return result(RayStart::done);
-    if (stop.kind == Stop::enter) return handover(stop.t, PixelEntry{f.screen_z(X, Y, stop.t), stop.face});
+    if (stop.kind == Stop::enter)
+      return handover(stop.t, PixelEntry{f.screen_z(X, Y, stop.t) * in.list_z_scale, stop.face});
     ray.left_at(stop.t);
     while (next < entries.size() && entries[next].t < t_start) ++next;  // behind the start
     if (next == entries.size() || entries[next].t >= ray.t_end()) return result(RayStart::done);

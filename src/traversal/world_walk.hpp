@@ -19,11 +19,15 @@ struct WorldRayInputs {
   const ViewFrame* frame;
   const NearZone* zone;
   const ScreenPoints* screen;  // double screen points of the frame
-  double scalar_lo = 0, scalar_scale = 0;  // normalised s = (s - lo) * scale
+  ScalarNormalisation scalar;   // the scalar to [0, 255]
+  // The pixel lists' depths are screen Z times this (the float frame's
+  // lists on the packet path, ScreenArrays::z_scale); so is a hand-over's.
+  double list_z_scale = 1;
 };
 
 // The ray of pixel (i, j); `entries` is its pixel list (depths in screen
-// Z), `depth` says where it ends. RayOutcome::depth_z is in screen Z too.
+// Z times list_z_scale), `depth` says where it ends. RayOutcome::depth_z
+// is in screen Z.
 RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> entries,
                           const RayParams& params, const RayDepth& depth);
 

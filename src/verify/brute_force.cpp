@@ -61,15 +61,15 @@ BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, do
   world_ = f.perspective || std::isfinite(f.near_z);
   if (world_) {
     s_.resize(n);
-    const double scale = hi > lo ? 255 / (hi - lo) : 0;
-    for (size_t p = 0; p < n; ++p) s_[p] = (m.scalar[p] - lo) * scale;
+    const ScalarNormalisation normalise(lo, hi);
+    for (size_t p = 0; p < n; ++p) s_[p] = normalise(m.scalar[p]);
     const Bounds& b = pm.bounds;
     const double size = std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
     world_tets_.reserve(m.tet_count());
     for (size_t t = 0; t < m.tet_count(); ++t) {
       WorldTet tet = make_world_tet(pm, &m.tets[4 * t], kInclusion * (size > 0 ? size : 1));
       if (!m.cell_scalar.empty()) {
-        tet.s0 = (m.cell_scalar[t] - lo) * scale;
+        tet.s0 = normalise(m.cell_scalar[t]);
         tet.grad[0] = tet.grad[1] = tet.grad[2] = 0;
       }
       world_tets_.push_back(tet);
@@ -81,13 +81,13 @@ BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, do
   z_.resize(n);
   s_.resize(n);
   pixel_size_ = f.pixel_size;
-  const double scale = hi > lo ? 255 / (hi - lo) : 0;
+  const ScalarNormalisation normalise(lo, hi);
   for (size_t p = 0; p < n; ++p) {
     glm::dvec3 d(m.x[p] - f.centre.x, m.y[p] - f.centre.y, m.z[p] - f.centre.z);
     x_[p] = glm::dot(d, f.right) / f.pixel_size + 0.5 * f.width;
     y_[p] = 0.5 * f.height - glm::dot(d, f.up) / f.pixel_size;
     z_[p] = glm::dot(d, f.view) / f.pixel_size;
-    s_[p] = (m.scalar[p] - lo) * scale;
+    s_[p] = normalise(m.scalar[p]);
   }
   double depth = 0;
   if (n) {
@@ -100,7 +100,7 @@ BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, do
     Tet tet = make_tet(&m.tets[4 * t]);
     // Cell data: the scalar is the tet's constant, with no gradient.
     if (!m.cell_scalar.empty()) {
-      tet.base = (m.cell_scalar[t] - lo) * scale;
+      tet.base = normalise(m.cell_scalar[t]);
       tet.grad[0] = tet.grad[1] = tet.grad[2] = 0;
     }
     tets_.push_back(tet);

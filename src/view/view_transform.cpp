@@ -196,10 +196,19 @@ ViewFrame scene_frame(const SceneCamera& c, const Bounds& b, int width, int heig
   return matrix_frame(view, projection, width, height);
 }
 
-}  // namespace
+// The float frame's unit: the power of two at or above the bounding box's
+// largest side (1 for a box of no size).
+double float_unit(const Bounds& b) {
+  double side = 0;
+  for (int k = 0; k < 3; ++k) side = std::max(side, b.hi[k] - b.lo[k]);
+  if (!std::isfinite(side)) side = std::numeric_limits<double>::max();  // (sides beyond 1.8e308)
+  if (!(side > 0)) return 1;
+  int exponent = 0;
+  std::frexp(side, &exponent);  // side in [2^(e-1), 2^e)
+  return std::ldexp(1.0, std::min(exponent, 1023));
+}
 
-ViewFrame make_view_frame(const Camera& camera, const Bounds& b) {
-  check_size(camera);
+ViewFrame any_view_frame(const Camera& camera, const Bounds& b) {
   if (camera.matrices)
     return matrix_frame(camera.matrices->view, camera.matrices->projection, camera.width, camera.height);
   if (camera.scene) return scene_frame(*camera.scene, b, camera.width, camera.height);
@@ -207,6 +216,25 @@ ViewFrame make_view_frame(const Camera& camera, const Bounds& b) {
   f.depth_axis = f.view;
   f.ray_matrix = glm::inverse(from_rows(f.right, f.up, f.depth_axis));
   return f;
+}
+
+}  // namespace
+
+ViewFrame make_view_frame(const Camera& camera, const Bounds& b) {
+  check_size(camera);
+  ViewFrame f = any_view_frame(camera, b);
+  f.unit = float_unit(b);
+  return f;
+}
+
+ScalarNormalisation::ScalarNormalisation(double lo_, double hi_) {
+  if (!(hi_ > lo_)) {
+    lo = lo_;
+    return;  // (scale 0: every value maps to 0)
+  }
+  half = std::isfinite(hi_ - lo_) ? 1 : 0.5;
+  lo = lo_ * half;
+  scale = 255 / (hi_ * half - lo);
 }
 
 glm::dvec3 ViewFrame::project(const glm::dvec3& p) const {
@@ -297,36 +325,41 @@ void transform_points_to(const TetMesh& mesh, const ViewFrame& f, double lo, dou
   const double* __restrict ms = mesh.scalar.data();
   const double inv = 1 / f.pixel_size, inv_x = 1 / f.pixel_width;
   const double half_w = 0.5 * f.width, half_h = 0.5 * f.height;
-  const double scale = hi > lo ? 255 / (hi - lo) : 0;
+  const ScalarNormalisation normalise(lo, hi);
+  // Float frames: depths in the frame's unit (a power of two: exact).
+  constexpr bool kFloat = std::is_same_v<T, float>;
+  const double unit = kFloat ? f.unit : 1, inv_unit = 1 / unit;
+  out.unit = unit;
+  out.z_scale = kFloat ? f.float_z_scale() : 1;
   // One loop per projection, so that neither asks which per point.
   if (f.perspective) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
       for (size_t i = range.begin(); i != range.end(); ++i) {
         const glm::dvec4 q(mx[i], my[i], mz[i], 1);
-        const double h = glm::dot(f.row_h, q), s = (ms[i] - lo) * scale;
+        const double h = glm::dot(f.row_h, q), s = normalise(ms[i]);
         // Behind the eye there is no image: such points belong only to
         // near-zone tets, which the screen-space stages never read.
         const bool seen = h > 0;
+        const double hu = h * inv_unit;  // h in the frame's unit
         o.store(i, seen ? glm::dot(f.row_x, q) / h : 0, seen ? glm::dot(f.row_y, q) / h : 0,
-                seen ? -1 / h : 1e30, seen ? s / h : 0);
+                seen ? -1 / hu : 1e30, seen ? s / hu : 0);
       }
     });
   } else {
-    const glm::dvec3 c = f.centre, right = f.right, up = f.up, depth = f.depth_axis;
+    const glm::dvec3 c = f.centre, right = f.right, up = f.up, depth = f.depth_axis * inv_unit;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 8192), [&](auto range) {
       for (size_t i = range.begin(); i != range.end(); ++i) {
         // (The operations in glm::dot's order, as before: the same values.)
         const double dx = mx[i] - c.x, dy = my[i] - c.y, dz = mz[i] - c.z;
         o.store(i, (dx * right.x + dy * right.y + dz * right.z) * inv_x + half_w,
                 half_h - (dx * up.x + dy * up.y + dz * up.z) * inv, dx * depth.x + dy * depth.y + dz * depth.z,
-                (ms[i] - lo) * scale);
+                normalise(ms[i]));
       }
     });
   }
   out.cell_s.resize(mesh.cell_scalar.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, out.cell_s.size(), 8192), [&](auto range) {
-    for (size_t t = range.begin(); t != range.end(); ++t)
-      out.cell_s[t] = to_screen<T>((mesh.cell_scalar[t] - lo) * scale);
+    for (size_t t = range.begin(); t != range.end(); ++t) out.cell_s[t] = to_screen<T>(normalise(mesh.cell_scalar[t]));
   });
 }
 

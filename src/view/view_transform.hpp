@@ -18,6 +18,11 @@
 // a segment is k(X, Y) * (h_back - h_front), k the ray's length per unit h.
 // Points behind the eye have no image: the near zone (near_zone.hpp) keeps
 // the rays that could meet them off the screen-space path.
+//
+// The float frames of the packet kernels measure depth in a unit of the
+// mesh's size (ViewFrame::unit), so that float's range holds them at every
+// scale of the coordinates; the double frames in world units.
+#include <algorithm>
 #include <limits>
 #include <vector>
 
@@ -68,6 +73,18 @@ struct ViewFrame {
   double far_z = std::numeric_limits<double>::infinity();
   glm::dvec4 ndc_depth{0, 0, 1, 0};
 
+  // The float frame's unit of length (the packet kernels'): a power of two
+  // near the mesh's size, so that the depths and lengths the kernels see lie
+  // near 1 whatever the scale of the coordinates (float spans 1e-38 to
+  // 3e38; a grid scaled by 1e33 has squared lengths beyond it, one scaled by
+  // 1e-39 has no normal float length at all). Powers of two scale without
+  // rounding, so the float frame has the bits of an unscaled one of a mesh
+  // of size about 1. The double frame is not scaled.
+  double unit = 1;
+  // Float screen Z = screen Z * this: Z / unit (orthographic) or, with h in
+  // units, -1 / (h / unit) = Z * unit (perspective).
+  double float_z_scale() const { return perspective ? unit : 1 / unit; }
+
   // The screen coordinates of a world point (h <= 0, behind the eye: NaN).
   glm::dvec3 project(const glm::dvec3& p) const;
   // Eye-space depth (perspective) or screen Z (orthographic) of a world
@@ -90,12 +107,33 @@ struct ViewFrame {
 // mirrored or unsupported projection, or a bad clipping range.
 ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
 
+// The scalar normalised to [0,255] over [lo, hi] (a constant field maps to
+// 0). Where hi - lo exceeds double's range (scalars near +-1e308) both
+// sides are halved first, which is exact; otherwise the value is that of
+// (v - lo) * 255 / (hi - lo) as it always was. Values far beyond the range
+// (fill values) are clamped to +-1e30, on every path, so that neither
+// precision overflows where they are interpolated.
+struct ScalarNormalisation {
+  double half = 1;   // 1, or 1/2 where hi - lo overflows
+  double lo = 0;     // lo * half
+  double scale = 0;  // 255 / (hi * half - lo * half); 0 for a constant field
+  ScalarNormalisation() = default;
+  ScalarNormalisation(double lo, double hi);
+  // For a value already multiplied by `half` (interpolated so, say).
+  double of_halved(double v) const { return std::clamp((v - lo) * scale, -1e30, 1e30); }
+  double operator()(double v) const { return of_halved(v * half); }
+};
+
 // Screen coordinates of every point and the scalar normalised to [0,255]
 // (divided by h for perspective frames): double for the scalar reference
-// path, float for the packet kernels.
+// path, float for the packet kernels, whose depths are in the frame's unit
+// (ViewFrame::unit).
 template <class T>
 struct ScreenArrays {
   std::vector<T> x, y, z, s;
+  // z = screen Z * z_scale; lengths along the rays are in `unit` world
+  // units (1 and 1 for double frames, ViewFrame's for float ones).
+  double z_scale = 1, unit = 1;
   // Float frames only: the same values side by side, x, y, z, s of point i
   // at rows[4 i .. 4 i + 3], for the packet walk (one 16-byte load per
   // point instead of four gathers).
