@@ -323,8 +323,8 @@ double every_isa_against_references(const PreparedMesh& pm, RenderOptions o, con
 
 // The views of the float range tests, for a mesh in the unit cube scaled
 // by `scale`: the fitted orthographic view, a perspective camera outside
-// the mesh with output depth, the same with a depth limit, and one inside
-// it (the near zone).
+// the mesh, the same with a depth limit, and one inside it (the near
+// zone), the last three with output depth.
 struct ScaledView {
   std::string name;
   RenderOptions options;
@@ -360,7 +360,6 @@ std::vector<ScaledView> scaled_views(double scale) {
   c.focal_point = glm::dvec3(1.2, 1.1, 1.0) * scale;
   c.clipping_range = std::make_pair(0.01 * scale, 10 * scale);
   o.camera.scene = c;
-  o.depth_opacity.reset();
   views.push_back({"inside", o, {}});
   return views;
 }
