@@ -39,7 +39,7 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
       // A z-buffer holds [0, 1]; anything else (NaN too) ends nothing.
       if (d >= 0 && d < 1) z = std::min(z, f.z_of_window_depth(i + 0.5, j + 0.5, d));
       ends.z[p] = z;
-      ends.z_float[p] = float(std::clamp(z, -1e30, 1e30));
+      ends.z_float[p] = float(std::clamp(z * f.float_z_scale(), -1e30, 1e30));  // (the kernels' unit)
     }
   });
   return ends;
@@ -212,6 +212,7 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
   // GCC reloaded them for every pixel.
   const uint8_t* zone_pixel = zone.pixel.empty() ? nullptr : zone.pixel.data();
   double* depth_out = cast.depth.z.empty() ? nullptr : cast.depth.z.data();
+  const double z_unscale = 1 / sp.z_scale;  // the kernels' depths to screen Z (exact)
   cast.walk_packet_tiles(kernels, walk.inputs(), grid, [&](int t, const PacketTile& tile) {
     const simd::TileRect& r = tile.rect;
     TileCounts& c = counts[t];
@@ -231,7 +232,7 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
           continue;
         }
         if (zone_pixel && zone_pixel[p]) continue;
-        if (depth_out) depth_out[p] = tile.depth[local];
+        if (depth_out) depth_out[p] = tile.depth[local] * z_unscale;
       }
     }
   });

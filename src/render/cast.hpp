@@ -56,7 +56,7 @@ ScalarRange scalar_range(const PreparedMesh& mesh, const RenderOptions& options)
 // geometry of options.depth_limit where that is nearer. Empty: nowhere.
 struct RayEnds {
   std::vector<double> z;       // per pixel, or empty: `everywhere` for all
-  std::vector<float> z_float;  // for the packet kernels
+  std::vector<float> z_float;  // for the packet kernels, in the float frame's Z (ViewFrame::unit)
   double everywhere = std::numeric_limits<double>::infinity();
   double at(size_t p) const { return z.empty() ? everywhere : z[p]; }
   uint64_t bytes() const { return vector_bytes(z) + vector_bytes(z_float); }
@@ -218,8 +218,9 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& screen, const PixelLists
 
 // The near zone's rays (a camera close to or inside the mesh), whole on
 // the near zone's world-space walk, for the selected pixels.
+// The lists' depths are screen Z times list_z_scale.
 void cast_near_zone(FrameCast& cast, const NearZone& zone, const ScreenPoints& screen, const PixelLists& lists,
-                    PixelSelection wanted);
+                    double list_z_scale, PixelSelection wanted);
 
 // The near zone on the packet path: each ray's start on the world-space
 // walk, the rest by the kernels from the hand-over entry on.

@@ -166,7 +166,8 @@ void cast_frame(FrameCast& cast, const FrameData<T>& data, const NearZone& zone,
   } else {
     const uint8_t* near = zone.pixel.empty() ? nullptr : zone.pixel.data();
     cast_scalar(cast, data.screen, data.lists, PixelSelection{near, 0});
-    if (zone.active()) cast_near_zone(cast, zone, data.screen, data.lists, PixelSelection{near, 1});
+    if (zone.active())
+      cast_near_zone(cast, zone, data.screen, data.lists, data.screen.z_scale, PixelSelection{near, 1});
   }
 }
 
