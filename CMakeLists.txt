@@ -15,7 +15,15 @@ option(TETCAST_BUILD_BENCH "Build the benchmarks" ON)
 option(TETCAST_BUILD_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 find_package(TBB REQUIRED)
-find_package(OpenImageIO REQUIRED)
+# Image output (OpenImageIO) and the Exodus II reader (libexodusii and
+# netCDF) can be left out where their libraries are missing (the arm64
+# cross build, scripts/check.sh arm64): write_image() and the reader then
+# throw an error saying so.
+option(TETCAST_WITH_OPENIMAGEIO "Image output (.png, .exr) through OpenImageIO" ON)
+option(TETCAST_WITH_EXODUS "The Exodus II reader (libexodusii, netCDF)" ON)
+if(TETCAST_WITH_OPENIMAGEIO)
+  find_package(OpenImageIO REQUIRED)
+endif()
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(embree 3 REQUIRED)
@@ -48,7 +56,9 @@ option(TETCAST_BUILD_PYTHON "Build the Python module (pybind11)" ${tetcast_pytho
 find_package(nlohmann_json REQUIRED)
 # Exodus II and netCDF: cmake/FindExodusII.cmake.
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
-find_package(ExodusII REQUIRED)
+if(TETCAST_WITH_EXODUS)
+  find_package(ExodusII REQUIRED)
+endif()
 
 include(GNUInstallDirs)
 
@@ -78,6 +88,21 @@ if(TETCAST_BUILD_VTK AND ParaView_FOUND)
   set(tetcast_paraview_default ON)
 endif()
 option(TETCAST_BUILD_PARAVIEW "Build the ParaView plug-in (paraview/)" ${tetcast_paraview_default})
+
+# One copy of the packet kernels per instruction set of the table
+# (include/tetcast/isa_table.def) of the target's architecture, each with
+# the table's flags; simd/dispatch.cpp picks one at run time, so the rest
+# of the library stays baseline for the architecture.
+# Branch targets and loops on 32-byte boundaries: the same AVX-512 walk
+# ran 3-6% faster so on Zen 5 (two copies in one process; with GCC's
+# default padding its speed moved by up to 4% with where the linker put
+# it), and AVX2's no slower (docs/performance.md, "Speed round 10").
+set(TETCAST_KERNEL_OPTIONS "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(TETCAST_KERNEL_OPTIONS "-falign-loops=32;-falign-jumps=32")
+endif()
+include(TetcastIsaTable)
+tetcast_isa_kernels(TETCAST_KERNEL_SOURCES)
 
 add_library(tetcast
   src/mesh/mesh.cpp
@@ -112,24 +137,8 @@ add_library(tetcast
   src/image/image_output.cpp
   src/memory/memory_limit.cpp
   simd/dispatch.cpp
-  simd/kernels_sse4.cpp
-  simd/kernels_avx2.cpp
-  simd/kernels_avx512.cpp
+  ${TETCAST_KERNEL_SOURCES}
 )
-# One copy of the packet kernels per instruction set; simd/dispatch.cpp
-# picks one at run time, so the rest of the library stays baseline x86-64.
-# Branch targets and loops on 32-byte boundaries: the same AVX-512 walk
-# ran 3-6% faster so on Zen 5 (two copies in one process; with GCC's
-# default padding its speed moved by up to 4% with where the linker put
-# it), and AVX2's no slower (docs/performance.md, "Speed round 10").
-set(TETCAST_KERNEL_ALIGN "")
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set(TETCAST_KERNEL_ALIGN "-falign-loops=32;-falign-jumps=32")
-endif()
-set_source_files_properties(simd/kernels_sse4.cpp PROPERTIES COMPILE_OPTIONS "-msse4.2;${TETCAST_KERNEL_ALIGN}")
-set_source_files_properties(simd/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;${TETCAST_KERNEL_ALIGN}")
-set_source_files_properties(simd/kernels_avx512.cpp PROPERTIES
-  COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mavx2;-mfma;${TETCAST_KERNEL_ALIGN}")
 add_library(tetcast::tetcast ALIAS tetcast)
 target_include_directories(tetcast
   PUBLIC
@@ -140,9 +149,17 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb OpenImageIO::OpenImageIO pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
-          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} ${TETCAST_DEFLATE_LIBRARY} nlohmann_json::nlohmann_json
-          ExodusII::ExodusII)
+  PRIVATE TBB::tbb pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
+          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} ${TETCAST_DEFLATE_LIBRARY} nlohmann_json::nlohmann_json)
+# (The definitions on the one file each that needs them.)
+if(TETCAST_WITH_OPENIMAGEIO)
+  target_link_libraries(tetcast PRIVATE OpenImageIO::OpenImageIO)
+  set_source_files_properties(src/image/image_output.cpp PROPERTIES COMPILE_DEFINITIONS TETCAST_HAVE_OPENIMAGEIO=1)
+endif()
+if(TETCAST_WITH_EXODUS)
+  target_link_libraries(tetcast PRIVATE ExodusII::ExodusII)
+  set_source_files_properties(src/io/exodus_reader.cpp PROPERTIES COMPILE_DEFINITIONS TETCAST_HAVE_EXODUS=1)
+endif()
 # The edge functions must round the same way wherever they are inlined:
 # a contracted (fused) multiply-add in one place and not in another would
 # break the consistency of shared edges that keeps rays from being lost.

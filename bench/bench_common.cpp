@@ -98,7 +98,7 @@ const PacketView& packet_view(const std::string& name) {
   v->width = scalar.frame.width;
   v->height = scalar.frame.height;
   transform_points(pm->mesh, scalar.frame, pm->scalar_min, pm->scalar_max, v->screen);
-  build_pixel_lists(*pm, v->screen, *simd::packet_kernels(simd::best_isa()), v->width, v->height, v->lists);
+  build_pixel_lists(*pm, v->screen, *simd::packet_kernels(best_isa()), v->width, v->height, v->lists);
   for (int j = 0; j < v->height; ++j)
     for (int i = 0; i < v->width; ++i) v->active += !v->lists.at(i, j).empty();
   return *v;

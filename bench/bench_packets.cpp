@@ -19,8 +19,6 @@
 namespace tetcast::bench {
 namespace {
 
-const simd::Isa kIsas[] = {simd::Isa::sse4, simd::Isa::avx2, simd::Isa::avx512};
-
 // Every pixel centre in the bounding box of every front-facing boundary
 // triangle, grouped by triangle: the work of the visibility stage.
 struct TriangleTests {
@@ -208,7 +206,7 @@ void BM_packet_walk(benchmark::State& state, const std::string& name, const simd
 
 void register_packet_benchmarks() {
   const char* meshes[] = {"bluntfin", "combustion", "demo"};
-  for (simd::Isa isa : kIsas) {
+  for (Isa isa : packet_isas()) {
     const simd::PacketKernels* k = simd::packet_kernels(isa);
     if (!k) continue;
     const std::string tag = k->name;
@@ -228,11 +226,10 @@ void register_packet_benchmarks() {
             BM_packet_visibility, mesh_name, k, threads)
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
-      const Isa public_isa = isa == simd::Isa::sse4 ? Isa::sse4 : isa == simd::Isa::avx2 ? Isa::avx2 : Isa::avx512;
       for (int threads : {1, 0})
         benchmark::RegisterBenchmark(
             ("BM_packet_frame/" + mesh_name + "_" + tag + (threads ? "_1_thread" : "_all_threads")).c_str(),
-            BM_packet_frame, mesh_name, public_isa, threads)
+            BM_packet_frame, mesh_name, isa, threads)
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
       for (bool automatic : {false, true})

@@ -507,9 +507,10 @@ py::dict info_of(const MeshHandle& h) {
 
 // ----------------------------------------------------------------- render
 Isa parse_isa(const std::string& name) {
-  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
-    if (name == isa_name(isa) || (isa == Isa::automatic && name == "auto")) return isa;
-  throw py::value_error("isa: '" + name + "' is not auto, scalar, sse4, avx2 or avx512");
+  if (const std::optional<Isa> isa = isa_from_name(name)) return *isa;
+  std::string names;
+  for (const std::string& n : isa_names()) names += (names.empty() ? "" : ", ") + n;
+  throw py::value_error("isa: '" + name + "' is not one of " + names);
 }
 
 uint64_t peak_rss_bytes() {

@@ -1,53 +1,89 @@
-// Run-time choice of the packet kernels from the CPU's features.
+// Run-time choice of the packet kernels from the CPU's features, and the
+// instruction sets' names: all from the table, tetcast/isa_table.def.
 #include "simd/packet_kernels.hpp"
 
-namespace tetcast::simd {
+// TETCAST_ON_<architecture>(x): x when the library is built for that
+// architecture (CMakeLists.txt compiles the kernels of that architecture's
+// entries only), else nothing.
+#if defined(__x86_64__)
+#define TETCAST_ON_x86_64(...) __VA_ARGS__
+#define TETCAST_ON_aarch64(...)
+#elif defined(__aarch64__)
+#define TETCAST_ON_x86_64(...)
+#define TETCAST_ON_aarch64(...) __VA_ARGS__
+#else
+#define TETCAST_ON_x86_64(...)
+#define TETCAST_ON_aarch64(...)
+#endif
 
-namespace sse4 { extern const PacketKernels kKernels; }
-namespace avx2 { extern const PacketKernels kKernels; }
-namespace avx512 { extern const PacketKernels kKernels; }
+// The table's CPU checks (see isa_table.def).
+#define X86(feature) __builtin_cpu_supports(feature)
+#define BASELINE true
 
-bool cpu_supports(Isa isa) {
-  // __builtin_cpu_supports also checks that the OS saves the wider
-  // registers (XCR0), not only the CPUID bits. The init makes it safe to
-  // call from a static initialiser too.
-  __builtin_cpu_init();
+namespace tetcast {
+
+namespace simd {
+#define TETCAST_ISA(name, lanes, architecture, flags, check) \
+  TETCAST_ON_##architecture(namespace name { extern const PacketKernels kKernels; })
+#include "tetcast/isa_table.def"
+#undef TETCAST_ISA
+
+const PacketKernels* packet_kernels(Isa isa) {
+  if (!isa_supported(isa)) return nullptr;
   switch (isa) {
+#define TETCAST_ISA(name, lanes, architecture, flags, check) \
+  TETCAST_ON_##architecture(case Isa::name: return &name::kKernels;)
+#include "tetcast/isa_table.def"
+#undef TETCAST_ISA
+    default: return nullptr;
+  }
+}
+}  // namespace simd
+
+bool isa_supported(Isa isa) {
+#if defined(__x86_64__)
+  // The init makes __builtin_cpu_supports safe to call from a static
+  // initialiser too.
+  __builtin_cpu_init();
+#endif
+  switch (isa) {
+    case Isa::automatic:
     case Isa::scalar: return true;
-    case Isa::sse4: return __builtin_cpu_supports("sse4.2");
-    case Isa::avx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-    case Isa::avx512:
-      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-             __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+#define TETCAST_ISA(name, lanes, architecture, flags, check) \
+  case Isa::name: return false TETCAST_ON_##architecture(|| (check));
+#include "tetcast/isa_table.def"
+#undef TETCAST_ISA
   }
   return false;
 }
 
-const PacketKernels* packet_kernels(Isa isa) {
-  if (!cpu_supports(isa)) return nullptr;
-  switch (isa) {
-    case Isa::sse4: return &sse4::kKernels;
-    case Isa::avx2: return &avx2::kKernels;
-    case Isa::avx512: return &avx512::kKernels;
-    default: return nullptr;
-  }
-}
-
 Isa best_isa() {
-  const Isa widest_first[] = {Isa::avx512, Isa::avx2, Isa::sse4};
-  for (Isa isa : widest_first)
-    if (cpu_supports(isa)) return isa;
-  return Isa::scalar;
+  Isa best = Isa::scalar;
+  for (Isa isa : packet_isas())  // narrowest first within an architecture
+    if (isa_supported(isa)) best = isa;
+  return best;
 }
 
-const char* isa_name(Isa isa) {
-  switch (isa) {
-    case Isa::scalar: return "scalar";
-    case Isa::sse4: return "sse4";
-    case Isa::avx2: return "avx2";
-    case Isa::avx512: return "avx512";
-  }
-  return "unknown";
+std::vector<Isa> packet_isas() {
+  return {
+#define TETCAST_ISA(name, lanes, architecture, flags, check) Isa::name,
+#include "tetcast/isa_table.def"
+#undef TETCAST_ISA
+  };
 }
 
-}  // namespace tetcast::simd
+std::vector<std::string> isa_names() {
+  std::vector<std::string> names = {isa_name(Isa::automatic), isa_name(Isa::scalar)};
+  for (Isa isa : packet_isas()) names.push_back(isa_name(isa));
+  return names;
+}
+
+std::optional<Isa> isa_from_name(std::string_view name) {
+  for (Isa isa : {Isa::automatic, Isa::scalar})
+    if (name == isa_name(isa)) return isa;
+  for (Isa isa : packet_isas())
+    if (name == isa_name(isa)) return isa;
+  return std::nullopt;
+}
+
+}  // namespace tetcast

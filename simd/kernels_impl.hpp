@@ -1,12 +1,14 @@
-// The packet kernels, written once for W lanes and compiled once per
-// instruction set by kernels_<isa>.cpp (which defines TETCAST_ISA_NAMESPACE
-// and TETCAST_LANES). Interface and rules: simd/packet_kernels.hpp.
+// The packet kernels, written once for the W = kLanes lanes of any
+// instruction set and compiled once per instruction set of the table by
+// kernels_<isa>.cpp (which defines TETCAST_KERNEL_ISA). What differs between
+// instruction sets is in simd/vec.hpp. Interface and rules:
+// simd/packet_kernels.hpp.
 #include "simd/exact_sum.hpp"
 #include "simd/packet_kernels.hpp"
 #include "simd/vec.hpp"
 
 
-namespace tetcast::simd::TETCAST_ISA_NAMESPACE {
+namespace tetcast::simd::TETCAST_KERNEL_ISA {
 namespace {
 
 constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
@@ -189,33 +191,6 @@ struct BlockShape {
   static constexpr int height = W / width;
 };
 
-// AVX-512: a block's hits appended without a loop over them, packed by
-// compress instructions in lane order (as the loop on the other sets
-// finds them). Writes whole vectors: up to kTileHitSlack entries and
-// pixels beyond the last hit.
-// (A template, so that only the AVX-512 file instantiates it.)
-template <int W>
-inline void append_hits(uint32_t bits, typename Pack<W>::F depth, typename Pack<W>::I pixel, uint32_t face,
-                        PixelEntry* entries, uint16_t* pixels) {
-  static_assert(W == 16);
-  const __mmask16 m = __mmask16(bits);
-  const __m512i packed_pixel = _mm512_maskz_compress_epi32(m, __m512i(pixel));
-  _mm256_storeu_si256(reinterpret_cast<__m256i*>(pixels), _mm512_cvtepi32_epi16(packed_pixel));
-  const __m512 packed_depth = _mm512_maskz_compress_ps(m, __m512(depth));
-  // {depth, face} pairs: a double, then the face in the low half of the
-  // next eight bytes (the struct's padding written as zero).
-  const __m512d faces = _mm512_castsi512_pd(_mm512_set1_epi64(int64_t(face)));
-  const __m512i first4 = _mm512_setr_epi64(0, 8, 1, 8, 2, 8, 3, 8), last4 = _mm512_setr_epi64(4, 8, 5, 8, 6, 8, 7, 8);
-  double* out = reinterpret_cast<double*>(entries);
-  const __m512d d[2] = {_mm512_cvtps_pd(_mm512_castps512_ps256(packed_depth)),
-                        _mm512_cvtps_pd(_mm512_extractf32x8_ps(packed_depth, 1))};
-  for (int h = 0; h < 2; ++h) {  // (all sixteen, not a branch on the count)
-    _mm512_storeu_pd(out + 16 * h, _mm512_permutex2var_pd(d[h], first4, faces));
-    _mm512_storeu_pd(out + 16 * h + 8, _mm512_permutex2var_pd(d[h], last4, faces));
-  }
-}
-static_assert(sizeof(PixelEntry) == 16 && kTileHitSlack >= 16);
-
 template <int W>
 uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, PixelEntry* entries, uint16_t* pixels) {
   using F = typename Pack<W>::F;
@@ -238,27 +213,18 @@ uint32_t tile_hits(const ScreenF& sp, const VisibilityTile& tile, PixelEntry* en
         const F py = __builtin_convertvector(pj, F) + 0.5f;
         F e[3];
         const I inside = front_inside<W>(t, px, py, e) & (pi <= i1) & (pj <= j1);
-        uint32_t bits = mask_bits<W>(inside);
-        // (AVX-512 appends without a branch on the hits: the branch was
-        // mispredicted often, and an empty block appends nothing.)
-        if (W != 16 && !bits) continue;
+        const uint32_t bits = mask_bits<W>(inside);
+        // (Compress stores append without a branch on the hits: on AVX-512
+        // the branch was mispredicted often, and an empty block appends
+        // nothing.)
+        if (!kCompressStore && !bits) continue;
         // Barycentric weights from the edge values, as the scalar path.
         const F sum = e[0] + e[1] + e[2];
         const F interpolated = (e[1] * zu + e[2] * zv + e[0] * zw) /
                                (sum == 0 ? splat<F>(1.0f) : sum);
         const F depth = sum == 0 ? splat<F>((zu + zv + zw) / 3) : interpolated;
-        if constexpr (W == 16) {
-          append_hits<W>(bits, depth, (pj - r.y0) * kTileSize + (pi - r.x0), c.face, entries + appended,
-                      pixels + appended);
-          appended += uint32_t(__builtin_popcount(bits));
-          continue;
-        }
-        while (bits) {
-          const int k = __builtin_ctz(bits);
-          bits &= bits - 1;
-          entries[appended] = {double(depth[k]), c.face};
-          pixels[appended++] = uint16_t((pj[k] - r.y0) * kTileSize + (pi[k] - r.x0));
-        }
+        appended += append_lanes<W>(bits, depth, (pj - r.y0) * kTileSize + (pi - r.x0), c.face,
+                                    entries + appended, pixels + appended);
       }
   }
   return appended;
@@ -539,7 +505,7 @@ template <int W>
   I n;
   if (tf.steps) n = t.up ? below : tf.count_below(s0, true);
   else n = below + (~t.up & (below > 0) & (tf.lo[tf.clamp_segment(below - 1)] == s0));  // true is -1
-  if (W == 16 && !tf.steps) {
+  if (kVectorRegisters >= 32 && !tf.steps) {
     // The first two pieces set up before either is integrated, so their
     // integrations overlap (only the colour each adds waits on the
     // other): a segment that reaches a control point most often crosses
@@ -610,7 +576,7 @@ template <int W>
                                                    typename Pack<W>::F s1, typename Pack<W>::F length,
                                                    typename Pack<W>::F front[4], typename Pack<W>::F color[4],
                                                    typename Pack<W>::I& below, OnePieceOdds& odds) {
-  if constexpr (W == 16) integrate_exact_inline<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
+  if constexpr (kVectorRegisters >= 32) integrate_exact_inline<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
   else integrate_exact_call<W>(in, tf, todo, s0, s1, length, front, color, below, odds);
 }
 
@@ -1013,7 +979,7 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // end of the integration: AVX-512's exact walk 3-6% slower, paper 1-2%.
   // (AVX2's exact walk, with its integration out of line, was 0.6-1%
   // faster with one branch; its paper walk 0.5-2% slower.)
-  if constexpr (W == 16 || !Integration::kExact) {
+  if constexpr (kVectorRegisters >= 32 || !Integration::kExact) {
     if (walked) [[unlikely]] {
       attend(L, walked | mask_bits<W>(opaque), ok, leave, stop, overrun);
     } else if (const uint32_t reached = mask_bits<W>(opaque)) [[unlikely]] {
@@ -1116,9 +1082,12 @@ void walk_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) 
 
 }  // namespace
 
-extern constinit const PacketKernels kKernels = {
-    Isa(TETCAST_ISA_ID), TETCAST_LANES, TETCAST_ISA_NAME, &tile_hits<TETCAST_LANES>,
-    &walk_tile<TETCAST_LANES>, &points_in_triangle<TETCAST_LANES>,
-    &integrate_segments<TETCAST_LANES>};
+extern constinit const PacketKernels kKernels = {kIsa,
+                                                  kLanes,
+                                                  isa_name(kIsa),
+                                                  &tile_hits<kLanes>,
+                                                  &walk_tile<kLanes>,
+                                                  &points_in_triangle<kLanes>,
+                                                  &integrate_segments<kLanes>};
 
-}  // namespace tetcast::simd::TETCAST_ISA_NAMESPACE
+}  // namespace tetcast::simd::TETCAST_KERNEL_ISA

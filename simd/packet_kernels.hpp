@@ -1,10 +1,9 @@
 #pragma once
 // The one interface between tetcast and its packet kernels.
 //
-// The kernels are compiled once per instruction set (kernels_sse4.cpp,
-// kernels_avx2.cpp, kernels_avx512.cpp, each with its own compiler flags)
-// from the same width-templated code, and chosen at run time by
-// packet_kernels(isa). Everything that crosses this interface is plain
+// The kernels are compiled once per instruction set of the table
+// (tetcast/isa_table.def: kernels_<name>.cpp, each with its own compiler
+// flags) from the same code, and chosen at run time by packet_kernels(isa). Everything that crosses this interface is plain
 // data (pointers, counts, PODs), so no inline function or template
 // compiled for a wider instruction set can leak into the generic code.
 //
@@ -15,9 +14,11 @@
 // the double-precision scalar path.
 #include <cstdint>
 
+#include "tetcast/isa.hpp"
+
 namespace tetcast::simd {
 
-enum class Isa : int { scalar = 0, sse4 = 1, avx2 = 2, avx512 = 3 };
+using tetcast::Isa;  // (one enum: tetcast/isa_table.def)
 
 // Screen space in float (see view/view_transform.hpp for the frame).
 struct ScreenF {
@@ -184,11 +185,8 @@ struct PacketKernels {
                              const float* length, uint32_t n, float* rgba);
 };
 
-// The kernels for `isa`, or null when this CPU cannot run them (or isa
-// is scalar, which is the generic reference path).
+// The kernels for `isa`, or null when this build or CPU cannot run them
+// (or isa is scalar, the generic reference path, or automatic).
 const PacketKernels* packet_kernels(Isa isa);
-bool cpu_supports(Isa isa);
-Isa best_isa();
-const char* isa_name(Isa isa);
 
 }  // namespace tetcast::simd

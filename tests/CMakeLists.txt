@@ -16,10 +16,22 @@ target_compile_definitions(tetcast_test_reference INTERFACE TETCAST_SOURCE_DIR="
 # One executable per tests/test_*.cpp; each sees the library's internals
 # (src/, simd/) because the tests check the stages one by one.
 file(GLOB TETCAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# Built without image output or the Exodus reader (the arm64 cross build):
+# the tests that read images back or read Exodus files are left out.
+if(NOT TETCAST_WITH_OPENIMAGEIO)
+  list(FILTER TETCAST_TEST_SOURCES EXCLUDE REGEX "/test_(samples|first_image)\\.cpp$")
+endif()
+if(NOT TETCAST_WITH_EXODUS)
+  list(FILTER TETCAST_TEST_SOURCES EXCLUDE REGEX "/test_(exodus_reader|convert)\\.cpp$")
+endif()
 foreach(source ${TETCAST_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE tetcast_test_reference GTest::gtest_main OpenImageIO::OpenImageIO)
+  target_link_libraries(${name} PRIVATE tetcast_test_reference GTest::gtest_main)
+  if(TETCAST_WITH_OPENIMAGEIO)
+    target_link_libraries(${name} PRIVATE OpenImageIO::OpenImageIO)
+    target_compile_definitions(${name} PRIVATE TETCAST_HAVE_OPENIMAGEIO=1)
+  endif()
   add_dependencies(${name} tetcast_cli)
   # Tests that open windows under xvfb-run take turns: Xvfb servers
   # started side by side now and then lose their connections.

@@ -145,7 +145,9 @@ double channel_diff(const Image& a, const Image& b, size_t p) {
 Comparison compare(const PreparedMesh& pm, RenderOptions o, const std::string& label) {
   const verify::ReferenceImage ref = verify::reference_render(pm, o);
   Comparison c;
-  for (Isa isa : {Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512}) {
+  std::vector<Isa> isas = packet_isas();
+  isas.insert(isas.begin(), Isa::scalar);
+  for (Isa isa : isas) {
     if (!isa_supported(isa)) continue;
     o.isa = isa;
     const RenderResult r = render(pm, o);

@@ -36,11 +36,7 @@ class PacketTest : public ::testing::TestWithParam<Isa> {
   void SetUp() override {
     if (!isa_supported(GetParam())) GTEST_SKIP() << isa_name(GetParam()) << " not on this CPU";
   }
-  const simd::PacketKernels& kernels() const {
-    simd::Isa k = GetParam() == Isa::sse4 ? simd::Isa::sse4
-                  : GetParam() == Isa::avx2 ? simd::Isa::avx2 : simd::Isa::avx512;
-    return *simd::packet_kernels(k);
-  }
+  const simd::PacketKernels& kernels() const { return *simd::packet_kernels(GetParam()); }
 };
 
 std::string param_name(const ::testing::TestParamInfo<Isa>& info) { return isa_name(info.param); }
@@ -542,7 +538,7 @@ TEST_P(PacketTest, PixelListsMatchTheReference) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Isa, PacketTest, ::testing::Values(Isa::sse4, Isa::avx2, Isa::avx512), param_name);
+INSTANTIATE_TEST_SUITE_P(Isa, PacketTest, ::testing::ValuesIn(packet_isas()), param_name);
 
 TEST(PacketDispatch, AutomaticIsTheWidestSupported) {
   Isa best = best_isa();

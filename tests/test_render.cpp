@@ -5,7 +5,9 @@
 #include <fstream>
 #include <thread>
 
+#if TETCAST_HAVE_OPENIMAGEIO
 #include <OpenImageIO/imageio.h>
+#endif
 #include <glm/geometric.hpp>
 
 #include "reference/meshes.hpp"
@@ -230,6 +232,7 @@ TEST(Render, RejectsBadOptions) {
 }
 
 // Reads the pixels as stored (no premultiplication of straight alpha).
+#if TETCAST_HAVE_OPENIMAGEIO  // (arm64 cross build: scripts/check.sh)
 std::vector<float> read_image(const fs::path& path, int& w, int& h, int& channels) {
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
@@ -280,6 +283,8 @@ TEST(ImageOutput, FailureLeavesNoFile) {
   EXPECT_TRUE(fs::is_empty(dir));
   fs::remove_all(dir);
 }
+
+#endif
 
 TEST(CommandLine, RenderWritesImageAndStats) {
   fs::path dir = test::temp_dir("cli_render");

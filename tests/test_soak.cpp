@@ -191,7 +191,7 @@ void run_case(uint64_t seed, Counts& counts) {
     ADD_FAILURE() << "seed " << seed << " (" << c.name << "): scalar path against brute force differs by " << d
                   << ", lost " << scalar.stats.lost_pixels << ", overlapping " << scalar.stats.overlapping_pixels;
   }
-  for (Isa isa : {Isa::sse4, Isa::avx2, Isa::avx512}) {
+  for (Isa isa : packet_isas()) {
     if (!isa_supported(isa)) continue;
     o.isa = isa;
     const RenderResult packet = render(*pm, o);

@@ -14,6 +14,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "tetcast/isa.hpp"
 #include "tetcast/mesh.hpp"
 #include "tetcast/transfer_function.hpp"
 
@@ -61,15 +62,6 @@ struct Camera {
 };
 
 enum class Integrator { paper, exact };
-
-// The instruction set of the packet kernels: `automatic` takes the widest
-// this CPU has (avx512: 16 float lanes, avx2: 8, sse4: 4); `scalar` is the
-// double-precision reference path, one ray at a time.
-enum class Isa { automatic, scalar, sse4, avx2, avx512 };
-
-bool isa_supported(Isa isa);  // by this CPU (automatic and scalar always are)
-Isa best_isa();               // what automatic resolves to
-const char* isa_name(Isa isa);  // "auto", "scalar", "sse4", "avx2", "avx512"
 
 struct RenderOptions {
   Camera camera;

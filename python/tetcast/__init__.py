@@ -330,8 +330,8 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     or "paper". unit_distance: attenuation is per this distance (None:
     ParaView's default for the mesh, the bounding-box diagonal over the
     cube root of the cell count).
-    threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2" or
-    "avx512". scalar_range: (lo, hi) mapped to [0, 255] (None: the data's).
+    threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2",
+    "avx512" (x86-64) or "neon" (arm64). scalar_range: (lo, hi) mapped to [0, 255] (None: the data's).
     background: straight RGBA behind the volume (None: transparent).
     max_alpha: early ray termination opacity (1 disables it).
     """

@@ -26,9 +26,7 @@ using namespace tetcast;
 // ---------------------------------------------------------------- options
 // An --isa value (already checked to be one of the names) that this CPU runs.
 Isa parse_isa(const std::string& name) {
-  Isa chosen = Isa::automatic;
-  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
-    if (name == isa_name(isa)) chosen = isa;
+  const Isa chosen = isa_from_name(name).value_or(Isa::automatic);
   if (!isa_supported(chosen))
     throw Error("--isa " + name + ": this CPU does not support it (best here: " + isa_name(best_isa()) + ")");
   return chosen;
@@ -150,9 +148,9 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--clipping-range", v.clipping_range,
                   "With --position: NEAR,FAR distances along the view (default: fitted to the mesh)");
   cmd->add_option("--isa", v.isa,
-                  "Kernels: scalar (double-precision reference), sse4, avx2, avx512, or auto "
-                  "(the widest this CPU has)")
-      ->check(CLI::IsMember({"auto", "scalar", "sse4", "avx2", "avx512"}))->capture_default_str();
+                  "Kernels: scalar (double-precision reference), auto (the widest this CPU has), "
+                  "or one of the packet kernels' instruction sets")
+      ->check(CLI::IsMember(isa_names()))->capture_default_str();
 }
 
 std::vector<double> parse_numbers(const std::string& text, size_t count, const std::string& what) {

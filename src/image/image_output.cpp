@@ -8,7 +8,9 @@
 
 #include <unistd.h>
 
+#if TETCAST_HAVE_OPENIMAGEIO
 #include <OpenImageIO/imageio.h>
+#endif
 
 #include "tetcast/error.hpp"
 #include "tetcast/render.hpp"
@@ -16,7 +18,7 @@
 namespace tetcast {
 namespace {
 
-std::vector<uint8_t> to_straight_8bit(const Image& image) {
+[[maybe_unused]] std::vector<uint8_t> to_straight_8bit(const Image& image) {
   std::vector<uint8_t> out(image.rgba.size());
   for (size_t p = 0; p < image.rgba.size(); p += 4) {
     float a = std::clamp(image.rgba[p + 3], 0.0f, 1.0f);
@@ -29,6 +31,7 @@ std::vector<uint8_t> to_straight_8bit(const Image& image) {
   return out;
 }
 
+#if TETCAST_HAVE_OPENIMAGEIO
 void write_with_oiio(const Image& image, const std::string& format_path,
                      const std::string& temp_path, bool eight_bit) {
   auto out = OIIO::ImageOutput::create(format_path);
@@ -42,6 +45,12 @@ void write_with_oiio(const Image& image, const std::string& format_path,
   ok = out->close() && ok;
   if (!ok) throw Error(format_path + ": " + out->geterror());
 }
+
+#else  // built without OpenImageIO (CMakeLists.txt: TETCAST_WITH_OPENIMAGEIO)
+void write_with_oiio(const Image&, const std::string& format_path, const std::string&, bool) {
+  throw Error(format_path + ": this build of tetcast has no image output (built without OpenImageIO)");
+}
+#endif
 
 }  // namespace
 

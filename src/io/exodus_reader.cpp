@@ -10,9 +10,11 @@
 // netCDF that every variable the library will read has the shape the
 // Exodus format gives it, that no variable claims more bytes than the file
 // can hold, and that the attributes read into fixed buffers fit them.
+#if TETCAST_HAVE_EXODUS
 #include <exodusII.h>
 #include <fcntl.h>
 #include <netcdf.h>
+#endif
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,6 +39,7 @@
 
 namespace tetcast {
 namespace {
+#if TETCAST_HAVE_EXODUS
 
 // The Exodus library keeps global state (its list of open files, options).
 std::mutex exodus_mutex;
@@ -874,6 +877,15 @@ CellMesh read_exodus(const std::string& path, const LoadOptions& options) {
   if (hdf5_file(path)) return read_in_a_child(path, options);
   return read_checked(path, options);
 }
+
+#else  // built without the Exodus II library (CMakeLists.txt: TETCAST_WITH_EXODUS)
+
+CellMesh read_exodus(const std::string& path, const LoadOptions&) {
+  throw Error(path + ": an Exodus II file, and this build of tetcast has no Exodus II reader "
+              "(built without libexodusii)");
+}
+
+#endif
 
 // --- recognising ------------------------------------------------------------------
 

@@ -556,16 +556,6 @@ std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
   return out;
 }
 
-simd::Isa kernel_isa(Isa isa) {
-  switch (isa) {
-    case Isa::sse4: return simd::Isa::sse4;
-    case Isa::avx2: return simd::Isa::avx2;
-    case Isa::avx512: return simd::Isa::avx512;
-    case Isa::automatic: return simd::best_isa();
-    default: return simd::Isa::scalar;
-  }
-}
-
 // The kernels to use, or null for the scalar path. The packet walk's
 // gathers take 32-bit signed indices, so larger meshes use the scalar path.
 const simd::PacketKernels* packet_kernels_for(Isa isa, const PreparedMesh& pm) {
@@ -576,7 +566,7 @@ const simd::PacketKernels* packet_kernels_for(Isa isa, const PreparedMesh& pm) {
     throw Error(std::string("instruction set ") + isa_name(isa) +
                 ": the packet kernels take at most 2^29 tets; use scalar or auto");
   }
-  return simd::packet_kernels(kernel_isa(isa));
+  return simd::packet_kernels(isa == Isa::automatic ? best_isa() : isa);
 }
 
 void check_options(const RenderOptions& o) {
@@ -593,23 +583,6 @@ void check_options(const RenderOptions& o) {
 }
 
 }  // namespace
-
-bool isa_supported(Isa isa) {
-  return isa == Isa::automatic || isa == Isa::scalar || simd::cpu_supports(kernel_isa(isa));
-}
-
-Isa best_isa() {
-  switch (simd::best_isa()) {
-    case simd::Isa::avx512: return Isa::avx512;
-    case simd::Isa::avx2: return Isa::avx2;
-    case simd::Isa::sse4: return Isa::sse4;
-    default: return Isa::scalar;
-  }
-}
-
-const char* isa_name(Isa isa) {
-  return isa == Isa::automatic ? "auto" : simd::isa_name(kernel_isa(isa));
-}
 
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   auto t0 = Clock::now();

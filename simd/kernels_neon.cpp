@@ -1,0 +1,5 @@
+// The packet kernels for neon: its lanes and compiler flags are in the table
+// (tetcast/isa_table.def, which CMakeLists.txt reads); packet_kernels()
+// calls them only when the CPU has it.
+#define TETCAST_KERNEL_ISA neon
+#include "simd/kernels_impl.hpp"
