@@ -4,6 +4,9 @@
 #   bash scripts/check.sh tsan          the threaded tests and the concurrent-render stress under TSan
 #   bash scripts/check.sh fuzz SECONDS  every libFuzzer target for SECONDS each, seeded from
 #                                       fuzz/corpus/<target>/ (the asan build's library)
+#   bash scripts/check.sh arm64         cross-builds for arm64 (the NEON kernels) and runs the
+#                                       core tests under qemu-aarch64; installs what it needs
+#                                       (as root: the cross compiler, qemu, arm64 libraries)
 # asan and fuzz share one build folder (build-asan: the library is compiled
 # once, with ASan, UBSan and the fuzzer's coverage); tsan has build-tsan.
 # Each mode exits non-zero on any finding. Run scripts/setup.sh first (packages).
@@ -33,6 +36,49 @@ asan_exclude='*BluntFin*:Files/ConvertRoundTrip.*:*EveryEncodingOfSpx*'
 # The threaded ones: every test of these whose name says threads, and the stress.
 tsan_tests=(test_render test_packets test_connectivity test_stress)
 tsan_filter='Thread|Concurrent|Stress'
+
+# arm64: the core tests, run under qemu (about 10-30 times slower than
+# native). Left out: the cases whose time is size (the datasets' renders);
+# those that write images (no OpenImageIO for arm64 beside the amd64 one,
+# see below); and those that run the command line (an arm64 program, which
+# a test's shell cannot start without binfmt_misc; the other programs the
+# tests run, Python and Gmsh, are the host's).
+arm64_tests=(
+  test_packets test_isa test_integrators test_render test_walk_bruteforce test_edge_function
+  test_connectivity test_cameras test_readers test_legacy_vtk_reader test_vtk_xml_reader
+  test_gmsh_reader test_tetgen_reader test_plot3d_multiblock test_tetrahedralize
+)
+arm64_exclude='*BluntFin*:*Combustion*:*Dataset*:*Soak*:ImageOutput.*:CommandLine.*'
+arm64_exclude+=':CameraCli.*:PacketDispatch.CommandLine*:Connectivity.PaperTable1'
+# (and one of the slowest under qemu, whose subject, the point numbering,
+# does not depend on the instruction set: the axis-aligned views themselves run)
+arm64_exclude+=':*AxisAlignedViewsAnyPointNumbering*'
+# The arm64 packages that install beside the amd64 ones. Left out, because
+# installing them would remove the amd64 packages (they are not
+# Multi-Arch: same): libopenimageio-dev (image output) and libexodusii-dev /
+# libnetcdf-dev (the Exodus reader); the build goes without them.
+arm64_packages=(
+  g++-aarch64-linux-gnu qemu-user-static
+  libtbb-dev:arm64 libgtest-dev:arm64 libembree-dev:arm64 libpugixml-dev:arm64 zlib1g-dev:arm64
+  liblzma-dev:arm64 liblz4-dev:arm64 libb64-dev:arm64 libdeflate-dev:arm64
+)
+
+install_arm64_packages() {
+  local missing=() p
+  for p in "${arm64_packages[@]}"; do
+    [[ $(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true) == "install ok installed" ]] || missing+=("$p")
+  done
+  ((${#missing[@]})) || return 0
+  if ((EUID != 0)); then
+    echo "check.sh: missing packages: ${missing[*]}; run as root to install them" >&2
+    exit 1
+  fi
+  echo "check.sh: installing ${missing[*]}"
+  dpkg --add-architecture arm64
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
 
 fuzz_targets() { (cd fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//'); }
 
@@ -119,8 +165,50 @@ case "$mode" in
       fi
     done
     ;;
+  arm64)
+    start=$(date +%s)
+    install_arm64_packages
+    echo "check.sh: arm64 packages $(seconds_since "$start") s"
+    start=$(date +%s)
+    # Tests are listed when ctest runs (PRE_TEST), not run under qemu at build time.
+    cmake -S . -B build-arm64 -DCMAKE_BUILD_TYPE=Release \
+      -DCMAKE_TOOLCHAIN_FILE="$PWD/cmake/aarch64-linux-gnu.cmake" \
+      -DTETCAST_WITH_OPENIMAGEIO=OFF -DTETCAST_WITH_EXODUS=OFF -DTETCAST_BUILD_BENCH=OFF \
+      -DTETCAST_BUILD_PYTHON=OFF -DTETCAST_BUILD_VTK=OFF -DTETCAST_BUILD_PARAVIEW=OFF \
+      -DCMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE=PRE_TEST >/dev/null
+    cmake --build build-arm64 -j"$jobs" --target tetcast_cli "${arm64_tests[@]}"
+    readelf -h build-arm64/tests/test_packets | grep -q "Machine:.*AArch64" || {
+      echo "check.sh: build-arm64 did not produce arm64 programs" >&2
+      exit 1
+    }
+    echo "check.sh: arm64 build $(seconds_since "$start") s"
+    start=$(date +%s)
+    mkdir -p build-arm64/logs
+    export QEMU_LD_PREFIX=/  # the arm64 loader and libraries from multiarch
+    # One emulated process per test executable, `jobs` at a time.
+    run_arm64() {
+      if (cd build-arm64/tests && qemu-aarch64-static "./$1" --gtest_filter="-$arm64_exclude" \
+            >"../logs/$1.log" 2>&1); then
+        echo "check.sh: $1 passed ($(grep -Eo '[0-9]+ tests? from [0-9]+ test suites? ran' "build-arm64/logs/$1.log"))"
+      else
+        echo "check.sh: $1 FAILED (build-arm64/logs/$1.log):" >&2
+        grep -E "FAILED|Failure|error" "build-arm64/logs/$1.log" | head -20 >&2
+        return 1
+      fi
+    }
+    export -f run_arm64
+    export arm64_exclude
+    # (test_packets first: it takes longest)
+    printf '%s\n' "${arm64_tests[@]}" | xargs -P "$jobs" -I{} bash -c 'run_arm64 {}'
+    # The kernels that ran must be the NEON ones, not the scalar path alone.
+    grep -q "OK \] Isa/PacketTest.*/neon" build-arm64/logs/test_packets.log || {
+      echo "check.sh: test_packets ran no NEON kernels" >&2
+      exit 1
+    }
+    echo "check.sh: arm64 tests $(seconds_since "$start") s"
+    ;;
   *)
-    echo "usage: bash scripts/check.sh asan | tsan | fuzz SECONDS" >&2
+    echo "usage: bash scripts/check.sh asan | tsan | fuzz SECONDS | arm64" >&2
     exit 2
     ;;
 esac
