@@ -438,6 +438,7 @@ TEST(Options, JsonTransferFunctionWithByteOrderMark) {
     EXPECT_EQ(r.status, 0) << name << "\n" << r.output;
   }
   EXPECT_EQ(file_text(dir / "plain.png"), file_text(dir / "bom.png"));
+}
 
 // --- files that are not regular ------------------------------------------------------------
 

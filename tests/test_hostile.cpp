@@ -288,7 +288,7 @@ TEST(Hostile, WalkStepBoundEndsACycle) {
 // The instruction sets this CPU has, the scalar path first.
 std::vector<Isa> available_isas() {
   std::vector<Isa> out{Isa::scalar};
-  for (Isa isa : {Isa::sse4, Isa::avx2, Isa::avx512})
+  for (Isa isa : packet_isas())
     if (isa_supported(isa)) out.push_back(isa);
   return out;
 }

@@ -18,8 +18,8 @@ namespace tetcast {
 namespace {
 
 std::vector<Isa> isas() {
-  std::vector<Isa> out;
-  for (Isa isa : {Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
+  std::vector<Isa> out{Isa::scalar};
+  for (Isa isa : packet_isas())
     if (isa_supported(isa)) out.push_back(isa);
   return out;
 }

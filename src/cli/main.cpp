@@ -37,9 +37,7 @@ std::string number_text(double v) {
 
 // An --isa value (already checked to be one of the names) that this CPU runs.
 Isa parse_isa(const std::string& name) {
-  Isa chosen = Isa::automatic;
-  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
-    if (name == isa_name(isa)) chosen = isa;
+  const Isa chosen = isa_from_name(name).value_or(Isa::automatic);
   if (!isa_supported(chosen))
     throw Error("--isa " + name + ": this CPU does not support it (best here: " + isa_name(best_isa()) + ")");
   return chosen;
@@ -163,9 +161,9 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--clipping-range", v.clipping_range,
                   "With --position: NEAR,FAR distances along the view (default: fitted to the mesh)");
   cmd->add_option("--isa", v.isa,
-                  "Kernels: scalar (double-precision reference), sse4, avx2, avx512, or auto "
-                  "(the widest this CPU has)")
-      ->check(CLI::IsMember({"auto", "scalar", "sse4", "avx2", "avx512"}))->capture_default_str();
+                  "Kernels: scalar (double-precision reference), auto (the widest this CPU has), "
+                  "or one of the packet kernels' instruction sets")
+      ->check(CLI::IsMember(isa_names()))->capture_default_str();
 }
 
 std::vector<double> parse_numbers(const std::string& text, size_t count, const std::string& what) {
@@ -287,13 +285,11 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
     out.own_warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
   // The reader's warnings first: they still appear when preparing fails.
-  for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "
-";
+  for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
   out.prepared = prepare(std::move(mesh), threads);
   std::vector<std::string> later = mesh_info(*out.prepared).warnings;
   later.insert(later.end(), out.own_warnings.begin(), out.own_warnings.end());
-  for (const std::string& w : later) std::cerr << "tetcast: warning: " << w << "
-";
+  for (const std::string& w : later) std::cerr << "tetcast: warning: " << w << "\n";
   return out;
 }
 
@@ -462,8 +458,8 @@ int run_animate(const MeshArgs& m, const ViewArgs& v, const cli::AnimateArgs& ar
     lm.prepared = pm;
     apply_mesh_defaults(o, v, lm);
   };
-  c.stats_json = [](const RenderStats& s, const MeshInfo& i, double unit) { return stats_json(s, i, unit); };
-  c.write_text = write_text_file;
+  c.stats_json = [](const RenderStats& s, const MeshInfo& i, double unit) { return render_stats_json(s, i, unit); };
+  c.write_text = [](const std::string& path, const std::string& text) { write_file(path, text); };
   return cli::run_animate(c, args);
 }
 

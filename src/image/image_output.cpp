@@ -9,8 +9,10 @@
 #include <cmath>
 #include <vector>
 
+#if TETCAST_HAVE_OPENIMAGEIO
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#endif
 
 #include "io/output_file.hpp"
 #include "tetcast/error.hpp"
@@ -18,7 +20,7 @@
 namespace tetcast {
 namespace {
 
-std::vector<uint8_t> to_straight_8bit(const Image& image) {
+[[maybe_unused]] std::vector<uint8_t> to_straight_8bit(const Image& image) {
   std::vector<uint8_t> out(image.rgba.size());
   for (size_t p = 0; p < image.rgba.size(); p += 4) {
     float a = std::clamp(image.rgba[p + 3], 0.0f, 1.0f);
@@ -54,6 +56,7 @@ std::string encode_image(const Image& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 ||
       image.rgba.size() != size_t(image.width) * image.height * 4)
     throw Error(path + ": image buffer does not match its size");
+#if TETCAST_HAVE_OPENIMAGEIO
   auto out = OIIO::ImageOutput::create(eight_bit ? "png" : "openexr");
   if (!out || !out->supports("ioproxy"))
     throw Error(path + ": cannot write images of this type: " + OIIO::geterror());
@@ -67,6 +70,9 @@ std::string encode_image(const Image& image, const std::string& path) {
   ok = out->close() && ok;
   if (!ok || bytes.empty()) throw Error(path + ": cannot encode the image: " + out->geterror());
   return std::string(bytes.begin(), bytes.end());
+#else  // built without OpenImageIO (CMakeLists.txt: TETCAST_WITH_OPENIMAGEIO)
+  throw Error(path + ": this build of tetcast has no image output (built without OpenImageIO)");
+#endif
 }
 
 void write_image(const Image& image, const std::string& path) {
