@@ -232,10 +232,14 @@ TEST(BadInput, NonManifoldFace) {
 }
 
 TEST(BadInput, OverlappingTets) {
-  // Tets 0 and 1 share the face (0,1,2) and both lie above it.
+  // Tets 0 and 1 share the face (0,1,2) and both lie above it (folded):
+  // rendered, the face a boundary face of both, with a warning.
   const fs::path path = write_file(
       "overlap.vtk", ascii_vtk({"0 0 0", "1 0 0", "0 1 0", "0.2 0.2 1", "0.3 0.3 2"}, {"4 0 1 2 3", "4 0 1 2 4"}));
-  expect_failure(info(path), path, {"inverted"});
+  const CommandResult r = info(path);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("1 faces lie between two tets on the same side"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"folded_faces\": 1"), std::string::npos) << r.output;
 }
 
 TEST(BadInput, DegenerateTetIsDroppedWithAWarning) {

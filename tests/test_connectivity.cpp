@@ -95,6 +95,35 @@ void expect_boundary_points(const PreparedMesh& pm) {
   }
 }
 
+// Every link joins tets on opposite sides of their face (the rotation
+// table holds only for those), and a face whose tets lie on one side is
+// linked by neither.
+void expect_links_between_sides(const PreparedMesh& pm) {
+  const Connectivity& c = pm.connectivity;
+  auto points = [&](uint32_t h) {
+    std::array<uint32_t, 3> p;
+    for (int k = 0; k < 3; ++k) p[k] = pm.mesh.tets[4 * handle_tet(h) + kFaceVertices[handle_face(h)][k]];
+    return p;
+  };
+  // The signed volume of the face's triangle with a point: which side it is on.
+  auto side = [&](std::array<uint32_t, 3> f, uint32_t q) {
+    const double ax = pm.mesh.x[f[1]] - pm.mesh.x[f[0]], ay = pm.mesh.y[f[1]] - pm.mesh.y[f[0]],
+                 az = pm.mesh.z[f[1]] - pm.mesh.z[f[0]];
+    const double bx = pm.mesh.x[f[2]] - pm.mesh.x[f[0]], by = pm.mesh.y[f[2]] - pm.mesh.y[f[0]],
+                 bz = pm.mesh.z[f[2]] - pm.mesh.z[f[0]];
+    const double qx = pm.mesh.x[q] - pm.mesh.x[f[0]], qy = pm.mesh.y[q] - pm.mesh.y[f[0]], qz = pm.mesh.z[q] - pm.mesh.z[f[0]];
+    return (ay * bz - az * by) * qx + (az * bx - ax * bz) * qy + (ax * by - ay * bx) * qz;
+  };
+  for (uint32_t h = 0; h < c.handles(); ++h) {
+    const uint32_t other = c.neighbor(h);
+    if (other == kNoNeighbor) continue;
+    // Outward order: this tet's own point is behind its face, the other's in front.
+    const auto f = points(h);
+    ASSERT_LT(side(f, pm.mesh.tets[4 * handle_tet(h) + handle_face(h)]), 0) << "handle " << h;
+    ASSERT_GT(side(f, pm.mesh.tets[4 * handle_tet(other) + handle_face(other)]), 0) << "handle " << h;
+  }
+}
+
 // Neighbour links are symmetric, join tets that share 3 vertices, and the
 // two tets lie on opposite sides of the shared face.
 TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
@@ -119,6 +148,7 @@ TEST(Connectivity, NeighboursAreSymmetricAndShareAFace) {
   }
   expect_opposite_points(*pm);
   expect_boundary_points(*pm);
+  expect_links_between_sides(*pm);
   // Whole rows per cache line: the walk reads a row with one load.
   EXPECT_EQ(reinterpret_cast<uintptr_t>(pm->connectivity.links.data()) % memory::kCacheLine, 0u);
   EXPECT_EQ(boundary, pm->connectivity.boundary_faces.size());
@@ -250,7 +280,7 @@ TEST(Connectivity, ReorientsNegativeTetsAndDropsFlatOnes) {
   auto pm = prepare(m);
   MeshInfo info = mesh_info(*pm);
   EXPECT_EQ(info.dropped_degenerate, 1u);
-  EXPECT_EQ(info.dropped_inverted, 0u);
+  EXPECT_EQ(info.folded_faces, 0u);
   EXPECT_GE(info.reoriented, 1u);
   ASSERT_EQ(info.warnings.size(), 1u);
   EXPECT_NE(info.warnings[0].find("degenerate"), std::string::npos);
@@ -276,14 +306,11 @@ TEST(Connectivity, NonManifoldFaceIsBoundaryWithAWarning) {
   EXPECT_NE(info.warnings[0].find("shared by 3 tets (0, 1, 2)"), std::string::npos) << info.warnings[0];
 }
 
-TEST(Connectivity, DropsAnIsolatedInvertedTet) {
-  // A grid where one interior point is pushed through a face of its cell:
-  // Fewer than 1% of tets may be dropped, so use a large enough grid.
+// A grid in which one tet is replaced by its mirror image through one of
+// its faces: the mirrored tet lies on its neighbour's side of that face.
+// Both are kept and rendered; the face between them links neither.
+TEST(Connectivity, KeepsAFoldedTetWithItsFaceUnlinked) {
   TetMesh m = grid_mesh(8, 8, 8);
-  // Reverse one tet's vertex order AND mirror it through its face: the
-  // simplest fold is a tet whose 4th vertex is moved to the other side of
-  // the opposite face, leaving its neighbours unchanged. Build that by
-  // adding an extra point.
   uint32_t t = 5 * 100 + 2;  // some interior tet
   uint32_t* v = &m.tets[4 * t];
   double cx = (m.x[v[0]] + m.x[v[1]] + m.x[v[2]]) / 3, cy = (m.y[v[0]] + m.y[v[1]] + m.y[v[2]]) / 3,
@@ -295,16 +322,23 @@ TEST(Connectivity, DropsAnIsolatedInvertedTet) {
   // The folded tet keeps face (v0,v1,v2) shared with its old neighbour
   // across it, but lies on that neighbour's side.
   std::vector<uint32_t> folded{v[0], v[1], v[2], uint32_t(m.x.size() - 1)};
-  // Remove the original tet and its neighbour across (v0,v1,v2) stays.
   m.tets.erase(m.tets.begin() + 4 * t, m.tets.begin() + 4 * t + 4);
   m.tets.insert(m.tets.end(), folded.begin(), folded.end());
   auto pm = prepare(m);
   MeshInfo info = mesh_info(*pm);
-  EXPECT_EQ(info.dropped_inverted, 1u);
-  EXPECT_EQ(info.render_tets, info.tets - 1);
+  EXPECT_EQ(info.folded_faces, 1u);
+  EXPECT_EQ(info.render_tets, info.tets);
+  EXPECT_EQ(info.dropped_degenerate + info.dropped_no_value, 0u);
   ASSERT_EQ(info.warnings.size(), 1u);
-  EXPECT_NE(info.warnings[0].find("inverted"), std::string::npos);
+  EXPECT_NE(info.warnings[0].find("1 faces lie between two tets on the same side"), std::string::npos)
+      << info.warnings[0];
+  // The removed tet leaves a hole of 4 faces (3 around it on the grid's
+  // tets, and the shared one, now the neighbour's and the folded tet's),
+  // and the folded tet's other 3 faces are its own.
+  EXPECT_EQ(info.render_boundary_triangles, 2 * grid_counts(8, 8, 8).boundary_quads + 3 + 1 + 1 + 3);
   expect_opposite_points(*pm);
+  expect_boundary_points(*pm);
+  expect_links_between_sides(*pm);
 }
 
 // The links of an unstructured mesh (the built-in demo: several parts,
@@ -315,17 +349,22 @@ TEST(Connectivity, DemoMeshLinks) {
   expect_boundary_points(*pm);
 }
 
-TEST(Connectivity, RejectsFoldedTets) {
-  // Two tets on the same side of their shared face (0,1,2).
+// Two tets on the same side of their shared face (0,1,2): the face is a
+// boundary face of both, and the warning counts it and names the tets.
+TEST(Connectivity, FoldedTetsAreNotLinked) {
   TetMesh m = TetMesh::from_arrays(
       std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.2, 0.2, 0.5},
       std::vector<uint32_t>{0, 1, 2, 3, 0, 1, 2, 4}, std::vector<double>(5, 1.0), "folded.vtk");
-  try {
-    prepare(m);
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("inverted"), std::string::npos) << e.what();
-  }
+  auto pm = prepare(m);
+  const MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.folded_faces, 1u);
+  EXPECT_EQ(info.render_tets, 2u);
+  EXPECT_EQ(info.render_boundary_triangles, 8u);  // every face of both
+  EXPECT_EQ(info.components, 2u);
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_NE(info.warnings[0].find("folded.vtk: 1 faces"), std::string::npos) << info.warnings[0];
+  EXPECT_NE(info.warnings[0].find("the first: tets 0 and 1"), std::string::npos) << info.warnings[0];
+  for (uint32_t h = 0; h < pm->connectivity.handles(); ++h) EXPECT_EQ(pm->connectivity.neighbor(h), kNoNeighbor);
 }
 
 TEST(Connectivity, ResultDoesNotDependOnThreads) {
@@ -353,7 +392,7 @@ TEST(Connectivity, PaperTable1) {
     EXPECT_EQ(info.points, row.points);
     EXPECT_EQ(info.tets, row.tets);
     EXPECT_EQ(info.triangles, row.triangles);
-    EXPECT_EQ(info.render_tets + info.dropped_degenerate + info.dropped_inverted, row.tets);
+    EXPECT_EQ(info.render_tets + info.dropped_degenerate, row.tets);
     EXPECT_EQ(info.components, 1u);
     // The command line prints the same counts.
     auto r = test::run_cli("info '" + (dir / row.xyz).string() + "' --q '" + (dir / row.q).string() + "'");

@@ -21,11 +21,20 @@ struct Outcome {
   uint64_t lost = 0, active = 0, overlapping = 0;
 };
 
-// Several views, both paths, both integrators, against the reference.
-Outcome render_against_reference(const PreparedMesh& pm, double unit_distance, double tolerance = 1e-4) {
+// The scalar path and every instruction set this machine has.
+std::vector<Isa> every_isa() {
+  std::vector<Isa> out;
+  for (Isa isa : {Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
+    if (isa_supported(isa)) out.push_back(isa);
+  return out;
+}
+
+// Several views, both paths (or the given ones), against the reference.
+Outcome render_against_reference(const PreparedMesh& pm, double unit_distance, double tolerance = 1e-4,
+                                 const std::vector<Isa>& isas = {Isa::scalar, Isa::automatic}) {
   Outcome out;
   for (glm::dvec3 dir : {glm::dvec3(-1, -0.7, -0.4), glm::dvec3(0.2, 1, -0.5), glm::dvec3(0, 0, 1)})
-    for (Isa isa : {Isa::scalar, Isa::automatic}) {
+    for (Isa isa : isas) {
       RenderOptions o;
       o.camera.view_dir = dir;
       o.camera.width = 64;
@@ -189,6 +198,42 @@ TEST(Hostile, OverlappingPartsSeenFromInside) {
                 << r.stats.overlapping_pixels << " overlapping, mean opacity " << opacity << ", largest difference "
                 << worst << "\n";
     }
+}
+
+// A grid dented as a crash simulation leaves a crushed part: a patch of
+// interior points pushed down through the layer below, so the tets between
+// the two layers turn over and fold onto their neighbours. Each face between
+// two tets on one side of it is a boundary face of both: rays leave there
+// and the pixel lists take them on, so nothing is lost and each stretch is
+// integrated once, as the reference (which knows no links) does on the
+// same tets. The field is linear, so the tets that overlap interpolate it
+// alike (the walk takes an overlapped stretch from the part it entered
+// first, the reference from the tet it met first).
+TetMesh crushed_grid() {
+  const std::vector<double> t = test::linspace(0, 1, 6);
+  TetMesh m = test::rectilinear_mesh(t, t, t, {}, "crushed grid");
+  int moved = 0;
+  for (size_t p = 0; p < m.point_count(); ++p)
+    if (m.x[p] > 0.3 && m.x[p] < 0.7 && m.y[p] > 0.3 && m.y[p] < 0.7 && std::abs(m.z[p] - 0.6) < 1e-9)
+      m.z[p] -= 0.25 + 0.01 * moved++;  // 1.25 to 1.28 cells: below the next layer
+  EXPECT_EQ(moved, 4);
+  m.scalar.resize(m.point_count());
+  for (size_t p = 0; p < m.point_count(); ++p) m.scalar[p] = 1 + m.x[p] - 0.5 * m.y[p] + 2 * m.z[p];
+  return m;
+}
+
+TEST(Hostile, FoldedCellsRenderAsTheReference) {
+  auto pm = prepare(crushed_grid());
+  const MeshInfo info = mesh_info(*pm);
+  EXPECT_GT(info.folded_faces, 0u);
+  EXPECT_EQ(info.render_tets, info.tets);  // every tet is rendered
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_NE(info.warnings[0].find("crushed grid: " + std::to_string(info.folded_faces) + " faces lie between two tets"),
+            std::string::npos) << info.warnings[0];
+  const Outcome o = render_against_reference(*pm, 0.5, 1e-4, every_isa());
+  EXPECT_GT(o.overlapping, 0u);
+  std::cout << "[hostile] crushed grid: " << info.folded_faces << " folded faces, " << o.overlapping << " of "
+            << o.active << " rays overlapped, largest difference " << o.worst << "\n";
 }
 
 // Hanging nodes: one coarse hexahedron beside four fine ones, whose

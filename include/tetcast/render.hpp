@@ -90,9 +90,14 @@ struct RenderStats {
 struct MeshInfo {
   // The mesh as read: the counts of the paper's Table 1.
   uint64_t points = 0, tets = 0, triangles = 0, boundary_triangles = 0;
-  // The mesh as rendered, after dropping degenerate and inverted tets.
+  // The mesh as rendered, after dropping degenerate tets and those whose
+  // scalar is NaN (dropped_no_value).
   uint64_t render_tets = 0, render_boundary_triangles = 0, components = 0;
-  uint64_t dropped_degenerate = 0, dropped_inverted = 0, reoriented = 0;
+  uint64_t dropped_degenerate = 0, dropped_no_value = 0, reoriented = 0;
+  // Faces between two tets on the same side of them (folded or tangled
+  // cells): boundary faces of both, and both tets are rendered.
+  uint64_t folded_faces = 0;
+  uint64_t dropped_inverted = 0;  // always 0: folded tets are rendered (folded_faces)
   Bounds bounds;
   double scalar_min = 0, scalar_max = 0;
   uint64_t memory_bytes = 0;       // prepared mesh (points, scalars, tets, neighbours, boundary)
@@ -102,10 +107,12 @@ struct MeshInfo {
 class PreparedMesh;
 
 // Prep.I: validation, orientation, connectivity. Degenerate (zero-volume)
-// and isolated inverted (folded) tets are dropped, counted and reported in
-// MeshInfo::warnings; tets with negative orientation are reoriented;
-// non-manifold faces (three or more tets) become boundary, with a warning;
-// folded meshes throw Error.
+// tets and tets whose scalar is NaN (at a point, or in the cell) are
+// dropped, counted and reported in MeshInfo::warnings (NaN renders
+// transparent); tets with negative orientation are reoriented; faces
+// between two tets on one side of them (folded meshes) and non-manifold
+// faces (three or more tets) become boundary, with a warning. The scalar
+// range leaves NaN out.
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads = 0);
 
 MeshInfo mesh_info(const PreparedMesh& mesh);

@@ -15,11 +15,16 @@
 namespace tetcast {
 namespace {
 
-// Six times the signed volume, and the cube of the longest edge, so that
-// "zero volume" can be judged relative to the tet's own size.
+// Six times the signed volume, and the product of the tet's extents along
+// x, y and z, so that "zero volume" is judged relative to the tet's own
+// shape: both scale alike when an axis is stretched, so a grid scaled by
+// 1e6 in one direction, or a 1e6:1 needle along an axis, keeps its tets,
+// while a sliver (four nearly coplanar points in a plane not along the
+// axes) is flat against its extents. |6V| is at most 6 times the product,
+// and the determinant's rounding is a few ulps of it, whatever the shape.
 struct TetShape {
   double volume6;
-  double scale3;
+  double extents;
 };
 
 TetShape tet_shape(const TetMesh& m, const uint32_t* v) {
@@ -32,23 +37,34 @@ TetShape tet_shape(const TetMesh& m, const uint32_t* v) {
   double det = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
                e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) +
                e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
-  double longest2 = 0;
-  auto len2 = [&](uint32_t a, uint32_t b) {
-    double dx = m.x[a] - m.x[b], dy = m.y[a] - m.y[b], dz = m.z[a] - m.z[b];
-    return dx * dx + dy * dy + dz * dz;
-  };
-  for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j) longest2 = std::max(longest2, len2(v[i], v[j]));
-  return {det, longest2 * std::sqrt(longest2)};
+  double extents = 1;
+  for (int a = 0; a < 3; ++a) {
+    double lo = 0, hi = 0;  // relative to v[0]
+    for (int k = 0; k < 3; ++k) lo = std::min(lo, e[k][a]), hi = std::max(hi, e[k][a]);
+    extents *= hi - lo;
+  }
+  return {det, extents};
 }
 
 // Relative volume below which a tet counts as flat. Far above rounding
 // (~1e-16) and far below any tet a solver would produce.
 constexpr double kDegenerateRelativeVolume = 1e-12;
 
-enum TetState : uint8_t { kKeep, kFlat, kInverted };
+// kNoValue: the rendered scalar is NaN at one of its points (or in its
+// cell), so the tet has no value to render and is left out (transparent).
+enum TetState : uint8_t { kKeep, kFlat, kNoValue };
 
-// Orients tets positively in place and marks flat ones.
+// True when the tet has no value to render: NaN in its cell (cell data),
+// else at one of its points.
+bool no_value(const TetMesh& mesh, size_t t) {
+  if (!mesh.cell_scalar.empty()) return std::isnan(mesh.cell_scalar[t]);
+  const uint32_t* v = &mesh.tets[4 * t];
+  return std::isnan(mesh.scalar[v[0]]) || std::isnan(mesh.scalar[v[1]]) || std::isnan(mesh.scalar[v[2]]) ||
+         std::isnan(mesh.scalar[v[3]]);
+}
+
+// Orients tets positively in place and marks flat ones and those without
+// a value.
 std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
   constexpr size_t kChunk = 4096;
   const size_t n = mesh.tet_count();
@@ -64,7 +80,9 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
       uint32_t* v = &mesh.tets[4 * t];
       TetShape shape = tet_shape(mesh, v);
       sum += std::abs(shape.volume6);
-      if (!(std::abs(shape.volume6) > kDegenerateRelativeVolume * shape.scale3)) {
+      if (no_value(mesh, t)) {
+        state[t] = kNoValue;
+      } else if (!(std::abs(shape.volume6) > kDegenerateRelativeVolume * shape.extents)) {
         state[t] = kFlat;
       } else if (shape.volume6 < 0) {
         std::swap(v[2], v[3]);
@@ -155,8 +173,9 @@ std::string face_text(uint32_t a, uint32_t b, uint32_t c) {
   return "points " + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c);
 }
 
-// True when the two tets of a linked face lie on the same side of it: both
-// see its vertices in an order of the same parity.
+// True when the two tets of a shared face lie on the same side of it: both
+// see its vertices in an order of the same parity (a folded or tangled
+// mesh: one tet is folded over the other).
 bool conflicting(const TetMesh& mesh, uint32_t a, uint32_t b) {
   auto parity = [&](uint32_t h) {
     const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(h))];
@@ -166,34 +185,42 @@ bool conflicting(const TetMesh& mesh, uint32_t a, uint32_t b) {
   return parity(a) == parity(b);
 }
 
+constexpr uint64_t kNoFold = ~uint64_t(0);
+
 // Links of the input tets, before anything is dropped.
 struct Links {
   LinkTable neighbor;  // 4 per input tet (the links to be)
-  // Linked faces whose two tets lie on the same side (rare: inverted
-  // tets), in any order.
-  std::vector<uint32_t> conflicts;
-  std::mutex conflicts_lock;
   std::atomic<uint64_t> triangles{0}, boundary{0};
   std::atomic<uint64_t> non_manifold{0};  // triangles of three or more tets
   std::string first_non_manifold;
+  std::atomic<uint64_t> folded{0};  // faces whose two tets lie on the same side
+  // The folded face whose tets come first: lower tet << 32 | higher tet,
+  // the least over all (the same on any number of threads).
+  std::atomic<uint64_t> first_folded{kNoFold};
 };
 
 // What matching counts, per range of buckets (added to Links once).
 struct MatchCounts {
-  uint64_t triangles = 0, boundary = 0, non_manifold = 0;
+  uint64_t triangles = 0, boundary = 0, non_manifold = 0, folded = 0;
+  uint64_t first_folded = kNoFold;
 };
 
-// Links two tet faces that see one triangle, if both tets are kept, and
-// notes the pair when the tets lie on the same side of it.
+// Links two tet faces that see one triangle, if both tets are kept. Tets
+// on the same side of it (folded) are not linked: the face is a boundary
+// face of both, so a ray leaves one there and the pixel lists take it on
+// (into the other tet, or wherever the mesh goes on), and a walk never
+// crosses from one tet into another that overlaps it.
 void link_pair(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t a, uint32_t b,
-               Links& links) {
+               Links& links, MatchCounts& counts) {
   if (state[handle_tet(a)] != kKeep || state[handle_tet(b)] != kKeep) return;
+  if (conflicting(mesh, a, b)) {
+    ++counts.folded;
+    const uint64_t lo = std::min(handle_tet(a), handle_tet(b)), hi = std::max(handle_tet(a), handle_tet(b));
+    counts.first_folded = std::min(counts.first_folded, lo << 32 | hi);
+    return;
+  }
   links.neighbor[a] = b;
   links.neighbor[b] = a;
-  if (!conflicting(mesh, a, b)) return;
-  std::lock_guard<std::mutex> hold(links.conflicts_lock);
-  links.conflicts.push_back(a);
-  links.conflicts.push_back(b);
 }
 
 // A face of a bucket: the other two vertices as one key (mid, high).
@@ -228,7 +255,7 @@ bool pair_by_scan(const TetMesh& mesh, const std::vector<uint8_t>& state, KeyedF
     if (found) pairs += 2; else ++singles;
   }
   for (size_t p = 0; p < pairs; p += 2)
-    link_pair(mesh, state, faces[partner[p]].handle, faces[partner[p + 1]].handle, links);
+    link_pair(mesh, state, faces[partner[p]].handle, faces[partner[p + 1]].handle, links, counts);
   counts.triangles += pairs / 2 + singles;
   counts.boundary += singles;
   return true;
@@ -259,7 +286,7 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
     ++counts.triangles;
     const size_t count = size_t(stop - run);
     counts.boundary += count == 1;
-    if (count == 2) link_pair(mesh, state, run[0].handle, run[1].handle, links);
+    if (count == 2) link_pair(mesh, state, run[0].handle, run[1].handle, links, counts);
     if (count > 2) {
       ++counts.non_manifold;
       if (first.empty()) {
@@ -299,34 +326,11 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
     links.triangles += counts.triangles;
     links.boundary += counts.boundary;
     links.non_manifold += counts.non_manifold;
+    links.folded += counts.folded;
+    uint64_t first = links.first_folded.load();
+    while (counts.first_folded < first && !links.first_folded.compare_exchange_weak(first, counts.first_folded)) {
+    }
   });
-}
-
-// An inverted tet, once oriented, sees most of its shared faces with the
-// same parity as the neighbour: it is folded over them. Such tets are
-// dropped; a conflict that remains means the fold cannot be located.
-void drop_inverted(const TetMesh& mesh, Links& links, std::vector<uint8_t>& state) {
-  std::vector<uint32_t>& conflicts = links.conflicts;
-  std::sort(conflicts.begin(), conflicts.end());
-  // Faces of one tet are adjacent in handle order.
-  for (size_t i = 0; i < conflicts.size();) {
-    const uint32_t t = handle_tet(conflicts[i]);
-    size_t stop = i;
-    while (stop < conflicts.size() && handle_tet(conflicts[stop]) == t) ++stop;
-    int linked = 0;
-    for (int f = 0; f < 4; ++f) linked += links.neighbor[face_handle(t, f)] != kNoNeighbor;
-    const int conflicting_faces = int(stop - i);
-    if (conflicting_faces > linked - conflicting_faces) state[t] = kInverted;
-    i = stop;
-  }
-  for (uint32_t h : conflicts) {
-    const uint32_t other = links.neighbor[h];
-    if (state[handle_tet(h)] != kKeep || state[handle_tet(other)] != kKeep) continue;
-    throw Error(mesh.source + ": tets " + std::to_string(handle_tet(h)) + " and " +
-                std::to_string(handle_tet(other)) +
-                " lie on the same side of their shared face: the mesh is folded "
-                "(inverted tets that cannot be told from their neighbours)");
-  }
 }
 
 // Renumbers the kept tets and their links in place: kept tets keep their
@@ -393,26 +397,57 @@ void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Con
   complete_links(mesh, conn);
 }
 
+// "FILE: ", or nothing for a mesh made in memory (whose source is no file).
+std::string prefix(const TetMesh& mesh) {
+  return mesh.source.empty() || mesh.source == "<memory>" ? "" : mesh.source + ": ";
+}
+
+// What the tets without a value were: how many points (point data) or
+// cells (cell data) hold NaN, and the first.
+std::string describe_no_value(const TetMesh& mesh, const std::vector<uint8_t>& state) {
+  const std::string array = "the scalar \"" + mesh.scalar_name + "\"";
+  if (mesh.cell_scalar.empty()) {
+    uint64_t points = 0;
+    size_t first = mesh.scalar.size();
+    for (size_t p = 0; p < mesh.scalar.size(); ++p)
+      if (std::isnan(mesh.scalar[p])) first = std::min(first, p), ++points;
+    return array + " is NaN at " + std::to_string(points) + (points == 1 ? " point" : " points") +
+           " (the first: point " + std::to_string(first) + ")";
+  }
+  // Cells: the source cells of the tets (tets of one cell are adjacent).
+  uint64_t cells = 0;
+  size_t first = state.size();
+  for (size_t t = 0; t < state.size(); ++t) {
+    if (state[t] != kNoValue) continue;
+    const size_t cell = mesh.tet_cell.empty() ? t : mesh.tet_cell[t];
+    if (first == state.size()) first = cell;
+    cells += t == 0 || state[t - 1] != kNoValue || mesh.tet_cell.empty() || mesh.tet_cell[t - 1] != cell;
+  }
+  return array + " is NaN in " + std::to_string(cells) + (cells == 1 ? " cell" : " cells") + " (the first: cell " +
+         std::to_string(first) + ")";
+}
+
 void report_dropped(const TetMesh& mesh, const std::vector<uint8_t>& state, Connectivity& conn) {
   auto first = [&](uint8_t which) {
     return size_t(std::find(state.begin(), state.end(), which) - state.begin());
   };
   conn.dropped_degenerate = size_t(std::count(state.begin(), state.end(), uint8_t(kFlat)));
-  conn.dropped_inverted = size_t(std::count(state.begin(), state.end(), uint8_t(kInverted)));
+  conn.dropped_no_value = size_t(std::count(state.begin(), state.end(), uint8_t(kNoValue)));
   if (conn.dropped_degenerate)
-    conn.warnings.push_back(mesh.source + ": dropped " + std::to_string(conn.dropped_degenerate) +
+    conn.warnings.push_back(prefix(mesh) + "dropped " + std::to_string(conn.dropped_degenerate) +
                             " degenerate (zero-volume) tets; the first is tet " +
                             std::to_string(first(kFlat)));
-  if (conn.dropped_inverted)
-    conn.warnings.push_back(mesh.source + ": dropped " + std::to_string(conn.dropped_inverted) +
-                            " inverted tets (folded over their neighbours); the first is tet " +
-                            std::to_string(first(kInverted)));
-  // Dropping a few bad cells is repair; dropping many hides a broken mesh.
-  if (conn.dropped_inverted > std::max<uint64_t>(1, state.size() / 100))
-    throw Error(mesh.source + ": " + std::to_string(conn.dropped_inverted) +
-                " inverted tets (folded over their neighbours): the mesh is not a valid tessellation");
-  if (conn.dropped_degenerate + conn.dropped_inverted == state.size())
-    throw Error(mesh.source + ": no tetrahedron with non-zero volume");
+  std::string no_value;
+  if (conn.dropped_no_value) {
+    no_value = describe_no_value(mesh, state);
+    conn.warnings.push_back(prefix(mesh) + no_value + ": the " + std::to_string(conn.dropped_no_value) +
+                            " tets there are not rendered (transparent)");
+  }
+  if (conn.dropped_degenerate + conn.dropped_no_value < state.size()) return;
+  if (conn.dropped_degenerate == 0 && !state.empty())
+    throw Error(prefix(mesh) + no_value + ", and every tet has a NaN value: nothing to render");
+  throw Error(prefix(mesh) + "no tetrahedron with non-zero volume" +
+              (conn.dropped_no_value ? " and a scalar value (" + no_value + ")" : std::string()));
 }
 
 uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
@@ -457,7 +492,14 @@ Connectivity build_connectivity(TetMesh& mesh) {
     conn.warnings.push_back(mesh.source + ": " + std::to_string(links.non_manifold.load()) +
                             " non-manifold faces (triangles of three or more tets: the mesh overlaps itself "
                             "there) are treated as boundary; the first: " + links.first_non_manifold);
-  drop_inverted(mesh, links, state);
+  conn.folded_faces = links.folded.load();
+  if (conn.folded_faces) {
+    const uint64_t first = links.first_folded.load();
+    conn.warnings.push_back(prefix(mesh) + std::to_string(conn.folded_faces) +
+                            " faces lie between two tets on the same side of them (folded or tangled cells): "
+                            "they are boundary faces of both, and both tets are rendered; the first: tets " +
+                            std::to_string(first >> 32) + " and " + std::to_string(first & 0xFFFFFFFFu));
+  }
   report_dropped(mesh, state, conn);
   compact(mesh, state, links, conn);
   conn.components = count_components(conn, mesh.tet_count());

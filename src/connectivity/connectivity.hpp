@@ -33,7 +33,8 @@ using LinkTable = memory::CacheLineVector<uint32_t>;
 // vertex kFaceVertices[g][(r - i) mod 3] of the other's face g. A walk
 // that knows where its face's points are in one tet thus knows where they
 // are in the next without reading its row. r is 3 where the orders do not
-// match so (never between kept tets; the packet walk redoes such a ray).
+// match so (never: tets on one side of a face are not linked; the packet
+// walk would redo such a ray).
 inline constexpr int kPointBits = 30;
 inline constexpr uint32_t kMaxPoints = uint32_t(1) << kPointBits;
 inline constexpr uint32_t kNoRotation = 3;
@@ -67,7 +68,8 @@ struct Connectivity {
   uint64_t input_boundary = 0;       // of them, triangles with one tet
   // What was done to make it renderable:
   uint64_t dropped_degenerate = 0;   // zero-volume tets
-  uint64_t dropped_inverted = 0;     // tets folded over their neighbours
+  uint64_t dropped_no_value = 0;     // tets whose scalar is NaN (at a point or in the cell)
+  uint64_t folded_faces = 0;         // shared faces whose two tets lie on one side: not linked
   uint64_t reoriented = 0;           // negative tets whose vertices were swapped
   uint64_t components = 0;           // connected parts of the kept tets
   double input_volume = 0;           // the input tets' unsigned volumes, summed
@@ -75,18 +77,20 @@ struct Connectivity {
 };
 
 // Orients every tet positively (swapping two vertices where needed),
-// finds the unique triangles and links neighbours. Zero-volume tets and
-// isolated inverted tets (folded over most of their neighbours: both lie on
-// the same side of the shared face) are dropped, counted and reported in
-// `warnings`; the faces they leave become boundary faces, which the
-// per-pixel lists step over. A triangle shared by three or more tets
-// (non-manifold: the mesh overlaps itself, as in files whose coincident
-// nodes were never merged) links none of them and is boundary on every
-// side, with a warning. Throws Error naming mesh.source for a mesh whose
-// inverted tets cannot be told from their neighbours (a folded mesh).
-// Expected O(n): faces are bucketed by their smallest vertex (counting
-// sort), then matched within each small bucket. `mesh.tets` is rewritten
-// to the kept tets.
+// finds the unique triangles and links neighbours. Zero-volume tets (flat
+// against their extents along x, y and z) and tets whose scalar is NaN
+// (at one of their points, or in their cell for cell data) are dropped,
+// counted and reported in `warnings`; the faces they leave become
+// boundary faces, which the per-pixel lists step over. A face whose two
+// tets lie on the same side of it (a folded or tangled mesh) links
+// neither: it is a boundary face of both, both are rendered, and the
+// faces are counted with a warning. A triangle shared by three or more
+// tets (non-manifold: the mesh overlaps itself, as in files whose
+// coincident nodes were never merged) links none of them and is boundary
+// on every side, with a warning. Throws Error naming mesh.source when no
+// tet is left. Expected O(n): faces are bucketed by their smallest vertex
+// (counting sort), then matched within each small bucket. `mesh.tets` is
+// rewritten to the kept tets.
 Connectivity build_connectivity(TetMesh& mesh);
 
 // Renumbers points and tets along a Morton curve (points by their position,

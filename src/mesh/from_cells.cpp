@@ -233,10 +233,13 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
         for (size_t t = 0; t < mesh.tet_count(); ++t) mesh.cell_scalar[t] = tuple_value(a, mesh.tet_cell[t], pick.component);
       }
     }
+    // NaN is no value (Prep.I leaves its tets out), not part of the range.
     const std::vector<double>& used = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
-    const auto [lo, hi] = std::minmax_element(used.begin(), used.end());
-    if (lo != used.end() && *lo == *hi)
-      o.warnings.push_back(cells.source + ": array \"" + a.name + "\" is constant (" + std::to_string(*lo) +
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (double v : used)
+      if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+    if (lo == hi)
+      o.warnings.push_back(cells.source + ": array \"" + a.name + "\" is constant (" + std::to_string(lo) +
                            ") on the rendered cells: the image will be one colour; " + list_arrays(cells));
   }
   o.mean_cell_size = mean_cell_size(mesh, o.cells - s.skipped_cells);

@@ -15,8 +15,13 @@ namespace tetcast {
 
 namespace {
 
+// "FILE: ", or nothing for a mesh made in memory (whose source is no file).
+std::string prefix(const TetMesh& mesh) {
+  return mesh.source.empty() || mesh.source == "<memory>" ? "" : mesh.source + ": ";
+}
+
 [[noreturn]] void fail(const TetMesh& mesh, const std::string& what) {
-  throw Error(mesh.source + ": " + what);
+  throw Error(prefix(mesh) + what);
 }
 
 void check_sizes(const TetMesh& mesh) {
@@ -52,14 +57,15 @@ void check_finite(const TetMesh& mesh) {
       if (!std::isfinite(v))
         fail(mesh, "point " + std::to_string(i) + ": coordinate " + axis[a] + " is " + non_finite_name(v));
     }
-    if (!std::isfinite(mesh.scalar[i]))
-      fail(mesh, "point " + std::to_string(i) + ": the scalar (" + mesh.scalar_name + ") is " +
-                     non_finite_name(mesh.scalar[i]));
+    // NaN is no value: Prep.I leaves out the tets it touches (transparent).
+    // An infinite value has no place on a colour map.
+    if (std::isinf(mesh.scalar[i]))
+      fail(mesh, "point " + std::to_string(i) + ": the scalar \"" + mesh.scalar_name + "\" is infinite");
   }
   for (size_t t = 0; t < mesh.cell_scalar.size(); ++t)
-    if (!std::isfinite(mesh.cell_scalar[t]))
-      fail(mesh, "cell " + std::to_string(mesh.tet_cell.empty() ? t : mesh.tet_cell[t]) + ": the scalar (" +
-                     mesh.scalar_name + ") is " + non_finite_name(mesh.cell_scalar[t]));
+    if (std::isinf(mesh.cell_scalar[t]))
+      fail(mesh, "cell " + std::to_string(mesh.tet_cell.empty() ? t : mesh.tet_cell[t]) + ": the scalar \"" +
+                     mesh.scalar_name + "\" is infinite");
 }
 
 void check_indices(const TetMesh& mesh) {

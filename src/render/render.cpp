@@ -629,10 +629,13 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   pm->bounds = mesh_bounds(mesh);
   // Cell data rendered exactly spans the range of its cells' values.
   const std::vector<double>& scalar = mesh.cell_scalar.empty() ? mesh.scalar : mesh.cell_scalar;
-  if (!scalar.empty()) {
-    auto [lo, hi] = std::minmax_element(scalar.begin(), scalar.end());
-    pm->scalar_min = *lo;
-    pm->scalar_max = *hi;
+  // NaN (no value: those tets are not rendered) is left out.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : scalar)
+    if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  if (lo <= hi) {
+    pm->scalar_min = lo;
+    pm->scalar_max = hi;
   }
   pm->mesh = std::move(mesh);
   // The source cells only name cells in messages about cell data: for point
@@ -664,7 +667,8 @@ MeshInfo mesh_info(const PreparedMesh& pm) {
   info.render_boundary_triangles = c.boundary_faces.size();
   info.components = c.components;
   info.dropped_degenerate = c.dropped_degenerate;
-  info.dropped_inverted = c.dropped_inverted;
+  info.dropped_no_value = c.dropped_no_value;
+  info.folded_faces = c.folded_faces;
   info.reoriented = c.reoriented;
   info.bounds = pm.bounds;
   info.scalar_min = pm.scalar_min;
