@@ -242,6 +242,19 @@ TEST(BadInput, OverlappingTets) {
   EXPECT_NE(r.output.find("\"folded_faces\": 1"), std::string::npos) << r.output;
 }
 
+TEST(BadInput, NaNScalarsAreLeftOutWithAWarning) {
+  // Point 4's value is NaN: tet 1 (points 1-4) is not rendered, tet 0 is.
+  std::string text = ascii_vtk(kPoints, {"4 0 1 2 3", "4 1 2 3 4"});
+  text.replace(text.rfind("1\n"), 2, "nan\n");
+  const fs::path path = write_file("nan_scalar.vtk", text);
+  const CommandResult r = info(path);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find(path.string() + ": the scalar \"s\" is NaN at 1 point (the first: point 4): the 1 tets"),
+            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"dropped_no_value_tets\": 1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"render_tets\": 1"), std::string::npos) << r.output;
+}
+
 TEST(BadInput, DegenerateTetIsDroppedWithAWarning) {
   // Two good tets and a flat one (all four points in the plane z = 5).
   std::vector<std::string> points = kPoints;

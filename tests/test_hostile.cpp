@@ -108,6 +108,73 @@ TEST(Hostile, SliversAndNeedles) {
   }
 }
 
+// A sliver that is not along the axes: three points in the plane
+// x + y + z = 2.4 and a fourth lifted off it by `flat` of their spacing.
+// Such a tet is flat against its extents along x, y and z, and dropped
+// when it is flatter than 1e-12 of them; one along the axes is not (it is
+// a tet stretched along an axis, kept like any other, above).
+TEST(Hostile, TrueSliversAreDropped) {
+  for (double flat : {1e-3, 1e-6, 1e-9, 1e-11, 1e-13, 1e-15}) {
+    TetMesh m = test::rectilinear_mesh(test::linspace(0, 1, 4), test::linspace(0, 1, 4), test::linspace(0, 1, 4));
+    const uint32_t b = uint32_t(m.point_count());
+    const glm::dvec3 n = glm::normalize(glm::dvec3(1, 1, 1)), c(1.6, 0.4, 0.4);
+    const glm::dvec3 u = glm::normalize(glm::dvec3(1, -1, 0)), w = glm::cross(n, u);
+    for (glm::dvec3 p : {c - 0.3 * u - 0.3 * w, c + 0.3 * u - 0.3 * w, c + 0.3 * u + 0.3 * w + flat * 0.6 * n,
+                         c - 0.3 * u + 0.3 * w})
+      m.x.push_back(p.x), m.y.push_back(p.y), m.z.push_back(p.z);
+    m.tets.insert(m.tets.end(), {b, b + 1, b + 2, b + 3});
+    test::set_smooth_scalar(m);
+    auto pm = prepare(std::move(m));
+    SCOPED_TRACE("flatness " + std::to_string(flat));
+    EXPECT_EQ(mesh_info(*pm).dropped_degenerate, flat < 1e-12 ? 1u : 0u);
+    render_against_reference(*pm, 0.5);
+  }
+}
+
+// Valid meshes stretched along one axis keep every tet: a grid scaled by
+// 1e6 in x (its tets are 1e6 times longer than wide, and six times their
+// volume is about 1e-12 of the cube of their longest edge, which the
+// degeneracy test once compared with), and a lone needle 1e6 long and 1
+// wide. Both render as the reference on the same tets, seen nearly along
+// the long axis, where they cover an area of the image.
+TEST(Hostile, StretchedMeshesKeepTheirTets) {
+  TetMesh grid = test::rectilinear_mesh(test::linspace(0, 1e6, 5), test::linspace(0, 1, 5), test::linspace(0, 1, 5));
+  for (size_t p = 0; p < grid.point_count(); ++p) grid.scalar[p] = test::smooth_scalar(grid.x[p] * 1e-6, grid.y[p], grid.z[p]);
+  TetMesh needle = TetMesh::from_arrays(std::vector<double>{0, 0, 0, 0, 1, 0, 0, 0, 1, 1e6, 0.3, 0.2},
+                                        std::vector<uint32_t>{0, 1, 2, 3}, std::vector<double>{0, 1, 2, 3}, "needle");
+  for (TetMesh* m : {&grid, &needle}) {
+    SCOPED_TRACE(m->source);
+    const size_t tets = m->tet_count();
+    auto pm = prepare(std::move(*m));
+    const MeshInfo info = mesh_info(*pm);
+    EXPECT_EQ(info.dropped_degenerate, 0u);
+    EXPECT_EQ(info.render_tets, tets);
+    double worst = 0;
+    uint64_t active = 0;
+    for (glm::dvec3 dir : {glm::dvec3(0, 0.3e-6, 1), glm::dvec3(0.2e-6, -0.5e-6, -1)})
+      for (Isa isa : every_isa()) {
+        RenderOptions o;
+        o.camera.view_dir = {dir.z, dir.x, dir.y};  // nearly along x
+        o.camera.zoom = 3e5;  // the fitted view frames the whole length
+        o.camera.width = 48;
+        o.camera.height = 40;
+        o.isa = isa;
+        o.unit_distance = 2e5;
+        const RenderResult r = render(*pm, o);
+        const test::ReferenceImage ref = test::reference_render(*pm, o);
+        double here = 0;
+        for (size_t k = 0; k < r.image.rgba.size(); ++k)
+          here = std::max(here, double(std::abs(r.image.rgba[k] - ref.image.rgba[k])));
+        EXPECT_LT(here, isa == Isa::scalar ? 1e-4 : 1e-3) << isa_name(isa);
+        EXPECT_EQ(r.stats.lost_pixels, 0u) << isa_name(isa);
+        EXPECT_GT(r.stats.active_pixels, 50u) << isa_name(isa);
+        worst = std::max(worst, here);
+        active += r.stats.active_pixels;
+      }
+    std::cout << "[hostile] stretched " << pm->mesh.source << ": " << active << " rays, largest difference " << worst << "\n";
+  }
+}
+
 // Two blocks that touch along a face whose points are duplicated (the
 // same coordinates, other ids): rays leave one block and enter the other
 // at the same depth; nothing is lost or counted twice.
@@ -234,6 +301,99 @@ TEST(Hostile, FoldedCellsRenderAsTheReference) {
   EXPECT_GT(o.overlapping, 0u);
   std::cout << "[hostile] crushed grid: " << info.folded_faces << " folded faces, " << o.overlapping << " of "
             << o.active << " rays overlapped, largest difference " << o.worst << "\n";
+}
+
+// NaN scalars are no value: the tets touching a NaN point (or of a cell
+// whose value is NaN) are left out, so rays pass through the hole. The
+// image is the reference's on the same mesh with those tets removed by the
+// test itself, and the warning counts the points (cells) and the tets.
+TEST(Hostile, NaNScalarsAreTransparent) {
+  TetMesh m = test::rectilinear_mesh(test::linspace(0, 1, 5), test::linspace(0, 1, 5), test::linspace(0, 1, 5), {}, "nan.vtk");
+  m.scalar_name = "pressure";
+  const size_t nan_points[] = {31, 62, 63, 100};  // interior and boundary points
+  for (size_t p : nan_points) m.scalar[p] = std::nan("");
+  TetMesh holed = m;
+  holed.tets.clear();
+  size_t left_out = 0;
+  for (size_t t = 0; t < m.tet_count(); ++t) {
+    bool touches = false;
+    for (int k = 0; k < 4; ++k) touches |= std::isnan(m.scalar[m.tets[4 * t + k]]);
+    if (touches) ++left_out;
+    else holed.tets.insert(holed.tets.end(), &m.tets[4 * t], &m.tets[4 * t + 4]);
+  }
+  for (size_t p : nan_points) holed.scalar[p] = 0;  // on no tet of `holed`
+  auto pm = prepare(m);
+  const MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.dropped_no_value, left_out);
+  EXPECT_EQ(info.render_tets, m.tet_count() - left_out);
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_EQ(info.warnings[0], "nan.vtk: the scalar \"pressure\" is NaN at 4 points (the first: point 31): the " +
+                                  std::to_string(left_out) + " tets there are not rendered (transparent)");
+  // The range is that of the values there are.
+  auto reference_mesh = prepare(holed);
+  EXPECT_EQ(info.scalar_min, mesh_info(*reference_mesh).scalar_min);
+  EXPECT_EQ(info.scalar_max, mesh_info(*reference_mesh).scalar_max);
+  double worst = 0;
+  for (glm::dvec3 dir : {glm::dvec3(-1, -0.7, -0.4), glm::dvec3(0, 0, 1)})
+    for (Isa isa : every_isa()) {
+      RenderOptions o;
+      o.camera.view_dir = dir;
+      o.camera.width = 64;
+      o.camera.height = 56;
+      o.isa = isa;
+      o.unit_distance = 0.3;
+      o.scalar_range = std::pair{info.scalar_min, info.scalar_max};
+      const RenderResult r = render(*pm, o);
+      const test::ReferenceImage ref = test::reference_render(*reference_mesh, o);
+      double here = 0;
+      for (size_t k = 0; k < r.image.rgba.size(); ++k)
+        here = std::max(here, double(std::abs(r.image.rgba[k] - ref.image.rgba[k])));
+      EXPECT_LT(here, isa == Isa::scalar ? 1e-4 : 1e-3) << isa_name(isa);
+      EXPECT_EQ(r.stats.lost_pixels, 0u) << isa_name(isa);
+      worst = std::max(worst, here);
+    }
+  std::cout << "[hostile] NaN at 4 points: " << left_out << " tets left out, largest difference " << worst << "\n";
+}
+
+// Cell data with NaN in some cells: those cells' tets are left out.
+TEST(Hostile, NaNCellValuesAreTransparent) {
+  CellMesh cells;
+  cells.source = "cells.vtu";
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 4; ++i) cells.add_point(i, j, k);
+  DataArray density{"density", 1, {}};
+  for (uint32_t i = 0; i < 3; ++i) {
+    const uint32_t hex[8] = {i, i + 1, i + 5, i + 4, i + 8, i + 9, i + 13, i + 12};
+    cells.add_cell(kHexahedron, hex);
+    density.values.push_back(i == 1 ? std::nan("") : 1.0 + i);
+  }
+  cells.cell_data.push_back(density);
+  auto pm = prepare(TetMesh::from_cells(cells));
+  const MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.dropped_no_value, 6u);  // the middle hexahedron's tets
+  EXPECT_EQ(info.render_tets, 12u);
+  EXPECT_EQ(info.components, 2u);
+  ASSERT_EQ(info.warnings.size(), 1u);
+  EXPECT_NE(info.warnings[0].find("cells.vtu: the scalar \"density\" is NaN in 1 cell (the first: cell 1)"),
+            std::string::npos) << info.warnings[0];
+  EXPECT_EQ(info.scalar_min, 1.0);
+  EXPECT_EQ(info.scalar_max, 3.0);
+  render_against_reference(*pm, 0.5, 1e-4, every_isa());
+}
+
+// A mesh made in memory names the array, not a file it does not have.
+TEST(Hostile, NaNEverywhereIsRefusedNamingTheArray) {
+  TetMesh m = TetMesh::from_arrays(std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}, std::vector<uint32_t>{0, 1, 2, 3},
+                                   std::vector<double>{0, std::nan(""), 1, 2});
+  m.scalar_name = "s";
+  try {
+    prepare(m);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "the scalar \"s\" is NaN at 1 point (the first: point 1), and every tet has a NaN value: nothing to render");
+  }
 }
 
 // Hanging nodes: one coarse hexahedron beside four fine ones, whose

@@ -153,13 +153,26 @@ def test_library_errors_are_tetcast_errors():
     assert issubclass(tetcast.Error, RuntimeError)
     with pytest.raises(tetcast.Error, match="nope"):
         tetcast.Mesh(TET_POINTS, TET, point_data={"s": np.arange(4.0)}, scalar="nope")
-    with pytest.raises(tetcast.Error, match=r"point 1: the scalar \(s\) is NaN"):
+    # NaN is no value: the only tet touches one, so nothing is left to render.
+    with pytest.raises(tetcast.Error, match=r'the scalar "s" is NaN at 1 point \(the first: point 1\)'):
         tetcast.Mesh(TET_POINTS, TET, point_data={"s": np.array([0, np.nan, 1, 2])})
     # Wrong point count for the cell type, found by the library.
     with pytest.raises(tetcast.Error):
         tetcast.Mesh(TET_POINTS, [[0, 1, 2, 3]], cell_types=[12])
     with pytest.raises(tetcast.Error, match="no-such-file"):
         tetcast.load("/nonexistent/no-such-file.vtu")
+
+
+def test_nan_scalars_render_transparent(box):
+    points, hexes, scalar = box
+    scalar = scalar.astype(float).copy()
+    scalar[5] = np.nan
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": scalar})
+    info = mesh.info()
+    assert any('the scalar "s" is NaN at 1 point (the first: point 5)' in w for w in info["warnings"])
+    assert "<memory>" not in " ".join(info["warnings"])
+    assert 0 < info["render_tets"] < info["tets"]
+    assert np.isfinite(tetcast.render(mesh, **VIEW)).all()
 
 
 def test_bad_render_arguments_raise(box):
