@@ -336,6 +336,59 @@ TEST(LegacyVtk, HexahedraAreAccepted) {
   EXPECT_NEAR(tet_volume(t), 1.0, 1e-12);
 }
 
+// Two hexahedra that share a face, each listed with its 20 nodes (the
+// corners, then the edge midpoints) under the linear type 12, as
+// finite-element exporters write them: the corners make the cells, as in
+// VTK, the midpoints are left, and a warning counts the cells.
+TEST(LegacyVtk, HexahedraWithTwentyPointsUseTheirCorners) {
+  std::string points;
+  uint32_t count = 0;
+  auto add = [&](double x, double y, double z) {
+    points += std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(z) + "\n";
+    return count++;
+  };
+  std::vector<uint32_t> corner;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 3; ++i) corner.push_back(add(i, j, k));
+  auto id = [&](int i, int j, int k) { return corner[size_t(i + 3 * (j + 2 * k))]; };
+  std::string cells;
+  for (int i = 0; i < 2; ++i) {
+    const uint32_t c[8] = {id(i, 0, 0), id(i + 1, 0, 0), id(i + 1, 1, 0), id(i, 1, 0),
+                           id(i, 0, 1), id(i + 1, 0, 1), id(i + 1, 1, 1), id(i, 1, 1)};
+    cells += "20";
+    for (uint32_t v : c) cells += " " + std::to_string(v);
+    // The 12 edge midpoints in VTK's quadratic order (bottom, top, verticals).
+    static constexpr int kEdges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                          {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    for (auto [a, b] : kEdges) {
+      auto coord = [&](uint32_t v, int axis) {
+        const int ijk[3] = {int(v % 3), int(v / 3 % 2), int(v / 6)};
+        return double(ijk[axis]);
+      };
+      cells += " " + std::to_string(add(0.5 * (coord(c[a], 0) + coord(c[b], 0)), 0.5 * (coord(c[a], 1) + coord(c[b], 1)),
+                                        0.5 * (coord(c[a], 2) + coord(c[b], 2))));
+    }
+    cells += "\n";
+  }
+  const fs::path path = scratch() / "hex20.vtk";
+  write_file(path, kHead + "DATASET UNSTRUCTURED_GRID\nPOINTS " + std::to_string(count) + " float\n" + points +
+                       "CELLS 2 42\n" + cells + "CELL_TYPES 2\n12 12\n");
+  const CellMesh m = read_cells(path.string());
+  ASSERT_EQ(m.warnings.size(), 1u);
+  EXPECT_EQ(m.warnings[0], path.string() +
+                               ": 2 cells have more points than their type (the first: cell 0, a hexahedron with 20 "
+                               "points, not 8); only the type's points, the first ones (its corners), are used, as VTK does");
+  const TetMesh t = TetMesh::from_cells(m);
+  EXPECT_EQ(t.tet_count(), 12u);
+  EXPECT_NEAR(tet_volume(t), 2.0, 1e-12);
+  for (uint32_t v : t.tets) EXPECT_LT(v, 12u);  // corners only
+  // The shared face splits alike from both sides: interior, not boundary.
+  const MeshInfo info = mesh_info(*prepare(TetMesh(t)));
+  EXPECT_EQ(info.boundary_triangles, 20u);
+  EXPECT_EQ(info.components, 1u);
+}
+
 TEST(LegacyVtk, RefusalsSayWhatAndWhere) {
   auto expect = [](const std::string& message, std::vector<std::string> phrases) {
     for (const std::string& p : phrases) EXPECT_NE(message.find(p), std::string::npos) << p << " in: " << message;

@@ -862,12 +862,27 @@ class VtkReader {
     check_sections(*points_, cells);
     for (const BadId& b : bad_ids_)
       if (types_[b.cell] != kPolyhedron) fail_bad_id(b);
+    // More points than the type has: finite-element exporters write a
+    // hexahedron with its 20 nodes under the linear type. VTK takes the
+    // type's points from the front of the list (the corners) and leaves the
+    // rest, and so does the split; fewer points cannot be a cell.
+    size_t longer = 0, first_longer = 0;
     for (size_t c = 0; c < cells; ++c) {
       const int expected = fixed_point_count(types_[c]);
       const size_t n = offsets_[c + 1] - offsets_[c];
-      if (expected >= 0 && n != size_t(expected))
+      if (expected < 0 || n == size_t(expected)) continue;
+      if (n < size_t(expected))
         fail_file("cell " + std::to_string(c) + " is a " + type_label(types_[c]) + " with " + std::to_string(n) +
                   " points instead of " + std::to_string(expected));
+      if (longer++ == 0) first_longer = c;
+    }
+    if (longer) {
+      const size_t c = first_longer;
+      warnings_.push_back(path_ + ": " + std::to_string(longer) + (longer == 1 ? " cell has" : " cells have") +
+                          " more points than their type (the first: cell " + std::to_string(c) + ", a " +
+                          type_label(types_[c]) + " with " + std::to_string(offsets_[c + 1] - offsets_[c]) +
+                          " points, not " + std::to_string(fixed_point_count(types_[c])) +
+                          "); only the type's points, the first ones (its corners), are used, as VTK does");
     }
     take_points(mesh);
     const bool polyhedra = std::find(types_.begin(), types_.end(), uint8_t(kPolyhedron)) != types_.end();
