@@ -410,7 +410,7 @@ TEST(Tetrahedralize, ArraySelectionAndMessages) {
 
 // Images: the split mesh through the walk (scalar path and packets) against
 // the brute-force reference on the same tets.
-void expect_matches_reference(const TetMesh& mesh, const std::string& label) {
+void expect_matches_reference(const TetMesh& mesh, const std::string& label, uint64_t min_active = 1000) {
   auto pm = prepare(TetMesh(mesh));
   for (glm::dvec3 dir : {glm::dvec3(-1, -0.7, -0.4), glm::dvec3(0.3, 1, -0.6), glm::dvec3(1, 0, 0)})
     for (Isa isa : {Isa::scalar, Isa::automatic})
@@ -429,8 +429,92 @@ void expect_matches_reference(const TetMesh& mesh, const std::string& label) {
           worst = std::max(worst, double(std::abs(r.image.rgba[k] - ref.image.rgba[k])));
         EXPECT_LT(worst, 2e-3) << label << " " << isa_name(isa) << " dir " << dir.x << "," << dir.y << "," << dir.z;
         EXPECT_EQ(r.stats.lost_pixels, 0u) << label;
-        EXPECT_GT(r.stats.active_pixels, 1000u) << label;
+        EXPECT_GT(r.stats.active_pixels, min_active) << label;
       }
+}
+
+// Two pyramids over one n-gon (on the unit circle, z = 0), apexes at
+// z = 1 and z = -1, as polyhedra that list the n-gon in opposite
+// directions, with the points numbered at random.
+CellMesh double_pyramid(uint32_t n, std::mt19937& rng) {
+  CellMesh m;
+  m.source = "double pyramid";
+  for (uint32_t i = 0; i < n; ++i) m.add_point(std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), 0);
+  m.add_point(0, 0, 1);
+  m.add_point(0, 0, -1);
+  for (int side = 0; side < 2; ++side) {
+    const uint32_t apex = n + uint32_t(side);
+    std::vector<uint32_t> stream, points(n);
+    std::iota(points.begin(), points.end(), 0u);
+    points.push_back(apex);
+    stream.push_back(n);
+    for (uint32_t i = 0; i < n; ++i) stream.push_back(side == 0 ? n - 1 - i : i);  // outward
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t a = i, b = (i + 1) % n;
+      stream.insert(stream.end(), {3, side == 0 ? a : b, side == 0 ? b : a, apex});
+    }
+    m.add_polyhedron(points, stream);
+  }
+  DataArray f{"f", 1, {}};
+  for (size_t p = 0; p < m.point_count(); ++p) f.values.push_back(m.x[p] + 0.5 * m.y[p] + m.z[p] * m.z[p]);
+  m.point_data.push_back(f);
+  shuffle_points(m, rng);
+  return m;
+}
+
+// A polyhedron face of 40,000 points: split into triangles whose bounding
+// boxes add up to a few times the face's (a fan from one point gives
+// slivers reaching across it, whose boxes add up to 6e3 times the face's,
+// and the pixel lists made room for every box: over 6 GB for a 512 x 512
+// view), conforming where the two pyramids share it (listed in opposite
+// directions), and cheap to cross (seen along the axis, a fan made every
+// ray cross 8,100 tets; the n side triangles round the apexes are a fan by
+// themselves, which rays across the axis cross whatever the split).
+TEST(Tetrahedralize, LargePolygonsSplitIntoTrianglesOfHalvingSize) {
+  std::mt19937 rng(11);
+  const uint32_t n = 40000;
+  const CellMesh cells = double_pyramid(n, rng);
+  const TetMesh t = TetMesh::from_cells(cells);
+  EXPECT_EQ(t.tet_count(), 2u * (n + n - 2));
+  // The n-gon's triangles: the tets' faces whose three points lie on it.
+  double box_areas = 0;
+  uint64_t triangles = 0;
+  for (size_t k = 0; k < t.tet_count(); ++k) {
+    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    int on_face = 0;
+    for (int c = 0; c < 4; ++c) {
+      const uint32_t p = t.tets[4 * k + c];
+      if (p >= cells.point_count() || cells.z[p] != 0) continue;
+      ++on_face;
+      x0 = std::min(x0, t.x[p]), x1 = std::max(x1, t.x[p]), y0 = std::min(y0, t.y[p]), y1 = std::max(y1, t.y[p]);
+    }
+    if (on_face < 3) continue;
+    ++triangles;
+    box_areas += (x1 - x0) * (y1 - y0);
+  }
+  EXPECT_EQ(triangles, 2u * (n - 2));
+  EXPECT_LT(box_areas, 2 * 4 * 4.0) << "the triangles' bounding boxes, against the face's (4) on both sides";
+  auto pm = prepare(TetMesh(t));
+  const MeshInfo info = mesh_info(*pm);
+  EXPECT_EQ(info.render_boundary_triangles, 2u * n);  // the sides: the n-gon is inside
+  EXPECT_EQ(info.components, 1u);
+  for (Isa isa : {Isa::scalar, Isa::automatic}) {
+    RenderOptions o;
+    o.camera.view_dir = {0, 0, 1};
+    o.camera.width = o.camera.height = 96;
+    o.isa = isa;
+    const RenderResult r = render(*pm, o);
+    EXPECT_EQ(r.stats.lost_pixels, 0u);
+    EXPECT_GT(r.stats.active_pixels, 2000u);
+    EXPECT_LT(double(r.stats.samples) / double(r.stats.active_pixels), 64) << isa_name(isa);
+    std::cout << "[split] 40,000-gon, " << isa_name(isa) << ": " << double(r.stats.samples) / double(r.stats.active_pixels)
+              << " tets per ray, triangles' boxes " << box_areas << "\n";
+  }
+}
+
+TEST(Tetrahedralize, LargePolygonImagesMatchTheReference) {
+  std::mt19937 rng(12);
+  expect_matches_reference(TetMesh::from_cells(double_pyramid(1200, rng)), "double pyramid", 500);
 }
 
 TEST(Tetrahedralize, HexMeshImagesMatchTheReference) {

@@ -7,6 +7,7 @@
 #include <array>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -99,12 +100,52 @@ void check_closed(const CellMesh& m, size_t c, const uint32_t* stream, uint64_t 
   }
 }
 
+// Splits a polygon of more than kMaxFacePoints points (only polyhedra
+// have them, so no shape's cone has to meet it) into n - 2 triangles whose
+// sizes halve level by level: ears (q0 q1 q2), (q2 q3 q4), ... cut off
+// round the polygon, then the same on what is left (q0 q2 q4 ...), until a
+// triangle remains. A fan from one point would make n - 2 slivers that all
+// reach across the polygon, so that every ray through it crossed a
+// fraction of them and the pixel lists' room grew with n times the face's
+// area; here a ray crosses about two triangles per level, log2 n in all,
+// and the triangles' areas add up to little more than the polygon's.
+// The split depends only on the face's point ids (q0 is its smallest id,
+// q1 the smaller of that point's two neighbours), so two cells that
+// share the face, listing it in opposite directions, split it alike.
+template <class Emit>
+void halving_split(const uint32_t* p, size_t n, std::vector<uint32_t>& ring, std::vector<uint32_t>& next,
+                   Emit&& emit) {
+  size_t k = 0;
+  for (size_t i = 1; i < n; ++i)
+    if (p[i] < p[k]) k = i;
+  const bool forward = p[(k + 1) % n] <= p[(k + n - 1) % n];
+  ring.resize(n);
+  for (size_t i = 0; i < n; ++i) ring[i] = p[forward ? (k + i) % n : (k + n - i) % n];
+  while (ring.size() > 3) {
+    next.clear();
+    size_t i = 0;
+    for (; i + 2 < ring.size(); i += 2) {
+      emit(ring[i], ring[i + 1], ring[i + 2]);
+      next.push_back(ring[i]);
+    }
+    for (; i < ring.size(); ++i) next.push_back(ring[i]);
+    ring.swap(next);
+  }
+  emit(ring[0], ring[1], ring[2]);
+}
+
 // A polyhedron: the cone from its centre point `centre` over its faces.
+// Faces of up to kMaxFacePoints points are fanned from their smallest id,
+// as the faces of the shapes are (a polyhedron may share such a face with
+// a hexahedron or a prism); larger ones are split by halving_split.
 template <class Emit>
 void split_polyhedron(const uint32_t* stream, uint64_t size, uint32_t centre, Emit&& emit) {
+  std::vector<uint32_t> ring, next;
+  auto cone = [&](uint32_t a, uint32_t b, uint32_t c) { emit(centre, a, b, c); };
   for (uint64_t k = 0; k < size;) {
     const uint32_t n = stream[k++];
-    fan(stream + k, int(n), [&](uint32_t a, uint32_t b, uint32_t c) { emit(centre, a, b, c); });
+    if (n <= uint32_t(kMaxFacePoints)) fan(stream + k, int(n), cone);
+    else halving_split(stream + k, n, ring, next, cone);
     k += n;
   }
 }
