@@ -377,12 +377,13 @@ struct Table1Row {
   const char* xyz;
   const char* q;
   uint64_t points, tets, triangles;
+  uint64_t components;  // Combustion Chamber's two folded tets are linked to nothing
 };
 
 TEST(Connectivity, PaperTable1) {
   const Table1Row rows[] = {
-      {"bluntfin/bluntfinxyz.bin", "bluntfin/bluntfinq.bin", 40960, 187395, 381548},
-      {"combustion/combxyz.bin", "combustion/combq.bin", 47025, 215040, 437888},
+      {"bluntfin/bluntfinxyz.bin", "bluntfin/bluntfinq.bin", 40960, 187395, 381548, 1},
+      {"combustion/combxyz.bin", "combustion/combq.bin", 47025, 215040, 437888, 3},
   };
   for (const Table1Row& row : rows) {
     TETCAST_REQUIRE_DATA(row.xyz);
@@ -393,7 +394,7 @@ TEST(Connectivity, PaperTable1) {
     EXPECT_EQ(info.tets, row.tets);
     EXPECT_EQ(info.triangles, row.triangles);
     EXPECT_EQ(info.render_tets + info.dropped_degenerate, row.tets);
-    EXPECT_EQ(info.components, 1u);
+    EXPECT_EQ(info.components, row.components);
     // The command line prints the same counts.
     auto r = test::run_cli("info '" + (dir / row.xyz).string() + "' --q '" + (dir / row.q).string() + "'");
     EXPECT_EQ(r.status, 0) << r.output;
