@@ -476,10 +476,10 @@ uint64_t count_components(const Connectivity& conn, size_t tets) {
 
 Connectivity build_connectivity(TetMesh& mesh) {
   if (mesh.tet_count() >= (1u << 30))
-    throw Error(mesh.source + ": too many tets (" + std::to_string(mesh.tet_count()) +
+    throw Error(prefix(mesh) + "too many tets (" + std::to_string(mesh.tet_count()) +
                 "); fewer than 2^30 are supported");
   if (mesh.point_count() > kMaxPoints)
-    throw Error(mesh.source + ": too many points (" + std::to_string(mesh.point_count()) +
+    throw Error(prefix(mesh) + "too many points (" + std::to_string(mesh.point_count()) +
                 "); at most 2^30 are supported");
   Connectivity conn;
   conn.input_tets = mesh.tet_count();
@@ -489,7 +489,7 @@ Connectivity build_connectivity(TetMesh& mesh) {
   conn.triangles = links.triangles.load();
   conn.input_boundary = links.boundary.load();
   if (links.non_manifold.load())
-    conn.warnings.push_back(mesh.source + ": " + std::to_string(links.non_manifold.load()) +
+    conn.warnings.push_back(prefix(mesh) + std::to_string(links.non_manifold.load()) +
                             " non-manifold faces (triangles of three or more tets: the mesh overlaps itself "
                             "there) are treated as boundary; the first: " + links.first_non_manifold);
   conn.folded_faces = links.folded.load();
