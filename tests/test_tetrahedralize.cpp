@@ -213,7 +213,7 @@ SplitFacts split_and_prepare(const CellMesh& m) {
   auto pm = prepare(std::move(t));
   const MeshInfo info = mesh_info(*pm);
   EXPECT_EQ(info.dropped_degenerate, 0u) << m.source;
-  EXPECT_EQ(info.dropped_inverted, 0u) << m.source;
+  EXPECT_EQ(info.folded_faces, 0u) << m.source;
   f.boundary = info.render_boundary_triangles;
   f.tets = info.render_tets;
   return f;
