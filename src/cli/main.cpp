@@ -527,8 +527,8 @@ int main(int argc, char** argv) {
   verify_cmd->add_option("--samples", verify_options.samples, "Pixels per view compared with the brute force")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   verify_cmd->add_option("--seed", verify_options.seed, "Seed of the random views and samples")->capture_default_str();
-  verify_cmd->add_option("--isa", verify_isa, "Kernels of the rendered image: scalar|sse4|avx2|avx512|auto")
-      ->check(CLI::IsMember({"auto", "scalar", "sse4", "avx2", "avx512"}))->capture_default_str();
+  verify_cmd->add_option("--isa", verify_isa, "Kernels of the rendered image: scalar, auto or a packet instruction set")
+      ->check(CLI::IsMember(isa_names()))->capture_default_str();
 
   try {
     app.parse(argc, argv);
