@@ -655,7 +655,7 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
                       std::optional<std::pair<double, double>> scalar_range, double unit_distance, double max_alpha,
                       std::array<double, 4> background, int threads, const std::string& isa,
                       const std::string& colormap, const py::dict& camera, const py::object& depth_limit,
-                      std::optional<double> depth_opacity) {
+                      std::optional<double> depth_opacity, const std::string& blend) {
   RenderOptions o;
   if (!camera.empty()) set_scene_camera(camera, o.camera, mesh_info(*h.prepared).bounds);
   std::vector<float> limit;
@@ -678,6 +678,13 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
   const std::optional<Integrator> chosen = parse_integrator(integrator);
   if (!chosen) throw py::value_error("integrator: '" + integrator + "' is not 'exact' or 'paper'");
   o.integrator = *chosen;
+  const std::optional<BlendMode> mode = parse_blend(blend);
+  if (!mode) {
+    std::string names;
+    for (const char* n : blend_names()) names += std::string(names.empty() ? "" : ", ") + n;
+    throw py::value_error("blend: '" + blend + "' is not one of " + names);
+  }
+  o.blend = *mode;
   o.scalar_range = scalar_range;
   // 0: ParaView's unit distance for this mesh, as `tetcast render`.
   o.unit_distance = unit_distance > 0 ? unit_distance : mesh_unit_distance(*h.prepared);
@@ -794,7 +801,8 @@ PYBIND11_MODULE(_tetcast, m) {
   m.def("render", &render_mesh, py::arg("mesh"), py::arg("view_dir"), py::arg("up"), py::arg("zoom"),
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
         py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),
-        py::arg("colormap"), py::arg("camera"), py::arg("depth_limit"), py::arg("depth_opacity"));
+        py::arg("colormap"), py::arg("camera"), py::arg("depth_limit"), py::arg("depth_opacity"),
+        py::arg("blend"));
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });

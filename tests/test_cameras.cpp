@@ -258,6 +258,38 @@ TEST(Perspective, CameraInsideTheMeshStartsAtTheNearPlane) {
   }
 }
 
+// Every blend mode from outside (perspective) and from inside the mesh
+// (the near zone's walk, which casts such rays whole), with the depth
+// output, against the reference's own version of each mode.
+TEST(Perspective, BlendModesMatchBruteForce) {
+  auto pm = prepare(u_shaped_grid());
+  auto cube = prepare(unit_cube_grid(6));
+  const glm::dvec3 c = centre(pm->bounds);
+  const double r = diagonal(pm->bounds);
+  for (BlendMode mode : {BlendMode::maximum, BlendMode::minimum, BlendMode::average, BlendMode::additive}) {
+    double worst = 0;
+    for (uint64_t v = 0; v < 2; ++v) {
+      const uint64_t seed = 3000 + 11 * v;
+      RenderOptions o = base_options(*pm, 44, 38, Integrator::exact);
+      o.blend = mode;
+      o.depth_opacity = 0.05;
+      o.camera.scene = scene_camera(c + (1 + unit(seed)) * r * random_direction(seed + 3), c, seed);
+      const Comparison out = compare(*pm, o, std::string(blend_name(mode)) + " outside");
+      EXPECT_GT(out.covered, 50u);
+      const glm::dvec3 eye(0.2 + 0.6 * unit(seed), 0.2 + 0.6 * unit(seed + 1), 0.2 + 0.6 * unit(seed + 2));
+      RenderOptions in = base_options(*cube, 40, 36, Integrator::exact);
+      in.blend = mode;
+      in.depth_opacity = 0.05;
+      in.camera.scene = scene_camera(eye, eye + random_direction(seed + 4), seed);
+      in.camera.scene->view_angle = 50;
+      const Comparison inside = compare(*cube, in, std::string(blend_name(mode)) + " inside");
+      EXPECT_EQ(inside.near_zone, 40u * 36u);
+      worst = std::max({worst, out.max_diff, inside.max_diff});
+    }
+    std::cout << "[cameras] blend " << blend_name(mode) << ": max channel difference " << worst << "\n";
+  }
+}
+
 // Hostile placements on the unit cube grid (points every 0.2): the eye on
 // a grid point, the near plane through a layer of points, views along the
 // axes from the grid's own points (rays through edges and vertices).

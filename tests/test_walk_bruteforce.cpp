@@ -1,6 +1,6 @@
 // render() against the brute-force reference (every ray clipped against
 // every tet), for random and pixel-aligned views, both integrators, with
-// and without early termination: every pixel must agree within 1e-5 per
+// and without early termination, and every other blend mode: every pixel must agree within 1e-5 per
 // channel, and no pixel the reference sees as covered may be inactive.
 #include <algorithm>
 #include <cmath>
@@ -31,6 +31,7 @@ struct Setting {
   bool dense;        // the default transfer function and 30x shorter unit distance
   double max_alpha;
   glm::dvec4 background;
+  BlendMode blend = BlendMode::composite;
 };
 
 const std::vector<Setting>& settings() {
@@ -41,6 +42,11 @@ const std::vector<Setting>& settings() {
       {"exact dense max_alpha=1", Integrator::exact, true, 1.0, {0, 0, 0, 0}},
       {"paper dense max_alpha=1", Integrator::paper, true, 1.0, {0, 0, 0, 0}},
       {"exact dense max_alpha=0.9", Integrator::exact, true, 0.9, {1, 1, 1, 1}},
+      {"maximum", Integrator::exact, false, 0.995, {0, 0, 0, 0}, BlendMode::maximum},
+      {"minimum", Integrator::exact, true, 0.995, {0.2, 0.3, 0.4, 0.5}, BlendMode::minimum},
+      {"average", Integrator::exact, false, 0.995, {0, 0, 0, 0}, BlendMode::average},
+      {"additive", Integrator::exact, false, 0.995, {0, 0, 0, 0}, BlendMode::additive},
+      {"additive dense", Integrator::exact, true, 0.995, {0.1, 0.2, 0.3, 1}, BlendMode::additive},
   };
   return all;
 }
@@ -50,7 +56,10 @@ const std::vector<Setting>& settings() {
 // points itself, and max_alpha = 1 never stops it early in practice. The
 // paper's model evaluates the transfer function only at segment ends, and
 // early termination stops after a whole segment.
-bool split_invariant(const Setting& s) { return s.integrator == Integrator::exact && s.max_alpha == 1; }
+// The other blend modes are exact and never stop early.
+bool split_invariant(const Setting& s) {
+  return s.blend != BlendMode::composite || (s.integrator == Integrator::exact && s.max_alpha == 1);
+}
 
 double diagonal(const Bounds& b) {
   return std::hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
@@ -60,6 +69,7 @@ RenderOptions options_for(const Setting& s, const Camera& camera, const Prepared
   RenderOptions o;
   o.camera = camera;
   o.integrator = s.integrator;
+  o.blend = s.blend;
   o.transfer = s.dense ? TransferFunction::default_function() : modest_transfer();
   o.unit_distance = diagonal(pm.bounds) / (s.dense ? 30 : 1);
   o.max_alpha = s.max_alpha;

@@ -32,7 +32,8 @@ const char* isa_name(Isa isa);  // "auto", "scalar", "sse4", "avx2", "avx512"
 struct RenderOptions {
   Camera camera;
   TransferFunction transfer = TransferFunction::default_function();
-  Integrator integrator = Integrator::exact;
+  Integrator integrator = Integrator::exact;  // of the composite blend
+  BlendMode blend = BlendMode::composite;
   std::optional<std::pair<double, double>> scalar_range;  // default: data
   double unit_distance = 1.0;   // attenuation is divided by it
   double max_alpha = 0.995;     // early ray termination; 1 disables it

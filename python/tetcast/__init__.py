@@ -397,7 +397,7 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
            view_angle: float = 30, parallel_scale: Optional[float] = None,
            clipping_range: Optional[Sequence[float]] = None, view_matrix: Any = None,
            projection_matrix: Any = None, depth_limit: Any = None,
-           depth_opacity: Optional[float] = None) -> Image:
+           depth_opacity: Optional[float] = None, blend: str = "composite") -> Image:
     """Renders one view of ``mesh``; the GIL is released meanwhile.
 
     By default an orthographic view fitted to the mesh: view_dir, up, zoom.
@@ -421,7 +421,12 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     opacity from the scalar's histogram, as ``tetcast render``, coloured by
     colormap ("cool-to-warm" by default; "viridis", "inferno", "rainbow",
     "blackbody", "jet", "gray" or ParaView's names). integrator: "exact"
-    or "paper". unit_distance: attenuation is per this distance (None:
+    or "paper" (for the composite blend). blend: how a ray's segments make
+    its pixel, "composite" (emission-absorption), "maximum" or "minimum"
+    (the scalar's extreme along the ray, coloured and made opaque by tf),
+    "average" (its length-weighted mean, likewise) or "additive" (emission
+    and opacity summed without occlusion), as vtkVolumeMapper's blend
+    modes. unit_distance: attenuation is per this distance (None:
     ParaView's default for the mesh, the bounding-box diagonal over the
     cube root of the cell count).
     threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2" or
@@ -462,7 +467,7 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         _positive(zoom, "zoom"), w, h, tf, integrator, rng,
         0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
         max_alpha, bg, threads, isa, "" if colormap is None else str(colormap),
-        camera, depth_limit, depth_opacity)
+        camera, depth_limit, depth_opacity, str(blend))
     return Image(pixels, stats, call_seconds, depth)
 
 

@@ -95,6 +95,7 @@ struct ViewArgs {
   std::string transfer;
   std::string colormap;
   std::string integrator = "exact";
+  std::string blend = "composite";
   std::string scalar_range;
   std::optional<double> unit_distance;  // default: from the mesh (mesh_unit_distance)
   double max_alpha = 0.995;
@@ -143,6 +144,13 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   const auto integrators = integrator_names();
   cmd->add_option("--integrator", v.integrator, "exact or paper")
       ->check(CLI::IsMember(std::vector<std::string>(integrators.begin(), integrators.end())))
+      ->capture_default_str();
+  const auto blends = blend_names();
+  cmd->add_option("--blend", v.blend,
+                  "How a ray's segments make its pixel: composite (emission-absorption, with the "
+                  "integrator), maximum or minimum (the scalar's extreme along the ray), average (its "
+                  "length-weighted mean), additive (emission without occlusion)")
+      ->check(CLI::IsMember(std::vector<std::string>(blends.begin(), blends.end())))
       ->capture_default_str();
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
   cmd->add_option("--unit-distance", v.unit_distance,
@@ -244,6 +252,7 @@ RenderOptions make_render_options(const ViewArgs& v) {
     else o.transfer = TransferFunction::load(v.transfer);
   }
   o.integrator = *parse_integrator(v.integrator);  // checked by the option
+  o.blend = *parse_blend(v.blend);                 // checked by the option
   if (!v.scalar_range.empty()) {
     auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
     if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");

@@ -312,8 +312,10 @@ size_t interval_above(const std::vector<TransferPoint>& p, size_t from, double v
 // Segment of `length` with s rising from s0 to s1 (s0 < s1). s is linear
 // along the ray, so a piece's length is its share of s1 - s0 (a ratio, which
 // stays finite however close s0 and s1 are).
+// `piece(front, back, length)` gets each linear piece in order.
+template <class Piece>
 void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double length,
-             double inv_unit, RayColor& acc) {
+             double inv_unit, Piece&& piece) {
   auto first = std::upper_bound(p.begin(), p.end(), s0,
                                 [](double v, const TransferPoint& q) { return v < q.s; });
   size_t k = first - p.begin();
@@ -322,8 +324,7 @@ void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double l
     const bool last = k == p.size() || p[k].s >= s1;
     const double e = last ? s1 : p[k].s;
     const Interval in = interval(p, k);
-    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), length * ((e - s) / (s1 - s0)),
-                           acc);
+    piece(in.at(s, inv_unit), in.at(e, inv_unit), length * ((e - s) / (s1 - s0)));
     if (last) return;
     s = e;
     k = interval_above(p, k, s);  // skips the second point of a step
@@ -331,8 +332,9 @@ void walk_up(const std::vector<TransferPoint>& p, double s0, double s1, double l
 }
 
 // Segment with s falling from s0 to s1 (s0 > s1).
+template <class Piece>
 void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double length,
-               double inv_unit, RayColor& acc) {
+               double inv_unit, Piece&& piece) {
   // Interval k holds (s - eps, s]: the first point with s >= s0 closes it.
   auto first = std::lower_bound(p.begin(), p.end(), s0,
                                 [](const TransferPoint& q, double v) { return q.s < v; });
@@ -342,12 +344,21 @@ void walk_down(const std::vector<TransferPoint>& p, double s0, double s1, double
     const bool last = k == 0 || p[k - 1].s <= s1;
     const double e = last ? s1 : p[k - 1].s;
     const Interval in = interval(p, k);
-    integrate_linear_piece(in.at(s, inv_unit), in.at(e, inv_unit), length * ((s - e) / (s0 - s1)),
-                           acc);
+    piece(in.at(s, inv_unit), in.at(e, inv_unit), length * ((s - e) / (s0 - s1)));
     if (last) return;
     s = e;
     while (k > 0 && p[k - 1].s >= s) --k;  // skips the first point of a step
   }
+}
+
+// The linear pieces of a segment with s_front != s_back, front to back.
+template <class Piece>
+void for_each_piece(const TransferFunction& tf, double s_front, double s_back, double length,
+                    double inv_unit, Piece&& piece) {
+  if (s_front < s_back)
+    walk_up(tf.points(), s_front, s_back, length, inv_unit, piece);
+  else
+    walk_down(tf.points(), s_front, s_back, length, inv_unit, piece);
 }
 
 }  // namespace
@@ -396,10 +407,38 @@ void integrate_exact(const TransferFunction& tf, double s_front, double s_back, 
     integrate_linear_piece(v, v, length, acc);
     return;
   }
-  if (s_front < s_back)
-    walk_up(tf.points(), s_front, s_back, length, inv_unit, acc);
-  else
-    walk_down(tf.points(), s_front, s_back, length, inv_unit, acc);
+  for_each_piece(tf, s_front, s_back, length, inv_unit,
+                 [&](const ColorAttenuation& f, const ColorAttenuation& b, double l) {
+                   integrate_linear_piece(f, b, l, acc);
+                 });
+}
+
+void integrate_additive(const TransferFunction& tf, double s_front, double s_back, double length,
+                        double inv_unit, AdditiveSum& acc) {
+  // Colour and attenuation linear over a piece: \int c tau over it is the
+  // product of two linear functions, l (2 c_f t_f + c_f t_b + c_b t_f + 2 c_b t_b) / 6.
+  auto piece = [&](const ColorAttenuation& f, const ColorAttenuation& b, double l) {
+    auto emitted = [&](double cf, double cb) {
+      return l * (2 * cf * f.a + cf * b.a + cb * f.a + 2 * cb * b.a) / 6;
+    };
+    acc.r += emitted(f.r, b.r);
+    acc.g += emitted(f.g, b.g);
+    acc.b += emitted(f.b, b.b);
+    acc.depth += 0.5 * l * (f.a + b.a);
+  };
+  if (s_front == s_back) {
+    ColorAttenuation v = tf.at(s_front);
+    v.a *= inv_unit;
+    piece(v, v, length);
+    return;
+  }
+  for_each_piece(tf, s_front, s_back, length, inv_unit, piece);
+}
+
+RayColor value_color(const TransferFunction& tf, double s) {
+  const ColorAttenuation v = tf.at(s);
+  const double opacity = -std::expm1(-v.a);
+  return {v.r * opacity, v.g * opacity, v.b * opacity, opacity};
 }
 
 namespace {
@@ -416,5 +455,19 @@ std::optional<Integrator> parse_integrator(std::string_view name) {
 }
 
 std::span<const char* const> integrator_names() { return kIntegratorNames; }
+
+namespace {
+constexpr const char* kBlendNames[] = {"composite", "maximum", "minimum", "average", "additive"};
+}  // namespace
+
+const char* blend_name(BlendMode mode) { return kBlendNames[int(mode)]; }
+
+std::optional<BlendMode> parse_blend(std::string_view name) {
+  for (size_t i = 0; i < std::size(kBlendNames); ++i)
+    if (name == kBlendNames[i]) return BlendMode(i);
+  return std::nullopt;
+}
+
+std::span<const char* const> blend_names() { return kBlendNames; }
 
 }  // namespace tetcast

@@ -11,7 +11,8 @@ namespace tetcast {
 // What every ray of a frame is integrated with.
 struct RayParams {
   const TransferFunction* transfer = nullptr;
-  Integrator integrator = Integrator::exact;
+  Integrator integrator = Integrator::exact;  // of the composite blend
+  BlendMode blend = BlendMode::composite;
   double inv_unit = 1;     // 1 / unit distance
   double max_alpha = 0.995;  // early ray termination
 };
@@ -38,6 +39,22 @@ void integrate_exact(const TransferFunction& tf, double s_front, double s_back,
 // tau_f -> tau_b over `length`. Composites behind acc.
 void integrate_linear_piece(const ColorAttenuation& front, const ColorAttenuation& back,
                             double length, RayColor& acc);
+
+// The additive blend's sums along a ray: emission \int c tau and optical
+// depth \int tau, without occlusion.
+struct AdditiveSum {
+  double r = 0, g = 0, b = 0, depth = 0;
+};
+
+// One segment's share of them, exact for colour and attenuation linear in
+// s (split at the transfer function's points, as integrate_exact).
+void integrate_additive(const TransferFunction& tf, double s_front, double s_back,
+                        double length, double inv_unit, AdditiveSum& acc);
+
+// A single scalar value as a pixel (the maximum, minimum and average
+// blends): premultiplied colour of the transfer function at s, opacity
+// 1 - e^-a, the opacity its attenuation a gives over one unit distance.
+RayColor value_color(const TransferFunction& tf, double s);
 
 // Mean transmittance over a piece: Psi = \int_0^1 exp(-(a u + b u^2)) du
 // with a = length*tau_f, b = length*(tau_b - tau_f)/2 (a >= 0, a + 2b >= 0).

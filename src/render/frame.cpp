@@ -46,7 +46,8 @@ void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
 }
 
 RayParams ray_params(const RenderOptions& options) {
-  return {&options.transfer, options.integrator, 1 / options.unit_distance, options.max_alpha};
+  return {&options.transfer, options.integrator, options.blend, 1 / options.unit_distance,
+          options.max_alpha};
 }
 
 namespace {
@@ -198,6 +199,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  if (opt.blend != BlendMode::composite) kernels = nullptr;  // the kernels blend by compositing only
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
   DepthOut depth;

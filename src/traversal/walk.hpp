@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "integration/integrator.hpp"
+#include "integration/ray_modes.hpp"
 #include "view/view_transform.hpp"
 #include "visibility/visibility.hpp"
 
@@ -42,27 +43,55 @@ struct Segment {
   double z_front, z_back, s_front, s_back;
 };
 
-// Integrates one ray's segments front to back, the walks' visitor: cuts
-// them where the ray ends, converts screen terms to world ones for
-// perspective frames (view/view_transform.hpp) and takes cell data (the
-// normalised scalar per tet; null for point data) from the tet.
+// Integrates one ray's segments front to back in a ray mode
+// (integration/ray_modes.hpp), the walks' visitor: cuts them where the ray
+// ends, converts screen terms to world ones for perspective frames
+// (view/view_transform.hpp) and takes cell data (the normalised scalar per
+// tet; null for point data) from the tet.
+template <class Mode>
 class RayIntegrator {
  public:
   RayIntegrator(const RayParams& params, const RayDepth& depth, const std::vector<double>* cell_s)
       : params_(params), depth_(depth), cell_s_(cell_s) {}
   // A segment in screen terms; false once the ray is done (opaque or ended).
   bool screen_segment(Segment seg);
-  // A segment already in world terms; z_back is its end in screen Z.
-  bool integrate(double s_front, double s_back, double length, double z_back);
-
-  RayColor color;  // premultiplied
-  double depth_z = std::numeric_limits<double>::infinity();  // see RayDepth
+  // A segment already in world terms, its ends in screen Z.
+  bool integrate(double s_front, double s_back, double length, double z_front, double z_back) {
+    return Mode::add(params_, depth_.depth_opacity, state_, {s_front, s_back, length, z_front, z_back});
+  }
+  // The pixel so far (colour premultiplied; depth: see RayDepth).
+  RayEnd end() const { return Mode::end(params_, depth_.depth_opacity, state_); }
 
  private:
   const RayParams& params_;
   const RayDepth& depth_;
   const std::vector<double>* cell_s_;
+  typename Mode::State state_;
 };
+
+// A segment in screen terms, as the integrators take it: cut where the ray
+// ends, its length in world units and its scalars perspective-correct;
+// cell data takes the tet's constant (the homogeneous emission-absorption
+// integral within each cell).
+template <class Mode>
+bool RayIntegrator<Mode>::screen_segment(Segment seg) {
+  if (seg.z_front >= depth_.z_end) return false;
+  bool last = false;
+  if (seg.z_back > depth_.z_end) {
+    const double part = (depth_.z_end - seg.z_front) / (seg.z_back - seg.z_front);
+    seg.s_back = seg.s_front + part * (seg.s_back - seg.s_front);
+    seg.z_back = depth_.z_end;
+    last = true;
+  }
+  double length = seg.z_back - seg.z_front;
+  if (depth_.perspective) {
+    seg.s_front /= -seg.z_front;
+    seg.s_back /= -seg.z_back;
+    length = depth_.k * length / (seg.z_front * seg.z_back);
+  }
+  if (cell_s_) seg.s_front = seg.s_back = (*cell_s_)[seg.tet];
+  return integrate(seg.s_front, seg.s_back, length, seg.z_front, seg.z_back) && !last;
+}
 
 // One ray, through pixel centre (px, py), entering at `entries` in order.
 RayOutcome cast_ray(const PreparedMesh& mesh, const ScreenPoints& screen, double px, double py,

@@ -113,6 +113,7 @@ struct Stop {
   double t = 0;       // left, enter: where
 };
 
+template <class Mode>
 class HybridRay {
  public:
   HybridRay(const WorldRayInputs& in, int i, int j, const RayParams& params, const RayDepth& depth)
@@ -141,7 +142,7 @@ class HybridRay {
   }
 
   RayOutcome& outcome() { return out_; }
-  RayIntegrator& integrator() { return integrator_; }
+  RayIntegrator<Mode>& integrator() { return integrator_; }
   double t_end() const { return t_end_; }
 
   // Parts of a mesh may overlap in space: as on the screen walk, each
@@ -162,7 +163,7 @@ class HybridRay {
   const double X_, Y_;
   const WorldRay ray_;
   const RayDepth& depth_;
-  RayIntegrator integrator_;
+  RayIntegrator<Mode> integrator_;
   double t_end_;
   double covered_ = -kInf;
   uint64_t step_limit_, steps_ = 0;
@@ -214,7 +215,7 @@ class HybridRay {
         const double t_front = std::max(t, covered_);
         ++out_.samples;
         if (!integrator_.integrate(scalar(tet, t_front), scalar(tet, t_back), t_back - t_front,
-                                   f_.screen_z(X_, Y_, t_back)))
+                                   f_.screen_z(X_, Y_, t_front), f_.screen_z(X_, Y_, t_back)))
           return {Stop::done};
       }
       if (last) return {Stop::done};
@@ -260,17 +261,19 @@ class HybridRay {
 };
 
 // Both entry points: the whole ray, or (until_handover) its start.
+template <class Mode>
 RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
                const RayParams& params, const RayDepth& depth, bool until_handover) {
   const ViewFrame& f = *in.frame;
   const double X = i + 0.5, Y = j + 0.5;
-  HybridRay ray(in, i, j, params, depth);
+  HybridRay<Mode> ray(in, i, j, params, depth);
   const double t_start = f.ray_t(X, Y, f.near_z);
   const std::vector<Entry> entries = ray_entries(in, f.ray(X, Y), X, Y, list);
   auto result = [&](RayStart::Kind kind, PixelEntry entry = {}) {
     RayStart r{kind, ray.outcome(), entry};
-    r.outcome.color = ray.integrator().color;
-    r.outcome.depth_z = ray.integrator().depth_z;
+    const RayEnd end = ray.integrator().end();
+    r.outcome.color = end.color;
+    r.outcome.depth_z = end.depth_z;
     return r;
   };
   // A cut boundary face beyond the hand-over would take the kernels into
@@ -278,6 +281,8 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
   // rays are cast whole here.
   size_t next = 0;  // the first entry not yet walked
   auto handover = [&](double t, PixelEntry entry) {
+    // The kernels take over a colour only: other modes' states stay here.
+    if (!Mode::kHandsOver) return result(RayStart::whole);
     // The kernels would integrate a covered stretch again, or miss a part
     // entered before t (their list holds only the entries beyond it).
     if (ray.inside_covered(t)) return result(RayStart::whole);
@@ -286,7 +291,7 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
     for (const Entry& e : entries)
       if (e.t > t && std::binary_search(in.zone->boundary_faces.begin(), in.zone->boundary_faces.end(), e.face))
         return result(RayStart::whole);
-    if (ray.integrator().depth_z < kInf) return result(RayStart::whole);
+    if (ray.integrator().end().depth_z < kInf) return result(RayStart::whole);
     return result(RayStart::handover, entry);
   };
   Stop stop{Stop::left, 0, t_start};
@@ -331,12 +336,16 @@ RayStart trace(const WorldRayInputs& in, int i, int j, std::span<const PixelEntr
 
 RayStart start_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
                          const RayParams& params, const RayDepth& depth) {
-  return trace(in, i, j, list, params, depth, true);
+  return with_ray_mode(params, [&]<class Mode>(Mode) {
+    return trace<Mode>(in, i, j, list, params, depth, true);
+  });
 }
 
 RayOutcome cast_world_ray(const WorldRayInputs& in, int i, int j, std::span<const PixelEntry> list,
                           const RayParams& params, const RayDepth& depth) {
-  return trace(in, i, j, list, params, depth, false).outcome;
+  return with_ray_mode(params, [&]<class Mode>(Mode) {
+    return trace<Mode>(in, i, j, list, params, depth, false).outcome;
+  });
 }
 
 }  // namespace tetcast

@@ -293,22 +293,28 @@ std::vector<RaySegment> BruteForce::segments(double px, double py) const {
 
 namespace {
 
-// Front to back, stopping after the segment that reaches max_alpha, as
-// the walk does, or at t_end. `reached` gets the depth where the opacity
-// first reached depth_opacity (infinity: never).
-RayColor integrate_ray(const std::vector<RaySegment>& segs, const RenderOptions& o,
-                       double t_end = std::numeric_limits<double>::infinity(),
-                       double* reached = nullptr) {
-  RayColor color;
-  const double inv_unit = 1 / o.unit_distance;
-  if (reached) *reached = std::numeric_limits<double>::infinity();
+// The segments cut where the ray ends (t_end).
+std::vector<RaySegment> cut_at(std::vector<RaySegment> segs, double t_end) {
+  std::vector<RaySegment> out;
   for (RaySegment s : segs) {
     if (s.z_in >= t_end) break;
     if (s.z_out > t_end) {
       s.s_out = s.s_in + (s.s_out - s.s_in) * (t_end - s.z_in) / (s.z_out - s.z_in);
       s.z_out = t_end;
     }
-    double length = s.z_out - s.z_in;
+    out.push_back(s);
+  }
+  return out;
+}
+
+// Composite: front to back, stopping after the segment that reaches
+// max_alpha, as the walk does. `reached` gets the depth where the opacity
+// first reached depth_opacity (infinity: never).
+RayColor composite_ray(const std::vector<RaySegment>& segs, const RenderOptions& o, double& reached) {
+  RayColor color;
+  const double inv_unit = 1 / o.unit_distance;
+  for (const RaySegment& s : segs) {
+    const double length = s.z_out - s.z_in;
     if (o.integrator == Integrator::paper) {
       ColorAttenuation f = o.transfer.at(s.s_in), b = o.transfer.at(s.s_out);
       f.a *= inv_unit;
@@ -317,10 +323,91 @@ RayColor integrate_ray(const std::vector<RaySegment>& segs, const RenderOptions&
     } else {
       integrate_exact(o.transfer, s.s_in, s.s_out, length, inv_unit, color);
     }
-    if (reached && o.depth_opacity && color.a >= *o.depth_opacity && std::isinf(*reached))
-      *reached = s.z_out;
+    if (o.depth_opacity && color.a >= *o.depth_opacity && std::isinf(reached)) reached = s.z_out;
     if (color.a >= o.max_alpha) break;
   }
+  return color;
+}
+
+// A value as a pixel: the transfer function's colour, the opacity its
+// attenuation gives over one unit distance.
+RayColor value_pixel(const RenderOptions& o, double s) {
+  const ColorAttenuation v = o.transfer.at(s);
+  const double opacity = 1 - std::exp(-v.a);
+  return {v.r * opacity, v.g * opacity, v.b * opacity, opacity};
+}
+
+// Additive: \int c tau and \int tau over each segment, cut at every
+// transfer-function point inside it; within a cut piece c and tau are
+// linear, their product quadratic, so Simpson's rule is exact there.
+RayColor additive_ray(const std::vector<RaySegment>& segs, const RenderOptions& o, double& reached) {
+  double sum[4] = {0, 0, 0, 0};
+  const double inv_unit = 1 / o.unit_distance;
+  for (const RaySegment& s : segs) {
+    std::vector<double> cuts = {0, 1};  // fractions along the segment
+    for (const TransferPoint& p : o.transfer.points()) {
+      const double u = (p.s - s.s_in) / (s.s_out - s.s_in);
+      if (s.s_out != s.s_in && u > 0 && u < 1) cuts.push_back(u);
+    }
+    std::sort(cuts.begin(), cuts.end());
+    const double length = s.z_out - s.z_in;
+    auto at = [&](double u) { return o.transfer.at(s.s_in + u * (s.s_out - s.s_in)); };
+    for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+      // Inner nodes nudged off the cuts, so each piece reads its own side of
+      // a step in the transfer function.
+      const double u0 = cuts[k], u1 = cuts[k + 1], w = (u1 - u0) * length;
+      const double e = 1e-12 * (u1 - u0);
+      const ColorAttenuation f = at(u0 + e), m = at(0.5 * (u0 + u1)), b = at(u1 - e);
+      auto simpson = [&](double vf, double vm, double vb) { return w * (vf + 4 * vm + vb) / 6; };
+      sum[0] += simpson(f.r * f.a, m.r * m.a, b.r * b.a) * inv_unit;
+      sum[1] += simpson(f.g * f.a, m.g * m.a, b.g * b.a) * inv_unit;
+      sum[2] += simpson(f.b * f.a, m.b * m.a, b.b * b.a) * inv_unit;
+      sum[3] += simpson(f.a, m.a, b.a) * inv_unit;
+    }
+    if (o.depth_opacity && sum[3] >= *o.depth_opacity && std::isinf(reached)) reached = s.z_out;
+  }
+  return {std::min(sum[0], 1.0), std::min(sum[1], 1.0), std::min(sum[2], 1.0), std::min(sum[3], 1.0)};
+}
+
+// The ray's pixel in the options' blend mode, each written out on its own
+// (not through the walk's ray modes). `reached`: the depth output.
+RayColor integrate_ray(const std::vector<RaySegment>& all, const RenderOptions& o,
+                       double t_end = std::numeric_limits<double>::infinity(),
+                       double* reached = nullptr) {
+  double depth = std::numeric_limits<double>::infinity();
+  const std::vector<RaySegment> segs = cut_at(all, t_end);
+  RayColor color;
+  auto opaque_at = [&](double z) {
+    if (o.depth_opacity && color.a >= *o.depth_opacity) depth = z;
+  };
+  switch (o.blend) {
+    case BlendMode::composite: color = composite_ray(segs, o, depth); break;
+    case BlendMode::additive: color = additive_ray(segs, o, depth); break;
+    case BlendMode::maximum:
+    case BlendMode::minimum: {
+      if (segs.empty()) break;
+      const bool max = o.blend == BlendMode::maximum;
+      double best = segs[0].s_in, z = segs[0].z_in;
+      for (const RaySegment& s : segs)
+        for (auto [v, zv] : {std::pair(s.s_in, s.z_in), std::pair(s.s_out, s.z_out)})
+          if (max ? v > best : v < best) best = v, z = zv;
+      color = value_pixel(o, best);
+      opaque_at(z);
+      break;
+    }
+    case BlendMode::average: {
+      double sum = 0, length = 0;
+      for (const RaySegment& s : segs) {
+        sum += 0.5 * (s.s_in + s.s_out) * (s.z_out - s.z_in);
+        length += s.z_out - s.z_in;
+      }
+      if (!(length > 0)) break;
+      color = value_pixel(o, sum / length);
+      opaque_at(segs[0].z_in);
+      break;
+    }
+  }
+  if (reached) *reached = depth;
   return color;
 }
 

@@ -86,7 +86,7 @@ struct ReferenceImage {
 };
 
 // Renders like tetcast::render with the same options (camera, transfer
-// function, integrator, scalar range, unit distance, early termination,
+// function, blend mode, integrator, scalar range, unit distance, early termination,
 // background, depth limit and output depth).
 ReferenceImage reference_render(const PreparedMesh& mesh, const RenderOptions& options);
 
