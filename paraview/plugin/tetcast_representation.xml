@@ -36,6 +36,24 @@
         it is the opacity reached over one unit distance, as in the GPU ray
         caster of image data.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty command="SetBlendMode"
+                         default_values="0"
+                         name="TetcastBlendMode"
+                         label="Blend Mode"
+                         number_of_elements="1">
+        <EnumerationDomain name="enum">
+          <Entry text="Composite" value="0" />
+          <Entry text="Maximum Intensity" value="1" />
+          <Entry text="Minimum Intensity" value="2" />
+          <Entry text="Average Intensity" value="3" />
+          <Entry text="Additive" value="4" />
+        </EnumerationDomain>
+        <Documentation>How a ray's samples make its pixel, as
+        vtkVolumeMapper's blend modes: composite (emission and absorption),
+        the scalar's maximum, minimum or length-weighted average along the
+        ray (coloured by the colour map, its opacity from the opacity
+        map), or emission summed without occlusion (additive).</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"
                          name="TetcastThreads"
@@ -68,6 +86,7 @@
             <Property name="ScalarOpacityUnitDistance"
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
+            <Property name="TetcastBlendMode" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
@@ -101,6 +120,7 @@
             <Property name="ScalarOpacityUnitDistance"
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
+            <Property name="TetcastBlendMode" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
@@ -134,6 +154,7 @@
             <Property name="ScalarOpacityUnitDistance"
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
+            <Property name="TetcastBlendMode" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"

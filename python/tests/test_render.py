@@ -210,3 +210,32 @@ def test_depth_limit_and_output_depth():
         tetcast.render(mesh, depth_limit=np.zeros((3, 3), np.float32), **kw)
     with pytest.raises(ValueError):
         tetcast.render(mesh, focal_point=(0, 0, 0))
+
+
+def test_blend_modes_give_the_extremes_and_mean_along_the_ray(box):
+    """A linear field s = x + 2y + 3z on the box seen along z: every ray
+    crosses the whole depth 0.6, so the maximum exceeds the minimum by 1.8
+    and the mean by 0.9 in every pixel; red = s / 255 over the range and a
+    constant attenuation read the value back as red / opacity."""
+    points, hexes, _ = box
+    s = points[:, 0] + 2 * points[:, 1] + 3 * points[:, 2]
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": s})
+    lo, hi = float(s.min()), float(s.max())
+    tf = [(0, 0, 0.5, 0.5, 0.4), (255, 1, 0.5, 0.5, 0.4)]
+    shown = {}
+    for mode in ("maximum", "minimum", "average"):
+        img = np.asarray(tetcast.render(mesh, view_dir=(0, 0, 1), size=(48, 48), zoom=1.3, tf=tf, blend=mode,
+                                        isa="scalar"))
+        alpha = img[..., 3]
+        inside = alpha > 0
+        assert np.allclose(alpha[inside], 1 - np.exp(-0.4), atol=1e-6), mode
+        shown[mode] = np.where(inside, lo + (hi - lo) * img[..., 0] / np.where(inside, alpha, 1), np.nan)
+    inner = np.isfinite(shown["maximum"])
+    # Rays grazing the box's sides see only part of the depth: leave the rim out.
+    inner[[0, -1], :] = inner[:, [0, -1]] = False
+    inner &= np.roll(inner, 1, 0) & np.roll(inner, -1, 0) & np.roll(inner, 1, 1) & np.roll(inner, -1, 1)
+    assert inner.sum() > 500
+    assert np.allclose((shown["maximum"] - shown["minimum"])[inner], 1.8, atol=1e-4)
+    assert np.allclose((shown["average"] - shown["minimum"])[inner], 0.9, atol=1e-4)
+    with pytest.raises(ValueError, match="blend"):
+        tetcast.render(mesh, size=16, blend="mip")

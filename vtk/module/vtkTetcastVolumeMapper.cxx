@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,7 @@
 #include <vtkTextureObject.h>
 #include <vtkUnstructuredGridBase.h>
 #include <vtkVolume.h>
+#include <vtkVolumeMapper.h>
 #include <vtkVolumeProperty.h>
 #include <vtk_glew.h>
 #include <vtkAutoInit.h>
@@ -45,6 +47,22 @@ VTK_MODULE_INIT(vtkRenderingFreeType);
 #include "vtk_to_cells.hpp"
 
 namespace {
+
+// The blend mode for vtkVolumeMapper's numbering of BlendMode (a superset
+// of vtkUnstructuredGridVolumeMapper's COMPOSITE_BLEND and
+// MAXIMUM_INTENSITY_BLEND); none for the modes tetcast does not have.
+std::optional<tetcast::BlendMode> blend_mode(int mode)
+{
+  switch (mode)
+  {
+    case vtkVolumeMapper::COMPOSITE_BLEND: return tetcast::BlendMode::composite;
+    case vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND: return tetcast::BlendMode::maximum;
+    case vtkVolumeMapper::MINIMUM_INTENSITY_BLEND: return tetcast::BlendMode::minimum;
+    case vtkVolumeMapper::AVERAGE_INTENSITY_BLEND: return tetcast::BlendMode::average;
+    case vtkVolumeMapper::ADDITIVE_BLEND: return tetcast::BlendMode::additive;
+    default: return std::nullopt;
+  }
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -617,6 +635,14 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   options.unit_distance = property->GetScalarOpacityUnitDistance(0);
   options.threads = this->NumberOfThreads;
   options.background = { 0, 0, 0, 0 };
+  const std::optional<tetcast::BlendMode> blend = blend_mode(this->BlendMode);
+  if (!blend)
+  {
+    this->Refuse(ren, "blend mode " + std::to_string(this->BlendMode) +
+        " is not supported (composite, maximum, minimum, average or additive)");
+    return;
+  }
+  options.blend = *blend;
 
   // Reading the depth buffer waits for the drawing before it to finish
   // (0.15 s a frame in pvbatch on a software OpenGL): done only when the

@@ -18,6 +18,11 @@
  * distance (the convention of the projected-tetrahedra and GPU mappers):
  * the attenuation is then -ln(1 - opacity).
  *
+ * SetBlendMode takes vtkVolumeMapper's blend modes: COMPOSITE_BLEND,
+ * MAXIMUM_INTENSITY_BLEND, MINIMUM_INTENSITY_BLEND, AVERAGE_INTENSITY_BLEND
+ * and ADDITIVE_BLEND (tetcast's --blend modes, docs/design.md); any other
+ * is refused with a message in the view.
+ *
  * Gradient opacity and shading are not applied. Multi-component arrays
  * are rendered as VTK maps them through the colour transfer function: by
  * its VectorMode (magnitude or component) and VectorComponent, which is

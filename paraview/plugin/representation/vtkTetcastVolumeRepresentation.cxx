@@ -43,6 +43,17 @@ int vtkTetcastVolumeRepresentation::GetOpacityPerUnitLength()
   return this->TetcastMapper->GetOpacityPerUnitLength();
 }
 
+void vtkTetcastVolumeRepresentation::SetBlendMode(int mode)
+{
+  this->TetcastMapper->SetBlendMode(mode);
+  this->MarkModified();
+}
+
+int vtkTetcastVolumeRepresentation::GetBlendMode()
+{
+  return this->TetcastMapper->GetBlendMode();
+}
+
 void vtkTetcastVolumeRepresentation::SetNumberOfThreads(int threads)
 {
   this->TetcastMapper->SetNumberOfThreads(threads);

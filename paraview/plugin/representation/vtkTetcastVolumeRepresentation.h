@@ -45,6 +45,15 @@ public:
 
   ///@{
   /**
+   * The mapper's blend mode, in vtkVolumeMapper's numbering (composite,
+   * maximum, minimum, average, additive: vtkTetcastVolumeMapper).
+   */
+  void SetBlendMode(int mode);
+  int GetBlendMode();
+  ///@}
+
+  ///@{
+  /**
    * Threads of the ray caster on each rank; 0 (the default) uses all cores.
    */
   void SetNumberOfThreads(int threads);
