@@ -655,7 +655,9 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
                       std::optional<std::pair<double, double>> scalar_range, double unit_distance, double max_alpha,
                       std::array<double, 4> background, int threads, const std::string& isa,
                       const std::string& colormap, const py::dict& camera, const py::object& depth_limit,
-                      std::optional<double> depth_opacity, const std::string& blend) {
+                      std::optional<double> depth_opacity, const std::string& blend,
+                      const std::vector<double>& iso, std::optional<std::array<double, 3>> iso_color,
+                      double iso_opacity) {
   RenderOptions o;
   if (!camera.empty()) set_scene_camera(camera, o.camera, mesh_info(*h.prepared).bounds);
   std::vector<float> limit;
@@ -685,6 +687,12 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
     throw py::value_error("blend: '" + blend + "' is not one of " + names);
   }
   o.blend = *mode;
+  if (iso.size() > kMaxIsoValues)
+    throw py::value_error("iso: at most " + std::to_string(kMaxIsoValues) + " values, got " +
+                          std::to_string(iso.size()));
+  o.iso_values = iso;
+  if (iso_color) o.iso_color = glm::dvec3((*iso_color)[0], (*iso_color)[1], (*iso_color)[2]);
+  o.iso_opacity = iso_opacity;
   o.scalar_range = scalar_range;
   // 0: ParaView's unit distance for this mesh, as `tetcast render`.
   o.unit_distance = unit_distance > 0 ? unit_distance : mesh_unit_distance(*h.prepared);
@@ -802,7 +810,7 @@ PYBIND11_MODULE(_tetcast, m) {
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
         py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),
         py::arg("colormap"), py::arg("camera"), py::arg("depth_limit"), py::arg("depth_opacity"),
-        py::arg("blend"));
+        py::arg("blend"), py::arg("iso"), py::arg("iso_color"), py::arg("iso_opacity"));
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });

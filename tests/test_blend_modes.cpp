@@ -134,7 +134,7 @@ TEST(BlendNames, RoundTrip) {
     EXPECT_STREQ(blend_name(*mode), name);
   }
   EXPECT_FALSE(parse_blend("mip"));
-  EXPECT_EQ(blend_names().size(), 5u);
+  EXPECT_EQ(blend_names().size(), 6u);
 }
 
 }  // namespace

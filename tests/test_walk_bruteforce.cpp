@@ -32,6 +32,7 @@ struct Setting {
   double max_alpha;
   glm::dvec4 background;
   BlendMode blend = BlendMode::composite;
+  std::vector<double> iso;  // isosurfaces, as fractions of the data range
 };
 
 const std::vector<Setting>& settings() {
@@ -47,6 +48,11 @@ const std::vector<Setting>& settings() {
       {"average", Integrator::exact, false, 0.995, {0, 0, 0, 0}, BlendMode::average},
       {"additive", Integrator::exact, false, 0.995, {0, 0, 0, 0}, BlendMode::additive},
       {"additive dense", Integrator::exact, true, 0.995, {0.1, 0.2, 0.3, 1}, BlendMode::additive},
+      {"exact + 3 isosurfaces", Integrator::exact, false, 0.995, {0, 0, 0, 0}, BlendMode::composite,
+       {0.3, 0.5, 0.7}},
+      {"paper + isosurface", Integrator::paper, false, 0.995, {0, 0, 0, 0}, BlendMode::composite, {0.45}},
+      {"isosurfaces alone", Integrator::exact, false, 0.995, {0.2, 0.2, 0.2, 1}, BlendMode::isosurface,
+       {0.35, 0.6}},
   };
   return all;
 }
@@ -56,8 +62,10 @@ const std::vector<Setting>& settings() {
 // points itself, and max_alpha = 1 never stops it early in practice. The
 // paper's model evaluates the transfer function only at segment ends, and
 // early termination stops after a whole segment.
-// The other blend modes are exact and never stop early.
+// The other blend modes are exact and never stop early (isosurfaces
+// stop at an opaque one, which the crossing itself decides).
 bool split_invariant(const Setting& s) {
+  if (!s.iso.empty()) return s.blend == BlendMode::isosurface;
   return s.blend != BlendMode::composite || (s.integrator == Integrator::exact && s.max_alpha == 1);
 }
 
@@ -70,6 +78,8 @@ RenderOptions options_for(const Setting& s, const Camera& camera, const Prepared
   o.camera = camera;
   o.integrator = s.integrator;
   o.blend = s.blend;
+  for (double f : s.iso) o.iso_values.push_back(pm.scalar_min + f * (pm.scalar_max - pm.scalar_min));
+  o.iso_opacity = s.blend == BlendMode::isosurface ? 1 : 0.6;
   o.transfer = s.dense ? TransferFunction::default_function() : modest_transfer();
   o.unit_distance = diagonal(pm.bounds) / (s.dense ? 30 : 1);
   o.max_alpha = s.max_alpha;

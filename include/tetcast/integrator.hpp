@@ -29,8 +29,10 @@ std::span<const char* const> integrator_names();
 //   average: the same for the length-weighted mean of the scalar over the
 //     ray's path inside the mesh;
 //   additive: emission and optical depth summed without occlusion, the
-//     colour and the opacity each clamped at 1.
-enum class BlendMode { composite, maximum, minimum, average, additive };
+//     colour and the opacity each clamped at 1;
+//   isosurface: the isosurfaces (RenderOptions::iso_values) alone.
+// (The same order as vtkVolumeMapper's COMPOSITE_BLEND .. ISOSURFACE_BLEND.)
+enum class BlendMode { composite, maximum, minimum, average, additive, isosurface };
 
 const char* blend_name(BlendMode mode);  // "composite", "maximum", ...
 std::optional<BlendMode> parse_blend(std::string_view name);

@@ -11,6 +11,7 @@
 
 #include <span>
 
+#include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
 #include "tetcast/camera.hpp"
@@ -29,11 +30,23 @@ bool isa_supported(Isa isa);  // by this CPU (automatic and scalar always are)
 Isa best_isa();               // what automatic resolves to
 const char* isa_name(Isa isa);  // "auto", "scalar", "sse4", "avx2", "avx512"
 
+inline constexpr size_t kMaxIsoValues = 16;
+
 struct RenderOptions {
   Camera camera;
   TransferFunction transfer = TransferFunction::default_function();
   Integrator integrator = Integrator::exact;  // of the composite blend
   BlendMode blend = BlendMode::composite;
+  // Isosurfaces drawn during the walk, in data units (at most
+  // kMaxIsoValues): every crossing along a ray, found exactly in each tet,
+  // composited in depth order with the volume (composite blend) or alone
+  // (isosurface blend); cell data has none inside its cells. Each is
+  // coloured by the transfer function at its value, or all by iso_color
+  // (RGB in [0, 1]), with opacity iso_opacity. With isosurfaces the output
+  // depth is the first surface's, where a ray meets one.
+  std::vector<double> iso_values;
+  std::optional<glm::dvec3> iso_color;
+  double iso_opacity = 1;
   std::optional<std::pair<double, double>> scalar_range;  // default: data
   double unit_distance = 1.0;   // attenuation is divided by it
   double max_alpha = 0.995;     // early ray termination; 1 disables it

@@ -47,12 +47,14 @@
           <Entry text="Minimum Intensity" value="2" />
           <Entry text="Average Intensity" value="3" />
           <Entry text="Additive" value="4" />
+          <Entry text="Isosurface" value="5" />
         </EnumerationDomain>
         <Documentation>How a ray's samples make its pixel, as
         vtkVolumeMapper's blend modes: composite (emission and absorption),
         the scalar's maximum, minimum or length-weighted average along the
         ray (coloured by the colour map, its opacity from the opacity
-        map), or emission summed without occlusion (additive).</Documentation>
+        map), emission summed without occlusion (additive), or the
+        volume property's isosurface values, opaque (isosurface).</Documentation>
       </IntVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"

@@ -239,3 +239,28 @@ def test_blend_modes_give_the_extremes_and_mean_along_the_ray(box):
     assert np.allclose((shown["average"] - shown["minimum"])[inner], 0.9, atol=1e-4)
     with pytest.raises(ValueError, match="blend"):
         tetcast.render(mesh, size=16, blend="mip")
+
+
+def test_isosurface_of_a_linear_field_is_its_plane(box):
+    """s = x on the box, seen along x: every ray crosses the plane x = 0.5
+    once, so the isosurface covers every pixel the box does, with the given
+    colour and opacity, and the depth output is that plane's depth (the
+    middle of the box's, halfway between its front and back faces)."""
+    points, hexes, _ = box
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": points[:, 0].copy()})
+    box_alpha = np.asarray(tetcast.render(mesh, view_dir=(1, 0, 0), size=40, tf=[(0, 1, 1, 1, 5), (255, 1, 1, 1, 5)],
+                                          isa="scalar"))[..., 3]
+    img = tetcast.render(mesh, view_dir=(1, 0, 0), size=40, blend="isosurface", iso=[0.5], iso_colors=(1, 0, 0),
+                         iso_opacity=0.75, depth_opacity=0.5, isa="scalar")
+    a = np.asarray(img)
+    inside = box_alpha > 0
+    assert inside.sum() > 200
+    assert np.allclose(a[inside][:, 3], 0.75, atol=1e-6) and np.allclose(a[inside][:, 0], 0.75, atol=1e-6)
+    assert np.all(a[~inside][:, 3] == 0)
+    front = tetcast.render(mesh, view_dir=(1, 0, 0), size=40, blend="isosurface", iso=[0.001], depth_opacity=0.5,
+                           isa="scalar").depth
+    back = tetcast.render(mesh, view_dir=(1, 0, 0), size=40, blend="isosurface", iso=[0.999], depth_opacity=0.5,
+                          isa="scalar").depth
+    assert np.allclose(img.depth[inside], 0.5 * (front[inside] + back[inside]), atol=1e-4)
+    with pytest.raises(Exception, match="iso"):
+        tetcast.render(mesh, size=16, blend="isosurface")

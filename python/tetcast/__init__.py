@@ -397,7 +397,9 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
            view_angle: float = 30, parallel_scale: Optional[float] = None,
            clipping_range: Optional[Sequence[float]] = None, view_matrix: Any = None,
            projection_matrix: Any = None, depth_limit: Any = None,
-           depth_opacity: Optional[float] = None, blend: str = "composite") -> Image:
+           depth_opacity: Optional[float] = None, blend: str = "composite",
+           iso: Optional[Sequence[float]] = None, iso_colors: Optional[Sequence[float]] = None,
+           iso_opacity: float = 1.0) -> Image:
     """Renders one view of ``mesh``; the GIL is released meanwhile.
 
     By default an orthographic view fitted to the mesh: view_dir, up, zoom.
@@ -426,7 +428,11 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     (the scalar's extreme along the ray, coloured and made opaque by tf),
     "average" (its length-weighted mean, likewise) or "additive" (emission
     and opacity summed without occlusion), as vtkVolumeMapper's blend
-    modes. unit_distance: attenuation is per this distance (None:
+    modes, or "isosurface" (the isosurfaces alone). iso: up to 16 values
+    (data units) whose isosurfaces are drawn exactly during the walk, with
+    the volume (composite) or alone; coloured by tf at each value or all by
+    iso_colors (R, G, B in [0, 1]), with opacity iso_opacity; the output
+    depth is then the first surface's. unit_distance: attenuation is per this distance (None:
     ParaView's default for the mesh, the bounding-box diagonal over the
     cube root of the cell count).
     threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2" or
@@ -467,8 +473,33 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         _positive(zoom, "zoom"), w, h, tf, integrator, rng,
         0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
         max_alpha, bg, threads, isa, "" if colormap is None else str(colormap),
-        camera, depth_limit, depth_opacity, str(blend))
+        camera, depth_limit, depth_opacity, str(blend), _iso_values(iso),
+        None if iso_colors is None else _color3(iso_colors, "iso_colors"), _unit_interval(iso_opacity, "iso_opacity"))
     return Image(pixels, stats, call_seconds, depth)
+
+
+def _iso_values(iso: Any) -> list:
+    """The iso values as finite floats (at most 16, checked by the core)."""
+    if iso is None:
+        return []
+    values = [float(v) for v in np.atleast_1d(np.asarray(iso, dtype=float))]
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"iso: expected finite numbers, got {iso!r}")
+    return values
+
+
+def _color3(color: Any, what: str) -> tuple:
+    c = tuple(float(v) for v in color)
+    if len(c) != 3 or not all(0 <= v <= 1 for v in c):
+        raise ValueError(f"{what}: expected 3 numbers in [0, 1], got {color!r}")
+    return c
+
+
+def _unit_interval(value: Any, what: str) -> float:
+    v = float(value)
+    if not 0 <= v <= 1:
+        raise ValueError(f"{what}: expected a number in [0, 1], got {value!r}")
+    return v
 
 
 def _scene_camera(position: Any, focal_point: Any, view_up: Any, view_angle: float, parallel_scale: Any,

@@ -96,6 +96,8 @@ struct ViewArgs {
   std::string colormap;
   std::string integrator = "exact";
   std::string blend = "composite";
+  std::string iso, iso_color;
+  double iso_opacity = 1;
   std::string scalar_range;
   std::optional<double> unit_distance;  // default: from the mesh (mesh_unit_distance)
   double max_alpha = 0.995;
@@ -151,6 +153,14 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
                   "integrator), maximum or minimum (the scalar's extreme along the ray), average (its "
                   "length-weighted mean), additive (emission without occlusion)")
       ->check(CLI::IsMember(std::vector<std::string>(blends.begin(), blends.end())))
+      ->capture_default_str();
+  cmd->add_option("--iso", v.iso,
+                  "Isosurfaces at these values V[,V...] (data units, at most 16), drawn exactly in each tet: "
+                  "with the volume (composite blend) or alone (--blend isosurface)");
+  cmd->add_option("--iso-color", v.iso_color,
+                  "R,G,B in [0,1] of every isosurface (default: the transfer function's colour at its value)");
+  cmd->add_option("--iso-opacity", v.iso_opacity, "Opacity of the isosurfaces, in [0,1]")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
   cmd->add_option("--unit-distance", v.unit_distance,
@@ -253,6 +263,19 @@ RenderOptions make_render_options(const ViewArgs& v) {
   }
   o.integrator = *parse_integrator(v.integrator);  // checked by the option
   o.blend = *parse_blend(v.blend);                 // checked by the option
+  if (!v.iso.empty()) {
+    const size_t n = size_t(std::count(v.iso.begin(), v.iso.end(), ',')) + 1;
+    if (n > kMaxIsoValues)
+      throw Error("--iso: at most " + std::to_string(kMaxIsoValues) + " values, got " + std::to_string(n));
+    o.iso_values = parse_numbers(v.iso, n, "--iso");
+  }
+  if (!v.iso_color.empty()) {
+    auto c = parse_numbers(v.iso_color, 3, "--iso-color");
+    o.iso_color = glm::dvec3(c[0], c[1], c[2]);
+  }
+  o.iso_opacity = v.iso_opacity;
+  if (o.blend == BlendMode::isosurface && o.iso_values.empty())
+    throw Error("--blend isosurface needs --iso values");
   if (!v.scalar_range.empty()) {
     auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
     if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");

@@ -457,7 +457,7 @@ std::optional<Integrator> parse_integrator(std::string_view name) {
 std::span<const char* const> integrator_names() { return kIntegratorNames; }
 
 namespace {
-constexpr const char* kBlendNames[] = {"composite", "maximum", "minimum", "average", "additive"};
+constexpr const char* kBlendNames[] = {"composite", "maximum", "minimum", "average", "additive", "isosurface"};
 }  // namespace
 
 const char* blend_name(BlendMode mode) { return kBlendNames[int(mode)]; }

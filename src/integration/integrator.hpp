@@ -6,7 +6,11 @@
 #include "tetcast/integrator.hpp"
 #include "tetcast/transfer_function.hpp"
 
+#include <vector>
+
 namespace tetcast {
+
+struct IsoSurfaces;
 
 // What every ray of a frame is integrated with.
 struct RayParams {
@@ -15,12 +19,22 @@ struct RayParams {
   BlendMode blend = BlendMode::composite;
   double inv_unit = 1;     // 1 / unit distance
   double max_alpha = 0.995;  // early ray termination
+  const IsoSurfaces* iso = nullptr;  // null or empty: none
 };
 
 // Premultiplied colour and opacity accumulated so far, front to back.
 struct RayColor {
   double r = 0, g = 0, b = 0, a = 0;
 };
+
+// A frame's isosurfaces: values as normalised scalars, each with its
+// premultiplied colour and opacity.
+struct IsoSurfaces {
+  std::vector<double> s;
+  std::vector<RayColor> color;
+  bool empty() const { return s.empty(); }
+};
+
 
 // The paper's analytic formulas (bunyk97.md): colour and opacity linear
 // in z between the transfer function values at the two ends; opacity

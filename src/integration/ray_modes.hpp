@@ -19,9 +19,17 @@
 namespace tetcast {
 
 // A segment in world terms: scalars at its ends, its length, and its ends'
-// screen Z (for the output depth).
+// screen Z (for the output depth; perspective: Z = -1/h with h linear
+// along the ray, view/view_transform.hpp).
 struct RaySegmentTerms {
   double s_front, s_back, length, z_front, z_back;
+  bool perspective = false;
+  // Screen Z a fraction u of the way along the segment.
+  double z_at(double u) const {
+    if (!perspective) return z_front + u * (z_back - z_front);
+    const double h = -1 / z_front + u * (1 / z_front - 1 / z_back);
+    return -1 / h;
+  }
 };
 
 struct RayEnd {
@@ -133,6 +141,74 @@ struct Additive {
   }
 };
 
+// Isosurfaces during the walk, with the composite volume (kVolume) or
+// alone: every crossing of every value in a segment is a root of the
+// linear scalar, u = (v - s_f) / (s_b - s_f) in (0, 1] (half open, so a
+// crossing on a face between two segments counts once); the volume is
+// integrated piece by piece between them and each surface composited at
+// its crossing. The depth is the first surface's; rays without one get
+// the volume's.
+template <Integrator I, bool kVolume>
+struct WithSurfaces {
+  static constexpr BlendMode kBlend = kVolume ? BlendMode::composite : BlendMode::isosurface;
+  static constexpr bool kHandsOver = false;
+  struct State {
+    typename Composite<I>::State volume;
+    double surface_z = kNever;
+  };
+  static bool add(const RayParams& p, double depth_opacity, State& st, const RaySegmentTerms& seg) {
+    static const IsoSurfaces kNone;
+    const IsoSurfaces& iso = p.iso ? *p.iso : kNone;
+    double u[kMaxCrossings];
+    int order[kMaxCrossings], n = 0;
+    const double ds = seg.s_back - seg.s_front;
+    if (ds != 0) {
+      for (size_t k = 0; k < iso.s.size() && n < kMaxCrossings; ++k) {
+        const double t = (iso.s[k] - seg.s_front) / ds;
+        if (t > 0 && t <= 1) {
+          int at = n++;  // insertion by u: at most 16 values
+          for (; at > 0 && u[at - 1] > t; --at) {
+            u[at] = u[at - 1];
+            order[at] = order[at - 1];
+          }
+          u[at] = t;
+          order[at] = int(k);
+        }
+      }
+    }
+    double from = 0;
+    auto volume_to = [&](double to) {
+      if constexpr (!kVolume) return true;
+      if (to <= from) return true;
+      RaySegmentTerms piece = seg;
+      piece.s_front = seg.s_front + from * ds;
+      piece.s_back = to == 1 ? seg.s_back : seg.s_front + to * ds;
+      piece.length = seg.length * (to - from);
+      piece.z_front = seg.z_at(from);
+      piece.z_back = seg.z_at(to);
+      return Composite<I>::add(p, depth_opacity, st.volume, piece);
+    };
+    for (int c = 0; c < n; ++c) {
+      if (!volume_to(u[c])) return false;
+      from = u[c];
+      const RayColor& sc = iso.color[size_t(order[c])];
+      RayColor& acc = st.volume.color;
+      const double visible = 1 - acc.a;
+      acc.r += visible * sc.r;
+      acc.g += visible * sc.g;
+      acc.b += visible * sc.b;
+      acc.a += visible * sc.a;
+      if (st.surface_z == kNever) st.surface_z = seg.z_at(u[c]);
+      if (acc.a >= p.max_alpha) return false;
+    }
+    return volume_to(1);
+  }
+  static RayEnd end(const RayParams&, double, const State& st) {
+    return {st.volume.color, st.surface_z < kNever ? st.surface_z : st.volume.depth_z};
+  }
+  static constexpr int kMaxCrossings = 16;
+};
+
 }  // namespace ray_modes
 
 // Calls f(Mode{}) with the policy of params' blend mode and integrator:
@@ -141,12 +217,22 @@ struct Additive {
 template <class F>
 decltype(auto) with_ray_mode(const RayParams& params, F&& f) {
   using namespace ray_modes;
+  const bool surfaces = params.iso && !params.iso->empty();
+  if (params.blend == BlendMode::isosurface) {
+    if (params.integrator == Integrator::paper) return f(WithSurfaces<Integrator::paper, false>{});
+    return f(WithSurfaces<Integrator::exact, false>{});
+  }
+  if (surfaces && params.blend == BlendMode::composite) {
+    if (params.integrator == Integrator::paper) return f(WithSurfaces<Integrator::paper, true>{});
+    return f(WithSurfaces<Integrator::exact, true>{});
+  }
   switch (params.blend) {
     case BlendMode::maximum: return f(Extreme<true>{});
     case BlendMode::minimum: return f(Extreme<false>{});
     case BlendMode::average: return f(Average{});
     case BlendMode::additive: return f(Additive{});
-    case BlendMode::composite: break;
+    case BlendMode::composite:
+    case BlendMode::isosurface: break;
   }
   if (params.integrator == Integrator::paper) return f(Composite<Integrator::paper>{});
   return f(Composite<Integrator::exact>{});

@@ -182,6 +182,7 @@ struct FrameCast {
   const ViewFrame& frame;
   const RayEnds& ends;
   const ScalarRange range;
+  const IsoSurfaces iso;
   const RayParams params;
   const Compositor compositor;
   Image& image;

@@ -45,9 +45,23 @@ void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
   image.rgba.swap(filled);
 }
 
-RayParams ray_params(const RenderOptions& options) {
+RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso) {
   return {&options.transfer, options.integrator, options.blend, 1 / options.unit_distance,
-          options.max_alpha};
+          options.max_alpha, iso};
+}
+
+IsoSurfaces iso_surfaces(const RenderOptions& o, double lo, double hi) {
+  IsoSurfaces iso;
+  const double scale = hi > lo ? 255 / (hi - lo) : 0;
+  for (double v : o.iso_values) {
+    const double s = (v - lo) * scale;
+    const ColorAttenuation at = o.transfer.at(s);
+    const glm::dvec3 c = o.iso_color ? *o.iso_color : glm::dvec3(at.r, at.g, at.b);
+    const double a = o.iso_opacity;
+    iso.s.push_back(s);
+    iso.color.push_back({c.r * a, c.g * a, c.b * a, a});
+  }
+  return iso;
 }
 
 namespace {
@@ -76,6 +90,19 @@ void check_options(const RenderOptions& o) {
     throw Error("depth opacity must be in [0, 1]");
   if (o.scalar_range && !(o.scalar_range->first < o.scalar_range->second))
     throw Error("scalar range must have LO < HI");
+  if (o.iso_values.size() > kMaxIsoValues)
+    throw Error("at most " + std::to_string(kMaxIsoValues) + " iso values, got " +
+                std::to_string(o.iso_values.size()));
+  for (double v : o.iso_values)
+    if (!std::isfinite(v)) throw Error("iso values must be finite numbers");
+  if (o.blend == BlendMode::isosurface && o.iso_values.empty())
+    throw Error("the isosurface blend needs iso values");
+  if (!o.iso_values.empty() && o.blend != BlendMode::composite && o.blend != BlendMode::isosurface)
+    throw Error(std::string("iso values go with the composite or isosurface blend, not ") + blend_name(o.blend));
+  if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) throw Error("iso opacity must be in [0, 1]");
+  if (o.iso_color)
+    for (int k = 0; k < 3; ++k)
+      if (!((*o.iso_color)[k] >= 0 && (*o.iso_color)[k] <= 1)) throw Error("iso colour components must be in [0, 1]");
 }
 
 }  // namespace
@@ -199,7 +226,8 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  if (opt.blend != BlendMode::composite) kernels = nullptr;  // the kernels blend by compositing only
+  // The kernels blend by compositing only, without isosurfaces.
+  if (opt.blend != BlendMode::composite || !opt.iso_values.empty()) kernels = nullptr;
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
   DepthOut depth;

@@ -6,7 +6,12 @@
 
 namespace tetcast {
 
-// Points into options.transfer: the options must outlive the result.
-RayParams ray_params(const RenderOptions& options);
+// Points into options.transfer and `iso`: both must outlive the result.
+RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso = nullptr);
+
+// The options' isosurfaces for a frame whose scalars are normalised over
+// [lo, hi]: values as normalised scalars, colours premultiplied by the
+// opacity.
+IsoSurfaces iso_surfaces(const RenderOptions& options, double lo, double hi);
 
 }  // namespace tetcast

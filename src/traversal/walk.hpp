@@ -57,7 +57,8 @@ class RayIntegrator {
   bool screen_segment(Segment seg);
   // A segment already in world terms, its ends in screen Z.
   bool integrate(double s_front, double s_back, double length, double z_front, double z_back) {
-    return Mode::add(params_, depth_.depth_opacity, state_, {s_front, s_back, length, z_front, z_back});
+    return Mode::add(params_, depth_.depth_opacity, state_,
+                     {s_front, s_back, length, z_front, z_back, depth_.perspective});
   }
   // The pixel so far (colour premultiplied; depth: see RayDepth).
   RayEnd end() const { return Mode::end(params_, depth_.depth_opacity, state_); }

@@ -55,7 +55,8 @@ void linear_gradient(Vec p0, Vec p1, Vec p2, Vec p3, const std::vector<double>& 
 
 }  // namespace
 
-BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, double hi) : frame_(f) {
+BruteForce::BruteForce(const PreparedMesh& pm, const ViewFrame& f, double lo, double hi)
+    : frame_(f), lo_(lo), hi_(hi) {
   const TetMesh& m = pm.mesh;
   const size_t n = m.point_count();
   world_ = f.perspective || std::isfinite(f.near_z);
@@ -307,11 +308,11 @@ std::vector<RaySegment> cut_at(std::vector<RaySegment> segs, double t_end) {
   return out;
 }
 
-// Composite: front to back, stopping after the segment that reaches
-// max_alpha, as the walk does. `reached` gets the depth where the opacity
-// first reached depth_opacity (infinity: never).
-RayColor composite_ray(const std::vector<RaySegment>& segs, const RenderOptions& o, double& reached) {
-  RayColor color;
+// Composite: front to back from `color`, stopping after the segment that
+// reaches max_alpha, as the walk does. `reached` gets the depth where the
+// opacity first reached depth_opacity (unchanged: never).
+RayColor composite_from(RayColor color, const std::vector<RaySegment>& segs, const RenderOptions& o,
+                        double& reached) {
   const double inv_unit = 1 / o.unit_distance;
   for (const RaySegment& s : segs) {
     const double length = s.z_out - s.z_in;
@@ -369,19 +370,78 @@ RayColor additive_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
   return {std::min(sum[0], 1.0), std::min(sum[1], 1.0), std::min(sum[2], 1.0), std::min(sum[3], 1.0)};
 }
 
+// Isosurfaces, with the volume or alone: the ray's crossings of every
+// value (normalised over [lo, hi]), each at the root of the segment's
+// linear scalar, taken in depth order over the whole ray; the volume is
+// integrated between consecutive events, and each surface composited over
+// what lies behind. Crossings count on (front, back] of a segment.
+RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& o, double lo, double hi,
+                      bool volume, double& reached) {
+  struct Event {
+    double t;
+    size_t value;
+  };
+  const double scale = 255 / (hi - lo);
+  RayColor color;
+  double volume_depth = std::numeric_limits<double>::infinity(), surface = volume_depth;
+  auto integrate_volume = [&](RaySegment piece) {
+    if (!volume || !(piece.z_out > piece.z_in)) return;
+    color = composite_from(color, {piece}, o, volume_depth);
+  };
+  for (const RaySegment& s : segs) {
+    std::vector<Event> events;
+    for (size_t k = 0; k < o.iso_values.size(); ++k) {
+      const double v = (o.iso_values[k] - lo) * scale;
+      if (s.s_out == s.s_in) continue;
+      const double u = (v - s.s_in) / (s.s_out - s.s_in);
+      if (u > 0 && u <= 1) events.push_back({s.z_in + u * (s.z_out - s.z_in), k});
+    }
+    std::sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+    double t = s.z_in, sv = s.s_in;
+    for (const Event& e : events) {
+      const double se = (o.iso_values[e.value] - lo) * scale;
+      integrate_volume({t, e.t, sv, se, s.tet});
+      t = e.t;
+      sv = se;
+      const ColorAttenuation at = o.transfer.at(se);
+      const glm::dvec3 c = o.iso_color ? *o.iso_color : glm::dvec3(at.r, at.g, at.b);
+      const double a = o.iso_opacity, behind = 1 - color.a;
+      color.r += behind * a * c.r;
+      color.g += behind * a * c.g;
+      color.b += behind * a * c.b;
+      color.a += behind * a;
+      if (std::isinf(surface)) surface = e.t;
+      if (color.a >= o.max_alpha) {
+        reached = surface;
+        return color;
+      }
+    }
+    integrate_volume({t, s.z_out, sv, s.s_out, s.tet});
+    if (color.a >= o.max_alpha) break;
+  }
+  reached = std::isfinite(surface) ? surface : volume_depth;
+  return color;
+}
+
 // The ray's pixel in the options' blend mode, each written out on its own
 // (not through the walk's ray modes). `reached`: the depth output.
-RayColor integrate_ray(const std::vector<RaySegment>& all, const RenderOptions& o,
+RayColor integrate_ray(const std::vector<RaySegment>& all, const RenderOptions& o, double lo, double hi,
                        double t_end = std::numeric_limits<double>::infinity(),
                        double* reached = nullptr) {
   double depth = std::numeric_limits<double>::infinity();
   const std::vector<RaySegment> segs = cut_at(all, t_end);
   RayColor color;
+  if (o.blend == BlendMode::isosurface || (o.blend == BlendMode::composite && !o.iso_values.empty())) {
+    color = surfaces_ray(segs, o, lo, hi, o.blend == BlendMode::composite, depth);
+    if (reached) *reached = depth;
+    return color;
+  }
   auto opaque_at = [&](double z) {
     if (o.depth_opacity && color.a >= *o.depth_opacity) depth = z;
   };
   switch (o.blend) {
-    case BlendMode::composite: color = composite_ray(segs, o, depth); break;
+    case BlendMode::composite:
+    case BlendMode::isosurface: color = composite_from({}, segs, o, depth); break;
     case BlendMode::additive: color = additive_ray(segs, o, depth); break;
     case BlendMode::maximum:
     case BlendMode::minimum: {
@@ -423,7 +483,7 @@ void store_pixel(const RayColor& c, const glm::dvec4& bg, float* px) {
 }  // namespace
 
 void reference_pixel(const BruteForce& bf, const RenderOptions& o, double px, double py, float* rgba) {
-  store_pixel(integrate_ray(bf.segments(px, py), o), o.background, rgba);
+  store_pixel(integrate_ray(bf.segments(px, py), o, bf.scalar_lo(), bf.scalar_hi()), o.background, rgba);
 }
 
 ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) {
@@ -449,7 +509,7 @@ ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) 
       if (!o.depth_limit.empty() && o.depth_limit[p] >= 0 && o.depth_limit[p] < 1)
         t_end = frame.ray_t(X, Y, frame.z_of_window_depth(X, Y, o.depth_limit[p]));
       double reached;
-      store_pixel(integrate_ray(segs, o, t_end, &reached), o.background, &out.image.rgba[4 * p]);
+      store_pixel(integrate_ray(segs, o, lo, hi, t_end, &reached), o.background, &out.image.rgba[4 * p]);
       if (o.depth_opacity && std::isfinite(reached))
         out.depth[p] = float(std::clamp(frame.window_depth(X, Y, frame.screen_z(X, Y, reached)), 0.0, 1.0));
     }

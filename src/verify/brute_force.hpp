@@ -37,6 +37,8 @@ class BruteForce {
   // Depths are the walk's t (ViewFrame::ray_t): world units along the ray.
   std::vector<RaySegment> segments(double px, double py) const;
   const ViewFrame& frame() const { return frame_; }
+  double scalar_lo() const { return lo_; }
+  double scalar_hi() const { return hi_; }
 
  private:
   // A face plane, computed from its vertices in ascending global order so
@@ -74,6 +76,7 @@ class BruteForce {
   };
   bool world_ = false;
   ViewFrame frame_;
+  double lo_ = 0, hi_ = 0;
   std::vector<WorldTet> world_tets_;
   WorldTet make_world_tet(const PreparedMesh& pm, const uint32_t* v, double tolerance) const;
   std::vector<RaySegment> world_segments(double px, double py) const;

@@ -12,6 +12,7 @@
 
 #include <vtkCamera.h>
 #include <vtkColorTransferFunction.h>
+#include <vtkContourValues.h>
 #include <vtkDataArray.h>
 #include <vtkDataSet.h>
 #include <vtkInformation.h>
@@ -60,6 +61,7 @@ std::optional<tetcast::BlendMode> blend_mode(int mode)
     case vtkVolumeMapper::MINIMUM_INTENSITY_BLEND: return tetcast::BlendMode::minimum;
     case vtkVolumeMapper::AVERAGE_INTENSITY_BLEND: return tetcast::BlendMode::average;
     case vtkVolumeMapper::ADDITIVE_BLEND: return tetcast::BlendMode::additive;
+    case vtkVolumeMapper::ISOSURFACE_BLEND: return tetcast::BlendMode::isosurface;
     default: return std::nullopt;
   }
 }
@@ -639,10 +641,25 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   if (!blend)
   {
     this->Refuse(ren, "blend mode " + std::to_string(this->BlendMode) +
-        " is not supported (composite, maximum, minimum, average or additive)");
+        " is not supported (composite, maximum, minimum, average, additive or isosurface)");
     return;
   }
   options.blend = *blend;
+  if (options.blend == tetcast::BlendMode::isosurface)
+  {
+    // vtkVolumeProperty's isosurface values, drawn opaque in the colour
+    // function's colours.
+    vtkContourValues* values = property->GetIsoSurfaceValues();
+    const int n = values->GetNumberOfContours();
+    if (n == 0 || n > int(tetcast::kMaxIsoValues))
+    {
+      this->Refuse(ren, "the isosurface blend needs 1 to " + std::to_string(tetcast::kMaxIsoValues) +
+          " isosurface values in the volume property, got " + std::to_string(n));
+      return;
+    }
+    for (int k = 0; k < n; ++k)
+      options.iso_values.push_back(values->GetValue(k));
+  }
 
   // Reading the depth buffer waits for the drawing before it to finish
   // (0.15 s a frame in pvbatch on a software OpenGL): done only when the

@@ -20,8 +20,10 @@
  *
  * SetBlendMode takes vtkVolumeMapper's blend modes: COMPOSITE_BLEND,
  * MAXIMUM_INTENSITY_BLEND, MINIMUM_INTENSITY_BLEND, AVERAGE_INTENSITY_BLEND
- * and ADDITIVE_BLEND (tetcast's --blend modes, docs/design.md); any other
- * is refused with a message in the view.
+ * ADDITIVE_BLEND and ISOSURFACE_BLEND (tetcast's --blend modes,
+ * docs/design.md; the isosurfaces are the volume property's isosurface
+ * values, opaque, in the colour function's colours); any other is refused
+ * with a message in the view.
  *
  * Gradient opacity and shading are not applied. Multi-component arrays
  * are rendered as VTK maps them through the colour transfer function: by
