@@ -1,4 +1,4 @@
-// tetcast: the command line. Subcommands info, render, orbit, convert.
+// tetcast: the command line. Subcommands info, render, orbit, animate, convert.
 #include <malloc.h>
 
 #include <algorithm>
@@ -15,10 +15,11 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "cli/animate.hpp"
 #include "image/image_output.hpp"
 #include "io/output_file.hpp"
-#include "scene/prepared_mesh.hpp"
 #include "render/report_json.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"
 
@@ -36,9 +37,7 @@ std::string number_text(double v) {
 
 // An --isa value (already checked to be one of the names) that this CPU runs.
 Isa parse_isa(const std::string& name) {
-  Isa chosen = Isa::automatic;
-  for (Isa isa : {Isa::automatic, Isa::scalar, Isa::sse4, Isa::avx2, Isa::avx512})
-    if (name == isa_name(isa)) chosen = isa;
+  const Isa chosen = isa_from_name(name).value_or(Isa::automatic);
   if (!isa_supported(chosen))
     throw Error("--isa " + name + ": this CPU does not support it (best here: " + isa_name(best_isa()) + ")");
   return chosen;
@@ -180,9 +179,9 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--clipping-range", v.clipping_range,
                   "With --position: NEAR,FAR distances along the view (default: fitted to the mesh)");
   cmd->add_option("--isa", v.isa,
-                  "Kernels: scalar (double-precision reference), sse4, avx2, avx512, or auto "
-                  "(the widest this CPU has)")
-      ->check(CLI::IsMember({"auto", "scalar", "sse4", "avx2", "avx512"}))->capture_default_str();
+                  "Kernels: scalar (double-precision reference), auto (the widest this CPU has), "
+                  "or one of the packet kernels' instruction sets")
+      ->check(CLI::IsMember(isa_names()))->capture_default_str();
 }
 
 std::vector<double> parse_numbers(const std::string& text, size_t count, const std::string& what) {
@@ -317,11 +316,12 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
   LoadedMesh out;
   if (m.time_step >= 0 && mesh.origin.times.empty() && !m.demo)
     out.own_warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
+  // The reader's warnings first: they still appear when preparing fails.
+  for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
   out.prepared = prepare(std::move(mesh), threads);
-  std::vector<std::string> all = out.prepared->mesh.origin.warnings;
-  for (const std::string& w : mesh_info(*out.prepared).warnings) all.push_back(w);
-  all.insert(all.end(), out.own_warnings.begin(), out.own_warnings.end());
-  for (const std::string& w : all) std::cerr << "tetcast: warning: " << w << "\n";
+  std::vector<std::string> later = mesh_info(*out.prepared).warnings;
+  later.insert(later.end(), out.own_warnings.begin(), out.own_warnings.end());
+  for (const std::string& w : later) std::cerr << "tetcast: warning: " << w << "\n";
   return out;
 }
 
@@ -362,7 +362,9 @@ void apply_mesh_defaults(RenderOptions& o, const ViewArgs& v, const LoadedMesh& 
 // -------------------------------------------------------------- commands
 int run_info(const MeshArgs& m) {
   LoadedMesh lm = load_and_prepare(m, 0);
-  std::cout << mesh_info_json(*lm.prepared, lm.own_warnings);
+  // Memory at render time for the default view, measured under the same
+  // --max-memory.
+  std::cout << mesh_info_json(*lm.prepared, lm.own_warnings, m.max_memory_bytes());
   return 0;
 }
 
@@ -471,6 +473,28 @@ int run_verify(const MeshArgs& m, const verify::VerifyOptions& options) {
   return verify::all_agree(reports) ? 0 : 3;
 }
 
+// `animate` (animate.cpp) with this file's options and defaults.
+int run_animate(const MeshArgs& m, const ViewArgs& v, const cli::AnimateArgs& args) {
+  if (m.demo) throw Error("animate needs a file with time steps, not --demo");
+  if (m.path.empty()) throw Error("no mesh given");
+  if (m.time_step >= 0) throw Error("animate takes --time-steps, not --time-step");
+  cli::AnimateContext c;
+  c.path = m.path;
+  c.load = m.load_options();
+  c.selection = {m.scalar, c.load.cell_data};
+  c.options = make_render_options(v);
+  c.options.max_memory = m.max_memory_bytes();
+  c.range_given = c.options.scalar_range.has_value();
+  c.apply_defaults = [&](RenderOptions& o, const std::shared_ptr<const PreparedMesh>& pm) {
+    LoadedMesh lm;
+    lm.prepared = pm;
+    apply_mesh_defaults(o, v, lm);
+  };
+  c.stats_json = [](const RenderStats& s, const MeshInfo& i, double unit) { return render_stats_json(s, i, unit); };
+  c.write_text = [](const std::string& path, const std::string& text) { write_file(path, text); };
+  return cli::run_animate(c, args);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -507,6 +531,20 @@ int main(int argc, char** argv) {
   orbit->add_option("-o,--output", out, "Output folder for frame_NNNN.png")->required();
   orbit->add_option("--stats-json", stats_path, "Write every frame's statistics as a JSON array");
 
+  cli::AnimateArgs animate_args;
+  auto* animate = app.add_subcommand(
+      "animate", "Render one frame per time step (a .pvd, a numbered file series, or a file's own steps), "
+                 "keeping the preparation while only the values change");
+  add_mesh_options(animate, mesh_args);
+  add_view_options(animate, view_args);
+  animate->add_option("--time-steps", animate_args.time_steps, "Steps to render: all, A:B or A:B:S (B included)")
+      ->capture_default_str();
+  animate->add_flag("--range-per-step", animate_args.range_per_step,
+                    "Map each step's own scalar range (default: one range over all rendered steps)");
+  animate->add_option("-o,--output", animate_args.output_dir, "Output folder for frame_NNNN.png")->required();
+  animate->add_option("--stats-json", animate_args.stats_path,
+                      "Write each step's read, update and frame times and statistics as a JSON array");
+
   auto* convert = app.add_subcommand("convert", "Write the tetrahedral mesh as binary legacy VTK");
   add_mesh_options(convert, mesh_args);
   convert->add_option("-o,--output", out, "Output .vtk file")->required();
@@ -533,6 +571,7 @@ int main(int argc, char** argv) {
     if (*info) return run_info(mesh_args);
     if (*render_cmd) return run_render(mesh_args, view_args, out, stats_path);
     if (*orbit) return run_orbit(mesh_args, view_args, frames, out, stats_path);
+    if (*animate) return run_animate(mesh_args, view_args, animate_args);
     if (*convert) return run_convert(mesh_args, out);
     if (*verify_cmd) {
       verify_options.isa = parse_isa(verify_isa);

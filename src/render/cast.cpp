@@ -8,6 +8,7 @@
 #include <cstring>
 #include <type_traits>
 
+#include "memory/memory_limit.hpp"
 #include "render/execution.hpp"
 #include "render/ray_params.hpp"
 #include "tetcast/error.hpp"
@@ -38,7 +39,7 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
       // A z-buffer holds [0, 1]; anything else (NaN too) ends nothing.
       if (d >= 0 && d < 1) z = std::min(z, f.z_of_window_depth(i + 0.5, j + 0.5, d));
       ends.z[p] = z;
-      ends.z_float[p] = float(std::clamp(z, -1e30, 1e30));
+      ends.z_float[p] = float(std::clamp(z * f.float_z_scale(), -1e30, 1e30));  // (the kernels' unit)
     }
   });
   return ends;
@@ -47,21 +48,39 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
 template <class T>
 void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarRange& range,
                    const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
-                   RenderStats* timing) {
+                   uint64_t max_entries, RenderStats* timing) {
   auto t = Clock::now();
-  transform_points(pm.mesh, frame, range.lo, range.hi, out.screen);
+  transform_points(pm.mesh, pm.point_scalars(), pm.cell_scalars(), frame, range.lo, range.hi, out.screen);
   if (timing) timing->prep2_s = seconds_since(t);
   t = Clock::now();
   if constexpr (std::is_same_v<T, float>)
-    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists, zone.before_near);
+    build_pixel_lists(pm, out.screen, *kernels, frame.width, frame.height, out.lists, zone.before_near, max_entries);
   else
-    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists, zone.before_near);
+    build_pixel_lists(pm, out.screen, frame.width, frame.height, out.lists, zone.before_near, max_entries);
   if (timing) timing->visibility_s = seconds_since(t);
 }
 template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&, const simd::PacketKernels*,
-                            const NearZone&, FrameData<float>&, RenderStats*);
+                            const NearZone&, FrameData<float>&, uint64_t, RenderStats*);
 template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&, const simd::PacketKernels*,
-                            const NearZone&, FrameData<double>&, RenderStats*);
+                            const NearZone&, FrameData<double>&, uint64_t, RenderStats*);
+
+uint64_t frame_estimate(const PreparedMesh& pm, const RenderOptions& opt, bool entries) {
+  const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
+  // (+1: binning's cursors and rooms, at most 16 blocks x 12 bytes per
+  // 256-pixel tile)
+  const uint64_t per_pixel = 16 + (entries ? sizeof(PixelEntry) : 0) + 1 + (opt.depth_opacity ? 4 : 0);
+  // The offsets are per list slot: whole tiles.
+  auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
+  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
+  const uint64_t points = pm.mesh.point_count();
+  return (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
+}
+
+uint64_t entry_budget(const PreparedMesh& pm, const RenderOptions& opt) {
+  const uint64_t limit = memory::effective_limit(opt.max_memory);
+  const uint64_t rest = frame_estimate(pm, opt, false);
+  return limit > rest ? (limit - rest) / sizeof(PixelEntry) : 0;
+}
 
 Compositor::Compositor(const glm::dvec4& bg)
     : background_{float(bg.r * bg.a), float(bg.g * bg.a), float(bg.b * bg.a), float(bg.a)} {}
@@ -194,6 +213,7 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
   // GCC reloaded them for every pixel.
   const uint8_t* zone_pixel = zone.pixel.empty() ? nullptr : zone.pixel.data();
   double* depth_out = cast.depth.z.empty() ? nullptr : cast.depth.z.data();
+  const double z_unscale = 1 / sp.z_scale;  // the kernels' depths to screen Z (exact)
   cast.walk_packet_tiles(kernels, walk.inputs(), grid, [&](int t, const PacketTile& tile) {
     const simd::TileRect& r = tile.rect;
     TileCounts& c = counts[t];
@@ -213,7 +233,7 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
           continue;
         }
         if (zone_pixel && zone_pixel[p]) continue;
-        if (depth_out) depth_out[p] = tile.depth[local];
+        if (depth_out) depth_out[p] = tile.depth[local] * z_unscale;
       }
     }
   });
@@ -227,8 +247,11 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
     // The reference path from the start: double screen points and their
     // own pixel lists (the float lists can disagree exactly where the
     // packet walk gave up).
+    // (Its lists come beside the float ones: the budget is what those left.)
     FrameData<double> redo_frame;
-    prepare_frame(cast.mesh, cast.frame, cast.range, nullptr, zone, redo_frame);
+    const uint64_t budget = entry_budget(cast.mesh, cast.options);
+    prepare_frame(cast.mesh, cast.frame, cast.range, nullptr, zone, redo_frame,
+                  budget > lists.used ? budget - lists.used : 0);
     cast_scalar(cast, redo_frame.screen, redo_frame.lists, PixelSelection{redo.data(), 1});
   }
 }

@@ -56,7 +56,7 @@ ScalarRange scalar_range(const PreparedMesh& mesh, const RenderOptions& options)
 // geometry of options.depth_limit where that is nearer. Empty: nowhere.
 struct RayEnds {
   std::vector<double> z;       // per pixel, or empty: `everywhere` for all
-  std::vector<float> z_float;  // for the packet kernels
+  std::vector<float> z_float;  // for the packet kernels, in the float frame's Z (ViewFrame::unit)
   double everywhere = std::numeric_limits<double>::infinity();
   double at(size_t p) const { return z.empty() ? everywhere : z[p]; }
   uint64_t bytes() const { return vector_bytes(z) + vector_bytes(z_float); }
@@ -80,16 +80,32 @@ struct FrameData {
 };
 
 // Fills `out` (kernels null: the double-precision data of the scalar path);
-// the near zone's boundary faces are left out of the lists. With `timing`,
-// the two stages' times go there.
+// the near zone's boundary faces are left out of the lists, which may have
+// at most `max_entries` entries (else visibility throws
+// PixelListsTooLarge). With `timing`, the two stages' times go there.
 template <class T>
 void prepare_frame(const PreparedMesh& mesh, const ViewFrame& frame, const ScalarRange& range,
                    const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
-                   RenderStats* timing = nullptr);
+                   uint64_t max_entries, RenderStats* timing = nullptr);
 extern template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&,
-                                   const simd::PacketKernels*, const NearZone&, FrameData<float>&, RenderStats*);
+                                   const simd::PacketKernels*, const NearZone&, FrameData<float>&, uint64_t,
+                                   RenderStats*);
 extern template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&,
-                                   const simd::PacketKernels*, const NearZone&, FrameData<double>&, RenderStats*);
+                                   const simd::PacketKernels*, const NearZone&, FrameData<double>&, uint64_t,
+                                   RenderStats*);
+
+// The frame's memory, estimated before anything is allocated: the image
+// (and output depth), the list offsets (one per slot) with about one entry
+// per pixel (the room the lists leave unused is never paged in), and the
+// projected points with their scalars. `entries`: with the one entry per
+// pixel (else without any).
+uint64_t frame_estimate(const PreparedMesh& mesh, const RenderOptions& options, bool entries);
+
+// The entries the pixel lists may have: what the memory limit leaves beside
+// the rest of the frame. Visibility stops at that many (PixelListsTooLarge)
+// before writing more, so the lists of a mesh whose faces overlap
+// thousands of times are refused within the limit, not after it.
+uint64_t entry_budget(const PreparedMesh& mesh, const RenderOptions& options);
 
 // Premultiplied colour over the background, clamped, into the image.
 class Compositor {
@@ -203,8 +219,9 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& screen, const PixelLists
 
 // The near zone's rays (a camera close to or inside the mesh), whole on
 // the near zone's world-space walk, for the selected pixels.
+// The lists' depths are screen Z times list_z_scale.
 void cast_near_zone(FrameCast& cast, const NearZone& zone, const ScreenPoints& screen, const PixelLists& lists,
-                    PixelSelection wanted);
+                    double list_z_scale, PixelSelection wanted);
 
 // The near zone on the packet path: each ray's start on the world-space
 // walk, the rest by the kernels from the hand-over entry on.

@@ -149,48 +149,32 @@ bool FrameBuffers::release() {
   return true;
 }
 
-uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
-  check_options(opt);
-  const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
-  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  uint64_t bytes = 0;
-  make_arena(opt.threads).execute([&] {
-    const NearZone zone = build_near_zone(pm, frame);
-    auto measure = [&](auto& data) {
-      prepare_frame(pm, frame, scalar_range(pm, opt), kernels, zone, data);
-      bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
-    };
-    if (kernels) {
-      FrameData<float> data;
-      measure(data);
-    } else {
-      FrameData<double> data;
-      measure(data);
-    }
-  });
-  return bytes;
-}
 
 namespace {
 
-// The frame's memory, estimated before anything is allocated: the image
-// (and output depth), the list offsets (one per slot) with about one entry
-// per pixel (the room the lists leave unused is never paged in), and the
-// projected points with their scalars.
 void check_frame_memory(const PreparedMesh& pm, const RenderOptions& opt) {
-  const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
-  // (+1: binning's cursors and rooms, at most 16 blocks x 12 bytes per
-  // 256-pixel tile)
-  const uint64_t per_pixel = 16 + sizeof(PixelEntry) + 1 + (opt.depth_opacity ? 4 : 0);
-  // The offsets are per list slot: whole tiles.
-  auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
-  const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
   const uint64_t points = pm.mesh.point_count();
-  const uint64_t estimate = (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
-  memory::require("render", estimate,
+  memory::require("render", frame_estimate(pm, opt, true),
                   "a " + std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
                       " image, its pixel lists and " + std::to_string(points) + " projected points",
                   opt.max_memory);
+}
+
+// "FILE: render", or "render" for a mesh made in memory.
+std::string render_of(const PreparedMesh& pm) {
+  return pm.mesh.source.empty() || pm.mesh.source == "<memory>" ? "render" : pm.mesh.source + ": render";
+}
+
+// The Error for lists beyond the budget, naming the mesh and the memory.
+Error lists_too_large(const PreparedMesh& pm, const RenderOptions& opt, const PixelListsTooLarge& e) {
+  const uint64_t limit = memory::effective_limit(opt.max_memory);
+  return Error(render_of(pm) + ": needs more than " +
+               memory::format_bytes(frame_estimate(pm, opt, false) + e.entries * sizeof(PixelEntry)) + " (a " +
+               std::to_string(opt.camera.width) + " x " + std::to_string(opt.camera.height) +
+               " image whose pixel lists need room for more than " + std::to_string(e.max_entries) +
+               " entries: the rays cross that many boundary faces, as where many cells overlap); the limit is " +
+               memory::format_bytes(limit) +
+               (opt.max_memory ? " (max memory)" : " (the memory this machine has available)"));
 }
 
 // The casts of one frame, after its Prep.II and visibility in `data`.
@@ -203,13 +187,15 @@ void cast_frame(FrameCast& cast, const FrameData<T>& data, const NearZone& zone,
       // The near zone's walk is in double precision: the scalar path's
       // screen points, made here for the packet path.
       ScreenPoints screen;
-      transform_points(cast.mesh.mesh, cast.frame, cast.range.lo, cast.range.hi, screen);
+      transform_points(cast.mesh.mesh, cast.mesh.point_scalars(), cast.mesh.cell_scalars(), cast.frame, cast.range.lo,
+                       cast.range.hi, screen);
       cast_near_zone_packets(cast, zone, screen, data.screen, data.lists, *kernels);
     }
   } else {
     const uint8_t* near = zone.pixel.empty() ? nullptr : zone.pixel.data();
     cast_scalar(cast, data.screen, data.lists, PixelSelection{near, 0});
-    if (zone.active()) cast_near_zone(cast, zone, data.screen, data.lists, PixelSelection{near, 1});
+    if (zone.active())
+      cast_near_zone(cast, zone, data.screen, data.lists, data.screen.z_scale, PixelSelection{near, 1});
   }
 }
 
@@ -242,7 +228,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
     const double extra_prep2 = seconds_since(t2);
     FrameCast cast(pm, opt, frame, ends, image, st, depth, lost);
     auto run = [&](auto& data) {
-      prepare_frame(pm, frame, cast.range, kernels, zone, data, &st);
+      prepare_frame(pm, frame, cast.range, kernels, zone, data, entry_budget(pm, opt), &st);
       st.prep2_s += extra_prep2;
       const auto t = Clock::now();
       cast_frame(cast, data, zone, kernels);
@@ -270,6 +256,8 @@ RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, Fr
   // not allocate, the mesh stays as it was for the next call.
   try {
     return render_frame(pm, opt, reuse);
+  } catch (const PixelListsTooLarge& e) {
+    throw lists_too_large(pm, opt, e);
   } catch (const std::bad_alloc&) {
     throw Error("render: out of memory for a " + std::to_string(opt.camera.width) + " x " +
                 std::to_string(opt.camera.height) + " frame");
@@ -280,6 +268,37 @@ RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, Fr
 }
 
 }  // namespace
+
+uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
+  check_options(opt);
+  check_frame_memory(pm, opt);
+  const ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
+  const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
+  uint64_t bytes = 0;
+  // The frame's lists are built to be measured: the same limits as a render.
+  try {
+    make_arena(opt.threads).execute([&] {
+      const NearZone zone = build_near_zone(pm, frame);
+      auto measure = [&](auto& data) {
+        prepare_frame(pm, frame, scalar_range(pm, opt), kernels, zone, data, entry_budget(pm, opt));
+        bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
+      };
+      if (kernels) {
+        FrameData<float> data;
+        measure(data);
+      } else {
+        FrameData<double> data;
+        measure(data);
+      }
+    });
+  } catch (const PixelListsTooLarge& e) {
+    throw lists_too_large(pm, opt, e);
+  } catch (const std::bad_alloc&) {
+    throw Error(render_of(pm) + ": out of memory for the pixel lists of a " + std::to_string(opt.camera.width) +
+                " x " + std::to_string(opt.camera.height) + " frame");
+  }
+  return bytes;
+}
 
 RenderResult render(const PreparedMesh& pm, const RenderOptions& opt) { return render_checked(pm, opt, nullptr); }
 

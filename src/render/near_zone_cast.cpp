@@ -12,10 +12,11 @@
 namespace tetcast {
 namespace {
 
-WorldRayInputs world_inputs(const FrameCast& cast, const NearZone& zone, const ScreenPoints& screen) {
-  const ScalarRange& range = cast.range;
-  return {&cast.mesh, &cast.frame, &zone, &screen, range.lo,
-          range.hi > range.lo ? 255 / (range.hi - range.lo) : 0};
+// `list_z_scale`: the depths of the pixel lists the walk is given are screen
+// Z times it (the float frame's lists, ScreenArrays::z_scale).
+WorldRayInputs world_inputs(const FrameCast& cast, const NearZone& zone, const ScreenPoints& screen,
+                            double list_z_scale) {
+  return {&cast.mesh, &cast.frame, &zone, &screen, ScalarNormalisation(cast.range.lo, cast.range.hi), list_z_scale};
 }
 
 // Per pixel of the near zone on the packet path.
@@ -28,9 +29,9 @@ enum NearMode : uint8_t {
 }  // namespace
 
 void cast_near_zone(FrameCast& cast, const NearZone& zone, const ScreenPoints& screen, const PixelLists& lists,
-                    PixelSelection wanted) {
+                    double list_z_scale, PixelSelection wanted) {
   const int w = cast.frame.width;
-  const WorldRayInputs in = world_inputs(cast, zone, screen);
+  const WorldRayInputs in = world_inputs(cast, zone, screen, list_z_scale);
   const TileGrid grid(w, cast.frame.height);
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> lost(size_t(w) * cast.frame.height, 0);
@@ -61,7 +62,9 @@ void cast_near_zone_packets(FrameCast& cast, const NearZone& zone, const ScreenP
                             const simd::PacketKernels& kernels) {
   const int w = cast.frame.width, h = cast.frame.height;
   const size_t pixels = size_t(w) * h;
-  const WorldRayInputs in = world_inputs(cast, zone, screen);
+  // The lists are the float frame's: the near zone's walk takes and gives
+  // their depths in its unit.
+  const WorldRayInputs in = world_inputs(cast, zone, screen, screen_f.z_scale);
   const TileGrid grid(w, h);
   std::vector<uint8_t> mode(pixels, kNotHere);
   std::vector<PixelEntry> handover(pixels);
@@ -135,13 +138,13 @@ void cast_near_zone_packets(FrameCast& cast, const NearZone& zone, const ScreenP
         c.samples += start_samples[p];
         ++c.active;
         cast.compositor.store_row(cast.image, i, j, &tile.rgba[4 * local], 1);
-        cast.depth.set(p, tile.depth[local]);
+        cast.depth.set(p, tile.depth[local] / screen_f.z_scale);
       }
   });
   cast.add(start_counts);
   cast.add(tile_counts);
   // Rays the kernels handed back count once, when cast whole.
-  cast_near_zone(cast, zone, screen, lists, PixelSelection{mode.data(), kWhole});
+  cast_near_zone(cast, zone, screen, lists, screen_f.z_scale, PixelSelection{mode.data(), kWhole});
 }
 
 }  // namespace tetcast

@@ -158,13 +158,16 @@ std::string render_stats_json(const RenderStats& s, const MeshInfo& info, double
   return o.str();
 }
 
-std::string mesh_info_json(const PreparedMesh& pm, const std::vector<std::string>& extra_warnings) {
+std::string mesh_info_json(const PreparedMesh& pm, const std::vector<std::string>& extra_warnings,
+                           uint64_t max_memory) {
   const MeshInfo info = mesh_info(pm);
   std::vector<std::string> warnings = pm.mesh.origin.warnings;
   warnings.insert(warnings.end(), info.warnings.begin(), info.warnings.end());
   warnings.insert(warnings.end(), extra_warnings.begin(), extra_warnings.end());
   // Memory at render time for the default view and size (512^2).
-  return info_json(info, frame_bytes(pm, RenderOptions{}), origin_json(pm, warnings));
+  RenderOptions default_view;
+  default_view.max_memory = max_memory;
+  return info_json(info, frame_bytes(pm, default_view), origin_json(pm, warnings));
 }
 
 }  // namespace tetcast

@@ -12,8 +12,10 @@ namespace tetcast {
 
 // `tetcast info`: the mesh as read and as rendered, where it came from,
 // the memory of the default view, and the warnings (the reader's, Prep.I's,
-// then `extra_warnings`). Ends with a newline.
-std::string mesh_info_json(const PreparedMesh& mesh, const std::vector<std::string>& extra_warnings = {});
+// then `extra_warnings`). The default view is measured under `max_memory`
+// (RenderOptions::max_memory). Ends with a newline.
+std::string mesh_info_json(const PreparedMesh& mesh, const std::vector<std::string>& extra_warnings = {},
+                           uint64_t max_memory = 0);
 
 // --stats-json of one frame, every line after the first prefixed by
 // `indent` (for an array of frames). No trailing newline.
