@@ -628,11 +628,29 @@ struct CellScalars {
 // How the walk integrates a segment: a policy the walker is compiled for
 // (the paper's formulas, or the exact model piece by piece between the
 // transfer function's points), so neither carries the other's code.
+// The blend modes other than composite are policies of the same kind
+// (tetcast's ray modes, src/integration/ray_modes.hpp): they keep their
+// state in the lane's colour and turn it into the pixel at the end.
+enum class LaneBlend { composite, maximum, minimum, average };
 struct PaperIntegration {
   static constexpr bool kExact = false;
+  static constexpr LaneBlend kBlend = LaneBlend::composite;
 };
 struct ExactIntegration {
   static constexpr bool kExact = true;
+  static constexpr LaneBlend kBlend = LaneBlend::composite;
+};
+// color[0] the extreme so far, color[1] its screen Z.
+template <bool kMax>
+struct ExtremeBlend {
+  static constexpr bool kExact = false;
+  static constexpr LaneBlend kBlend = kMax ? LaneBlend::maximum : LaneBlend::minimum;
+};
+// color[0] the integral of the scalar, color[1] the length, color[2] the
+// screen Z where the ray entered the mesh.
+struct AverageBlend {
+  static constexpr bool kExact = false;
+  static constexpr LaneBlend kBlend = LaneBlend::average;
 };
 
 template <int W, class Scalars, class Integration>
@@ -711,7 +729,15 @@ class TileWalker {
     L.end[k] = in_.list_offset[q + 1];
     L.px[k] = float(rect_.x0 + local % kTileSize) + 0.5f;
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
-    for (int c = 0; c < 4; ++c) L.color[c][k] = in_.initial_rgba ? in_.initial_rgba[4 * p + c] : 0.0f;
+    if constexpr (Integration::kBlend == LaneBlend::composite) {
+      for (int c = 0; c < 4; ++c) L.color[c][k] = in_.initial_rgba ? in_.initial_rgba[4 * p + c] : 0.0f;
+    } else {
+      const float none = Integration::kBlend == LaneBlend::minimum ? __builtin_inff() : -__builtin_inff();
+      L.color[0][k] = Integration::kBlend == LaneBlend::average ? 0.0f : none;
+      L.color[1][k] = Integration::kBlend == LaneBlend::average ? 0.0f : __builtin_inff();
+      L.color[2][k] = __builtin_inff();
+      L.color[3][k] = 0;
+    }
     L.samples[k] = 0;
     L.z_end[k] = in_.z_end ? in_.z_end[p] : in_.z_far;
     L.depth[k] = __builtin_inff();
@@ -775,9 +801,40 @@ class TileWalker {
   void finish_pixel(const Lanes<W>& L, int k) {
     const int local = L.pixel[k];
     if (!(L.flags[k] & kPixelRedo)) out_.samples += uint32_t(L.samples[k]);
-    for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
     out_.flags[local] = L.flags[k];
+    if constexpr (Integration::kBlend != LaneBlend::composite) {
+      finish_value(L, k, local);
+      return;
+    }
+    for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
     if (out_.depth) out_.depth[local] = L.depth[k];
+  }
+
+  // The maximum, minimum and average blends' pixel: the transfer
+  // function's colour at the value, premultiplied by the opacity 1 - e^-a
+  // of its attenuation a, and the depth where the value lies (the
+  // average's: where the ray entered), if that opacity reaches depth_opacity.
+  void finish_value(const Lanes<W>& L, int k, int local) {
+    const bool average = Integration::kBlend == LaneBlend::average;
+    const float value = average ? L.color[0][k] / L.color[1][k] : L.color[0][k];
+    const bool any = average ? L.color[1][k] > 0 : __builtin_fabsf(value) < __builtin_inff();
+    float rgba[4] = {0, 0, 0, 0}, depth = __builtin_inff();
+    if (any) {
+      const TransferTable& t = in_.transfer;
+      const float s = __builtin_fminf(__builtin_fmaxf(value, t.lo[0]), t.lo[t.points - 1]);
+      int seg = 0;
+      while (seg + 1 < t.points && t.lo[seg + 1] <= s) ++seg;
+      const float u = s - t.lo[seg];
+      const float a = (t.a[seg] + u * t.da[seg]) * in_.unit_distance;
+      const float opacity = -__builtin_expm1f(-__builtin_fmaxf(a, 0.0f));
+      rgba[0] = (t.r[seg] + u * t.dr[seg]) * opacity;
+      rgba[1] = (t.g[seg] + u * t.dg[seg]) * opacity;
+      rgba[2] = (t.b[seg] + u * t.db[seg]) * opacity;
+      rgba[3] = opacity;
+      if (opacity >= in_.depth_opacity) depth = average ? L.color[2][k] : L.color[1][k];
+    }
+    for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = rgba[c];
+    if (out_.depth) out_.depth[local] = depth;
   }
 
   // Lane k left the mesh, and its next entry lies before where it left:
@@ -832,7 +889,7 @@ class TileWalker {
   // (Inlined into run(): GCC stopped doing so once the walker had three
   // template parameters, and the walk ran 5-15% slower.)
   [[gnu::always_inline]] inline void step(Lanes<W>& L);
-  void integrate(Lanes<W>& L, I ok, F s_back, F length);
+  void integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
@@ -932,8 +989,8 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
     length = L.k * length / (zz > 0 ? zz : splat<F>(1.0f));
     if constexpr (!Scalars::kPerCell) value_exit = s_exit / -z_exit;
   }
-  integrate(L, ok, value_exit, ok ? length : F{});
-  if (in_.depth_opacity <= 1) {
+  integrate(L, ok, value_exit, ok ? length : F{}, z_exit);
+  if (Integration::kBlend == LaneBlend::composite && in_.depth_opacity <= 1) {
     const I reached = ok & (L.color[3] >= in_.depth_opacity) & (L.depth == __builtin_inff());
     L.depth = reached ? z_exit : L.depth;
   }
@@ -968,7 +1025,8 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   L.rot = rot_next;  // (lanes not ok are retired, lanes entering anew start at 0)
   L.steps += 1;
   const I leave = ok & (next == -1);
-  const I opaque = ok & (L.color[3] >= in_.max_alpha);
+  // (The other blends never stop early.)
+  const I opaque = Integration::kBlend == LaneBlend::composite ? ok & (L.color[3] >= in_.max_alpha) : I{};
   const I stop = opaque | (ok & ends);
   const I overrun = (L.live & (L.steps > int32_t(in_.step_limit))) | enters_near;
   const uint32_t walked = mask_bits<W>((L.live & ~ok) | leave | (ok & ends) | overrun);
@@ -992,8 +1050,22 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
 }
 
 template <int W, class Scalars, class Integration>
-void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back, F length) {
-  if constexpr (Integration::kExact) {
+void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back) {
+  constexpr LaneBlend kBlend = Integration::kBlend;
+  if constexpr (kBlend == LaneBlend::maximum || kBlend == LaneBlend::minimum) {
+    // The segment's extreme is at one of its ends (L.value: the front).
+    constexpr bool kMax = kBlend == LaneBlend::maximum;
+    const I back = kMax ? s_back > L.value : s_back < L.value;
+    const F v = back ? s_back : L.value, z = back ? z_back : L.z;
+    const I better = ok & (kMax ? v > L.color[0] : v < L.color[0]);
+    L.color[0] = better ? v : L.color[0];
+    L.color[1] = better ? z : L.color[1];
+  } else if constexpr (kBlend == LaneBlend::average) {
+    // (length is 0 in lanes not ok)
+    L.color[0] += 0.5f * (L.value + s_back) * length;
+    L.color[1] += length;
+    L.color[2] = ok ? vmin(L.color[2], L.z) : L.color[2];
+  } else if constexpr (Integration::kExact) {
     // Per cell, the segment is flat at the cell's value.
     if constexpr (Scalars::kPerCell) {
       L.below = transfer_.count_below(s_back, false);
@@ -1066,7 +1138,13 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
 
 template <int W, class Scalars>
 void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
-  if (in.exact)
+  if (in.blend == kBlendMaximum)
+    TileWalker<W, Scalars, ExtremeBlend<true>>(in, rect, out).run();
+  else if (in.blend == kBlendMinimum)
+    TileWalker<W, Scalars, ExtremeBlend<false>>(in, rect, out).run();
+  else if (in.blend == kBlendAverage)
+    TileWalker<W, Scalars, AverageBlend>(in, rect, out).run();
+  else if (in.exact)
     TileWalker<W, Scalars, ExactIntegration>(in, rect, out).run();
   else
     TileWalker<W, Scalars, PaperIntegration>(in, rect, out).run();

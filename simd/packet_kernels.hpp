@@ -105,7 +105,7 @@ struct WalkInputs {
   const PixelEntry* entries;
   int image_width;
   TransferTable transfer;
-  bool exact;                  // the `exact` integrator, else the paper's
+  bool exact;                  // the `exact` integrator, else the paper's (composite blend)
   // erfcx (intervals 0 .. n-1) and Dawson's D (n .. 2n-1) on [0, n / per_unit]
   // as cubics in the offset t in [0, 1) within each interval: c0 + c1 t + ...
   const float* special[4];
@@ -135,11 +135,20 @@ struct WalkInputs {
   // Bit t of near_tets[t / 32]: tet t is near (view/near_zone.hpp), and a
   // ray about to enter it is flagged kPixelRedo; null: none is.
   const uint32_t* near_tets = nullptr;
+  // The blend mode (BlendKind); the maximum, minimum and average blends'
+  // opacity 1 - e^-a takes the transfer function's attenuation a before
+  // the table divided it by the unit distance: a = table a * unit_distance.
+  int blend = 0;
+  float unit_distance = 1;
   // Prefetch each lane's next rows (links, the new point's screen
   // row) during the step (PacketWalk decides: it pays only where the rows
   // do not fit the cache).
   bool prefetch = true;
 };
+
+// The blend modes the kernels have (tetcast::BlendMode's values; the
+// additive blend runs on the scalar path).
+enum BlendKind : int { kBlendComposite = 0, kBlendMaximum = 1, kBlendMinimum = 2, kBlendAverage = 3 };
 
 enum PixelFlag : uint8_t {
   kPixelActive = 1,      // the ray entered the mesh

@@ -56,9 +56,12 @@ struct Expected {
 // against `expect(x, y)`, the value along the ray through (x, y).
 template <class Expect>
 void check_box(BlendMode mode, Isa isa, Expect&& expect) {
+  if (!isa_supported(isa)) GTEST_SKIP() << isa_name(isa) << " is not supported here";
   auto pm = prepare(linear_box());
   const RenderOptions o = box_options(mode, isa);
   const RenderResult r = render(*pm, o);
+  // The packet kernels have every mode but additive.
+  if (isa != Isa::scalar && mode != BlendMode::additive) EXPECT_EQ(r.stats.isa, std::string(isa_name(isa)));
   const ViewFrame f = make_view_frame(o.camera, pm->bounds);
   int checked = 0;
   double worst = 0;
@@ -107,6 +110,7 @@ TEST_P(BlendBox, Additive) {
 // at the front (z = 0), against the camera's own window depth of those
 // planes.
 TEST_P(BlendBox, ExtremeDepth) {
+  if (!isa_supported(GetParam())) GTEST_SKIP() << isa_name(GetParam()) << " is not supported here";
   auto pm = prepare(linear_box());
   for (BlendMode mode : {BlendMode::maximum, BlendMode::minimum}) {
     const RenderOptions o = box_options(mode, GetParam());

@@ -160,16 +160,21 @@ struct PacketSetting {
   Integrator integrator;
   double max_alpha;
   bool dense;  // the default transfer function, 30x shorter unit distance
+  BlendMode blend = BlendMode::composite;
 };
 const PacketSetting kSettings[] = {{"exact", Integrator::exact, 0.995, false},
                                    {"paper", Integrator::paper, 0.995, false},
                                    {"exact max_alpha=1", Integrator::exact, 1.0, false},
-                                   {"exact dense max_alpha=1", Integrator::exact, 1.0, true}};
+                                   {"exact dense max_alpha=1", Integrator::exact, 1.0, true},
+                                   {"maximum", Integrator::exact, 0.995, false, BlendMode::maximum},
+                                   {"minimum dense", Integrator::exact, 0.995, true, BlendMode::minimum},
+                                   {"average", Integrator::exact, 0.995, false, BlendMode::average}};
 
 RenderOptions options(const Camera& camera, const PreparedMesh& pm, const PacketSetting& s, Isa isa) {
   RenderOptions o;
   o.camera = camera;
   o.integrator = s.integrator;
+  o.blend = s.blend;
   o.max_alpha = s.max_alpha;
   o.transfer = TransferFunction({{0, 0.1, 0.2, 0.9, 0.2},
                                  {70, 0.1, 0.9, 0.7, 0.8},

@@ -111,6 +111,10 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) inputs_.ray_matrix[3 * r + c] = float(wf.frame->ray_matrix[c][r]);
   }
+  static_assert(int(BlendMode::maximum) == simd::kBlendMaximum && int(BlendMode::minimum) == simd::kBlendMinimum &&
+                int(BlendMode::average) == simd::kBlendAverage);
+  inputs_.blend = int(params.blend);
+  inputs_.unit_distance = float(1 / inv_unit_);
   inputs_.z_end = wf.z_end;
   const double z_far = wf.z_far * sp.z_scale;  // in the float frame's Z
   inputs_.z_far = std::isfinite(z_far) ? float(std::clamp(z_far, -1e30, 1e30)) : float(z_far);
