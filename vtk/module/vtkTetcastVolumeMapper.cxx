@@ -7,11 +7,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <vtkCamera.h>
 #include <vtkColorTransferFunction.h>
+#include <vtkContourValues.h>
 #include <vtkDataArray.h>
 #include <vtkDataSet.h>
 #include <vtkInformation.h>
@@ -38,6 +40,7 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkUnstructuredGridBase.h>
 #include <vtkVolume.h>
+#include <vtkVolumeMapper.h>
 #include <vtkVolumeProperty.h>
 #include <vtk_glew.h>
 #include <vtkAutoInit.h>
@@ -51,6 +54,23 @@ VTK_MODULE_INIT(vtkRenderingFreeType);
 #include "vtk_to_cells.hpp"
 
 namespace {
+
+// The blend mode for vtkVolumeMapper's numbering of BlendMode (a superset
+// of vtkUnstructuredGridVolumeMapper's COMPOSITE_BLEND and
+// MAXIMUM_INTENSITY_BLEND); none for the modes tetcast does not have.
+std::optional<tetcast::BlendMode> blend_mode(int mode)
+{
+  switch (mode)
+  {
+    case vtkVolumeMapper::COMPOSITE_BLEND: return tetcast::BlendMode::composite;
+    case vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND: return tetcast::BlendMode::maximum;
+    case vtkVolumeMapper::MINIMUM_INTENSITY_BLEND: return tetcast::BlendMode::minimum;
+    case vtkVolumeMapper::AVERAGE_INTENSITY_BLEND: return tetcast::BlendMode::average;
+    case vtkVolumeMapper::ADDITIVE_BLEND: return tetcast::BlendMode::additive;
+    case vtkVolumeMapper::ISOSURFACE_BLEND: return tetcast::BlendMode::isosurface;
+    default: return std::nullopt;
+  }
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -783,6 +803,29 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   options.unit_distance = property->GetScalarOpacityUnitDistance(0);
   options.threads = this->NumberOfThreads;
   options.background = { 0, 0, 0, 0 };
+  const std::optional<tetcast::BlendMode> blend = blend_mode(this->BlendMode);
+  if (!blend)
+  {
+    this->Refuse(ren, "blend mode " + std::to_string(this->BlendMode) +
+        " is not supported (composite, maximum, minimum, average, additive or isosurface)");
+    return;
+  }
+  options.blend = *blend;
+  if (options.blend == tetcast::BlendMode::isosurface)
+  {
+    // vtkVolumeProperty's isosurface values, drawn opaque in the colour
+    // function's colours.
+    vtkContourValues* values = property->GetIsoSurfaceValues();
+    const int n = values->GetNumberOfContours();
+    if (n == 0 || n > int(tetcast::kMaxIsoValues))
+    {
+      this->Refuse(ren, "the isosurface blend needs 1 to " + std::to_string(tetcast::kMaxIsoValues) +
+          " isosurface values in the volume property, got " + std::to_string(n));
+      return;
+    }
+    for (int k = 0; k < n; ++k)
+      options.iso_values.push_back(values->GetValue(k));
+  }
 
   // Reading the depth buffer waits for the drawing before it to finish
   // (0.15 s a frame in pvbatch on a software OpenGL): done only when the
