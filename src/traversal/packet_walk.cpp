@@ -63,7 +63,8 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   // slopes come from the bounded values, so that the function stays
   // continuous where one was bounded.
   const double inv_unit = params.inv_unit, length_unit = sp.unit;
-  const bool paper = params.integrator == Integrator::paper;
+  // (The other blends read the transfer function's colours as they are.)
+  const bool paper = params.integrator == Integrator::paper && params.blend == BlendMode::composite;
   const double largest = paper ? kLargestPaperValue : kLargestExactAttenuation;
   auto kernel_values = [&](const TransferPoint& q, double v[4]) {
     const double rgb[3] = {q.r, q.g, q.b};
@@ -114,7 +115,8 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   static_assert(int(BlendMode::maximum) == simd::kBlendMaximum && int(BlendMode::minimum) == simd::kBlendMinimum &&
                 int(BlendMode::average) == simd::kBlendAverage);
   inputs_.blend = int(params.blend);
-  inputs_.unit_distance = float(1 / inv_unit_);
+  // (the attenuation the table holds is per float-frame unit)
+  inputs_.unit_distance = float(1 / (inv_unit * length_unit));
   inputs_.z_end = wf.z_end;
   const double z_far = wf.z_far * sp.z_scale;  // in the float frame's Z
   inputs_.z_far = std::isfinite(z_far) ? float(std::clamp(z_far, -1e30, 1e30)) : float(z_far);
