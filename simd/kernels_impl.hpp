@@ -597,6 +597,7 @@ struct Lanes {
   F covered{};
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at value
+  F surface_z{};  // screen Z of the first isosurface met (SurfacesIntegration)
   I below{};     // how many transfer function control points are <= value
   // The tet's point opposite the entry face (from the link that led here,
   // WalkInputs::links), and where the entry face's slots are in the tet:
@@ -635,22 +636,37 @@ enum class LaneBlend { composite, maximum, minimum, average };
 struct PaperIntegration {
   static constexpr bool kExact = false;
   static constexpr LaneBlend kBlend = LaneBlend::composite;
+  static constexpr bool kSurfaces = false;
 };
 struct ExactIntegration {
   static constexpr bool kExact = true;
   static constexpr LaneBlend kBlend = LaneBlend::composite;
+  static constexpr bool kSurfaces = false;
+};
+// Isosurfaces during the walk (WalkInputs::iso_*): every crossing of a
+// value inside a segment is composited at its place, with the Volume
+// integrated piece by piece between them (the composite blend with iso
+// values), or alone (kWithVolume false: the isosurface blend).
+template <class Volume, bool kVolume>
+struct SurfacesIntegration {
+  static constexpr bool kExact = Volume::kExact;
+  static constexpr LaneBlend kBlend = LaneBlend::composite;
+  static constexpr bool kSurfaces = true;
+  static constexpr bool kWithVolume = kVolume;
 };
 // color[0] the extreme so far, color[1] its screen Z.
 template <bool kMax>
 struct ExtremeBlend {
   static constexpr bool kExact = false;
   static constexpr LaneBlend kBlend = kMax ? LaneBlend::maximum : LaneBlend::minimum;
+  static constexpr bool kSurfaces = false;
 };
 // color[0] the integral of the scalar, color[1] the length, color[2] the
 // screen Z where the ray entered the mesh.
 struct AverageBlend {
   static constexpr bool kExact = false;
   static constexpr LaneBlend kBlend = LaneBlend::average;
+  static constexpr bool kSurfaces = false;
 };
 
 template <int W, class Scalars, class Integration>
@@ -731,6 +747,7 @@ class TileWalker {
     L.py[k] = float(rect_.y0 + local / kTileSize) + 0.5f;
     if constexpr (Integration::kBlend == LaneBlend::composite) {
       for (int c = 0; c < 4; ++c) L.color[c][k] = in_.initial_rgba ? in_.initial_rgba[4 * p + c] : 0.0f;
+      if constexpr (Integration::kSurfaces) L.surface_z[k] = __builtin_inff();
     } else {
       const float none = Integration::kBlend == LaneBlend::minimum ? __builtin_inff() : -__builtin_inff();
       L.color[0][k] = Integration::kBlend == LaneBlend::average ? 0.0f : none;
@@ -807,7 +824,11 @@ class TileWalker {
       return;
     }
     for (int c = 0; c < 4; ++c) out_.rgba[4 * local + c] = L.color[c][k];
-    if (out_.depth) out_.depth[local] = L.depth[k];
+    // With isosurfaces, the first one's depth where the ray met one.
+    float depth = L.depth[k];
+    if constexpr (Integration::kSurfaces)
+      if (L.surface_z[k] < __builtin_inff()) depth = L.surface_z[k];
+    if (out_.depth) out_.depth[local] = depth;
   }
 
   // The maximum, minimum and average blends' pixel: the transfer
@@ -890,6 +911,8 @@ class TileWalker {
   // template parameters, and the walk ran 5-15% slower.)
   [[gnu::always_inline]] inline void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back);
+  void integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length);
+  void integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length, F z_back);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
@@ -1065,6 +1088,8 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
     L.color[0] += 0.5f * (L.value + s_back) * length;
     L.color[1] += length;
     L.color[2] = ok ? vmin(L.color[2], L.z) : L.color[2];
+  } else if constexpr (Integration::kSurfaces) {
+    integrate_with_surfaces(L, ok, s_back, length, z_back);
   } else if constexpr (Integration::kExact) {
     // Per cell, the segment is flat at the cell's value.
     if constexpr (Scalars::kPerCell) {
@@ -1079,6 +1104,71 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
     const F* front = Scalars::kPerCell ? back : L.front;
     integrate_paper<W>(front, back, length, L.color);
     for (int c = 0; c < 4; ++c) L.front[c] = back[c];  // lanes not ok are retired
+  }
+}
+
+// The volume over a piece s0 -> s1 of the segment in the lanes of `todo`
+// (the front values at s0); the others keep their colour and front.
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length) {
+  if constexpr (Integration::kExact) {
+    integrate_exact<W>(in_, transfer_, todo, s0, s1, length, L.front, L.color, L.below, odds_);
+  } else {
+    F back[4];
+    transfer_.at(s1, back);
+    integrate_paper<W>(L.front, back, todo ? length : F{}, L.color);
+    for (int c = 0; c < 4; ++c) L.front[c] = todo ? back[c] : L.front[c];
+  }
+}
+
+// The segment L.value -> s_back with the isosurfaces it crosses: value v
+// lies in (front, back] going up, [back, front) going down (half open,
+// so a value on the face between two segments counts once), crossed at
+// the fraction u = (v - front) / (back - front). The crossings in ray
+// order are the values in ascending order going up, descending going
+// down (WalkInputs::iso_s ascends). A lane stops where its opacity
+// reaches max_alpha, as the scalar path's ray modes do.
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length,
+                                                                   F z_back) {
+  const F s_front = L.value, ds = s_back - s_front;
+  const I up = ds > 0;
+  const F inv_ds = 1.0f / (ds == 0 ? splat<F>(1.0f) : ds);
+  F from{}, s_from = s_front;  // the fraction integrated so far, and the scalar there
+  I stopped{};
+  const int n = in_.iso_count;
+  for (int j = 0; j < n; ++j) {
+    const int ascending = j, descending = n - 1 - j;
+    const F v = up ? splat<F>(in_.iso_s[ascending]) : splat<F>(in_.iso_s[descending]);
+    I open = ok & ~stopped & (up ? (s_front < v) & (v <= s_back) : (s_back <= v) & (v < s_front));
+    if (!mask_bits<W>(open)) continue;
+    const F u = vmin(splat<F>(1.0f), vmax(F{}, (v - s_front) * inv_ds));
+    if constexpr (Integration::kWithVolume) {
+      integrate_volume(L, open, s_from, open ? v : s_from, open ? length * (u - from) : F{});
+      stopped |= open & (L.color[3] >= in_.max_alpha);
+      open &= ~stopped;
+    }
+    const F visible = 1.0f - L.color[3];
+    for (int c = 0; c < 4; ++c) {
+      const F surface = up ? splat<F>(in_.iso_rgba[4 * ascending + c]) : splat<F>(in_.iso_rgba[4 * descending + c]);
+      L.color[c] = open ? vfma<W>(visible, surface, L.color[c]) : L.color[c];
+    }
+    const I first = open & (L.surface_z == __builtin_inff());
+    if (mask_bits<W>(first)) {
+      F z = L.z + u * (z_back - L.z);
+      if (in_.perspective) {  // Z = -1/h, h linear along the ray
+        const F h_front = -1.0f / L.z, h_back = -1.0f / z_back;
+        z = -1.0f / (h_front + u * (h_back - h_front));
+      }
+      L.surface_z = first ? z : L.surface_z;
+    }
+    stopped |= open & (L.color[3] >= in_.max_alpha);
+    from = open ? u : from;
+    s_from = open ? v : s_from;
+  }
+  if constexpr (Integration::kWithVolume) {
+    const I rest = ok & ~stopped;
+    integrate_volume(L, rest, s_from, s_back, rest ? length * (1.0f - from) : F{});
   }
 }
 
@@ -1138,6 +1228,20 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
 
 template <int W, class Scalars>
 void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
+  // (Cell data has no isosurfaces inside its cells: PacketWalk leaves them to the scalar path.)
+  if constexpr (!Scalars::kPerCell) {
+    if (in.blend == kBlendIsosurface) {
+      TileWalker<W, Scalars, SurfacesIntegration<PaperIntegration, false>>(in, rect, out).run();
+      return;
+    }
+    if (in.iso_count > 0) {
+      if (in.exact)
+        TileWalker<W, Scalars, SurfacesIntegration<ExactIntegration, true>>(in, rect, out).run();
+      else
+        TileWalker<W, Scalars, SurfacesIntegration<PaperIntegration, true>>(in, rect, out).run();
+      return;
+    }
+  }
   if (in.blend == kBlendMaximum)
     TileWalker<W, Scalars, ExtremeBlend<true>>(in, rect, out).run();
   else if (in.blend == kBlendMinimum)

@@ -140,6 +140,11 @@ struct WalkInputs {
   // the table divided it by the unit distance: a = table a * unit_distance.
   int blend = 0;
   float unit_distance = 1;
+  // Isosurfaces (point data only): iso_count normalised scalars in
+  // ascending order, each with its premultiplied RGBA (4 floats).
+  int iso_count = 0;
+  const float* iso_s = nullptr;
+  const float* iso_rgba = nullptr;
   // Prefetch each lane's next rows (links, the new point's screen
   // row) during the step (PacketWalk decides: it pays only where the rows
   // do not fit the cache).
@@ -147,8 +152,14 @@ struct WalkInputs {
 };
 
 // The blend modes the kernels have (tetcast::BlendMode's values; the
-// additive blend runs on the scalar path).
-enum BlendKind : int { kBlendComposite = 0, kBlendMaximum = 1, kBlendMinimum = 2, kBlendAverage = 3 };
+// additive blend runs on the scalar path, and so do isosurfaces of cell data).
+enum BlendKind : int {
+  kBlendComposite = 0,
+  kBlendMaximum = 1,
+  kBlendMinimum = 2,
+  kBlendAverage = 3,
+  kBlendIsosurface = 5
+};
 
 enum PixelFlag : uint8_t {
   kPixelActive = 1,      // the ray entered the mesh

@@ -118,6 +118,7 @@ TEST(Isosurface, SpherePerspectiveOutside) {
   s.view_angle = 35;
   o.camera.scene = s;
   check_view(*pm, o, Isa::scalar, "perspective outside");
+  check_view(*pm, o, Isa::automatic, "perspective outside");
 }
 
 TEST(Isosurface, SpherePerspectiveInsideTheMesh) {
@@ -130,8 +131,10 @@ TEST(Isosurface, SpherePerspectiveInsideTheMesh) {
   s.view_up = glm::dvec3(0, 0, 1);
   s.view_angle = 70;
   o.camera.scene = s;
-  const Check c = check_view(*pm, o, Isa::scalar, "perspective inside the mesh");
-  EXPECT_GT(c.covered, 1000);
+  for (Isa isa : {Isa::scalar, Isa::automatic}) {
+    const Check c = check_view(*pm, o, isa, "perspective inside the mesh");
+    EXPECT_GT(c.covered, 1000);
+  }
 }
 
 // Isosurfaces composited with the volume stay in depth order: a
@@ -145,14 +148,20 @@ TEST(Isosurface, InFrontOfAnother) {
   o.transfer = TransferFunction({{0, 1, 0, 0, 0}, {255, 0, 0, 1, 0}});
   o.iso_values = {0.8, 0.3};  // outer (blue-ish), inner (red-ish)
   o.iso_opacity = 0.5;
-  o.isa = Isa::scalar;
-  const RenderResult r = render(*pm, o);
-  const float* c = r.image.pixel(16, 16);  // through the centre: crosses 0.8, 0.3, 0.3, 0.8
-  // Alpha 1 - 0.5^4; the first surface (0.8) is bluer than the second.
-  EXPECT_NEAR(c[3], 1 - std::pow(0.5, 4), 1e-6);
-  const double s8 = 0.8 / std::sqrt(3.0), s3 = 0.3 / std::sqrt(3.0);  // normalised over [0, sqrt 3]
-  const double blue = 0.5 * s8 + 0.25 * s3 + 0.125 * s3 + 0.0625 * s8;
-  EXPECT_NEAR(c[2], blue, 1e-5);
+  std::vector<Isa> isas = {Isa::scalar};
+  for (Isa isa : packet_isas())
+    if (isa_supported(isa)) isas.push_back(isa);
+  for (Isa isa : isas) {
+    o.isa = isa;
+    const RenderResult r = render(*pm, o);
+    EXPECT_EQ(r.stats.isa, std::string(isa_name(isa)));
+    const float* c = r.image.pixel(16, 16);  // through the centre: crosses 0.8, 0.3, 0.3, 0.8
+    // Alpha 1 - 0.5^4; the first surface (0.8) is bluer than the second.
+    EXPECT_NEAR(c[3], 1 - std::pow(0.5, 4), 1e-6) << isa_name(isa);
+    const double s8 = 0.8 / std::sqrt(3.0), s3 = 0.3 / std::sqrt(3.0);  // normalised over [0, sqrt 3]
+    const double blue = 0.5 * s8 + 0.25 * s3 + 0.125 * s3 + 0.0625 * s8;
+    EXPECT_NEAR(c[2], blue, 1e-5) << isa_name(isa);
+  }
 }
 
 TEST(Isosurface, BadOptionsAreRefused) {

@@ -161,6 +161,7 @@ struct PacketSetting {
   double max_alpha;
   bool dense;  // the default transfer function, 30x shorter unit distance
   BlendMode blend = BlendMode::composite;
+  int iso_values = 0;  // isosurfaces at (k + 1) / (n + 1) of the data range, k < n
 };
 const PacketSetting kSettings[] = {{"exact", Integrator::exact, 0.995, false},
                                    {"paper", Integrator::paper, 0.995, false},
@@ -168,7 +169,10 @@ const PacketSetting kSettings[] = {{"exact", Integrator::exact, 0.995, false},
                                    {"exact dense max_alpha=1", Integrator::exact, 1.0, true},
                                    {"maximum", Integrator::exact, 0.995, false, BlendMode::maximum},
                                    {"minimum dense", Integrator::exact, 0.995, true, BlendMode::minimum},
-                                   {"average", Integrator::exact, 0.995, false, BlendMode::average}};
+                                   {"average", Integrator::exact, 0.995, false, BlendMode::average},
+                                   {"exact, 3 isosurfaces", Integrator::exact, 0.995, false, BlendMode::composite, 3},
+                                   {"paper dense, 2 isosurfaces", Integrator::paper, 0.995, true, BlendMode::composite, 2},
+                                   {"isosurfaces alone", Integrator::exact, 0.995, false, BlendMode::isosurface, 3}};
 
 RenderOptions options(const Camera& camera, const PreparedMesh& pm, const PacketSetting& s, Isa isa) {
   RenderOptions o;
@@ -187,6 +191,9 @@ RenderOptions options(const Camera& camera, const PreparedMesh& pm, const Packet
     o.transfer = TransferFunction::default_function();
     o.unit_distance /= 30;
   }
+  for (int k = 0; k < s.iso_values; ++k)
+    o.iso_values.push_back(pm.scalar_min + (pm.scalar_max - pm.scalar_min) * (k + 1) / (s.iso_values + 1));
+  o.iso_opacity = s.blend == BlendMode::isosurface ? 1.0 : 0.5;
   o.isa = isa;
   o.threads = 2;
   return o;

@@ -212,9 +212,10 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  // The kernels have neither the additive blend nor isosurfaces.
-  if (opt.blend == BlendMode::additive || opt.blend == BlendMode::isosurface || !opt.iso_values.empty())
-    kernels = nullptr;
+  // The kernels have neither the additive blend nor isosurfaces of cell
+  // data (none inside cells: only the scalar path's walk knows that).
+  const bool surfaces = opt.blend == BlendMode::isosurface || !opt.iso_values.empty();
+  if (opt.blend == BlendMode::additive || (surfaces && !pm.cell_scalars().empty())) kernels = nullptr;
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
   DepthOut depth;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "integration/integrator.hpp"
 
@@ -54,6 +55,22 @@ void append_cubics(double (*f)(double), double (*df)(double, double), std::vecto
 }
 
 }  // namespace
+
+void PacketWalk::set_isosurfaces(const RayParams& params) {
+  if (!params.iso) return;
+  const IsoSurfaces& iso = *params.iso;
+  std::vector<size_t> order(iso.s.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return iso.s[a] < iso.s[b]; });
+  for (size_t k : order) {
+    const RayColor& c = iso.color[k];
+    iso_s_.push_back(float(iso.s[k]));
+    for (double v : {c.r, c.g, c.b, c.a}) iso_rgba_.push_back(float(v));
+  }
+  inputs_.iso_count = int(iso_s_.size());
+  inputs_.iso_s = iso_s_.data();
+  inputs_.iso_rgba = iso_rgba_.data();
+}
 
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
                        const RayParams& params, const WalkFrame& wf) {
@@ -113,8 +130,9 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
       for (int c = 0; c < 3; ++c) inputs_.ray_matrix[3 * r + c] = float(wf.frame->ray_matrix[c][r]);
   }
   static_assert(int(BlendMode::maximum) == simd::kBlendMaximum && int(BlendMode::minimum) == simd::kBlendMinimum &&
-                int(BlendMode::average) == simd::kBlendAverage);
+                int(BlendMode::average) == simd::kBlendAverage && int(BlendMode::isosurface) == simd::kBlendIsosurface);
   inputs_.blend = int(params.blend);
+  set_isosurfaces(params);
   // (the attenuation the table holds is per float-frame unit)
   inputs_.unit_distance = float(1 / (inv_unit * length_unit));
   inputs_.z_end = wf.z_end;

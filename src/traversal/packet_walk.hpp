@@ -36,10 +36,14 @@ class PacketWalk {
   const simd::WalkInputs& inputs() const { return inputs_; }
 
  private:
+  void set_isosurfaces(const RayParams& params);
+
   // The transfer function as segments, for the kernel's `paper` integrator.
   std::vector<float> lo_, value_[4], slope_[4];
   // erfcx and Dawson's D as cubic pieces, for the kernel's `exact` integrator.
   std::vector<float> special_[4];
+  // The isosurfaces' values in ascending order and their colours.
+  std::vector<float> iso_s_, iso_rgba_;
   simd::WalkInputs inputs_;
 };
 

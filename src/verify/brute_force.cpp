@@ -374,7 +374,8 @@ RayColor additive_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
 // value (normalised over [lo, hi]), each at the root of the segment's
 // linear scalar, taken in depth order over the whole ray; the volume is
 // integrated between consecutive events, and each surface composited over
-// what lies behind. Crossings count on (front, back] of a segment.
+// what lies behind. Crossings count on (front, back] of a segment. The ray
+// stops where its opacity reaches max_alpha, in the volume or at a surface.
 RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& o, double lo, double hi,
                       bool volume, double& reached) {
   struct Event {
@@ -401,6 +402,8 @@ RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
     for (const Event& e : events) {
       const double se = (o.iso_values[e.value] - lo) * scale;
       integrate_volume({t, e.t, sv, se, s.tet});
+      // (the volume in front made the ray opaque: the surface is not reached)
+      if (color.a >= o.max_alpha) break;
       t = e.t;
       sv = se;
       const ColorAttenuation at = o.transfer.at(se);
@@ -416,7 +419,7 @@ RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
         return color;
       }
     }
-    integrate_volume({t, s.z_out, sv, s.s_out, s.tet});
+    if (color.a < o.max_alpha) integrate_volume({t, s.z_out, sv, s.s_out, s.tet});
     if (color.a >= o.max_alpha) break;
   }
   reached = std::isfinite(surface) ? surface : volume_depth;
