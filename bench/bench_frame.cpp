@@ -94,6 +94,47 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
   }
 }
 
+// The blend modes and isosurfaces against the composite frame, one
+// thread: every iteration renders each mode in turn (so drift slows all
+// alike), in its own FrameBuffers. Counters: each mode's milliseconds per
+// frame and its ratio to composite. The isosurfaces lie at a quarter, half
+// and three quarters of the data range.
+void BM_frame_modes(benchmark::State& state, const std::string& name) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  struct Mode {
+    const char* name;
+    BlendMode blend;
+    int iso_values;
+  };
+  const Mode modes[] = {{"composite", BlendMode::composite, 0},
+                        {"iso3_with_volume", BlendMode::composite, 3},
+                        {"isosurface", BlendMode::isosurface, 3},
+                        {"maximum", BlendMode::maximum, 0}};
+  constexpr size_t kModes = std::size(modes);
+  double seconds[kModes] = {};
+  FrameBuffers buffers[kModes];
+  std::string isa;
+  for (auto _ : state)
+    for (size_t m = 0; m < kModes; ++m) {
+      RenderOptions opt = view_options(kImageSize, 1);
+      opt.blend = modes[m].blend;
+      const double lo = pm->scalar_min, hi = pm->scalar_max;
+      for (int k = 1; k <= modes[m].iso_values; ++k) opt.iso_values.push_back(lo + (hi - lo) * k / 4);
+      opt.iso_opacity = modes[m].blend == BlendMode::isosurface ? 1.0 : 0.4;
+      const RenderResult r = render(*pm, opt, buffers[m]);
+      benchmark::DoNotOptimize(r.image.rgba.data());
+      seconds[m] += r.stats.prep2_s + r.stats.visibility_s + r.stats.raycast_s;
+      isa = r.stats.isa;
+    }
+  using benchmark::Counter;
+  for (size_t m = 0; m < kModes; ++m) {
+    state.counters[std::string(modes[m].name) + "_ms"] = Counter(seconds[m] * 1e3, Counter::kAvgIterations);
+    if (m > 0) state.counters[std::string(modes[m].name) + "_ratio"] = seconds[0] > 0 ? seconds[m] / seconds[0] : 0;
+  }
+  state.SetLabel(isa);
+}
+
 // The packet kernels (the widest this CPU has) and the scalar reference.
 #define TETCAST_FRAME_BENCH(dataset)                                              \
   BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1, Isa::automatic)    \
@@ -112,6 +153,9 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime();                                                            \
   BENCHMARK_CAPTURE(BM_frame_vtk_settings, dataset, #dataset)                     \
+      ->Unit(benchmark::kMillisecond)                                             \
+      ->UseRealTime();                                                            \
+  BENCHMARK_CAPTURE(BM_frame_modes, dataset, #dataset)                            \
       ->Unit(benchmark::kMillisecond)                                             \
       ->UseRealTime()
 
