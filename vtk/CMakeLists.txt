@@ -62,6 +62,11 @@ if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/blend_modes.py)
     set_tests_properties(vtk_mapper_blend_modes PROPERTIES
       ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    # ISOSURFACE_BLEND against vtkContourFilter in the same window.
+    add_test(NAME vtk_mapper_isosurface_vs_contour
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/isosurface_vs_contour.py)
+    set_tests_properties(vtk_mapper_isosurface_vs_contour PROPERTIES
+      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
     # Interactive frames at reduced resolution, still ones at full.
     add_test(NAME vtk_mapper_interactive_frames
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/interactive_frames.py)
