@@ -56,6 +56,18 @@
         map), emission summed without occlusion (additive), or the
         volume property's isosurface values, opaque (isosurface).</Documentation>
       </IntVectorProperty>
+      <DoubleVectorProperty command="SetIsosurfaceValue"
+                            set_number_command="SetNumberOfIsosurfaces"
+                            name="TetcastIsosurfaceValues"
+                            label="Isosurfaces"
+                            number_of_elements="0"
+                            number_of_elements_per_command="1"
+                            repeat_command="1"
+                            use_index="1">
+        <Documentation>The values of the Isosurface blend mode (at most
+        16), drawn opaque in the colour map's colours, each found exactly
+        in every tet.</Documentation>
+      </DoubleVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"
                          name="TetcastThreads"
@@ -89,6 +101,7 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="TetcastIsosurfaceValues" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
@@ -123,6 +136,7 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="TetcastIsosurfaceValues" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
@@ -157,6 +171,7 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="TetcastIsosurfaceValues" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"

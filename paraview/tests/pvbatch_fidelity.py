@@ -18,6 +18,12 @@ CHECK is one of:
   (TetcastScalarOpacityUnitDistance, the same value as the Volume's).
 * structured: hydrogen.vti (vtkImageData) and cth.vtr (vtkRectilinearGrid)
   offer "tetcast volume", and it renders them (not blank).
+* isosurface: ParaView's Wavelet split into tets (Tetrahedralize), shown as
+  "tetcast volume" with the Isosurface blend mode and two values in its
+  Isosurfaces property, against ParaView's Contour of the same tets at the
+  same values shown as an unlit white surface: the covered pixels must
+  agree (>= 30 dB PSNR of the masks; both surfaces are the zero sets of the
+  same field linear in each tet).
 
 Exit 0 on success, 1 on a failed comparison, 77 when the data is missing.
 """
@@ -25,9 +31,9 @@ import math
 import os
 import sys
 
-from paraview.simple import (Calculator, ColorBy, CreateView, Delete, GetColorTransferFunction,
+from paraview.simple import (Calculator, ColorBy, Contour, CreateView, Delete, GetColorTransferFunction,
                              GetOpacityTransferFunction, Hide, LoadPlugin, OpenDataFile, Render, SaveScreenshot,
-                             Show)
+                             Show, Tetrahedralize, Wavelet)
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkIOImage import vtkPNGReader
 
@@ -208,4 +214,40 @@ def check_structured():
     return failed
 
 
-sys.exit(1 if {"vectors": check_vectors, "opacity": check_opacity, "structured": check_structured}[check]() else 0)
+def check_isosurface():
+    wavelet = Wavelet()
+    wavelet.WholeExtent = [-10, 10, -10, 10, -10, 10]
+    tets = Tetrahedralize(Input=wavelet)
+    tets.UpdatePipeline()
+    values = [130.0, 200.0]
+    # One view for both, so both get the same camera.
+    view = new_view()
+    contour = Contour(Input=tets, ContourBy=["POINTS", "RTData"], Isosurfaces=values)
+    surface = Show(contour, view)
+    ColorBy(surface, None)
+    surface.AmbientColor = surface.DiffuseColor = [1, 1, 1]
+    surface.Ambient, surface.Diffuse = 1.0, 0.0
+    Render(view)  # (the first render resets the camera: place it after)
+    place_camera(view, tets)
+    masks = [shot(view, "isosurface_contour").mean(axis=1) > 0.5]
+    Hide(contour, view)
+    volume = Show(tets, view)
+    volume.Representation = "tetcast volume"
+    ColorBy(volume, ("POINTS", "RTData"))
+    GetColorTransferFunction("RTData").RGBPoints = [0.0, 1, 1, 1, 400.0, 1, 1, 1]
+    volume.TetcastBlendMode = 5
+    volume.TetcastIsosurfaceValues = values
+    place_camera(view, tets)
+    masks.append(shot(view, "isosurface_tetcast").mean(axis=1) > 0.5)
+    Delete(view)
+    covered = int(masks[0].sum())
+    agreement = psnr(masks[0].astype(float), masks[1].astype(float))
+    ok = agreement >= 30 and covered > 0.05 * WIDTH * HEIGHT
+    print("isosurfaces %s: contour covers %d pixels, tetcast %d; masks %.1f dB%s" % (
+        values, covered, int(masks[1].sum()), agreement, "" if ok else "  FAILED"))
+    return not ok
+
+
+checks = {"vectors": check_vectors, "opacity": check_opacity, "structured": check_structured,
+          "isosurface": check_isosurface}
+sys.exit(1 if checks[check]() else 0)

@@ -1,9 +1,11 @@
 #include "vtkTetcastVolumeRepresentation.h"
 
 #include <vtkAlgorithm.h>
+#include <vtkContourValues.h>
 #include <vtkInformation.h>
 #include <vtkObjectFactory.h>
 #include <vtkTetcastVolumeMapper.h>
+#include <vtkVolumeProperty.h>
 
 namespace {
 const char* kMapperName = "tetcast";
@@ -52,6 +54,18 @@ void vtkTetcastVolumeRepresentation::SetBlendMode(int mode)
 int vtkTetcastVolumeRepresentation::GetBlendMode()
 {
   return this->TetcastMapper->GetBlendMode();
+}
+
+void vtkTetcastVolumeRepresentation::SetIsosurfaceValue(int i, double value)
+{
+  this->Property->GetIsoSurfaceValues()->SetValue(i, value);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetNumberOfIsosurfaces(int number)
+{
+  this->Property->GetIsoSurfaceValues()->SetNumberOfContours(number);
+  this->MarkModified();
 }
 
 void vtkTetcastVolumeRepresentation::SetNumberOfThreads(int threads)

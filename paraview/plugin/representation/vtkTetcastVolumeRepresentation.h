@@ -46,10 +46,19 @@ public:
   ///@{
   /**
    * The mapper's blend mode, in vtkVolumeMapper's numbering (composite,
-   * maximum, minimum, average, additive: vtkTetcastVolumeMapper).
+   * maximum, minimum, average, additive, isosurface: vtkTetcastVolumeMapper).
    */
   void SetBlendMode(int mode);
   int GetBlendMode();
+  ///@}
+
+  ///@{
+  /**
+   * The isosurface blend's values (the volume property's isosurface
+   * values), as ParaView's image volume representation takes them.
+   */
+  void SetIsosurfaceValue(int i, double value);
+  void SetNumberOfIsosurfaces(int number);
   ///@}
 
   ///@{
