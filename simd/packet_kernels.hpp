@@ -14,6 +14,7 @@
 // the double-precision scalar path.
 #include <cstdint>
 
+#include "simd/link_encoding.hpp"
 #include "tetcast/isa.hpp"
 
 namespace tetcast::simd {
@@ -89,10 +90,7 @@ struct TransferTable {
   const float *dr, *dg, *db, *da;
 };
 
-// The second halves of WalkInputs::links: the point in the low bits, the
-// neighbour's rotation of the shared face above them.
-inline constexpr int kLinkPointBits = 30;
-inline constexpr uint32_t kLinkPointMask = (uint32_t(1) << kLinkPointBits) - 1;
+// (WalkInputs::links' encoding: simd/link_encoding.hpp.)
 
 struct WalkInputs {
   ScreenF screen;

@@ -1,7 +1,7 @@
 // Vector types and operations for the kernels of one instruction set.
 //
-// Included only by kernels_impl.hpp, in a kernels_<isa>.cpp file that
-// defines TETCAST_KERNEL_ISA as one name of the table (tetcast/isa_table.def):
+// Included only by the kernels' -inl headers (kernels_impl.hpp), in a
+// kernels_<isa>.cpp file that defines TETCAST_KERNEL_ISA as one name of the table (tetcast/isa_table.def):
 // every function here lives in that namespace, so the copies compiled with
 // different flags never merge at link time. The types are GCC vector
 // extensions of kLanes lanes (plain arithmetic and compares map to the
@@ -11,6 +11,7 @@
 // look-ups, compress stores, fused multiply-add, sqrt. The kernels use only
 // these, so they are written once for every instruction set; a new one adds
 // its section below (docs/design.md, "Packet kernels").
+#pragma once
 #include <cstdint>
 
 #include "simd/packet_kernels.hpp"

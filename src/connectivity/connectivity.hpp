@@ -10,17 +10,12 @@
 #include <vector>
 
 #include "memory/cache_lines.hpp"
+#include "simd/link_encoding.hpp"
 #include "tetcast/mesh.hpp"
 
 namespace tetcast {
 
-inline constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
-inline constexpr int kFaceVertices[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
-
-// A face handle packs a tet and one of its faces: 4 * tet + face.
-inline uint32_t face_handle(uint32_t tet, int face) { return 4 * tet + uint32_t(face); }
-inline uint32_t handle_tet(uint32_t handle) { return handle >> 2; }
-inline int handle_face(uint32_t handle) { return int(handle & 3); }
+// (Faces, face handles and the links' halves: simd/link_encoding.hpp.)
 
 // Connectivity::links, starting on a cache line so that no tet's 32-byte
 // row spans two.
@@ -28,18 +23,13 @@ using LinkTable = memory::CacheLineVector<uint32_t>;
 
 // The second half of a link: the other tet's point off the shared
 // triangle in the low 30 bits, and in the top two the rotation r with which
-// that tet lists the triangle. Both tets positively oriented, they list it
+// that tet lists the triangle (simd/link_encoding.hpp). Both tets positively oriented, they list it
 // in opposite orders: vertex kFaceVertices[f][i] of this tet's face f is
 // vertex kFaceVertices[g][(r - i) mod 3] of the other's face g. A walk
 // that knows where its face's points are in one tet thus knows where they
 // are in the next without reading its row. r is 3 where the orders do not
 // match so (never: tets on one side of a face are not linked; the packet
 // walk would redo such a ray).
-inline constexpr int kPointBits = 30;
-inline constexpr uint32_t kMaxPoints = uint32_t(1) << kPointBits;
-inline constexpr uint32_t kNoRotation = 3;
-inline uint32_t link_point(uint32_t second_half) { return second_half & (kMaxPoints - 1); }
-inline uint32_t link_rotation(uint32_t second_half) { return second_half >> kPointBits; }
 
 struct Connectivity {
   // 8 per tet, one row for a walk to read: for faces 0..3, the handle of

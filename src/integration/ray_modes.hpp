@@ -2,7 +2,7 @@
 // The ray modes: one policy type per blend mode (and, for the composite
 // blend, per integrator), which the scalar walks are templated on
 // (traversal/walk.hpp, traversal/world_walk.cpp; the packet kernels have
-// their own in simd/kernels_impl.hpp). A mode keeps its State along a
+// their own in simd/tile_walker-inl.hpp). A mode keeps its State along a
 // ray, takes the ray's segments front to back (add: false once the ray is
 // done) and turns the state into the pixel (end).
 //

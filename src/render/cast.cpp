@@ -13,6 +13,7 @@
 #include "render/ray_params.hpp"
 #include "tetcast/error.hpp"
 #include "traversal/packet_walk.hpp"
+#include "view/view_transform.hpp"
 
 namespace tetcast {
 
@@ -39,7 +40,7 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
       // A z-buffer holds [0, 1]; anything else (NaN too) ends nothing.
       if (d >= 0 && d < 1) z = std::min(z, f.z_of_window_depth(i + 0.5, j + 0.5, d));
       ends.z[p] = z;
-      ends.z_float[p] = float(std::clamp(z * f.float_z_scale(), -1e30, 1e30));  // (the kernels' unit)
+      ends.z_float[p] = float(clamp_to_float_screen(z * f.float_z_scale()));  // (the kernels' unit)
     }
   });
   return ends;

@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "memory/huge_pages.hpp"
+#include "simd/link_encoding.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 #include "tetrahedralize/cell_shapes.hpp"
@@ -195,8 +196,9 @@ class Splitter {
     const uint64_t tets = first_tet[cells];
     if (cells - out.skipped_cells == 0) throw no_volume(by_type);
     // Face handles (4 * tet + face) are 32-bit.
-    if (tets > 0x3FFFFFFFull)
-      throw Error(m_.source + ": the split makes " + std::to_string(tets) + " tets, more than 2^30");
+    if (tets > kMaxTets)
+      throw Error(m_.source + ": the split makes " + std::to_string(tets) + " tets, more than " +
+                  std::to_string(kMaxTets));
     memory::resize_huge(out.tets, 4 * tets);
     memory::resize_huge(out.tet_cell, tets);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, kGrain), [&](auto r) {

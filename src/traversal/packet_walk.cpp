@@ -5,10 +5,10 @@
 #include <numeric>
 
 #include "integration/integrator.hpp"
+#include "view/view_transform.hpp"
 
 namespace tetcast {
 
-static_assert(simd::kLinkPointBits == kPointBits, "the kernels read Connectivity::links' second halves");
 
 namespace {
 
@@ -137,7 +137,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   inputs_.unit_distance = float(1 / (inv_unit * length_unit));
   inputs_.z_end = wf.z_end;
   const double z_far = wf.z_far * sp.z_scale;  // in the float frame's Z
-  inputs_.z_far = std::isfinite(z_far) ? float(std::clamp(z_far, -1e30, 1e30)) : float(z_far);
+  inputs_.z_far = std::isfinite(z_far) ? float(clamp_to_float_screen(z_far)) : float(z_far);
   inputs_.skip = wf.skip;
   if (wf.depth_opacity) inputs_.depth_opacity = float(*wf.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);

@@ -295,12 +295,10 @@ double ViewFrame::z_of_window_depth(double X, double Y, double depth) const {
 
 namespace {
 
-// Float screen values are clamped to +-1e30, so that a far point or a
-// scalar far outside --scalar-range stays finite in float (products of
-// such values with edge weights stay below float's 3.4e38).
+// (Float screen values: kFloatScreenLimit.)
 template <class T>
 T to_screen(double v) {
-  if constexpr (std::is_same_v<T, float>) return float(std::clamp(v, -1e30, 1e30));
+  if constexpr (std::is_same_v<T, float>) return float(clamp_to_float_screen(v));
   else return v;
 }
 
@@ -352,7 +350,7 @@ void transform_points_to(const TetMesh& mesh, std::span<const double> scalar, st
         const bool seen = h > 0;
         const double hu = h * inv_unit;  // h in the frame's unit
         o.store(i, seen ? glm::dot(f.row_x, q) / h : 0, seen ? glm::dot(f.row_y, q) / h : 0,
-                seen ? -1 / hu : 1e30, seen ? s / hu : 0);
+                seen ? -1 / hu : kFloatScreenLimit, seen ? s / hu : 0);
       }
     });
   } else {

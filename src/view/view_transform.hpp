@@ -108,12 +108,19 @@ struct ViewFrame {
 // mirrored or unsupported projection, or a bad clipping range.
 ViewFrame make_view_frame(const Camera& camera, const Bounds& bounds);
 
+// Screen values for the float kernels (coordinates, depths, normalised
+// scalars) are clamped to +-kFloatScreenLimit on every path, so that a far
+// point or a scalar far outside the range stays finite in float and its
+// products with edge weights stay below float's 3.4e38.
+inline constexpr double kFloatScreenLimit = 1e30;
+inline double clamp_to_float_screen(double v) { return std::clamp(v, -kFloatScreenLimit, kFloatScreenLimit); }
+
 // The scalar normalised to [0,255] over [lo, hi] (a constant field maps to
 // 0). Where hi - lo exceeds double's range (scalars near +-1e308) both
 // sides are halved first, which is exact; otherwise the value is that of
 // (v - lo) * 255 / (hi - lo) as it always was. Values far beyond the range
-// (fill values) are clamped to +-1e30, on every path, so that neither
-// precision overflows where they are interpolated.
+// (fill values) are clamped to +-kFloatScreenLimit, on every path, so that
+// neither precision overflows where they are interpolated.
 struct ScalarNormalisation {
   double half = 1;   // 1, or 1/2 where hi - lo overflows
   double lo = 0;     // lo * half
@@ -121,7 +128,7 @@ struct ScalarNormalisation {
   ScalarNormalisation() = default;
   ScalarNormalisation(double lo, double hi);
   // For a value already multiplied by `half` (interpolated so, say).
-  double of_halved(double v) const { return std::clamp((v - lo) * scale, -1e30, 1e30); }
+  double of_halved(double v) const { return clamp_to_float_screen((v - lo) * scale); }
   double operator()(double v) const { return of_halved(v * half); }
 };
 

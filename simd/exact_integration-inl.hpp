@@ -1,5 +1,4 @@
-// The `exact` integrator on packets (included by kernels_impl.hpp, inside
-// its per-ISA namespace): emission-absorption with colour and attenuation
+// The `exact` integrator on packets: emission-absorption with colour and attenuation
 // linear within a piece, each segment split where s crosses a transfer
 // function control point, in closed form. The scalar reference is
 // integration/integrator.cpp; this is its float transcription:
@@ -8,6 +7,14 @@
 //    read from cubic tables on [0, 12] (WalkInputs::special) and an
 //    asymptotic series beyond;
 //  - exp by range reduction and a polynomial.
+// Per instruction set (the -inl convention): included by simd/kernels_impl.hpp
+// in each kernels_<isa>.cpp, which defines TETCAST_KERNEL_ISA.
+#pragma once
+#include "simd/packet_kernels.hpp"
+#include "simd/vec.hpp"
+
+namespace tetcast::simd::TETCAST_KERNEL_ISA {
+namespace {
 
 // exp(x) for x <= 0; 0 below -87 (and for NaN).
 template <int W>
@@ -203,3 +210,6 @@ template <int W>
   integrate_piece<W>(in, mask, front, back, length, color);
   for (int c = 0; c < 4; ++c) front[c] = mask ? back[c] : front[c];
 }
+
+}  // namespace
+}  // namespace tetcast::simd::TETCAST_KERNEL_ISA
