@@ -12,9 +12,8 @@ namespace tetcast {
 inline constexpr int kFaceVertices[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 
 // A face handle packs a tet and one of its faces: 4 * tet + face, in 32
-// bits. All ones is no face (a boundary face's neighbour), so the last
-// tet index a handle can name is kMaxTets - 1 with faces 0..2 free of it:
-// a mesh has at most kMaxTets tets.
+// bits. All ones is no face (a boundary face's neighbour): with at most
+// kMaxTets = 2^30 - 1 tets every handle stays below it.
 inline constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
 inline constexpr uint32_t kMaxTets = (uint32_t(1) << 30) - 1;
 inline constexpr uint32_t kHandleTetMask = 0x3FFFFFFFu;  // of handle >> 2
