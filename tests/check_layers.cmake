@@ -3,7 +3,7 @@
 # and of the layers below it only, and no stage below src/render includes
 # the public render header. Run by ctest: cmake -DSOURCE_DIR=... -P this.
 set(layers
-  "memory simd"                       # 0: allocation, the kernels
+  "memory simd progress"              # 0: allocation, the kernels, progress counting
   "cells"                             # 1
   "tetrahedralize"                    # 2
   "io mesh demo"                      # 3: files and arrays to tet meshes

@@ -7,6 +7,7 @@
 
 #include "tetcast/cells.hpp"
 #include "tetcast/mesh.hpp"
+#include "tetcast/progress.hpp"
 
 namespace tetcast {
 
@@ -30,6 +31,9 @@ struct LoadOptions {
   // the reader can (Exodus II); the others read the whole file. See
   // read_time_step.
   bool arrays_only = false;
+  // Called as the reader goes ("read": per block or array) and, by
+  // load_mesh, as the cells are split ("split"); see progress.hpp.
+  Progress progress;
 };
 
 // Reads any mesh file tetcast knows, chosen by its content (the extension

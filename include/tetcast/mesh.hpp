@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "tetcast/progress.hpp"
+
 namespace tetcast {
 
 struct CellMesh;
@@ -78,6 +80,8 @@ struct TetMesh {
   static TetMesh from_cells(const CellMesh& cells, const ScalarSelection& selection = {});
   // The same, taking the points over instead of copying them.
   static TetMesh from_cells(CellMesh&& cells, const ScalarSelection& selection = {});
+  // The same, reporting the split ("split", by cells) to `progress`.
+  static TetMesh from_cells(CellMesh&& cells, const ScalarSelection& selection, const Progress& progress);
 };
 
 // The values of the array `selection.name` picks in `cells` (as

@@ -18,6 +18,7 @@
 #include "tetcast/integrator.hpp"
 #include "tetcast/isa.hpp"
 #include "tetcast/mesh.hpp"
+#include "tetcast/progress.hpp"
 #include "tetcast/transfer_function.hpp"
 
 namespace tetcast {
@@ -64,6 +65,10 @@ struct RenderOptions {
   // once it holds true the render stops and throws Error("render:
   // cancelled"). Not owned: it must outlive the render() call. Null: never.
   const std::atomic<bool>* cancel = nullptr;
+  // Called as the frame's tiles are cast ("frame": tiles done / tiles);
+  // see progress.hpp. Each render() counts on its own, so concurrent
+  // renders may share options, but then the callback must guard itself.
+  Progress progress;
 };
 
 // Premultiplied float RGBA, rows from the top, background composited.
@@ -121,6 +126,12 @@ class PreparedMesh;
 // faces (three or more tets) become boundary, with a warning. The scalar
 // range leaves NaN out.
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads = 0);
+
+struct PrepareOptions {
+  int threads = 0;    // 0 = all cores
+  Progress progress;  // "prepare", as Prep.I goes (progress.hpp)
+};
+std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, const PrepareOptions& options);
 
 MeshInfo mesh_info(const PreparedMesh& mesh);
 

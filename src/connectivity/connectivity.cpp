@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 
 #include "memory/huge_pages.hpp"
+#include "progress/meter.hpp"
 #include "tetcast/error.hpp"
 
 namespace tetcast {
@@ -65,7 +66,7 @@ bool no_value(const TetMesh& mesh, size_t t) {
 
 // Orients tets positively in place and marks flat ones and those without
 // a value.
-std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
+std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn, progress::Meter& meter) {
   constexpr size_t kChunk = 4096;
   const size_t n = mesh.tet_count();
   std::vector<uint8_t> state(n, kKeep);
@@ -73,6 +74,7 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
   // The volume by fixed chunks, added in order: the same sum on any
   // number of threads.
   std::vector<double> volume6((n + kChunk - 1) / kChunk, 0.0);
+  meter.add(0);
   tbb::parallel_for(size_t(0), volume6.size(), [&](size_t c) {
     uint64_t local = 0;
     double sum = 0;
@@ -91,6 +93,7 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn) {
     }
     flipped += local;
     volume6[c] = sum;
+    meter.add(1);
   });
   conn.reoriented = flipped.load();
   conn.input_volume = std::accumulate(volume6.begin(), volume6.end(), 0.0) / 6;
@@ -301,7 +304,7 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
   return first;
 }
 
-void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links) {
+void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, progress::Meter& meter) {
   FaceBuckets b = bucket_faces(mesh);
   // Room for Connectivity::links, which the table becomes in place.
   memory::reserve_huge(links.neighbor, 8 * mesh.tet_count());
@@ -310,6 +313,7 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
   std::mutex first_lock;
   uint32_t first_bucket = points;
+  meter.add(0);
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, points, 1024), [&](auto range) {
     std::vector<KeyedFace> faces;
     MatchCounts counts;
@@ -330,6 +334,7 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
     uint64_t first = links.first_folded.load();
     while (counts.first_folded < first && !links.first_folded.compare_exchange_weak(first, counts.first_folded)) {
     }
+    meter.add(range.size());
   });
 }
 
@@ -474,7 +479,7 @@ uint64_t count_components(const Connectivity& conn, size_t tets) {
 
 }  // namespace
 
-Connectivity build_connectivity(TetMesh& mesh) {
+Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double share) {
   if (mesh.tet_count() >= (1u << 30))
     throw Error(prefix(mesh) + "too many tets (" + std::to_string(mesh.tet_count()) +
                 "); fewer than 2^30 are supported");
@@ -483,9 +488,15 @@ Connectivity build_connectivity(TetMesh& mesh) {
                 "); at most 2^30 are supported");
   Connectivity conn;
   conn.input_tets = mesh.tet_count();
-  std::vector<uint8_t> state = orient_tets(mesh, conn);
+  progress::Meter quiet(nullptr, "prepare");
+  progress::Meter& m = meter ? *meter : quiet;
+  // Rough shares of the passes (matching the faces takes longest); the
+  // meter only needs them to grow.
+  m.phase(0, 0.2 * share, (mesh.tet_count() + 4095) / 4096);
+  std::vector<uint8_t> state = orient_tets(mesh, conn, m);
   Links links;
-  match_faces(mesh, state, links);
+  m.phase(0.2 * share, 0.8 * share, mesh.point_count());
+  match_faces(mesh, state, links, m);
   conn.triangles = links.triangles.load();
   conn.input_boundary = links.boundary.load();
   if (links.non_manifold.load())
@@ -501,8 +512,11 @@ Connectivity build_connectivity(TetMesh& mesh) {
                             std::to_string(first >> 32) + " and " + std::to_string(first & 0xFFFFFFFFu));
   }
   report_dropped(mesh, state, conn);
+  m.phase(0.8 * share, 0.95 * share, 1);
   compact(mesh, state, links, conn);
+  m.add(1);
   conn.components = count_components(conn, mesh.tet_count());
+  m.phase(share, share, 1);
   return conn;
 }
 

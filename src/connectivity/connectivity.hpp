@@ -12,6 +12,10 @@
 #include "memory/cache_lines.hpp"
 #include "tetcast/mesh.hpp"
 
+namespace tetcast::progress {
+class Meter;
+}
+
 namespace tetcast {
 
 inline constexpr uint32_t kNoNeighbor = 0xFFFFFFFFu;
@@ -91,7 +95,9 @@ struct Connectivity {
 // tet is left. Expected O(n): faces are bucketed by their smallest vertex
 // (counting sort), then matched within each small bucket. `mesh.tets` is
 // rewritten to the kept tets.
-Connectivity build_connectivity(TetMesh& mesh);
+// `meter` (may be null) is counted from 0 to `share` of its stage, by
+// chunks of tets and points.
+Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter = nullptr, double share = 1);
 
 // Renumbers points and tets along a Morton curve (points by their position,
 // tets by their smallest point), rewriting the tets, their links, the

@@ -953,7 +953,7 @@ CellMesh read_in_a_child(const std::string& path, const LoadOptions& options) {
   return mesh;
 }
 
-CellMesh read_exodus(const std::string& path, const LoadOptions& options) {
+CellMesh read_exodus(const std::string& path, const LoadOptions& options, progress::Meter&) {
   const std::lock_guard<std::mutex> lock(exodus_mutex);
   ex_opts(0);  // the library reports failures through return values, not on stderr
   if (hdf5_file(path)) return read_in_a_child(path, options);
@@ -962,7 +962,7 @@ CellMesh read_exodus(const std::string& path, const LoadOptions& options) {
 
 #else  // built without the Exodus II library (CMakeLists.txt: TETCAST_WITH_EXODUS)
 
-CellMesh read_exodus(const std::string& path, const LoadOptions&) {
+CellMesh read_exodus(const std::string& path, const LoadOptions&, progress::Meter&) {
   throw Error(path + ": an Exodus II file, and this build of tetcast has no Exodus II reader "
               "(built without libexodusii)");
 }

@@ -732,7 +732,7 @@ io::Match match_gmsh(const io::FileProbe& probe) {
   return ext ? io::kExtensionMatch : io::kNoMatch;
 }
 
-CellMesh read_gmsh(const std::string& path, const LoadOptions& options) {
+CellMesh read_gmsh(const std::string& path, const LoadOptions& options, progress::Meter&) {
   const FileContents file(path);
   return MshParser(path, file.bytes(), options).parse();
 }

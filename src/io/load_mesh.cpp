@@ -123,7 +123,7 @@ TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
   // not read) explains a mesh with nothing left to render: an error says it.
   const std::vector<std::string> warnings = cells.warnings;
   try {
-    return TetMesh::from_cells(std::move(cells), {options.scalar, options.cell_data});
+    return TetMesh::from_cells(std::move(cells), {options.scalar, options.cell_data}, options.progress);
   } catch (const Error& e) {
     if (warnings.empty()) throw;
     std::string message = e.what();

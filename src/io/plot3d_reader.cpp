@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "io/reader_registry.hpp"
+#include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 
@@ -210,7 +211,50 @@ struct Grid {
               (short_file ? " (truncated)" : " (inconsistent size)"));
 }
 
-Grid read_grid(const std::string& path) {
+// `n` values of `precision` bytes from `start` into `out`, counted on
+// `meter` a chunk at a time (a block of 400^3 points is 64 M values).
+void read_values(const Bytes& b, size_t start, size_t n, int precision, std::vector<double>& out,
+                 progress::Meter& meter) {
+  constexpr size_t kChunk = size_t(1) << 20;
+  out.resize(n);
+  for (size_t first = 0; first < n; first += kChunk) {
+    const size_t end = std::min(n, first + kChunk);
+    for (size_t i = first; i < end; ++i) out[i] = b.real(start + i * size_t(precision), precision);
+    meter.add(end - first);
+  }
+}
+
+// The blocks' dimensions as the head of the file gives them (the first
+// layout that fits the file's size, as recognising the format found it),
+// or nothing when none fits: then the whole read says what is wrong.
+std::optional<std::vector<Dims>> header_blocks(const std::string& path) {
+  const FileContents head(path, 64 * 1024);
+  for (const Layout& l : plausible_layouts(head.bytes(), head.file_size())) {
+    const Bytes b(head.bytes(), l.big_endian);
+    for (int precision : {4, 8})
+      for (bool iblank : {false, true})
+        if (grid_fits(b, l, head.file_size(), precision, iblank, false)) return l.blocks;
+  }
+  return std::nullopt;
+}
+
+// Refuses a grid whose mesh would not fit in the read's memory limit from
+// its header alone, before the file is mapped (a 400^3 grid is 768 MB of
+// float32 to read, 24 GiB to prepare): the same estimate load_mesh makes
+// after the read, of the 5 or 6 tets of every hex with their links.
+void check_grid_memory(const std::string& path) {
+  const std::optional<std::vector<Dims>> blocks = header_blocks(path);
+  if (!blocks) return;
+  uint64_t points = 0, cells = 0;
+  for (const Dims& d : *blocks) {
+    points += point_count(d);
+    cells += uint64_t(std::max(d[0] - 1, 0)) * uint64_t(std::max(d[1] - 1, 0)) * uint64_t(std::max(d[2] - 1, 0));
+  }
+  memory::check_file(path, points, cells, 8 * cells);
+}
+
+Grid read_grid(const std::string& path, progress::Meter& meter, double share) {
+  check_grid_memory(path);
   const FileContents file(path);
   const std::string_view data = file.bytes();
   const std::vector<Layout> layouts = plausible_layouts(data, data.size());
@@ -220,15 +264,15 @@ Grid read_grid(const std::string& path) {
       for (bool iblank : {false, true}) {
         if (!grid_fits(b, l, data.size(), precision, iblank, true)) continue;
         Grid g{l, precision, iblank, {}};
+        uint64_t values = 0;
+        for (const Dims& d : l.blocks) values += 3 * point_count(d);
+        meter.phase(0, share, values);
         size_t at = l.body;
         for (const Dims& d : l.blocks) {
           const size_t n = point_count(d), start = at + (l.markers ? 4 : 0);
           auto& axes = g.blocks.emplace_back();
-          for (int a = 0; a < 3; ++a) {
-            axes[size_t(a)].resize(n);
-            for (size_t i = 0; i < n; ++i)
-              axes[size_t(a)][i] = b.real(start + (size_t(a) * n + i) * size_t(precision), precision);
-          }
+          for (int a = 0; a < 3; ++a)
+            read_values(b, start + size_t(a) * n * size_t(precision), n, precision, axes[size_t(a)], meter);
           at += grid_record(d, precision, iblank) + (l.markers ? 8 : 0);
         }
         return g;
@@ -261,12 +305,16 @@ Layout find_q_layout(const std::string& path, std::string_view data, const Grid&
               blocks_text(grid.layout.blocks) + " of " + grid_path + " (dims mismatch)");
 }
 
-std::vector<BlockSolution> read_solution(const std::string& path, const Grid& grid, const std::string& grid_path) {
+std::vector<BlockSolution> read_solution(const std::string& path, const Grid& grid, const std::string& grid_path,
+                                        progress::Meter& meter, double from) {
   const FileContents file(path);
   const std::string_view data = file.bytes();
   const Layout l = find_q_layout(path, data, grid, grid_path);
   const Bytes b(data, l.big_endian);
   const int p = grid.precision;
+  uint64_t all = 0;
+  for (const Dims& d : l.blocks) all += kQVariables * point_count(d);
+  meter.phase(from, 1, all);
   const uint64_t frame = l.markers ? 8 : 0;
   std::vector<BlockSolution> out;
   size_t at = l.body;
@@ -288,10 +336,7 @@ std::vector<BlockSolution> read_solution(const std::string& path, const Grid& gr
                   "the expected record lengths " + std::to_string(header) + " and " + std::to_string(values));
     BlockSolution s;
     const size_t start = data_record + (l.markers ? 4 : 0);
-    for (int v = 0; v < kQVariables; ++v) {
-      s[size_t(v)].resize(n);
-      for (size_t i = 0; i < n; ++i) s[size_t(v)][i] = b.real(start + (size_t(v) * n + i) * size_t(p), p);
-    }
+    for (int v = 0; v < kQVariables; ++v) read_values(b, start + size_t(v) * n * size_t(p), n, p, s[size_t(v)], meter);
     out.push_back(std::move(s));
     at = need;
   }
@@ -342,9 +387,11 @@ void check_quantity(const std::string& scalar, const std::string& xyz_path, cons
   throw Error(q_path + ": unknown PLOT3D quantity \"" + scalar + "\"; valid: " + valid);
 }
 
-CellMesh read_plot3d_cells(const std::string& path, const LoadOptions& options) {
+CellMesh read_plot3d_cells(const std::string& path, const LoadOptions& options, progress::Meter& meter) {
   check_quantity(options.scalar, path, options.q_file);
-  Grid grid = read_grid(path);
+  // The q file has 5 values a point to the grid's 3.
+  const double grid_share = options.q_file.empty() ? 1 : 3.0 / 8;
+  Grid grid = read_grid(path, meter, grid_share);
   const std::vector<Dims>& blocks = grid.layout.blocks;
   uint64_t total = 0;
   for (const Dims& d : blocks) {
@@ -355,7 +402,7 @@ CellMesh read_plot3d_cells(const std::string& path, const LoadOptions& options) 
   if (total > std::numeric_limits<uint32_t>::max())
     throw Error(path + ": grid " + blocks_text(blocks) + " has more than 2^32-1 points");
   std::vector<BlockSolution> solution;
-  if (!options.q_file.empty()) solution = read_solution(options.q_file, grid, path);
+  if (!options.q_file.empty()) solution = read_solution(options.q_file, grid, path, meter, grid_share);
 
   auto block_mesh = [&](size_t k) {
     CellMesh m;
@@ -399,7 +446,8 @@ TetMesh read_plot3d(const std::string& xyz_path, const std::string& q_path, cons
   LoadOptions options;
   options.q_file = q_path;
   options.scalar = quantity;
-  CellMesh cells = read_plot3d_cells(xyz_path, options);
+  progress::Meter meter(nullptr, "read");
+  CellMesh cells = read_plot3d_cells(xyz_path, options, meter);
   cells.source = xyz_path;
   validate_cells(cells);
   return TetMesh::from_cells(cells, {quantity, CellDataMode::exact});

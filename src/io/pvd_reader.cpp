@@ -31,7 +31,7 @@ double parse_time(const std::string& path, const char* text) {
   return v;
 }
 
-CellMesh read_pvd(const std::string& path, const LoadOptions& options) {
+CellMesh read_pvd(const std::string& path, const LoadOptions& options, progress::Meter& meter) {
   const std::vector<PvdStep> steps = read_pvd_collection(path);
   if (options.time_step < -1 || options.time_step >= int64_t(steps.size()))
     fail(path, "time step " + std::to_string(options.time_step) + " is out of range: the collection has " +
@@ -39,6 +39,10 @@ CellMesh read_pvd(const std::string& path, const LoadOptions& options) {
   const size_t k = options.time_step < 0 ? steps.size() - 1 : size_t(options.time_step);
   LoadOptions inner = options;
   inner.time_step = -1;
+  // The parts count as a whole on this read's meter: their own reads would
+  // each start the stage again.
+  inner.progress = nullptr;
+  meter.phase(0, 1, steps[k].files.size());
   CellMesh mesh;
   for (size_t p = 0; p < steps[k].files.size(); ++p) {
     // A collection naming a collection (itself, say) would never end.
@@ -50,6 +54,7 @@ CellMesh read_pvd(const std::string& path, const LoadOptions& options) {
     } else {
       append_piece(mesh, std::move(part));
     }
+    meter.add(1);
   }
   if (steps[k].files.size() > 1) weld_points(mesh);
   mesh.format = "ParaView data collection (.pvd) of " + (mesh.format.empty() ? std::string("files") : mesh.format);

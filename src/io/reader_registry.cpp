@@ -69,11 +69,12 @@ CellMesh read_cells(const std::string& path, const LoadOptions& options) {
   // The readers check their headers' counts against this limit.
   const memory::ReadLimitScope limit(options.max_memory);
   CellMesh mesh;
+  progress::Meter meter(&options.progress, "read");
   try {
     // (Arrays alone are read_time_step's: a mesh needs its points.)
     LoadOptions whole = options;
     whole.arrays_only = false;
-    mesh = reader.read(path, whole);
+    mesh = reader.read(path, whole, meter);
   } catch (const std::bad_alloc&) {
     // What the estimate could not foresee (e.g. arrays per cell).
     throw Error(path + ": out of memory while reading (the limit is " +
@@ -82,6 +83,7 @@ CellMesh read_cells(const std::string& path, const LoadOptions& options) {
   if (mesh.format.empty()) mesh.format = reader.format;
   mesh.source = path;
   validate_cells(mesh);
+  meter.finish();
   return mesh;
 }
 

@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "tetcast/cells.hpp"
+#include "progress/meter.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast::io {
@@ -36,7 +37,9 @@ struct ReaderEntry {
   const char* format;  // for messages and `info`, e.g. "VTK XML"
   Match (*match)(const FileProbe& probe);
   // Reads the whole file. Throws Error "PATH: what is wrong [where]".
-  CellMesh (*read)(const std::string& path, const LoadOptions& options);
+  // Readers that can tell how far they are count it on `meter` (the
+  // "read" stage: per block or array); read_cells finishes it.
+  CellMesh (*read)(const std::string& path, const LoadOptions& options, progress::Meter& meter);
 };
 
 // Every reader, in the order that breaks equal matches.

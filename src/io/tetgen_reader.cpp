@@ -223,7 +223,7 @@ std::string sibling(const std::string& path, const char* extension) {
   return path.substr(0, path.find_last_of('.')) + extension;
 }
 
-CellMesh read_tetgen(const std::string& path, const LoadOptions&) {
+CellMesh read_tetgen(const std::string& path, const LoadOptions&, progress::Meter&) {
   const std::string node_path = sibling(path, ".node"), ele_path = sibling(path, ".ele");
   CellMesh mesh;
   mesh.source = path;

@@ -46,14 +46,16 @@ CellMesh read_step_file(const std::string& path, const LoadOptions& options) {
   }
   const memory::ReadLimitScope limit(options.max_memory);
   CellMesh mesh;
+  progress::Meter meter(&options.progress, "read");
   try {
-    mesh = reader.read(path, options);
+    mesh = reader.read(path, options, meter);
   } catch (const std::bad_alloc&) {
     throw Error(path + ": out of memory while reading a time step's arrays (the limit is " +
                 memory::format_bytes(memory::effective_limit(options.max_memory)) + ")");
   }
   mesh.source = path;
   if (mesh.format.empty()) mesh.format = reader.format;
+  meter.finish();
   for (const std::vector<DataArray>* arrays : {&mesh.point_data, &mesh.cell_data})
     for (const DataArray& a : *arrays)
       if (a.components < 1 || a.values.size() % size_t(a.components) != 0 ||

@@ -1032,7 +1032,7 @@ class VtkReader {
   std::vector<std::string> warnings_;
 };
 
-CellMesh read_legacy_vtk(const std::string& path, const LoadOptions&) {
+CellMesh read_legacy_vtk(const std::string& path, const LoadOptions&, progress::Meter&) {
   const FileContents file(path);
   return VtkReader(path, file.bytes()).read();
 }
@@ -1046,7 +1046,8 @@ io::Match match_legacy_vtk(const io::FileProbe& probe) {
 }  // namespace
 
 TetMesh read_vtk(const std::string& path, const std::string& scalar) {
-  CellMesh cells = read_legacy_vtk(path, LoadOptions{});
+  progress::Meter quiet(nullptr, "read");
+  CellMesh cells = read_legacy_vtk(path, LoadOptions{}, quiet);
   return TetMesh::from_cells(cells, ScalarSelection{scalar});
 }
 

@@ -56,6 +56,9 @@ struct XmlFile {
   pugi::xml_node root;  // <VTKFile>
   std::string type;     // its type attribute
   FileEncoding encoding;
+  // The read's progress, counted by arrays (a serial file) or pieces (a
+  // parallel or multiblock one); null for the files within those.
+  progress::Meter* meter = nullptr;
 
   [[noreturn]] void fail(const std::string& what) const { throw Error(path + ": " + what); }
 };
@@ -222,6 +225,7 @@ void decode_into(const XmlFile& f, const ArrayRef& a, uint64_t expected, const s
   io::vtkxml::decode_array(f.encoding, a, expected, sized, [&](const Chunk& c) {
     io::vtkxml::visit_chunk(c, [&](const auto* v, size_t n) { store(c.first, v, n); });
   });
+  if (f.meter) f.meter->add(1);
 }
 
 // Integer values (ids, offsets, types): whole numbers in [lo, hi].
@@ -645,13 +649,21 @@ CellMesh merge_pieces(std::vector<CellMesh>&& pieces, const std::string& path) {
   return m;
 }
 
-CellMesh read_any(const std::string& path, Ancestors& ancestors);
+CellMesh read_any(const std::string& path, Ancestors& ancestors, progress::Meter* meter = nullptr);
+
+// The <DataArray>s below `node`: what a serial file's progress counts.
+uint64_t count_data_arrays(pugi::xml_node node) {
+  uint64_t n = 0;
+  for (pugi::xml_node child : node.children()) n += std::strcmp(child.name(), "DataArray") == 0 ? 1 : count_data_arrays(child);
+  return n;
+}
 
 CellMesh read_serial(XmlFile& f) {
   const pugi::xml_node grid = f.root.child(f.type.c_str());
   if (!grid) f.fail("<VTKFile type=\"" + f.type + "\"> has no <" + f.type + "> element");
   std::vector<CellMesh> pieces;
   int index = 0;
+  if (f.meter) f.meter->phase(0, 1, count_data_arrays(grid));
   for (pugi::xml_node piece : grid.children("Piece")) {
     const std::string where = "Piece " + std::to_string(index++);
     if (f.type == "UnstructuredGrid") pieces.push_back(read_unstructured_piece(f, piece, where));
@@ -686,6 +698,7 @@ CellMesh read_parallel(XmlFile& f) {
   if (structured) whole = read_extent(f, grid, "WholeExtent", "<" + f.type + ">");
   std::vector<CellMesh> pieces;
   int index = 0;
+  if (f.meter) f.meter->phase(0, 1, uint64_t(std::distance(grid.children("Piece").begin(), grid.children("Piece").end())));
   for (pugi::xml_node piece : grid.children("Piece")) {
     const std::string where = "Piece " + std::to_string(index++);
     const std::string source = piece.attribute("Source").as_string();
@@ -718,6 +731,7 @@ CellMesh read_parallel(XmlFile& f) {
     } catch (const Error& e) {
       throw Error(f.path + ": " + where + ": " + e.what());
     }
+    if (f.meter) f.meter->add(1);
   }
   if (pieces.empty()) f.fail("<" + f.type + "> has no <Piece>");
   CellMesh m;
@@ -748,8 +762,10 @@ CellMesh read_multiblock(XmlFile& f, Ancestors& ancestors) {
   collect_datasets(f, f.root, files);
   CellMesh m;
   m.source = f.path;
+  if (f.meter) f.meter->phase(0, 1, files.size());
   for (size_t i = 0; i < files.size(); ++i) {
     const std::string where = "DataSet " + str(i);
+    if (f.meter && i) f.meter->add(1);
     CellMesh piece;
     try {
       piece = read_piece_file(f, where, files[i], ancestors);
@@ -765,7 +781,7 @@ CellMesh read_multiblock(XmlFile& f, Ancestors& ancestors) {
   return m;
 }
 
-CellMesh read_any(const std::string& path, Ancestors& ancestors) {
+CellMesh read_any(const std::string& path, Ancestors& ancestors, progress::Meter* meter) {
   std::error_code ec;
   std::string key = std::filesystem::weakly_canonical(path, ec).string();
   if (ec) key = path;
@@ -780,6 +796,7 @@ CellMesh read_any(const std::string& path, Ancestors& ancestors) {
     ~Pop() { a.pop_back(); }
   } pop{ancestors};
   XmlFile f(path);
+  f.meter = meter;
   parse_xml(f);
   CellMesh m;
   if (is_serial_grid(f.type)) m = read_serial(f);
@@ -812,9 +829,9 @@ io::Match match_vtk_xml(const io::FileProbe& probe) {
   return ext ? io::kExtensionMatch : io::kNoMatch;
 }
 
-CellMesh read_vtk_xml(const std::string& path, const LoadOptions&) {
+CellMesh read_vtk_xml(const std::string& path, const LoadOptions&, progress::Meter& meter) {
   Ancestors ancestors;
-  return read_any(path, ancestors);
+  return read_any(path, ancestors, &meter);
 }
 
 }  // namespace

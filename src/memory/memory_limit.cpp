@@ -80,11 +80,16 @@ ReadLimitScope::~ReadLimitScope() { t_read = previous_; }
 
 void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity) {
   const uint64_t estimate = mesh_estimate(points, cells, connectivity);
-  require(path, estimate,
-          "the header declares " + std::to_string(points) + " points" +
-              (cells ? " and " + std::to_string(cells) + " cells" : std::string()) +
-              ": the cells as read, their tetrahedra with neighbours and the point arrays",
-          t_read && t_read->given() ? t_read->limit() : 0);
+  const std::string why = "the header declares " + std::to_string(points) + " points" +
+                          (cells ? " and " + std::to_string(cells) + " cells" : std::string()) +
+                          ": the cells as read, their tetrahedra with neighbours and the point arrays";
+  if (!t_read) return require(path, estimate, why, 0);
+  // The read's limit as it was fixed when the read started (the user's
+  // max memory, or what the machine had then), not what is left of it.
+  if (estimate > t_read->limit())
+    throw Error(path + ": needs about " + format_bytes(estimate) + " (" + why + "); the limit is " +
+                format_bytes(t_read->limit()) +
+                (t_read->given() ? " (max memory)" : " (the memory this machine has available)"));
 }
 
 void ReadLimitScope::charge(const std::string& what, uint64_t bytes, const std::string& why) {

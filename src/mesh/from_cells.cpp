@@ -11,6 +11,7 @@
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/mesh.hpp"
+#include "progress/meter.hpp"
 #include "tetrahedralize/tetrahedralize.hpp"
 
 namespace tetcast {
@@ -164,10 +165,11 @@ double mean_cell_size(const TetMesh& mesh, size_t cells3d) {
 
 namespace {
 
-TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, CellMesh* points_donor) {
+TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, CellMesh* points_donor,
+                    progress::Meter* meter) {
   validate_cells(cells);
   const ArrayPick pick = pick_array(cells, selection.name);
-  split::TetSplit s = split::tetrahedralize(cells);
+  split::TetSplit s = split::tetrahedralize(cells, meter);
 
   TetMesh mesh;
   mesh.source = cells.source;
@@ -244,6 +246,7 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
   }
   o.mean_cell_size = mean_cell_size(mesh, o.cells - s.skipped_cells);
   validate_mesh(mesh);
+  if (meter) meter->finish();
   return mesh;
 }
 
@@ -262,11 +265,16 @@ SelectedScalar select_scalar(const CellMesh& cells, const std::string& selection
 }
 
 TetMesh TetMesh::from_cells(const CellMesh& cells, const ScalarSelection& selection) {
-  return split_cells(cells, selection, nullptr);
+  return split_cells(cells, selection, nullptr, nullptr);
 }
 
 TetMesh TetMesh::from_cells(CellMesh&& cells, const ScalarSelection& selection) {
-  return split_cells(cells, selection, &cells);
+  return split_cells(cells, selection, &cells, nullptr);
+}
+
+TetMesh TetMesh::from_cells(CellMesh&& cells, const ScalarSelection& selection, const Progress& progress) {
+  progress::Meter meter(&progress, "split");
+  return split_cells(cells, selection, &cells, &meter);
 }
 
 }  // namespace tetcast

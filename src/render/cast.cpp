@@ -107,7 +107,7 @@ void LostPixels::add(const std::vector<uint8_t>& lost) {
 }
 
 FrameCast::FrameCast(const PreparedMesh& pm, const RenderOptions& opt, const ViewFrame& f, const RayEnds& e,
-                     Image& im, RenderStats& st, DepthOut& d, LostPixels& l)
+                     Image& im, RenderStats& st, DepthOut& d, LostPixels& l, progress::Meter& m)
     : mesh(pm),
       options(opt),
       frame(f),
@@ -119,7 +119,8 @@ FrameCast::FrameCast(const PreparedMesh& pm, const RenderOptions& opt, const Vie
       image(im),
       stats(st),
       depth(d),
-      lost(l) {}
+      lost(l),
+      meter(m) {}
 
 RayDepth FrameCast::ray_depth(int i, int j) const {
   RayDepth d;

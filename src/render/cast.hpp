@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "integration/integrator.hpp"
+#include "progress/meter.hpp"
 #include "render/execution.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "simd/packet_kernels.hpp"
@@ -159,7 +160,7 @@ struct PacketTile {
 // What every cast of one frame reads, and where it puts its rays.
 struct FrameCast {
   FrameCast(const PreparedMesh& mesh, const RenderOptions& options, const ViewFrame& frame, const RayEnds& ends,
-            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost);
+            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost, progress::Meter& meter);
   // The per-pixel facts of one ray for the scalar walks.
   RayDepth ray_depth(int i, int j) const;
   // Counts of a cast, in tile order, with the pixels it lost.
@@ -170,11 +171,14 @@ struct FrameCast {
   // The frame's one tile loop: body(t, rect) for every tile, in parallel,
   // until the render is cancelled. Each tile is independent and its counts
   // are summed in tile order afterwards, so nothing depends on the thread
-  // count.
+  // count. Every tile is counted on `meter`.
   template <class Body>
   void for_each_tile(const TileGrid& grid, Body&& body) const {
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.count(), 1), [&](const tbb::blocked_range<int>& range) {
-      for (int t = range.begin(); t != range.end() && !cancelled(); ++t) body(t, grid.rect(t));
+      for (int t = range.begin(); t != range.end() && !cancelled(); ++t) {
+        body(t, grid.rect(t));
+        meter.add(1);
+      }
     });
   }
 
@@ -205,6 +209,10 @@ struct FrameCast {
   RenderStats& stats;
   DepthOut& depth;
   LostPixels& lost;
+  // The frame's progress (RenderOptions::progress), by tiles: render_frame
+  // counts those of the first cast, over every pixel; the casts after it
+  // (rays redone, the near zone) are few and stay below the end.
+  progress::Meter& meter;
 };
 
 // The scalar reference path for the selected pixels.

@@ -220,6 +220,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   DepthOut depth;
   if (opt.depth_opacity) depth.z.assign(size_t(frame.width) * frame.height, std::numeric_limits<double>::infinity());
   LostPixels lost;
+  progress::Meter meter(&opt.progress, "frame");
   make_arena(opt.threads).execute([&] {
     // Prep.II (with the near zone and the rays' ends) and visibility
     // (timed inside), then ray casting.
@@ -227,10 +228,11 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
     const NearZone zone = build_near_zone(pm, frame);
     const RayEnds ends = ray_ends(frame, opt);
     const double extra_prep2 = seconds_since(t2);
-    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost);
+    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost, meter);
     auto run = [&](auto& data) {
       prepare_frame(pm, frame, cast.range, kernels, zone, data, entry_budget(pm, opt), &st);
       st.prep2_s += extra_prep2;
+      meter.phase(0, 0.99, uint64_t(TileGrid(frame.width, frame.height).count()));
       const auto t = Clock::now();
       cast_frame(cast, data, zone, kernels);
       st.raycast_s = seconds_since(t);
@@ -247,6 +249,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   if (!lost.mask.empty()) fill_lost_pixels(image, lost.mask);
   if (opt.depth_opacity) result.depth = window_depths(frame, depth);
   st.total_s = seconds_since(t_total);
+  meter.finish();
   return result;
 }
 

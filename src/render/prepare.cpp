@@ -10,6 +10,7 @@
 
 #include <tbb/info.h>
 
+#include "progress/meter.hpp"
 #include "render/execution.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
@@ -27,6 +28,12 @@ tbb::task_arena& make_arena(int threads) {
 }
 
 std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
+  return prepare(std::move(mesh), PrepareOptions{threads, {}});
+}
+
+std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, const PrepareOptions& options) {
+  const int threads = options.threads;
+  progress::Meter meter(&options.progress, "prepare");
   auto t0 = Clock::now();
   validate_mesh(mesh);
   auto pm = std::make_shared<PreparedMesh>();
@@ -50,8 +57,12 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
     std::iota(pm->mesh.tet_cell.begin(), pm->mesh.tet_cell.end(), uint32_t(0));
   }
   make_arena(threads).execute([&] {
-    pm->connectivity = build_connectivity(pm->mesh);
-    if (pm->mesh.tet_count() >= kCurveOrderTets) order_along_curve(pm->mesh, pm->connectivity, &pm->point_source);
+    const bool reorder = pm->mesh.tet_count() >= kCurveOrderTets;
+    pm->connectivity = build_connectivity(pm->mesh, &meter, reorder ? 0.85 : 1.0);
+    if (reorder) {
+      meter.phase(0.85, 1, 1);
+      order_along_curve(pm->mesh, pm->connectivity, &pm->point_source);
+    }
   });
   // Tets given as they are (no cells to split) leave the mean cell size to
   // Prep.I, whose orientation pass has every tet's volume anyway.
@@ -59,6 +70,7 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, int threads) {
   if (origin.mean_cell_size == 0 && origin.cells > origin.skipped_cells)
     origin.mean_cell_size = std::cbrt(pm->connectivity.input_volume / double(origin.cells - origin.skipped_cells));
   pm->prep1_seconds = seconds_since(t0);
+  meter.finish();
   return pm;
 }
 

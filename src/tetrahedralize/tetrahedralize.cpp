@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "memory/huge_pages.hpp"
+#include "progress/meter.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 #include "tetrahedralize/cell_shapes.hpp"
@@ -157,14 +158,17 @@ struct CellCount {
 
 class Splitter {
  public:
-  explicit Splitter(const CellMesh& m) : m_(m) {}
+  Splitter(const CellMesh& m, progress::Meter* meter) : m_(m), meter_(meter) {}
 
   TetSplit run() {
     const size_t cells = m_.cell_count();
     std::vector<CellCount> count;
     memory::resize_huge(count, cells);
+    // Counting and filling are the split's two passes over the cells.
+    if (meter_) meter_->phase(0, 0.4, cells);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, kGrain), [&](auto r) {
       for (size_t c = r.begin(); c != r.end(); ++c) count[c] = count_cell(c);
+      if (meter_) meter_->add(r.size());
     });
     // Prefix sums: each cell's first tet and its centre point's number.
     std::vector<uint64_t> first_tet;
@@ -199,6 +203,7 @@ class Splitter {
       throw Error(m_.source + ": the split makes " + std::to_string(tets) + " tets, more than 2^30");
     memory::resize_huge(out.tets, 4 * tets);
     memory::resize_huge(out.tet_cell, tets);
+    if (meter_) meter_->phase(0.45, 0.9, cells);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, cells, kGrain), [&](auto r) {
       for (size_t c = r.begin(); c != r.end(); ++c) {
         if (count[c].tets == 0) continue;  // points, lines, surfaces, collapsed cells
@@ -209,6 +214,7 @@ class Splitter {
           out.tet_cell[t++] = uint32_t(c);
         });
       }
+      if (meter_) meter_->add(r.size());
     });
     out.dropped_tets = generated - tets;
     for (size_t c = 0; c < cells; ++c) {
@@ -232,6 +238,7 @@ class Splitter {
 
  private:
   const CellMesh& m_;
+  progress::Meter* meter_;
 
   Error no_volume(const std::map<int, uint64_t>& by_type) const {
     std::string what;
@@ -296,7 +303,7 @@ class Splitter {
 
 }  // namespace
 
-TetSplit tetrahedralize(const CellMesh& cells) {
+TetSplit tetrahedralize(const CellMesh& cells, progress::Meter* meter) {
   if (cells.structured()) {
     // The whole block at once: the structured split is already a tight loop.
     const auto [ni, nj, nk] = cells.structured_dims;
@@ -306,12 +313,17 @@ TetSplit tetrahedralize(const CellMesh& cells) {
     TetSplit out;
     out.tets = split_structured_grid(ni, nj, nk);
     const size_t tets = out.tets.size() / 4;
+    // (The grid's split above is one call: the meter jumps over it.)
+    if (meter) meter->phase(0.7, 0.9, tets);
     out.tet_cell.resize(tets);
-    for (size_t t = 0; t < tets; ++t) out.tet_cell[t] = uint32_t(t / 5);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, size_t(1) << 16), [&](auto r) {
+      for (size_t t = r.begin(); t != r.end(); ++t) out.tet_cell[t] = uint32_t(t / 5);
+      if (meter) meter->add(r.size());
+    });
     out.cell_types = {{kHexahedron, cells.cell_count()}};
     return out;
   }
-  return Splitter(cells).run();
+  return Splitter(cells, meter).run();
 }
 
 }  // namespace tetcast::split

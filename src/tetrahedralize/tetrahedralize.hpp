@@ -18,6 +18,10 @@
 
 #include "tetcast/cells.hpp"
 
+namespace tetcast::progress {
+class Meter;
+}
+
 namespace tetcast::split {
 
 struct TetSplit {
@@ -36,6 +40,7 @@ struct TetSplit {
 // Throws Error naming cells.source for a mesh without 3D cells, an
 // unsupported 3D type, a cell with too few points, or a polyhedron whose
 // faces do not close.
-TetSplit tetrahedralize(const CellMesh& cells);
+// `meter` (may be null) is counted by cells, from 0 to 0.9 of its stage.
+TetSplit tetrahedralize(const CellMesh& cells, progress::Meter* meter = nullptr);
 
 }  // namespace tetcast::split
