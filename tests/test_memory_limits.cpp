@@ -354,6 +354,37 @@ TEST(MemoryLimits, LzmaArraysSharingOneBlockAreRefusedBeforeTheyAreDecoded) {
   EXPECT_LT(r.peak_bytes, base + (uint64_t(64) << 20)) << "peak " << r.peak_bytes << ", one tet " << base;
 }
 
+// A PLOT3D grid whose header declares 400^3 points (317 M tets): a sparse
+// file of 768 MB that holds nothing on disk. It was read whole (the file
+// mapped, 1.5 GB of coordinates) before load_mesh refused it; now the
+// header alone refuses it, before the file is mapped, and the message
+// names the limit the user gave, not what the read left of it.
+TEST(MemoryLimits, APlot3dGridIsRefusedFromItsHeaderBeforeItIsRead) {
+  const fs::path xyz = scratch() / "header_400.xyz";
+  {
+    const int32_t dims[3] = {400, 400, 400};  // little-endian, no record markers
+    std::ofstream out(xyz, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(dims), sizeof dims);
+  }
+  fs::resize_file(xyz, 12 + uint64_t(400) * 400 * 400 * 3 * 4);  // float32 x, y, z: a hole
+
+  LoadOptions limited;
+  limited.max_memory = uint64_t(256) << 20;
+  const std::string message = error_of([&] { (void)read_cells(xyz.string(), limited); });
+  EXPECT_TRUE(contains(message, "header_400.xyz: needs about ")) << message;
+  EXPECT_TRUE(contains(message, "64000000 points and 63521199 cells")) << message;
+  EXPECT_TRUE(contains(message, "the limit is 256 MiB (max memory)")) << message;
+
+  const fs::path one = scratch() / "one_tet_for_plot3d_baseline.vtk";
+  test::write_file(one, std::string(kOneTet) + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n");
+  const uint64_t base = baseline_peak("info " + quoted(one));
+  const MeasuredRun r = run_measured("info " + quoted(xyz) + " --max-memory 256M");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "the limit is 256 MiB (max memory)")) << r.output;
+  EXPECT_LT(r.peak_bytes, base + (uint64_t(64) << 20)) << "peak " << r.peak_bytes << ", one tet " << base;
+  fs::remove(xyz);
+}
+
 // An Exodus II HDF5 file with 400 nodal variables that were never written
 // (HDF5 keeps no room for them, so the 260 KB file declares 4.8 GiB)
 // reached 5 GB in the reading process and was then called corrupt. They
