@@ -181,7 +181,7 @@ target_include_directories(tetcast_verify PUBLIC ${PROJECT_SOURCE_DIR}/src ${PRO
 target_link_libraries(tetcast_verify PUBLIC tetcast embree TBB::tbb)
 target_compile_options(tetcast_verify PRIVATE -ffp-contract=off -Wall -Wextra)
 
-add_executable(tetcast_cli src/cli/main.cpp src/cli/animate.cpp)
+add_executable(tetcast_cli src/cli/main.cpp src/cli/animate.cpp src/cli/progress_line.cpp)
 set_target_properties(tetcast_cli PROPERTIES OUTPUT_NAME tetcast)
 target_link_libraries(tetcast_cli PRIVATE tetcast tetcast_verify CLI11::CLI11 TBB::tbb)
 target_include_directories(tetcast_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -132,5 +132,43 @@ TEST(Progress, AThrowingCallbackEndsTheReadAndPrepI) {
   EXPECT_THROW((void)prepare(std::move(mesh), PrepareOptions{0, stop_in("prepare")}), std::runtime_error);
 }
 
+std::string bluntfin_render(const std::string& extra) {
+  const std::string out = (test::temp_dir("progress") / "bluntfin.png").string();
+  return "render '" + (test::data_dir() / "bluntfin/bluntfinxyz.bin").string() + "' --q '" +
+         (test::data_dir() / "bluntfin/bluntfinq.bin").string() + "' --size 128 -o '" + out + "' " + extra;
+}
+
+// Tests run without a terminal: the command line then draws nothing, and
+// prints what it prints with --no-progress.
+TEST(Progress, TheCommandLineDrawsNothingWithoutATerminal) {
+  TETCAST_REQUIRE_DATA("bluntfin/bluntfinxyz.bin");
+  const test::CommandResult plain = test::run_cli(bluntfin_render(""));
+  ASSERT_EQ(plain.status, 0) << plain.output;
+  EXPECT_EQ(plain.output.find('\r'), std::string::npos) << plain.output;
+  EXPECT_EQ(plain.output.find("preparing"), std::string::npos) << plain.output;
+  const test::CommandResult quiet = test::run_cli(bluntfin_render("--no-progress"));
+  ASSERT_EQ(quiet.status, 0) << quiet.output;
+  // (the same lines but for the time in "wrote ...")
+  EXPECT_EQ(plain.output.substr(0, plain.output.rfind('(')), quiet.output.substr(0, quiet.output.rfind('(')));
+}
+
+// On a terminal (script(1) gives it one) the line is drawn with \r and
+// cleared; --no-progress turns it off.
+TEST(Progress, TheCommandLineDrawsALineOnATerminal) {
+  TETCAST_REQUIRE_DATA("bluntfin/bluntfinxyz.bin");
+  if (!test::have_program("script")) GTEST_SKIP() << "no script(1) to give the command a terminal";
+  const auto on_terminal = [](const std::string& args) {
+    return test::run_command("script -qfec \"'" + std::string(TETCAST_CLI_PATH) + "' " + args + "\" /dev/null");
+  };
+  const test::CommandResult drawn = on_terminal(bluntfin_render(""));
+  ASSERT_EQ(drawn.status, 0) << drawn.output;
+  for (const char* stage : {"reading", "splitting cells into tets", "preparing (Prep.I)", "rendering"})
+    EXPECT_NE(drawn.output.find(stage), std::string::npos) << stage << " in " << drawn.output;
+  EXPECT_NE(drawn.output.find("\r\x1b[K"), std::string::npos) << "the line is not cleared";
+  const test::CommandResult quiet = on_terminal(bluntfin_render("--no-progress"));
+  ASSERT_EQ(quiet.status, 0) << quiet.output;
+  EXPECT_EQ(quiet.output.find("preparing"), std::string::npos) << quiet.output;
+}
+
 }  // namespace
 }  // namespace tetcast

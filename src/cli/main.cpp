@@ -16,6 +16,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "cli/animate.hpp"
+#include "cli/progress_line.hpp"
 #include "image/image_output.hpp"
 #include "io/output_file.hpp"
 #include "render/report_json.hpp"
@@ -51,6 +52,10 @@ struct MeshArgs {
   int time_step = -1;
   bool demo = false;
   std::string max_memory;  // --max-memory: empty = what the machine has available
+  bool no_progress = false;  // --no-progress
+  cli::ProgressLine* progress_line = nullptr;  // main's; null: no progress shown
+
+  Progress progress() const { return progress_line ? progress_line->callback() : Progress{}; }
 
   // --max-memory in bytes: a number with an optional K, M, G or T (powers
   // of 1024); 0 when not given.
@@ -82,6 +87,7 @@ struct MeshArgs {
     o.cell_data = cell_data == "average" ? CellDataMode::average : CellDataMode::exact;
     o.time_step = time_step;
     o.max_memory = max_memory_bytes();
+    o.progress = progress();
     return o;
   }
 };
@@ -129,6 +135,8 @@ void add_mesh_options(CLI::App* cmd, MeshArgs& m, bool positional = true) {
   cmd->add_option("--max-memory", m.max_memory,
                   "Memory reading the mesh and a frame may take, e.g. 8G, 512M or bytes (default: what the "
                   "machine has available); a file or frame estimated above it is refused before allocating");
+  cmd->add_flag("--no-progress", m.no_progress,
+                "Draw no progress line (drawn on standard error only when it is a terminal)");
 }
 
 void add_view_options(CLI::App* cmd, ViewArgs& v) {
@@ -318,7 +326,7 @@ LoadedMesh load_and_prepare(const MeshArgs& m, int threads) {
     out.own_warnings.push_back(mesh.source + ": the file has no time steps; --time-step is ignored");
   // The reader's warnings first: they still appear when preparing fails.
   for (const std::string& w : mesh.origin.warnings) std::cerr << "tetcast: warning: " << w << "\n";
-  out.prepared = prepare(std::move(mesh), threads);
+  out.prepared = prepare(std::move(mesh), PrepareOptions{threads, m.progress()});
   std::vector<std::string> later = mesh_info(*out.prepared).warnings;
   later.insert(later.end(), out.own_warnings.begin(), out.own_warnings.end());
   for (const std::string& w : later) std::cerr << "tetcast: warning: " << w << "\n";
@@ -375,6 +383,7 @@ int run_render(const MeshArgs& m, const ViewArgs& v, const std::string& out, con
   if (!stats_path.empty()) check_output_path(stats_path);
   RenderOptions opt = make_render_options(v);
   opt.max_memory = m.max_memory_bytes();
+  opt.progress = m.progress();
   LoadedMesh lm = load_and_prepare(m, opt.threads);
   apply_mesh_defaults(opt, v, lm);
   const PreparedMesh& pm = *lm.prepared;
@@ -481,6 +490,7 @@ int run_animate(const MeshArgs& m, const ViewArgs& v, const cli::AnimateArgs& ar
   cli::AnimateContext c;
   c.path = m.path;
   c.load = m.load_options();
+  c.load.progress = nullptr;  // animate draws its own bar, by steps
   c.selection = {m.scalar, c.load.cell_data};
   c.options = make_render_options(v);
   c.options.max_memory = m.max_memory_bytes();
@@ -567,6 +577,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  cli::ProgressLine progress_line(!mesh_args.no_progress && !*animate);
+  mesh_args.progress_line = &progress_line;
   try {
     if (*info) return run_info(mesh_args);
     if (*render_cmd) return run_render(mesh_args, view_args, out, stats_path);
@@ -578,6 +590,7 @@ int main(int argc, char** argv) {
       return run_verify(mesh_args, verify_options);
     }
   } catch (const std::exception& e) {
+    progress_line.clear();
     std::cerr << "tetcast: error: " << e.what() << "\n";
     return 1;
   }
