@@ -82,12 +82,16 @@ struct MeshHandle {
   const TetMesh& mesh() const { return prepared->mesh; }
 };
 
-MeshHandle prepare_handle(TetMesh mesh, double build_seconds, int threads) {
+MeshHandle prepare_handle(TetMesh mesh, double build_seconds, int threads, const Progress& progress = {}) {
   MeshHandle h;
   h.build_seconds = build_seconds;
-  h.prepared = prepare(std::move(mesh), threads);
+  h.prepared = prepare(std::move(mesh), PrepareOptions{threads, progress});
   return h;
 }
+
+// Runs `body` with the GIL released, given the library's callback for a
+// progress= callable (None: an empty one); see run_with_progress below.
+void run_with_progress(const py::object& progress, const std::function<void(const Progress&)>& body);
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -388,15 +392,18 @@ std::optional<TetMesh> tets_directly(const py::array& points, const py::array& c
 MeshHandle from_arrays(const py::array& points, const py::array& cells, const py::object& offsets,
                        const py::object& cell_types, const py::object& faces, const py::object& face_offsets,
                        const py::object& point_data, const py::object& cell_data, const std::string& scalar,
-                       const std::string& cell_data_mode, int threads) {
+                       const std::string& cell_data_mode, int threads, const py::object& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool no_cell_data = cell_data.is_none() || (py::isinstance<py::dict>(cell_data) && py::len(cell_data) == 0);
   if (cells.ndim() == 2 && cells.shape(1) == 4 && cell_types.is_none() && offsets.is_none() && faces.is_none() &&
       face_offsets.is_none() && no_cell_data) {
     if (std::optional<TetMesh> mesh = tets_directly(points, cells, point_data, scalar)) {
       const double seconds = seconds_since(t0);
-      py::gil_scoped_release release;
-      return prepare_handle(std::move(*mesh), seconds, threads);
+      MeshHandle h;
+      run_with_progress(progress, [&](const Progress& report) {
+        h = prepare_handle(std::move(*mesh), seconds, threads, report);
+      });
+      return h;
     }
   }
   CellMesh m;
@@ -423,27 +430,34 @@ MeshHandle from_arrays(const py::array& points, const py::array& cells, const py
   m.point_data = data_arrays(point_data, m.point_count(), "point_data");
   m.cell_data = data_arrays(cell_data, m.cell_count(), "cell_data");
   const ScalarSelection selection{scalar, parse_cell_data(cell_data_mode)};
-  py::gil_scoped_release release;
-  TetMesh mesh = TetMesh::from_cells(m, selection);
-  return prepare_handle(std::move(mesh), seconds_since(t0), threads);
+  MeshHandle h;
+  run_with_progress(progress, [&](const Progress& report) {
+    TetMesh mesh = TetMesh::from_cells(std::move(m), selection, report);
+    h = prepare_handle(std::move(mesh), seconds_since(t0), threads, report);
+  });
+  return h;
 }
 
 MeshHandle load(const std::string& path, const std::string& scalar, const std::string& cell_data,
-                int time_step, const std::string& q_file, int threads) {
+                int time_step, const std::string& q_file, int threads, const py::object& progress) {
   LoadOptions options;
   options.scalar = scalar;
   options.q_file = q_file;
   options.cell_data = parse_cell_data(cell_data);
   options.time_step = time_step;
-  py::gil_scoped_release release;
-  const auto t0 = std::chrono::steady_clock::now();
-  TetMesh mesh = load_mesh(path, options);
-  const int step = mesh.origin.time_step;
-  MeshHandle h = prepare_handle(std::move(mesh), seconds_since(t0), threads);
-  LoadOptions all = options;
-  all.time_step = -1;
-  h.series = std::make_shared<SeriesOfFile>(path, all);
-  h.time_step = step;
+  MeshHandle h;
+  run_with_progress(progress, [&](const Progress& report) {
+    const auto t0 = std::chrono::steady_clock::now();
+    LoadOptions reported = options;
+    reported.progress = report;
+    TetMesh mesh = load_mesh(path, reported);
+    const int step = mesh.origin.time_step;
+    h = prepare_handle(std::move(mesh), seconds_since(t0), threads, report);
+    LoadOptions all = options;  // (the other steps, read later, report nothing)
+    all.time_step = -1;
+    h.series = std::make_shared<SeriesOfFile>(path, all);
+    h.time_step = step;
+  });
   return h;
 }
 
@@ -564,6 +578,63 @@ py::dict stats_of(const RenderStats& s, const MeshInfo& info, double unit_distan
   return parse_json(render_stats_json(s, info, unit_distance));
 }
 
+// A Python progress= callable fed from the library's thread: the library's
+// callback (on a worker) queues each call, and the Python thread that
+// waits for the worker calls the callable with the GIL held, in order.
+// Once the callable raises, the relay stops: the library's next call
+// throws, which ends the read, the split or Prep.I, and a render is also
+// cancelled (RenderOptions::cancel), so the work ends cleanly either way.
+class ProgressRelay {
+ public:
+  explicit ProgressRelay(py::object callable) : callable_(std::move(callable)) {}
+  ProgressRelay(const ProgressRelay&) = delete;
+  ProgressRelay& operator=(const ProgressRelay&) = delete;
+
+  bool active() const { return !callable_.is_none(); }
+
+  // For the library's options: empty without a callable.
+  Progress callback() {
+    if (!active()) return {};
+    return [this](std::string_view stage, double fraction) {
+      if (stopped_.load()) throw Stopped();
+      std::lock_guard lock(m_);
+      queue_.emplace_back(std::string(stage), fraction);
+    };
+  }
+
+  // On the waiting thread, with the GIL: the calls queued so far. False,
+  // with the callable's exception set as Python's error, when it raised.
+  bool deliver() {
+    std::vector<std::pair<std::string, double>> calls;
+    {
+      std::lock_guard lock(m_);
+      calls.swap(queue_);
+    }
+    for (const auto& [stage, fraction] : calls) {
+      try {
+        callable_(stage, fraction);
+      } catch (py::error_already_set& e) {
+        stopped_ = true;
+        e.restore();
+        return false;
+      }
+    }
+    return true;
+  }
+
+ private:
+  // What the library's next progress call throws once the callable raised
+  // (never seen by Python: the callable's own exception is raised).
+  struct Stopped : std::runtime_error {
+    Stopped() : std::runtime_error("stopped by the progress callable") {}
+  };
+
+  py::object callable_;
+  std::mutex m_;
+  std::vector<std::pair<std::string, double>> queue_;
+  std::atomic<bool> stopped_{false};
+};
+
 // Renders run on a worker thread while the calling thread waits with the
 // GIL released, taking it back every few hundredths of a second to let
 // Python's signal handlers run: Ctrl-C then cancels the render between
@@ -574,8 +645,9 @@ class RenderWorkers {
  public:
   // Runs `job` on an idle worker (a new one when all are busy); returns
   // when it has finished, or throws error_already_set when a signal
-  // handler raised (after setting `cancel` and waiting for the job).
-  void run(const std::function<void()>& job, std::atomic<bool>& cancel) {
+  // handler or the progress callable of `relay` raised (after setting
+  // `cancel` and waiting for the job). Between, `relay`'s calls are made.
+  void run(const std::function<void()>& job, std::atomic<bool>& cancel, ProgressRelay* relay = nullptr) {
     Worker* w = acquire();
     w->start(job);
     bool raised = false;
@@ -583,7 +655,7 @@ class RenderWorkers {
       py::gil_scoped_release release;
       while (!w->wait_for(std::chrono::milliseconds(20))) {
         py::gil_scoped_acquire acquire;
-        if (PyErr_CheckSignals() != 0) {
+        if (PyErr_CheckSignals() != 0 || (relay && !relay->deliver())) {
           raised = true;
           break;
         }
@@ -594,6 +666,8 @@ class RenderWorkers {
       }
     }
     give_back(w);
+    // The calls queued at the end (each stage's 1).
+    if (!raised && relay && !relay->deliver()) raised = true;
     if (raised) throw py::error_already_set();
   }
 
@@ -657,6 +731,31 @@ class RenderWorkers {
 RenderWorkers& render_workers() {
   static RenderWorkers* workers = new RenderWorkers;  // never destroyed: its threads outlive the interpreter
   return *workers;
+}
+
+// With a progress= callable, `body` runs on a worker and this thread
+// makes the callable's calls (and Ctrl-C works, as in renders); without
+// one, here with the GIL released, as before.
+void run_with_progress(const py::object& progress, const std::function<void(const Progress&)>& body) {
+  ProgressRelay relay(progress);
+  if (!relay.active()) {
+    py::gil_scoped_release release;
+    body({});
+    return;
+  }
+  const Progress report = relay.callback();
+  std::atomic<bool> cancel{false};
+  std::exception_ptr error;
+  render_workers().run(
+      [&] {
+        try {
+          body(report);
+        } catch (...) {
+          error = std::current_exception();
+        }
+      },
+      cancel, &relay);
+  if (error) std::rethrow_exception(error);
 }
 
 // Moves the pixels into a numpy array (H, W, 4) that owns them.
@@ -742,7 +841,7 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
                       const std::string& colormap, const py::dict& camera, const py::object& depth_limit,
                       std::optional<double> depth_opacity, const std::string& blend,
                       const std::vector<double>& iso, std::optional<std::array<double, 3>> iso_color,
-                      double iso_opacity) {
+                      double iso_opacity, const py::object& progress) {
   RenderOptions o;
   if (!camera.empty()) set_scene_camera(camera, o.camera, mesh_info(*h.prepared).bounds);
   std::vector<float> limit;
@@ -794,6 +893,8 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
   double call_seconds = 0;
   std::atomic<bool> cancel{false};
   o.cancel = &cancel;
+  ProgressRelay relay(progress);
+  o.progress = relay.callback();
   std::exception_ptr error;
   render_workers().run(
       [&] {
@@ -806,7 +907,7 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
           error = std::current_exception();
         }
       },
-      cancel);
+      cancel, &relay);
   if (error) std::rethrow_exception(error);
   py::object depth = py::none();
   if (!r.depth.empty()) {
@@ -900,9 +1001,9 @@ PYBIND11_MODULE(_tetcast, m) {
 
   m.def("from_arrays", &from_arrays, py::arg("points"), py::arg("cells"), py::arg("offsets"), py::arg("cell_types"),
         py::arg("faces"), py::arg("face_offsets"), py::arg("point_data"), py::arg("cell_data"), py::arg("scalar"),
-        py::arg("cell_data_mode"), py::arg("threads"));
+        py::arg("cell_data_mode"), py::arg("threads"), py::arg("progress") = py::none());
   m.def("load", &load, py::arg("path"), py::arg("scalar"), py::arg("cell_data"), py::arg("time_step"),
-        py::arg("q_file"), py::arg("threads"));
+        py::arg("q_file"), py::arg("threads"), py::arg("progress") = py::none());
   m.def("demo_mesh", &demo_mesh, py::arg("threads"));
   m.def("with_scalars", &with_scalars_of, py::arg("mesh"), py::arg("values"), py::arg("association"));
   m.def("with_time_step", &with_time_step_of, py::arg("mesh"), py::arg("step"), py::arg("threads"));
@@ -910,7 +1011,8 @@ PYBIND11_MODULE(_tetcast, m) {
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
         py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),
         py::arg("colormap"), py::arg("camera"), py::arg("depth_limit"), py::arg("depth_opacity"),
-        py::arg("blend"), py::arg("iso"), py::arg("iso_color"), py::arg("iso_opacity"));
+        py::arg("blend"), py::arg("iso"), py::arg("iso_color"), py::arg("iso_opacity"),
+        py::arg("progress") = py::none());
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
-from typing import Any, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -109,6 +109,12 @@ def _threads(threads: Any) -> int:
     return n
 
 
+def _progress(progress: Any) -> Any:
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected a callable (stage, fraction), got {type(progress).__name__}")
+    return progress
+
+
 def _path(path: Any, what: str) -> str:
     """A file name as the library takes it: str or os.PathLike, no NUL (which
     would cut the name short)."""
@@ -174,7 +180,7 @@ class Mesh:
     def __init__(self, points: Any, cells: Any, point_data: Any = None, *, cell_types: Any = None,
                  cell_data: Any = None, scalar: Optional[str] = None, offsets: Any = None,
                  faces: Any = None, face_offsets: Any = None, cell_data_mode: str = "exact",
-                 threads: int = 0) -> None:
+                 threads: int = 0, progress: Optional[Callable[[str, float], Any]] = None) -> None:
         points = np.asarray(points)
         cells = np.asarray(cells)
         if point_data is not None and not isinstance(point_data, dict):
@@ -184,7 +190,7 @@ class Mesh:
             point_data = {"scalar": point_data}
         self._handle = _core.from_arrays(points, cells, offsets, cell_types, faces, face_offsets,
                                          point_data, cell_data, scalar or "", cell_data_mode,
-                                         _threads(threads))
+                                         _threads(threads), _progress(progress))
 
     @classmethod
     def _wrap(cls, handle: Any) -> "Mesh":
@@ -397,19 +403,23 @@ def png(image: Any) -> bytes:
 
 def load(path: Union[str, "os.PathLike[str]"], scalar: Optional[str] = None, cell_data: str = "exact",
          time_step: int = -1, q_file: Optional[Union[str, "os.PathLike[str]"]] = None,
-         threads: int = 0) -> Mesh:
+         threads: int = 0, *, progress: Optional[Callable[[str, float], Any]] = None) -> Mesh:
     """Reads any mesh file tetcast knows (legacy and XML VTK, PLOT3D, the
     others of ``tetcast info``), chosen by its content, and prepares it.
 
     scalar: NAME or NAME:x|y|z|N|magnitude (or a PLOT3D quantity); None:
     the file's active scalars, else its first array. cell_data: "exact"
     (constant per cell) or "average" (to the points). time_step: -1 for the
-    last. q_file: the PLOT3D solution file. Raises tetcast.Error."""
+    last. q_file: the PLOT3D solution file. progress: called as
+    ``progress(stage, fraction)`` while the file is read ("read"), its cells
+    split ("split") and the mesh prepared ("prepare"), see
+    :func:`render`. Raises tetcast.Error."""
     step = _integer(time_step, "time_step")
     if not -1 <= step < 1 << 31:
         raise ValueError(f"time_step: expected -1 (the last) or an index from 0, got {time_step!r}")
     return Mesh._wrap(_core.load(_path(path, "path"), scalar or "", cell_data, step,
-                                 _path(q_file, "q_file") if q_file is not None else "", _threads(threads)))
+                                 _path(q_file, "q_file") if q_file is not None else "", _threads(threads),
+                                 _progress(progress)))
 
 
 def demo(threads: int = 0) -> Mesh:
@@ -429,7 +439,7 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
            projection_matrix: Any = None, depth_limit: Any = None,
            depth_opacity: Optional[float] = None, blend: str = "composite",
            iso: Optional[Sequence[float]] = None, iso_colors: Optional[Sequence[float]] = None,
-           iso_opacity: float = 1.0) -> Image:
+           iso_opacity: float = 1.0, *, progress: Optional[Callable[[str, float], Any]] = None) -> Image:
     """Renders one view of ``mesh``; the GIL is released meanwhile.
 
     By default an orthographic view fitted to the mesh: view_dir, up, zoom.
@@ -469,6 +479,12 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     "avx512" (x86-64) or "neon" (arm64). scalar_range: (lo, hi) mapped to [0, 255] (None: the data's).
     background: straight RGBA behind the volume (None: transparent).
     max_alpha: early ray termination opacity (1 disables it).
+    progress: a callable, ``progress(stage, fraction)``, called as the frame's
+    tiles are cast ("frame", fractions from 0 to 1, never going back, about
+    100 calls at most), on this thread with the GIL held. An exception it
+    raises cancels the render (as Ctrl-C does) and is raised here; the mesh
+    stays usable. ``load`` and ``Mesh`` take it too (stages "read", "split",
+    "prepare").
     """
     if not isinstance(mesh, Mesh):
         raise TypeError(f"render: expected a tetcast.Mesh, got {type(mesh).__name__}")
@@ -504,7 +520,8 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
         max_alpha, bg, threads, isa, "" if colormap is None else str(colormap),
         camera, depth_limit, depth_opacity, str(blend), _iso_values(iso),
-        None if iso_colors is None else _color3(iso_colors, "iso_colors"), _unit_interval(iso_opacity, "iso_opacity"))
+        None if iso_colors is None else _color3(iso_colors, "iso_colors"), _unit_interval(iso_opacity, "iso_opacity"),
+        _progress(progress))
     return Image(pixels, stats, call_seconds, depth)
 
 

@@ -1,11 +1,12 @@
 # Type stubs of the tetcast package (the compiled core is private).
 import os
-from typing import Any, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 _Path = Union[str, "os.PathLike[str]"]
+_Progress = Optional[Callable[[str, float], Any]]
 
 class Error(RuntimeError): ...
 
@@ -19,7 +20,7 @@ class Mesh:
                  cell_types: Optional[npt.ArrayLike] = ..., cell_data: Optional[Dict[str, npt.ArrayLike]] = ...,
                  scalar: Optional[str] = ..., offsets: Optional[npt.ArrayLike] = ..., faces: Optional[npt.ArrayLike] = ...,
                  face_offsets: Optional[npt.ArrayLike] = ..., cell_data_mode: str = ...,
-                 threads: int = ...) -> None: ...
+                 threads: int = ..., progress: _Progress = ...) -> None: ...
     @classmethod
     def from_vtk(cls, dataset: Any, scalar: Optional[str] = ..., cell_data_mode: str = ...) -> Mesh: ...
     @classmethod
@@ -64,7 +65,7 @@ def composite(image: npt.ArrayLike, background: Sequence[float] = ...) -> npt.ND
 
 def png(image: npt.ArrayLike) -> bytes: ...
 def load(path: _Path, scalar: Optional[str] = ..., cell_data: str = ..., time_step: int = ...,
-         q_file: Optional[_Path] = ..., threads: int = ...) -> Mesh: ...
+         q_file: Optional[_Path] = ..., threads: int = ..., *, progress: _Progress = ...) -> Mesh: ...
 def demo(threads: int = ...) -> Mesh: ...
 def render(mesh: Mesh, view_dir: Sequence[float] = ..., up: Optional[Sequence[float]] = ..., zoom: float = ...,
            size: Union[int, str, Sequence[int]] = ...,
@@ -78,7 +79,7 @@ def render(mesh: Mesh, view_dir: Sequence[float] = ..., up: Optional[Sequence[fl
            view_matrix: Optional[npt.ArrayLike] = ..., projection_matrix: Optional[npt.ArrayLike] = ...,
            depth_limit: Optional[npt.ArrayLike] = ..., depth_opacity: Optional[float] = ...,
            blend: str = ..., iso: Optional[Sequence[float]] = ..., iso_colors: Optional[Sequence[float]] = ...,
-           iso_opacity: float = ...) -> Image: ...
+           iso_opacity: float = ..., *, progress: _Progress = ...) -> Image: ...
 def orbit(mesh: Mesh, frames: int = ..., view_dir: Sequence[float] = ..., up: Optional[Sequence[float]] = ...,
           **render_options: Any) -> Iterator[Image]: ...
 def animate(mesh: Mesh, steps: Optional[Iterable[int]] = ..., range_per_step: bool = ...,
