@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <vtkAlgorithm.h>
 #include <vtkCamera.h>
 #include <vtkColorTransferFunction.h>
 #include <vtkContourValues.h>
@@ -643,6 +644,27 @@ void main()
 
 }  // namespace
 
+namespace
+{
+// The library's progress as the mapper's progress events (a mapper is a
+// vtkAlgorithm: UpdateProgress fires ProgressEvent), so ParaView's progress
+// bar moves during a long Render(): each stage from `from` to `to` of the
+// Render's progress. The library calls it on the thread that called it,
+// the rendering thread, where VTK's observers expect their events.
+tetcast::Progress progress_events(vtkAlgorithm* algorithm, double from, double to, const char* text)
+{
+  return [=](std::string_view, double fraction)
+  {
+    algorithm->SetProgressText(text);
+    algorithm->UpdateProgress(from + (to - from) * fraction);
+  };
+}
+
+// The shares of a Render() that prepares a new mesh: the split and Prep.I
+// take longer than a frame on large meshes.
+constexpr double kSplitEnd = 0.15, kPrepareEnd = 0.6;
+}
+
 void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 {
   const auto frame_start = Clock::now();
@@ -673,6 +695,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     this->Refuse(ren, in.FailedReason);
     return;
   }
+  bool prepared_now = false;  // (then the frame is the last part of the progress)
   if (!in.Mesh || !(key == in.Key))
   {
     const auto start = Clock::now();
@@ -730,10 +753,13 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         const std::string name = scalars->GetName() ? scalars->GetName() : "scalars";
         tetcast::TetMesh tets = tetcast::TetMesh::from_cells(
           tetcast_vtk::to_cell_mesh(input, scalars, cell != 0, component, name),
-          tetcast::ScalarSelection{ name });
+          tetcast::ScalarSelection{ name }, progress_events(this, 0, kSplitEnd, "tetcast: splitting cells"));
         in.Tetrahedra = vtkIdType(tets.tet_count());
         in.AddedPoints = tets.origin.added_points;
-        in.Prepared = tetcast::prepare(std::move(tets), this->NumberOfThreads);
+        in.Prepared = tetcast::prepare(std::move(tets),
+          tetcast::PrepareOptions{ this->NumberOfThreads,
+            progress_events(this, kSplitEnd, kPrepareEnd, "tetcast: preparing") });
+        prepared_now = true;
         in.Mesh = in.Prepared;
         in.GeometryHash = geometry_hash(input);
         this->LastPrepareSeconds = seconds_since(start);
@@ -856,6 +882,7 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   const double depth_seconds = seconds_since(depth_start);
   tetcast::RenderResult result;
   const auto cast_start = Clock::now();
+  options.progress = progress_events(this, prepared_now ? kPrepareEnd : 0, 1, "tetcast: rendering");
   try
   {
     result = tetcast::render(*in.Mesh, options, in.Frame);

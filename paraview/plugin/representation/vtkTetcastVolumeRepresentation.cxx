@@ -1,6 +1,7 @@
 #include "vtkTetcastVolumeRepresentation.h"
 
 #include <vtkAlgorithm.h>
+#include <vtkCommand.h>
 #include <vtkInformation.h>
 #include <vtkObjectFactory.h>
 #include <vtkTetcastVolumeMapper.h>
@@ -18,6 +19,8 @@ vtkTetcastVolumeRepresentation::vtkTetcastVolumeRepresentation()
   // take the scalar opacity as an attenuation per unit distance: so does
   // this representation by default (the XML's default says the same).
   this->TetcastMapper->SetOpacityPerUnitLength(0);
+  this->TetcastMapper->AddObserver(
+    vtkCommand::ProgressEvent, this, &vtkTetcastVolumeRepresentation::ForwardProgress);
   this->AddVolumeMapper(kMapperName, this->TetcastMapper);
   this->Superclass::SetActiveVolumeMapper(kMapperName);
 }
@@ -25,6 +28,12 @@ vtkTetcastVolumeRepresentation::vtkTetcastVolumeRepresentation()
 vtkTetcastVolumeRepresentation::~vtkTetcastVolumeRepresentation()
 {
   this->TetcastMapper->Delete();
+}
+
+void vtkTetcastVolumeRepresentation::ForwardProgress(vtkObject*, unsigned long, void* amount)
+{
+  this->SetProgressText(this->TetcastMapper->GetProgressText());
+  this->UpdateProgress(*static_cast<double*>(amount));
 }
 
 void vtkTetcastVolumeRepresentation::SetActiveVolumeMapper(const char*)

@@ -70,6 +70,10 @@ private:
   vtkTetcastVolumeRepresentation(const vtkTetcastVolumeRepresentation&) = delete;
   void operator=(const vtkTetcastVolumeRepresentation&) = delete;
 
+  // The mapper's progress events (split, Prep.I, frame) as this
+  // representation's, the algorithm ParaView knows.
+  void ForwardProgress(vtkObject* mapper, unsigned long event, void* amount);
+
   vtkTetcastVolumeMapper* TetcastMapper;
 };
 
