@@ -385,6 +385,37 @@ TEST(MemoryLimits, APlot3dGridIsRefusedFromItsHeaderBeforeItIsRead) {
   fs::remove(xyz);
 }
 
+// A raw-appended .vtu whose piece declares 40 M points and cells, its
+// appended data a 1 GB hole: the whole file was mapped and read in
+// (MAP_POPULATE) before the header's counts were checked. It is now mapped
+// lazily: refused from the header with only the XML's pages read.
+TEST(MemoryLimits, ARawAppendedVtuIsRefusedBeforeItsDataIsRead) {
+  const fs::path vtu = scratch() / "header_40m.vtu";
+  test::write_file(vtu, R"(<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">
+  <UnstructuredGrid><Piece NumberOfPoints="40000000" NumberOfCells="40000000">
+    <Points><DataArray type="Float64" NumberOfComponents="3" format="appended" offset="0"/></Points>
+    <Cells>
+      <DataArray type="Int64" Name="connectivity" format="appended" offset="960000008"/>
+      <DataArray type="Int64" Name="offsets" format="appended" offset="2240000016"/>
+      <DataArray type="UInt8" Name="types" format="appended" offset="2560000024"/>
+    </Cells>
+  </Piece></UnstructuredGrid>
+  <AppendedData encoding="raw">
+_)");
+  fs::resize_file(vtu, fs::file_size(vtu) + (uint64_t(1) << 30));
+
+  const fs::path one = scratch() / "one_tet_for_vtu_baseline.vtk";
+  test::write_file(one, std::string(kOneTet) + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n");
+  const uint64_t base = baseline_peak("info " + quoted(one));
+  const MeasuredRun r = run_measured("info " + quoted(vtu) + " --max-memory 256M");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "header_40m.vtu: needs about ")) << r.output;
+  EXPECT_TRUE(contains(r.output, "the limit is 256 MiB (max memory)")) << r.output;
+  EXPECT_LT(r.peak_bytes, base + (uint64_t(64) << 20)) << "peak " << r.peak_bytes << ", one tet " << base;
+  fs::remove(vtu);
+}
+
 // An Exodus II HDF5 file with 400 nodal variables that were never written
 // (HDF5 keeps no room for them, so the 260 KB file declares 4.8 GiB)
 // reached 5 GB in the reading process and was then called corrupt. They

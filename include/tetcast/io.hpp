@@ -62,15 +62,22 @@ class FileContents {
   explicit FileContents(const std::string& path);
   // Only the first `max_bytes` bytes (for recognising a file's format).
   FileContents(const std::string& path, size_t max_bytes);
+  // Lazily: mapped without reading the file in first, so that a reader can
+  // check the counts its header declares before the data is read (a
+  // mapped file's pages are read as they are touched); prefetch() then
+  // reads the rest ahead in one go.
+  struct Lazily {};
+  FileContents(const std::string& path, Lazily);
   ~FileContents();
   FileContents(const FileContents&) = delete;
   FileContents& operator=(const FileContents&) = delete;
 
   std::string_view bytes() const { return {data_, size_}; }
+  void prefetch() const;
   uint64_t file_size() const { return file_size_; }  // the whole file's
 
  private:
-  void open(const std::string& path, size_t max_bytes);
+  void open(const std::string& path, size_t max_bytes, bool populate = true);
   void read_all(const std::string& path, int fd, size_t max_bytes);
 
   const char* data_ = "";

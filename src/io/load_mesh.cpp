@@ -61,7 +61,17 @@ FileContents::FileContents(const std::string& path) { open(path, SIZE_MAX); }
 
 FileContents::FileContents(const std::string& path, size_t max_bytes) { open(path, max_bytes); }
 
-void FileContents::open(const std::string& path, size_t max_bytes) {
+FileContents::FileContents(const std::string& path, Lazily) { open(path, SIZE_MAX, false); }
+
+void FileContents::prefetch() const {
+  if (!mapping_) return;
+#ifdef MADV_POPULATE_READ
+  if (::madvise(mapping_, size_, MADV_POPULATE_READ) == 0) return;  // Linux 5.14: read now, as MAP_POPULATE
+#endif
+  ::madvise(mapping_, size_, MADV_WILLNEED);  // else read ahead, in the background
+}
+
+void FileContents::open(const std::string& path, size_t max_bytes, bool populate) {
   // Without blocking: opening a FIFO waits for a writer. (A directory
   // opens fine on Linux; only reading it fails, so it is said now too.)
   FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)};
@@ -73,7 +83,7 @@ void FileContents::open(const std::string& path, size_t max_bytes) {
   if (info.st_size > 0) {
     // Mapping avoids copying the file and touching fresh memory for it.
     const size_t size = std::min<uint64_t>(uint64_t(info.st_size), max_bytes);
-    void* p = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file.fd, 0);
+    void* p = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | (populate ? MAP_POPULATE : 0), file.fd, 0);
     if (p != MAP_FAILED) {
       mapping_ = p;
       data_ = static_cast<const char*>(p);

@@ -49,7 +49,9 @@ std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\"";
 
 // One parsed VTK XML file: its XML tree and how its arrays are encoded.
 struct XmlFile {
-  explicit XmlFile(const std::string& p) : path(p), contents(p) {}
+  // Mapped lazily: a piece's counts are checked against the memory limit
+  // before its data is read (then FileContents::prefetch).
+  explicit XmlFile(const std::string& p) : path(p), contents(p, FileContents::Lazily{}) {}
   std::string path;
   FileContents contents;
   pugi::xml_document doc;
@@ -484,6 +486,7 @@ CellMesh read_unstructured_piece(const XmlFile& f, pugi::xml_node piece, const s
   const uint64_t ncells = count_attribute(f, piece, "NumberOfCells", where);
   if (npoints > std::numeric_limits<uint32_t>::max()) f.fail(where + ": NumberOfPoints=" + str(npoints) + " is more than 2^32-1");
   memory::check_file(f.path, npoints, ncells, 0);
+  f.contents.prefetch();
   if (npoints > 0) {
     const pugi::xml_node points = piece.child("Points");
     if (!points) f.fail(where + " has NumberOfPoints=" + str(npoints) + " but no <Points>");
@@ -590,6 +593,7 @@ CellMesh read_structured_piece(const XmlFile& f, pugi::xml_node grid, pugi::xml_
   const Extent x = read_extent(f, piece, "Extent", where);
   const uint64_t npoints = extent_points(f, x, where);
   memory::check_file(f.path, npoints, extent_cells(x), 8 * extent_cells(x));
+  f.contents.prefetch();
   // The arrays first: their sizes are checked against the file's bytes, so
   // they vouch for an extent that image and rectilinear points (made here,
   // not read) would otherwise take on trust.
