@@ -85,6 +85,7 @@ class FileContents {
   uint64_t file_size_ = 0;
   void* mapping_ = nullptr;  // unmapped by the destructor
   std::string copy_;         // used when the file cannot be mapped (a pipe)
+  mutable bool prefetched_ = false;  // (a file of many pieces reads ahead once)
 };
 
 // The time steps of a file or collection, for animations.

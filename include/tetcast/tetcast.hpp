@@ -5,5 +5,6 @@
 #include "tetcast/integrator.hpp"
 #include "tetcast/io.hpp"
 #include "tetcast/mesh.hpp"
+#include "tetcast/progress.hpp"
 #include "tetcast/render.hpp"
 #include "tetcast/transfer_function.hpp"

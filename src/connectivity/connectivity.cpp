@@ -74,7 +74,6 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn, progress::Me
   // The volume by fixed chunks, added in order: the same sum on any
   // number of threads.
   std::vector<double> volume6((n + kChunk - 1) / kChunk, 0.0);
-  meter.add(0);
   tbb::parallel_for(size_t(0), volume6.size(), [&](size_t c) {
     uint64_t local = 0;
     double sum = 0;
@@ -313,7 +312,6 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
   std::mutex first_lock;
   uint32_t first_bucket = points;
-  meter.add(0);
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, points, 1024), [&](auto range) {
     std::vector<KeyedFace> faces;
     MatchCounts counts;
@@ -516,7 +514,7 @@ Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double sh
   compact(mesh, state, links, conn);
   m.add(1);
   conn.components = count_components(conn, mesh.tet_count());
-  m.phase(share, share, 1);
+  m.phase(share, share, 1);  // (reports `share`: the caller's part comes after)
   return conn;
 }
 

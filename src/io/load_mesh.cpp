@@ -64,7 +64,8 @@ FileContents::FileContents(const std::string& path, size_t max_bytes) { open(pat
 FileContents::FileContents(const std::string& path, Lazily) { open(path, SIZE_MAX, false); }
 
 void FileContents::prefetch() const {
-  if (!mapping_) return;
+  if (!mapping_ || prefetched_) return;
+  prefetched_ = true;
 #ifdef MADV_POPULATE_READ
   if (::madvise(mapping_, size_, MADV_POPULATE_READ) == 0) return;  // Linux 5.14: read now, as MAP_POPULATE
 #endif
