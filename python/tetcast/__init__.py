@@ -170,6 +170,10 @@ class Mesh:
     library finds in the mesh raise :class:`tetcast.Error`.
 
     The mesh is prepared (Prep.I) when it is made; renders reuse it.
+    ``progress``: a callable ``progress(stage, fraction)`` called as the
+    cells are split ("split") and the mesh prepared ("prepare"), on this
+    thread with the GIL held (see :func:`render`); an exception it raises
+    ends the work and is raised here.
     ``mesh.tets`` and ``mesh.scalars`` are read-only views of the prepared
     mesh (its tets are oriented and degenerate ones dropped, so they may
     differ from the cells given).
