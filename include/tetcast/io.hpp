@@ -7,6 +7,7 @@
 
 #include "tetcast/cells.hpp"
 #include "tetcast/mesh.hpp"
+#include "tetcast/progress.hpp"
 
 namespace tetcast {
 
@@ -30,6 +31,9 @@ struct LoadOptions {
   // the reader can (Exodus II); the others read the whole file. See
   // read_time_step.
   bool arrays_only = false;
+  // Called as the reader goes ("read": per block or array) and, by
+  // load_mesh, as the cells are split ("split"); see progress.hpp.
+  Progress progress;
 };
 
 // Reads any mesh file tetcast knows, chosen by its content (the extension
@@ -58,15 +62,22 @@ class FileContents {
   explicit FileContents(const std::string& path);
   // Only the first `max_bytes` bytes (for recognising a file's format).
   FileContents(const std::string& path, size_t max_bytes);
+  // Lazily: mapped without reading the file in first, so that a reader can
+  // check the counts its header declares before the data is read (a
+  // mapped file's pages are read as they are touched); prefetch() then
+  // reads the rest ahead in one go.
+  struct Lazily {};
+  FileContents(const std::string& path, Lazily);
   ~FileContents();
   FileContents(const FileContents&) = delete;
   FileContents& operator=(const FileContents&) = delete;
 
   std::string_view bytes() const { return {data_, size_}; }
+  void prefetch() const;
   uint64_t file_size() const { return file_size_; }  // the whole file's
 
  private:
-  void open(const std::string& path, size_t max_bytes);
+  void open(const std::string& path, size_t max_bytes, bool populate = true);
   void read_all(const std::string& path, int fd, size_t max_bytes);
 
   const char* data_ = "";
@@ -74,6 +85,7 @@ class FileContents {
   uint64_t file_size_ = 0;
   void* mapping_ = nullptr;  // unmapped by the destructor
   std::string copy_;         // used when the file cannot be mapped (a pipe)
+  mutable bool prefetched_ = false;  // (a file of many pieces reads ahead once)
 };
 
 // The time steps of a file or collection, for animations.

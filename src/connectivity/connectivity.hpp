@@ -13,6 +13,10 @@
 #include "simd/link_encoding.hpp"
 #include "tetcast/mesh.hpp"
 
+namespace tetcast::progress {
+class Meter;
+}
+
 namespace tetcast {
 
 // (Faces, face handles and the links' halves: simd/link_encoding.hpp.)
@@ -81,7 +85,9 @@ struct Connectivity {
 // tet is left. Expected O(n): faces are bucketed by their smallest vertex
 // (counting sort), then matched within each small bucket. `mesh.tets` is
 // rewritten to the kept tets.
-Connectivity build_connectivity(TetMesh& mesh);
+// `meter` (may be null) is counted from 0 to `share` of its stage, by
+// chunks of tets and points.
+Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter = nullptr, double share = 1);
 
 // Renumbers points and tets along a Morton curve (points by their position,
 // tets by their smallest point), rewriting the tets, their links, the

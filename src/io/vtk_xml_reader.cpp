@@ -49,13 +49,18 @@ std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\"";
 
 // One parsed VTK XML file: its XML tree and how its arrays are encoded.
 struct XmlFile {
-  explicit XmlFile(const std::string& p) : path(p), contents(p) {}
+  // Mapped lazily: a piece's counts are checked against the memory limit
+  // before its data is read (then FileContents::prefetch).
+  explicit XmlFile(const std::string& p) : path(p), contents(p, FileContents::Lazily{}) {}
   std::string path;
   FileContents contents;
   pugi::xml_document doc;
   pugi::xml_node root;  // <VTKFile>
   std::string type;     // its type attribute
   FileEncoding encoding;
+  // The read's progress, counted by arrays (a serial file) or pieces (a
+  // parallel or multiblock one); null for the files within those.
+  progress::Meter* meter = nullptr;
 
   [[noreturn]] void fail(const std::string& what) const { throw Error(path + ": " + what); }
 };
@@ -222,6 +227,7 @@ void decode_into(const XmlFile& f, const ArrayRef& a, uint64_t expected, const s
   io::vtkxml::decode_array(f.encoding, a, expected, sized, [&](const Chunk& c) {
     io::vtkxml::visit_chunk(c, [&](const auto* v, size_t n) { store(c.first, v, n); });
   });
+  if (f.meter) f.meter->add(1);
 }
 
 // Integer values (ids, offsets, types): whole numbers in [lo, hi].
@@ -480,6 +486,7 @@ CellMesh read_unstructured_piece(const XmlFile& f, pugi::xml_node piece, const s
   const uint64_t ncells = count_attribute(f, piece, "NumberOfCells", where);
   if (npoints > std::numeric_limits<uint32_t>::max()) f.fail(where + ": NumberOfPoints=" + str(npoints) + " is more than 2^32-1");
   memory::check_file(f.path, npoints, ncells, 0);
+  f.contents.prefetch();
   if (npoints > 0) {
     const pugi::xml_node points = piece.child("Points");
     if (!points) f.fail(where + " has NumberOfPoints=" + str(npoints) + " but no <Points>");
@@ -586,6 +593,7 @@ CellMesh read_structured_piece(const XmlFile& f, pugi::xml_node grid, pugi::xml_
   const Extent x = read_extent(f, piece, "Extent", where);
   const uint64_t npoints = extent_points(f, x, where);
   memory::check_file(f.path, npoints, extent_cells(x), 8 * extent_cells(x));
+  f.contents.prefetch();
   // The arrays first: their sizes are checked against the file's bytes, so
   // they vouch for an extent that image and rectilinear points (made here,
   // not read) would otherwise take on trust.
@@ -645,13 +653,21 @@ CellMesh merge_pieces(std::vector<CellMesh>&& pieces, const std::string& path) {
   return m;
 }
 
-CellMesh read_any(const std::string& path, Ancestors& ancestors);
+CellMesh read_any(const std::string& path, Ancestors& ancestors, progress::Meter* meter = nullptr);
+
+// The <DataArray>s below `node`: what a serial file's progress counts.
+uint64_t count_data_arrays(pugi::xml_node node) {
+  uint64_t n = 0;
+  for (pugi::xml_node child : node.children()) n += std::strcmp(child.name(), "DataArray") == 0 ? 1 : count_data_arrays(child);
+  return n;
+}
 
 CellMesh read_serial(XmlFile& f) {
   const pugi::xml_node grid = f.root.child(f.type.c_str());
   if (!grid) f.fail("<VTKFile type=\"" + f.type + "\"> has no <" + f.type + "> element");
   std::vector<CellMesh> pieces;
   int index = 0;
+  if (f.meter) f.meter->phase(0, 1, count_data_arrays(grid));
   for (pugi::xml_node piece : grid.children("Piece")) {
     const std::string where = "Piece " + std::to_string(index++);
     if (f.type == "UnstructuredGrid") pieces.push_back(read_unstructured_piece(f, piece, where));
@@ -686,6 +702,7 @@ CellMesh read_parallel(XmlFile& f) {
   if (structured) whole = read_extent(f, grid, "WholeExtent", "<" + f.type + ">");
   std::vector<CellMesh> pieces;
   int index = 0;
+  if (f.meter) f.meter->phase(0, 1, uint64_t(std::distance(grid.children("Piece").begin(), grid.children("Piece").end())));
   for (pugi::xml_node piece : grid.children("Piece")) {
     const std::string where = "Piece " + std::to_string(index++);
     const std::string source = piece.attribute("Source").as_string();
@@ -718,6 +735,7 @@ CellMesh read_parallel(XmlFile& f) {
     } catch (const Error& e) {
       throw Error(f.path + ": " + where + ": " + e.what());
     }
+    if (f.meter) f.meter->add(1);
   }
   if (pieces.empty()) f.fail("<" + f.type + "> has no <Piece>");
   CellMesh m;
@@ -748,8 +766,10 @@ CellMesh read_multiblock(XmlFile& f, Ancestors& ancestors) {
   collect_datasets(f, f.root, files);
   CellMesh m;
   m.source = f.path;
+  if (f.meter) f.meter->phase(0, 1, files.size());
   for (size_t i = 0; i < files.size(); ++i) {
     const std::string where = "DataSet " + str(i);
+    if (f.meter && i) f.meter->add(1);
     CellMesh piece;
     try {
       piece = read_piece_file(f, where, files[i], ancestors);
@@ -765,7 +785,7 @@ CellMesh read_multiblock(XmlFile& f, Ancestors& ancestors) {
   return m;
 }
 
-CellMesh read_any(const std::string& path, Ancestors& ancestors) {
+CellMesh read_any(const std::string& path, Ancestors& ancestors, progress::Meter* meter) {
   std::error_code ec;
   std::string key = std::filesystem::weakly_canonical(path, ec).string();
   if (ec) key = path;
@@ -780,6 +800,7 @@ CellMesh read_any(const std::string& path, Ancestors& ancestors) {
     ~Pop() { a.pop_back(); }
   } pop{ancestors};
   XmlFile f(path);
+  f.meter = meter;
   parse_xml(f);
   CellMesh m;
   if (is_serial_grid(f.type)) m = read_serial(f);
@@ -812,9 +833,9 @@ io::Match match_vtk_xml(const io::FileProbe& probe) {
   return ext ? io::kExtensionMatch : io::kNoMatch;
 }
 
-CellMesh read_vtk_xml(const std::string& path, const LoadOptions&) {
+CellMesh read_vtk_xml(const std::string& path, const LoadOptions&, progress::Meter& meter) {
   Ancestors ancestors;
-  return read_any(path, ancestors);
+  return read_any(path, ancestors, &meter);
 }
 
 }  // namespace

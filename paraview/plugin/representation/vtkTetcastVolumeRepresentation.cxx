@@ -1,6 +1,7 @@
 #include "vtkTetcastVolumeRepresentation.h"
 
 #include <vtkAlgorithm.h>
+#include <vtkCommand.h>
 #include <vtkContourValues.h>
 #include <vtkInformation.h>
 #include <vtkObjectFactory.h>
@@ -20,6 +21,8 @@ vtkTetcastVolumeRepresentation::vtkTetcastVolumeRepresentation()
   // take the scalar opacity as an attenuation per unit distance: so does
   // this representation by default (the XML's default says the same).
   this->TetcastMapper->SetOpacityPerUnitLength(0);
+  this->TetcastMapper->AddObserver(
+    vtkCommand::ProgressEvent, this, &vtkTetcastVolumeRepresentation::ForwardProgress);
   this->AddVolumeMapper(kMapperName, this->TetcastMapper);
   this->Superclass::SetActiveVolumeMapper(kMapperName);
 }
@@ -27,6 +30,12 @@ vtkTetcastVolumeRepresentation::vtkTetcastVolumeRepresentation()
 vtkTetcastVolumeRepresentation::~vtkTetcastVolumeRepresentation()
 {
   this->TetcastMapper->Delete();
+}
+
+void vtkTetcastVolumeRepresentation::ForwardProgress(vtkObject*, unsigned long, void* amount)
+{
+  this->SetProgressText(this->TetcastMapper->GetProgressText());
+  this->UpdateProgress(*static_cast<double*>(amount));
 }
 
 void vtkTetcastVolumeRepresentation::SetActiveVolumeMapper(const char*)
