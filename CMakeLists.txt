@@ -109,6 +109,7 @@ add_library(tetcast
   src/mesh/from_cells.cpp
   src/cells/cell_mesh.cpp
   src/tetrahedralize/tetrahedralize.cpp
+  src/tetrahedralize/structured_grid.cpp
   src/io/load_mesh.cpp
   src/io/reader_registry.cpp
   src/io/vtk_reader.cpp
@@ -120,7 +121,6 @@ add_library(tetcast
   src/io/vtk_xml_reader.cpp
   src/io/vtk_xml_arrays.cpp
   src/io/exodus_reader.cpp
-  src/io/structured_grid.cpp
   src/io/pvd_reader.cpp
   src/io/time_series.cpp
   src/demo/demo_mesh.cpp
@@ -144,6 +144,7 @@ add_library(tetcast
   src/render/report_json.cpp
   src/render/with_scalars.cpp
   src/image/image_output.cpp
+  src/image/lost_pixels.cpp
   src/memory/memory_limit.cpp
   simd/dispatch.cpp
   ${TETCAST_KERNEL_SOURCES}
@@ -177,14 +178,14 @@ target_compile_options(tetcast PRIVATE -ffp-contract=off -Wall -Wextra)
 # The references behind `tetcast verify` (and the tests): the brute-force
 # renderer in double precision and Embree's hits on the boundary triangles.
 add_library(tetcast_verify STATIC src/verify/brute_force.cpp src/verify/embree_scene.cpp src/verify/verify.cpp)
-target_include_directories(tetcast_verify PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+target_include_directories(tetcast_verify PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast_verify PUBLIC tetcast embree TBB::tbb)
 target_compile_options(tetcast_verify PRIVATE -ffp-contract=off -Wall -Wextra)
 
 add_executable(tetcast_cli src/cli/main.cpp src/cli/animate.cpp src/cli/progress_line.cpp)
 set_target_properties(tetcast_cli PROPERTIES OUTPUT_NAME tetcast)
 target_link_libraries(tetcast_cli PRIVATE tetcast tetcast_verify CLI11::CLI11 TBB::tbb)
-target_include_directories(tetcast_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(tetcast_cli PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 
 install(TARGETS tetcast EXPORT tetcastTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

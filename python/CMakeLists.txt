@@ -10,7 +10,7 @@ pybind11_add_module(tetcast_python MODULE tetcast_module.cpp)
 set_target_properties(tetcast_python PROPERTIES
   OUTPUT_NAME _tetcast
   LIBRARY_OUTPUT_DIRECTORY ${TETCAST_PYTHON_PACKAGE_DIR})
-target_include_directories(tetcast_python PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+# (Only the installed headers: the module is an embedder like any other.)
 target_compile_definitions(tetcast_python PRIVATE TETCAST_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tetcast_python PRIVATE tetcast TBB::tbb)
 

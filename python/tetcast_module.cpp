@@ -26,10 +26,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
-#include "image/image_output.hpp"
-#include "memory/huge_pages.hpp"
-#include "render/report_json.hpp"
-#include "scene/prepared_mesh.hpp"
+#include "tetcast/huge_pages.hpp"
+#include "tetcast/report.hpp"
 #include "tetcast/tetcast.hpp"
 
 namespace py = pybind11;
@@ -79,7 +77,7 @@ struct MeshHandle {
     return s.kind == "file" || s.kind == "pvd" ? int(s.size()) - 1 : 0;
   }
 
-  const TetMesh& mesh() const { return prepared->mesh; }
+  const TetMesh& mesh() const { return prepared_tets(*prepared); }
 };
 
 MeshHandle prepare_handle(TetMesh mesh, double build_seconds, int threads, const Progress& progress = {}) {
@@ -968,7 +966,7 @@ PYBIND11_MODULE(_tetcast, m) {
       .def_property_readonly("shares_geometry_with",
                              [](const MeshHandle& h) {
                                return py::cpp_function([p = h.prepared](const MeshHandle& o) {
-                                 return p->shares_geometry(*o.prepared);
+                                 return share_geometry(*p, *o.prepared);
                                });
                              })
       .def_property_readonly("source", [](const MeshHandle& h) { return h.mesh().source; })
@@ -987,12 +985,12 @@ PYBIND11_MODULE(_tetcast, m) {
       })
       .def("scalars", [](py::object self) {
         const MeshHandle& h = self.cast<const MeshHandle&>();
-        const std::vector<double>& v = h.prepared->point_scalars();
+        const std::vector<double>& v = prepared_point_scalars(*h.prepared);
         return view(v.data(), {py::ssize_t(v.size())}, self);
       })
       .def("cell_scalars", [](py::object self) {
         const MeshHandle& h = self.cast<const MeshHandle&>();
-        const std::vector<double>& v = h.prepared->cell_scalars();
+        const std::vector<double>& v = prepared_cell_scalars(*h.prepared);
         return view(v.data(), {py::ssize_t(v.size())}, self);
       })
       .def("info", &info_of)

@@ -6,6 +6,8 @@
 #include <tuple>
 #include <set>
 
+#include "tetrahedralize/structured_grid.hpp"
+#include "io/whole_mesh_readers.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "test_util.hpp"
 #include "tetcast/tetcast.hpp"

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "io/whole_mesh_readers.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 #include "tetcast/mesh.hpp"

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "io/reader_registry.hpp"
+#include "io/whole_mesh_readers.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"

@@ -15,6 +15,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tetrahedralize/structured_grid.hpp"
+#include "io/whole_mesh_readers.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
 #include "tetcast/mesh.hpp"

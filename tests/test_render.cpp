@@ -10,6 +10,7 @@
 #endif
 #include <glm/geometric.hpp>
 
+#include "image/lost_pixels.hpp"
 #include "reference/meshes.hpp"
 #include "test_util.hpp"
 #include "tetcast/tetcast.hpp"

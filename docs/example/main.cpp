@@ -2,23 +2,29 @@
 // of 3x3x3 points (8 hexes, 40 tets) with a scalar that grows from one
 // corner to the opposite one. Writes example.png and prints the statistics.
 #include <cstdio>
-#include <vector>
+#include <utility>
 
 #include <tetcast/tetcast.hpp>
 
 int main() {
   constexpr int n = 3;  // points per side
-  std::vector<double> xyz, scalar;
+  // A structured block of n^3 points (i fastest), whose cells are its
+  // hexahedra: the split makes 5 tets of each, conforming across faces.
+  tetcast::CellMesh cells;
+  cells.structured_dims = {n, n, n};
+  tetcast::DataArray scalar;
+  scalar.name = "corner distance";
   for (int k = 0; k < n; ++k)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
-        xyz.insert(xyz.end(), {double(i), double(j), double(k)});
-        scalar.push_back(i + j + k);
+        cells.add_point(i, j, k);
+        scalar.values.push_back(i + j + k);
       }
-  std::vector<uint32_t> tets = tetcast::split_structured_grid(n, n, n);
+  cells.point_data.push_back(std::move(scalar));
+  cells.source = "example cube";
 
   try {
-    tetcast::TetMesh mesh = tetcast::TetMesh::from_arrays(xyz, tets, scalar, "example cube");
+    tetcast::TetMesh mesh = tetcast::TetMesh::from_cells(std::move(cells));
     auto prepared = tetcast::prepare(std::move(mesh));
 
     tetcast::RenderOptions options;

@@ -52,42 +52,6 @@ TetMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 // every file tetcast reads (meshes, their pieces, transfer functions).
 void require_regular_file(const std::string& path);
 
-// The whole content of a file, for the readers: mapped read-only when
-// possible (much cheaper than copying). Throws Error "PATH: cannot open:
-// <reason>" if it is missing, unreadable or a directory, and refuses files
-// that are not regular as require_regular_file does (opened without
-// blocking, so a FIFO with no writer does not hang).
-class FileContents {
- public:
-  explicit FileContents(const std::string& path);
-  // Only the first `max_bytes` bytes (for recognising a file's format).
-  FileContents(const std::string& path, size_t max_bytes);
-  // Lazily: mapped without reading the file in first, so that a reader can
-  // check the counts its header declares before the data is read (a
-  // mapped file's pages are read as they are touched); prefetch() then
-  // reads the rest ahead in one go.
-  struct Lazily {};
-  FileContents(const std::string& path, Lazily);
-  ~FileContents();
-  FileContents(const FileContents&) = delete;
-  FileContents& operator=(const FileContents&) = delete;
-
-  std::string_view bytes() const { return {data_, size_}; }
-  void prefetch() const;
-  uint64_t file_size() const { return file_size_; }  // the whole file's
-
- private:
-  void open(const std::string& path, size_t max_bytes, bool populate = true);
-  void read_all(const std::string& path, int fd, size_t max_bytes);
-
-  const char* data_ = "";
-  size_t size_ = 0;
-  uint64_t file_size_ = 0;
-  void* mapping_ = nullptr;  // unmapped by the destructor
-  std::string copy_;         // used when the file cannot be mapped (a pipe)
-  mutable bool prefetched_ = false;  // (a file of many pieces reads ahead once)
-};
-
 // The time steps of a file or collection, for animations.
 //  - A ParaView data collection (.pvd): its DataSets by `timestep`, each
 //    step one file (or several `part`s, joined) beside the .pvd.
@@ -123,29 +87,9 @@ CellMesh read_time_step(const TimeSeries& series, size_t step, const LoadOptions
 // connectivity, structured dims), to tell a moving mesh's steps apart.
 uint64_t geometry_fingerprint(const CellMesh& mesh);
 
-// A legacy VTK file (UNSTRUCTURED_GRID of any cells, STRUCTURED_GRID,
-// RECTILINEAR_GRID, STRUCTURED_POINTS; ASCII or BINARY, versions 2.0 to
-// 5.1) read and split into tets: the legacy reader's CellMesh through
-// TetMesh::from_cells. `scalar` picks an array as LoadOptions::scalar does.
-TetMesh read_vtk(const std::string& path, const std::string& scalar = "");
-
-// PLOT3D whole-grid files (xyz and optional q), either byte order, with or
-// without Fortran record markers. `quantity` is one of density, pressure,
-// energy, velocity-magnitude, momentum-x, momentum-y, momentum-z (empty =
-// density; without a q file the scalar is 0). Each hex becomes 5 tets.
-TetMesh read_plot3d(const std::string& xyz_path, const std::string& q_path,
-                    const std::string& quantity = "");
-
 // Writes the mesh and its scalar as a binary legacy VTK file. The file is
 // written to a temporary name and renamed, so it appears whole or not at all.
 void write_vtk(const TetMesh& mesh, const std::string& path);
-
-// Tetrahedra of a structured (curvilinear) grid of ni*nj*nk points with
-// Fortran order (i fastest): every hex is split into 5 tets with the
-// checkerboard parity that makes faces of neighbouring hexes match.
-// `periodic_i` joins the last i layer of cells to the first (ni even).
-std::vector<uint32_t> split_structured_grid(int ni, int nj, int nk,
-                                            bool periodic_i = false);
 
 // The built-in demo: two disconnected, non-convex parts (three quarters of
 // a thick hollow torus, and a closed hollow torus linked through it like a

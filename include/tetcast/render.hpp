@@ -168,6 +168,16 @@ std::string scalars_need_prepare(const PreparedMesh& mesh, const CellMesh& array
 // The name of the scalar a prepared mesh renders.
 const std::string& scalar_name(const PreparedMesh& mesh);
 
+// What a prepared mesh renders, read-only: its tets (the split mesh: points,
+// tets, the cells they came from, the source), and its scalars per point or
+// per tet (the other is empty) as with_scalars last set them.
+const TetMesh& prepared_tets(const PreparedMesh& mesh);
+const std::vector<double>& prepared_point_scalars(const PreparedMesh& mesh);
+const std::vector<double>& prepared_cell_scalars(const PreparedMesh& mesh);
+// Whether two prepared meshes share their geometry (one came from the
+// other by with_scalars, so both keep one copy of the tets and Prep.I).
+bool share_geometry(const PreparedMesh& a, const PreparedMesh& b);
+
 // The defaults of a first image that depend on the mesh, the ones `tetcast
 // render` takes without --unit-distance or --tf: ParaView's unit distance
 // (the bounding-box diagonal over the cube root of the 3D cells read), and
@@ -198,6 +208,9 @@ RenderResult render(const PreparedMesh& mesh, const RenderOptions& options);
 // release()) is using makes its own arrays instead, so renders on several
 // threads may share one object; it must not be destroyed or assigned to
 // while a render uses it.
+namespace detail {
+struct FrameArrays;  // (the library's own: src/render/frame.cpp)
+}
 class FrameBuffers {
  public:
   FrameBuffers();
@@ -207,11 +220,10 @@ class FrameBuffers {
   uint64_t bytes() const;  // the room held; 0 while a render is using it
   bool release();          // frees it; false (nothing freed) while a render is using it
 
-  struct Arrays;  // (src/render/frame.cpp)
-
  private:
+
   friend RenderResult render(const PreparedMesh&, const RenderOptions&, FrameBuffers&);
-  std::unique_ptr<Arrays> arrays_;
+  std::unique_ptr<detail::FrameArrays> arrays_;
 };
 
 // render() in `buffers`' arrays.
@@ -226,8 +238,13 @@ uint64_t frame_bytes(const PreparedMesh& mesh, const RenderOptions& options);
 // extension, through a temporary file, so the image is whole or absent.
 void write_image(const Image& image, const std::string& path);
 
-// Replaces each pixel marked in `lost` (one byte per pixel) by the mean of
-// its unmarked 8 neighbours. render() applies it to rays it lost.
-void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost);
+// The bytes of `image` as the file `path` would hold them (PNG or EXR by
+// the extension), for callers that want bytes or stage several files
+// before committing them. Throws Error naming `path` for another extension
+// or a bad image.
+std::string encode_image(const Image& image, const std::string& path);
+
+// Throws Error unless `path` ends in .png or .exr (any case).
+void check_image_extension(const std::string& path);
 
 }  // namespace tetcast

@@ -7,4 +7,5 @@
 #include "tetcast/mesh.hpp"
 #include "tetcast/progress.hpp"
 #include "tetcast/render.hpp"
+#include "tetcast/report.hpp"
 #include "tetcast/transfer_function.hpp"

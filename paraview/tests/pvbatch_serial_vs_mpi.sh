@@ -25,8 +25,12 @@ mpi_flags=(--oversubscribe)
 run() {
   local attempt
   for attempt in 1 2 3; do
-    if timeout 120 xvfb-run -n $((100 + RANDOM % 800)) -a "$@"; then return 0; fi
-    echo "run $attempt of: $* failed or timed out"
+    # (Xvfb's own messages go to $out/xvfb.log; -noreset as in xvfb_retry.sh)
+    local status=0
+    timeout 120 xvfb-run -n $((100 + RANDOM % 800)) -a -e "$out/xvfb.log" -s "-screen 0 1280x1024x24 -noreset" "$@" ||
+      status=$?
+    ((status == 0)) && return 0
+    echo "run $attempt of: $* exited with $status (124: timed out); Xvfb said: $(tail -n 3 "$out/xvfb.log" 2>/dev/null)"
   done
   return 1
 }

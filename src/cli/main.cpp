@@ -17,9 +17,8 @@
 
 #include "cli/animate.hpp"
 #include "cli/progress_line.hpp"
-#include "image/image_output.hpp"
 #include "io/output_file.hpp"
-#include "render/report_json.hpp"
+#include "tetcast/report.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "tetcast/tetcast.hpp"
 #include "verify/verify.hpp"

@@ -9,7 +9,7 @@
 
 #include <tbb/parallel_for.h>
 
-#include "memory/huge_pages.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "progress/meter.hpp"
 #include "tetcast/error.hpp"
 

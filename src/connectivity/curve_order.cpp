@@ -9,7 +9,7 @@
 #include <tbb/parallel_sort.h>
 
 #include "connectivity/connectivity.hpp"
-#include "memory/huge_pages.hpp"
+#include "tetcast/huge_pages.hpp"
 
 namespace tetcast {
 namespace {

@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "tetrahedralize/structured_grid.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {

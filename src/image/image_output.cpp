@@ -3,7 +3,6 @@
 // (OIIO's writers do not report every failed write: a PNG on a full disk
 // came out empty and "written") and the file written by OutputFile, whole
 // or not at all.
-#include "image/image_output.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +14,7 @@
 #endif
 
 #include "io/output_file.hpp"
+#include "tetcast/render.hpp"
 #include "tetcast/error.hpp"
 
 namespace tetcast {

@@ -32,6 +32,7 @@
 #include <string_view>
 #include <vector>
 
+#include "io/file_contents.hpp"
 #include "io/reader_registry.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"

@@ -9,6 +9,7 @@
 
 #include <pugixml.hpp>
 
+#include "io/file_contents.hpp"
 #include "io/pvd_collection.hpp"
 #include "io/reader_registry.hpp"
 #include "tetcast/error.hpp"

@@ -1,5 +1,6 @@
 // The table of readers, and choosing one for a file.
 #include "io/reader_registry.hpp"
+#include "io/file_contents.hpp"
 
 #include <algorithm>
 #include <array>

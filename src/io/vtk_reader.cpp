@@ -19,7 +19,9 @@
 #include <string_view>
 #include <vector>
 
+#include "io/file_contents.hpp"
 #include "io/reader_registry.hpp"
+#include "io/whole_mesh_readers.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"

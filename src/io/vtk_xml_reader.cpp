@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "io/file_contents.hpp"
 #include "io/reader_registry.hpp"
 #include "io/vtk_xml_arrays.hpp"
 #include "memory/memory_limit.hpp"

@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "memory/memory_limit.hpp"
+#include "image/lost_pixels.hpp"
 #include "render/cast.hpp"
 #include "render/execution.hpp"
 #include "render/isa_choice.hpp"
@@ -18,32 +19,6 @@
 #include "tetcast/error.hpp"
 
 namespace tetcast {
-
-// The paper's last resort: a pixel whose ray could not be followed takes
-// the mean of its 8 neighbours that could (premultiplied, so colour and
-// opacity average consistently). Lost pixels are rare enough that this
-// runs serially after the parallel loop.
-void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
-  const int w = image.width, h = image.height;
-  std::vector<float> filled = image.rgba;
-  for (int j = 0; j < h; ++j)
-    for (int i = 0; i < w; ++i) {
-      if (!lost[size_t(j) * w + i]) continue;
-      double sum[4] = {0, 0, 0, 0};
-      int n = 0;
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          int x = i + di, y = j + dj;
-          if ((di == 0 && dj == 0) || x < 0 || y < 0 || x >= w || y >= h || lost[size_t(y) * w + x])
-            continue;
-          for (int k = 0; k < 4; ++k) sum[k] += image.pixel(x, y)[k];
-          ++n;
-        }
-      if (n == 0) continue;
-      for (int k = 0; k < 4; ++k) filled[4 * (size_t(j) * w + i) + k] = float(sum[k] / n);
-    }
-  image.rgba.swap(filled);
-}
 
 RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso) {
   return {&options.transfer, options.integrator, options.blend, 1 / options.unit_distance,
@@ -108,14 +83,14 @@ void check_options(const RenderOptions& o) {
 }  // namespace
 
 // One frame's arrays for each path, and whether a render is using them.
-struct FrameBuffers::Arrays {
+struct detail::FrameArrays {
   FrameData<float> packets;
   FrameData<double> scalar;
   std::atomic<bool> busy{false};
   uint64_t room() const { return packets.room() + scalar.room(); }
 };
 
-FrameBuffers::FrameBuffers() : arrays_(std::make_unique<Arrays>()) {}
+FrameBuffers::FrameBuffers() : arrays_(std::make_unique<detail::FrameArrays>()) {}
 FrameBuffers::~FrameBuffers() = default;
 FrameBuffers::FrameBuffers(FrameBuffers&&) noexcept = default;
 FrameBuffers& FrameBuffers::operator=(FrameBuffers&&) noexcept = default;
@@ -125,8 +100,8 @@ namespace {
 // The arrays for one user at a time: `arrays` is null where there are none
 // or another holds them.
 struct ArraysClaim {
-  FrameBuffers::Arrays* arrays;
-  explicit ArraysClaim(FrameBuffers::Arrays* a) : arrays(a && !a->busy.exchange(true) ? a : nullptr) {}
+  detail::FrameArrays* arrays;
+  explicit ArraysClaim(detail::FrameArrays* a) : arrays(a && !a->busy.exchange(true) ? a : nullptr) {}
   ~ArraysClaim() {
     if (arrays) arrays->busy = false;
   }
@@ -199,7 +174,7 @@ void cast_frame(FrameCast& cast, const FrameData<T>& data, const NearZone& zone,
   }
 }
 
-RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse) {
+RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, detail::FrameArrays* reuse) {
   auto t_total = Clock::now();
   ViewFrame frame = make_view_frame(opt.camera, pm.bounds);
   RenderResult result;
@@ -254,7 +229,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   return result;
 }
 
-RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, FrameBuffers::Arrays* reuse) {
+RenderResult render_checked(const PreparedMesh& pm, const RenderOptions& opt, detail::FrameArrays* reuse) {
   check_options(opt);
   check_frame_memory(pm, opt);
   // Nothing of the prepared mesh changes during a render: whatever it could

@@ -1,7 +1,7 @@
 // The JSON of `tetcast info` and --stats-json (report_json.hpp), written
 // by hand so that the layout stays as documented: one key a line, numbers
 // as short as reads back exactly, null for what is not finite.
-#include "render/report_json.hpp"
+#include "tetcast/report.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -126,5 +126,9 @@ std::shared_ptr<const PreparedMesh> with_scalars(const std::shared_ptr<const Pre
 }
 
 const std::string& scalar_name(const PreparedMesh& pm) { return pm.scalar_name(); }
+const TetMesh& prepared_tets(const PreparedMesh& pm) { return pm.mesh; }
+const std::vector<double>& prepared_point_scalars(const PreparedMesh& pm) { return pm.point_scalars(); }
+const std::vector<double>& prepared_cell_scalars(const PreparedMesh& pm) { return pm.cell_scalars(); }
+bool share_geometry(const PreparedMesh& a, const PreparedMesh& b) { return a.shares_geometry(b); }
 
 }  // namespace tetcast

@@ -12,7 +12,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "memory/huge_pages.hpp"
+#include "tetrahedralize/structured_grid.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "progress/meter.hpp"
 #include "simd/link_encoding.hpp"
 #include "tetcast/error.hpp"

@@ -15,6 +15,8 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "tetrahedralize/structured_grid.hpp"
+#include "io/whole_mesh_readers.hpp"
 #include "tetcast/io.hpp"
 #include "tetcast/mesh.hpp"
 #include "tetcast/render.hpp"

@@ -3,7 +3,9 @@
 // memory with huge pages only on request (transparent_hugepage=madvise, the
 // common default), filling a fresh array of hundreds of MiB costs more in
 // 4 KiB page faults than in the writes; asking for huge pages first makes
-// the faults 512 times fewer. Small arrays are left alone.
+// the faults 512 times fewer. Small arrays are left alone. Public, for an
+// embedder filling a CellMesh's arrays of a large mesh itself (as the
+// Python module does).
 #include <sys/mman.h>
 
 #include <cstdint>

@@ -1,9 +1,10 @@
 // Splitting a structured grid into tetrahedra, 5 per hexahedron.
+#include "tetrahedralize/structured_grid.hpp"
+
 #include <array>
 #include <limits>
 
 #include "tetcast/error.hpp"
-#include "tetcast/io.hpp"
 
 namespace tetcast {
 
