@@ -135,6 +135,7 @@ add_library(tetcast
   src/integration/transfer_function.cpp
   src/integration/colormap.cpp
   src/integration/integrator.cpp
+  src/integration/shading.cpp
   src/render/prepare.cpp
   src/render/frame.cpp
   src/render/cast.cpp

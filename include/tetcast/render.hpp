@@ -18,6 +18,7 @@
 #include "tetcast/integrator.hpp"
 #include "tetcast/isa.hpp"
 #include "tetcast/mesh.hpp"
+#include "tetcast/shading.hpp"
 #include "tetcast/transfer_function.hpp"
 
 namespace tetcast {
@@ -40,6 +41,11 @@ struct RenderOptions {
   std::vector<double> iso_values;
   std::optional<glm::dvec3> iso_color;
   double iso_opacity = 1;
+  // Lighting of the volume and the isosurfaces, and the gradient opacity
+  // (tetcast/shading.hpp; docs/design.md, "Shading"): composite and
+  // isosurface blends only, point data only (cell data, constant in each
+  // cell, has no gradient: render() refuses it). Off by default.
+  Shading shading;
   std::optional<std::pair<double, double>> scalar_range;  // default: data
   double unit_distance = 1.0;   // attenuation is divided by it
   double max_alpha = 0.995;     // early ray termination; 1 disables it

@@ -17,6 +17,7 @@
 
 #include "cli/animate.hpp"
 #include "image/image_output.hpp"
+#include "integration/shading.hpp"
 #include "io/output_file.hpp"
 #include "render/report_json.hpp"
 #include "scene/prepared_mesh.hpp"
@@ -97,6 +98,10 @@ struct ViewArgs {
   std::string blend = "composite";
   std::string iso, iso_color;
   double iso_opacity = 1;
+  // Shading (given only with --shade; defaults: tetcast/shading.hpp's, vtkVolumeProperty's).
+  bool shade = false;
+  std::optional<double> ambient, diffuse, specular, specular_power;
+  std::string light_dir, normals, gradient_opacity;
   std::string scalar_range;
   std::optional<double> unit_distance;  // default: from the mesh (mesh_unit_distance)
   double max_alpha = 0.995;
@@ -161,6 +166,25 @@ void add_view_options(CLI::App* cmd, ViewArgs& v) {
   cmd->add_option("--iso-opacity", v.iso_opacity, "Opacity of the isosurfaces, in [0,1]")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_flag("--shade", v.shade,
+                "Light the volume and the isosurfaces (Blinn-Phong, white light, a headlight unless "
+                "--light-dir; normals from the scalar's gradient, turned to face the viewer)");
+  cmd->add_option("--ambient", v.ambient, "With --shade: ambient coefficient, >= 0 (default 0, as VTK)");
+  cmd->add_option("--diffuse", v.diffuse, "With --shade: diffuse coefficient, >= 0 (default 1, as VTK)");
+  cmd->add_option("--specular", v.specular, "With --shade: specular coefficient, >= 0 (default 0, as VTK)");
+  cmd->add_option("--specular-power", v.specular_power,
+                  "With --shade: specular exponent, >= 0 (default 10, as VTK)");
+  cmd->add_option("--light-dir", v.light_dir,
+                  "With --shade: X,Y,Z, the world direction towards the light (default: a headlight)");
+  const auto normals = normals_names();
+  cmd->add_option("--normals", v.normals,
+                  "Normals of --shade and magnitudes of --gradient-opacity: flat (each tet's gradient) or "
+                  "smooth (the points' volume-weighted mean gradients, interpolated in the tet; default flat)")
+      ->check(CLI::IsMember(std::vector<std::string>(normals.begin(), normals.end())));
+  cmd->add_option("--gradient-opacity", v.gradient_opacity,
+                  "G0:O0,G1:O1,... multiplies the volume's attenuation by a piecewise-linear function of "
+                  "the gradient magnitude G (data units per world unit, ascending; O in [0,1]; constant "
+                  "beyond the ends), as vtkVolumeProperty's gradient opacity");
   cmd->add_option("--scalar-range", v.scalar_range, "LO,HI mapped to [0,255] (default: data range)");
   cmd->add_option("--unit-distance", v.unit_distance,
                   "Attenuation is per this distance (default: bounding-box diagonal / cube root of the "
@@ -205,6 +229,41 @@ std::vector<double> parse_numbers(const std::string& text, size_t count, const s
 glm::dvec3 parse_vec3(const std::string& text, const std::string& what) {
   auto v = parse_numbers(text, 3, what);
   return {v[0], v[1], v[2]};
+}
+
+// --gradient-opacity G0:O0,G1:O1,...
+std::vector<GradientOpacityPoint> parse_gradient_opacity(const std::string& text) {
+  std::vector<GradientOpacityPoint> out;
+  std::stringstream in(text);
+  std::string item;
+  const std::string form = "--gradient-opacity: '" + text + "' is not a list of MAGNITUDE:OPACITY pairs";
+  while (std::getline(in, item, ',')) {
+    const size_t colon = item.find(':');
+    if (colon == std::string::npos) throw Error(form);
+    const auto pair = parse_numbers(item.substr(0, colon) + "," + item.substr(colon + 1), 2, "--gradient-opacity");
+    out.push_back({pair[0], pair[1]});
+  }
+  if (out.empty()) throw Error(form);
+  return out;
+}
+
+// The shading options; the lighting settings need --shade.
+Shading shading_options(const ViewArgs& v) {
+  Shading s;
+  const bool lighting_given = v.ambient || v.diffuse || v.specular || v.specular_power || !v.light_dir.empty();
+  if (lighting_given && !v.shade)
+    throw Error("--ambient, --diffuse, --specular, --specular-power and --light-dir need --shade");
+  s.shade = v.shade;
+  s.ambient = v.ambient.value_or(s.ambient);
+  s.diffuse = v.diffuse.value_or(s.diffuse);
+  s.specular = v.specular.value_or(s.specular);
+  s.specular_power = v.specular_power.value_or(s.specular_power);
+  if (!v.light_dir.empty()) s.light_dir = parse_vec3(v.light_dir, "--light-dir");
+  if (!v.normals.empty()) s.normals = *parse_normals(v.normals);  // checked by the option
+  if (!v.gradient_opacity.empty()) s.gradient_opacity = parse_gradient_opacity(v.gradient_opacity);
+  if (!v.normals.empty() && !s.active()) throw Error("--normals needs --shade or --gradient-opacity");
+  check_shading(s);  // names the setting that is wrong
+  return s;
 }
 
 void parse_size(const std::string& text, Camera& cam) {
@@ -275,6 +334,7 @@ RenderOptions make_render_options(const ViewArgs& v) {
   o.iso_opacity = v.iso_opacity;
   if (o.blend == BlendMode::isosurface && o.iso_values.empty())
     throw Error("--blend isosurface needs --iso values");
+  o.shading = shading_options(v);
   if (!v.scalar_range.empty()) {
     auto r = parse_numbers(v.scalar_range, 2, "--scalar-range");
     if (!(r[0] < r[1])) throw Error("--scalar-range: LO must be below HI, got '" + v.scalar_range + "'");

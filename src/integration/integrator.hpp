@@ -11,6 +11,7 @@
 namespace tetcast {
 
 struct IsoSurfaces;
+class ShadingFrame;
 
 // What every ray of a frame is integrated with.
 struct RayParams {
@@ -20,6 +21,7 @@ struct RayParams {
   double inv_unit = 1;     // 1 / unit distance
   double max_alpha = 0.995;  // early ray termination
   const IsoSurfaces* iso = nullptr;  // null or empty: none
+  const ShadingFrame* shading = nullptr;  // null: unshaded (integration/shading.hpp)
 };
 
 // Premultiplied colour and opacity accumulated so far, front to back.

@@ -12,18 +12,28 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <utility>
 
 #include "integration/integrator.hpp"
+#include "integration/shading.hpp"
 
 namespace tetcast {
 
 // A segment in world terms: scalars at its ends, its length, and its ends'
 // screen Z (for the output depth; perspective: Z = -1/h with h linear
-// along the ray, view/view_transform.hpp).
+// along the ray, view/view_transform.hpp). The shaded modes also read
+// where it lies: its tet, and its ends as world distances along the ray
+// (set only for them: the others leave line null).
 struct RaySegmentTerms {
   double s_front, s_back, length, z_front, z_back;
   bool perspective = false;
+  uint32_t tet = 0;
+  double t_front = 0, t_back = 0;
+  const RayLine* line = nullptr;
+  // The world point a fraction u of the way along the segment (the scalar
+  // is linear in it).
+  glm::dvec3 point_at(double u) const { return line->at(t_front + u * (t_back - t_front)); }
   // Screen Z a fraction u of the way along the segment.
   double z_at(double u) const {
     if (!perspective) return z_front + u * (z_back - z_front);
@@ -49,23 +59,57 @@ struct Composite {
   // The ray's state is a colour, so the near zone can hand it over to the
   // packet walk (RayStart::handover).
   static constexpr bool kHandsOver = true;
+  static constexpr bool kShaded = false;
   struct State {
     RayColor color;
     double depth_z = kNever;
   };
-  static bool add(const RayParams& p, double depth_opacity, State& st, const RaySegmentTerms& seg) {
+  // The segment composited behind `color`, attenuation divided by the
+  // unit distance (inv_unit).
+  static void integrate(const RayParams& p, double inv_unit, const RaySegmentTerms& seg, RayColor& color) {
     if constexpr (I == Integrator::paper) {
       ColorAttenuation f = p.transfer->at(seg.s_front), b = p.transfer->at(seg.s_back);
-      f.a *= p.inv_unit;
-      b.a *= p.inv_unit;
-      integrate_paper(f, b, seg.length, st.color);
+      f.a *= inv_unit;
+      b.a *= inv_unit;
+      integrate_paper(f, b, seg.length, color);
     } else {
-      integrate_exact(*p.transfer, seg.s_front, seg.s_back, seg.length, p.inv_unit, st.color);
+      integrate_exact(*p.transfer, seg.s_front, seg.s_back, seg.length, inv_unit, color);
     }
+  }
+  static bool add(const RayParams& p, double depth_opacity, State& st, const RaySegmentTerms& seg) {
+    integrate(p, p.inv_unit, seg, st.color);
+    return after(p, depth_opacity, st, seg);
+  }
+  // The depth and early termination after a segment.
+  static bool after(const RayParams& p, double depth_opacity, State& st, const RaySegmentTerms& seg) {
     if (st.color.a >= depth_opacity && st.depth_z == kNever) st.depth_z = seg.z_back;
     return st.color.a < p.max_alpha;
   }
   static RayEnd end(const RayParams&, double, const State& st) { return {st.color, st.depth_z}; }
+};
+
+// The composite blend shaded (integration/shading.hpp): the light is
+// constant along a segment (taken at its midpoint), so the segment's
+// premultiplied contribution d (what it added to the ray's colour) becomes
+// D d_rgb + S d_a, exactly, for both integrators (they are linear in the
+// emitted colour); the gradient opacity scales its attenuation.
+template <Integrator I>
+struct ShadedComposite {
+  using Base = Composite<I>;
+  static constexpr BlendMode kBlend = BlendMode::composite;
+  static constexpr bool kHandsOver = false;  // the packet walk does not shade
+  static constexpr bool kShaded = true;
+  using State = typename Base::State;
+  static bool add(const RayParams& p, double depth_opacity, State& st, const RaySegmentTerms& seg) {
+    const PointLight light = p.shading->light(seg.tet, seg.point_at(0.5), seg.line->direction);
+    const RayColor before = st.color;
+    Base::integrate(p, p.inv_unit * light.opacity_scale, seg, st.color);
+    RayColor added{st.color.r - before.r, st.color.g - before.g, st.color.b - before.b, st.color.a - before.a};
+    shade_contribution(light, added);
+    st.color = {before.r + added.r, before.g + added.g, before.b + added.b, st.color.a};
+    return Base::after(p, depth_opacity, st, seg);
+  }
+  static RayEnd end(const RayParams& p, double d, const State& st) { return Base::end(p, d, st); }
 };
 
 // The scalar's extreme along the ray lies at a segment's end (linear in
@@ -75,6 +119,7 @@ template <bool kMax>
 struct Extreme {
   static constexpr BlendMode kBlend = kMax ? BlendMode::maximum : BlendMode::minimum;
   static constexpr bool kHandsOver = false;
+  static constexpr bool kShaded = false;
   struct State {
     bool any = false;
     double s = 0, z = kNever;
@@ -103,6 +148,7 @@ struct Extreme {
 struct Average {
   static constexpr BlendMode kBlend = BlendMode::average;
   static constexpr bool kHandsOver = false;
+  static constexpr bool kShaded = false;
   struct State {
     double sum = 0, length = 0, z = kNever;
   };
@@ -125,6 +171,7 @@ struct Average {
 struct Additive {
   static constexpr BlendMode kBlend = BlendMode::additive;
   static constexpr bool kHandsOver = false;
+  static constexpr bool kShaded = false;
   struct State {
     AdditiveSum sum;
     double depth_z = kNever;
@@ -147,11 +194,15 @@ struct Additive {
 // crossing on a face between two segments counts once); the volume is
 // integrated piece by piece between them and each surface composited at
 // its crossing. The depth is the first surface's; rays without one get
-// the volume's.
-template <Integrator I, bool kVolume>
+// the volume's. Shaded (kShaded), the volume is ShadedComposite's and each
+// surface's colour is lit at its crossing's normal (no gradient opacity:
+// that is the volume's).
+template <Integrator I, bool kVolume, bool kShaded_ = false>
 struct WithSurfaces {
+  using Volume = std::conditional_t<kShaded_, ShadedComposite<I>, Composite<I>>;
   static constexpr BlendMode kBlend = kVolume ? BlendMode::composite : BlendMode::isosurface;
   static constexpr bool kHandsOver = false;
+  static constexpr bool kShaded = kShaded_;
   struct State {
     typename Composite<I>::State volume;
     double surface_z = kNever;
@@ -186,12 +237,18 @@ struct WithSurfaces {
       piece.length = seg.length * (to - from);
       piece.z_front = seg.z_at(from);
       piece.z_back = seg.z_at(to);
-      return Composite<I>::add(p, depth_opacity, st.volume, piece);
+      piece.t_front = seg.t_front + from * (seg.t_back - seg.t_front);
+      piece.t_back = seg.t_front + to * (seg.t_back - seg.t_front);
+      return Volume::add(p, depth_opacity, st.volume, piece);
     };
     for (int c = 0; c < n; ++c) {
       if (!volume_to(u[c])) return false;
       from = u[c];
-      const RayColor& sc = iso.color[size_t(order[c])];
+      RayColor sc = iso.color[size_t(order[c])];
+      if constexpr (kShaded) {
+        if (p.shading->settings().shade)
+          shade_contribution(p.shading->light(seg.tet, seg.point_at(u[c]), seg.line->direction), sc);
+      }
       RayColor& acc = st.volume.color;
       const double visible = 1 - acc.a;
       acc.r += visible * sc.r;
@@ -211,6 +268,24 @@ struct WithSurfaces {
 
 }  // namespace ray_modes
 
+// The shaded modes: the composite blend and the isosurfaces (frames of
+// other blends are refused shading before they get here).
+template <class F>
+decltype(auto) with_shaded_mode(const RayParams& params, bool surfaces, F&& f) {
+  using namespace ray_modes;
+  const bool paper = params.integrator == Integrator::paper;
+  if (params.blend == BlendMode::isosurface) {
+    if (paper) return f(WithSurfaces<Integrator::paper, false, true>{});
+    return f(WithSurfaces<Integrator::exact, false, true>{});
+  }
+  if (surfaces) {
+    if (paper) return f(WithSurfaces<Integrator::paper, true, true>{});
+    return f(WithSurfaces<Integrator::exact, true, true>{});
+  }
+  if (paper) return f(ShadedComposite<Integrator::paper>{});
+  return f(ShadedComposite<Integrator::exact>{});
+}
+
 // Calls f(Mode{}) with the policy of params' blend mode and integrator:
 // one branch per call, so a walk templated on the mode has none per
 // segment.
@@ -218,12 +293,14 @@ template <class F>
 decltype(auto) with_ray_mode(const RayParams& params, F&& f) {
   using namespace ray_modes;
   const bool surfaces = params.iso && !params.iso->empty();
+  const bool paper = params.integrator == Integrator::paper;
+  if (params.shading) return with_shaded_mode(params, surfaces, std::forward<F>(f));
   if (params.blend == BlendMode::isosurface) {
-    if (params.integrator == Integrator::paper) return f(WithSurfaces<Integrator::paper, false>{});
+    if (paper) return f(WithSurfaces<Integrator::paper, false>{});
     return f(WithSurfaces<Integrator::exact, false>{});
   }
   if (surfaces && params.blend == BlendMode::composite) {
-    if (params.integrator == Integrator::paper) return f(WithSurfaces<Integrator::paper, true>{});
+    if (paper) return f(WithSurfaces<Integrator::paper, true>{});
     return f(WithSurfaces<Integrator::exact, true>{});
   }
   switch (params.blend) {

@@ -73,7 +73,12 @@ uint64_t frame_estimate(const PreparedMesh& pm, const RenderOptions& opt, bool e
   auto whole_tiles = [](int n) { return (uint64_t(std::max(n, 0)) + kTileSize - 1) / kTileSize * kTileSize; };
   const uint64_t slots = whole_tiles(opt.camera.width) * whole_tiles(opt.camera.height) / simd::kTilePixels * simd::kTileSlots;
   const uint64_t points = pm.mesh.point_count();
-  return (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double);
+  // Shading's gradients: 3 doubles per tet, and per point for smooth normals.
+  const uint64_t gradients = opt.shading.active()
+      ? 3 * sizeof(double) * (pm.mesh.tet_count() + (opt.shading.normals == Normals::smooth ? 2 * points : 0))
+      : 0;
+  return (pixels > UINT64_MAX / 64 ? UINT64_MAX : pixels * per_pixel + slots * 4) + points * 4 * sizeof(double) +
+         gradients;
 }
 
 uint64_t entry_budget(const PreparedMesh& pm, const RenderOptions& opt) {
@@ -114,7 +119,8 @@ FrameCast::FrameCast(const PreparedMesh& pm, const RenderOptions& opt, const Vie
       ends(e),
       range(scalar_range(pm, opt)),
       iso(iso_surfaces(opt, range.lo, range.hi)),
-      params(ray_params(opt, &iso)),
+      shading(shading_frame(pm, opt)),
+      params(ray_params(opt, &iso, shading.get())),
       compositor(opt.background),
       image(im),
       stats(st),
@@ -127,6 +133,10 @@ RayDepth FrameCast::ray_depth(int i, int j) const {
   if (frame.perspective) d.k = frame.ray_scale(i + 0.5, j + 0.5);
   d.z_end = ends.at(size_t(j) * frame.width + i);
   if (options.depth_opacity) d.depth_opacity = *options.depth_opacity;
+  if (shading) {
+    const WorldRay ray = frame.ray(i + 0.5, j + 0.5);
+    d.line = {ray.origin, ray.direction};
+  }
   return d;
 }
 

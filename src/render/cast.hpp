@@ -7,12 +7,14 @@
 #include <atomic>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "integration/integrator.hpp"
+#include "integration/shading.hpp"
 #include "render/execution.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "simd/packet_kernels.hpp"
@@ -199,6 +201,7 @@ struct FrameCast {
   const RayEnds& ends;
   const ScalarRange range;
   const IsoSurfaces iso;
+  const std::unique_ptr<const ShadingFrame> shading;  // null: unshaded
   const RayParams params;
   const Compositor compositor;
   Image& image;

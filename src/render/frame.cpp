@@ -45,9 +45,18 @@ void fill_lost_pixels(Image& image, const std::vector<uint8_t>& lost) {
   image.rgba.swap(filled);
 }
 
-RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso) {
+RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso, const ShadingFrame* shading) {
   return {&options.transfer, options.integrator, options.blend, 1 / options.unit_distance,
-          options.max_alpha, iso};
+          options.max_alpha, iso, shading};
+}
+
+std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& pm, const RenderOptions& options) {
+  if (!options.shading.active()) return nullptr;
+  if (!pm.cell_scalars().empty())
+    throw Error("shading needs point data: '" + pm.scalar_name() +
+                "' is cell data, constant in each cell, and has no gradient (render it with --cell-data average, "
+                "or without shading)");
+  return std::make_unique<const ShadingFrame>(pm.mesh, pm.point_scalars(), options.shading);
 }
 
 IsoSurfaces iso_surfaces(const RenderOptions& o, double lo, double hi) {
@@ -103,6 +112,12 @@ void check_options(const RenderOptions& o) {
   if (o.iso_color)
     for (int k = 0; k < 3; ++k)
       if (!((*o.iso_color)[k] >= 0 && (*o.iso_color)[k] <= 1)) throw Error("iso colour components must be in [0, 1]");
+  if (o.shading.active()) {
+    check_shading(o.shading);
+    if (o.blend != BlendMode::composite && o.blend != BlendMode::isosurface)
+      throw Error(std::string("shading and gradient opacity go with the composite or isosurface blend, not ") +
+                  blend_name(o.blend));
+  }
 }
 
 }  // namespace
@@ -212,8 +227,9 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  // The kernels have neither the additive blend nor isosurfaces.
-  if (opt.blend == BlendMode::additive || opt.blend == BlendMode::isosurface || !opt.iso_values.empty())
+  // The kernels have neither the additive blend, isosurfaces nor shading.
+  if (opt.blend == BlendMode::additive || opt.blend == BlendMode::isosurface || !opt.iso_values.empty() ||
+      opt.shading.active())
     kernels = nullptr;
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
@@ -226,15 +242,16 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
     const auto t2 = Clock::now();
     const NearZone zone = build_near_zone(pm, frame);
     const RayEnds ends = ray_ends(frame, opt);
+    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost);  // (with shading's gradients)
     const double extra_prep2 = seconds_since(t2);
-    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost);
     auto run = [&](auto& data) {
       prepare_frame(pm, frame, cast.range, kernels, zone, data, entry_budget(pm, opt), &st);
       st.prep2_s += extra_prep2;
       const auto t = Clock::now();
       cast_frame(cast, data, zone, kernels);
       st.raycast_s = seconds_since(t);
-      st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z);
+      st.frame_bytes = data.bytes() + zone.bytes() + ends.bytes() + vector_bytes(depth.z) +
+                       (cast.shading ? cast.shading->bytes() : 0);
     };
     // (Arrays kept from an earlier frame are resized, not refilled: every
     // value a frame reads is written by it first.)

@@ -1,13 +1,23 @@
 #pragma once
 // The integration parameters of a frame, from its options: one place for
 // the renderer's walks and for the tests and benchmarks that run them.
+#include <memory>
+
 #include "integration/integrator.hpp"
+#include "integration/shading.hpp"
+#include "scene/prepared_mesh.hpp"
 #include "tetcast/render.hpp"
 
 namespace tetcast {
 
-// Points into options.transfer and `iso`: both must outlive the result.
-RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso = nullptr);
+// Points into options.transfer, `iso` and `shading`: they must outlive the
+// result.
+RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso = nullptr,
+                     const ShadingFrame* shading = nullptr);
+
+// The frame's gradients when options.shading is active, else null. Throws
+// Error for cell data rendered exactly (no gradient) or bad settings.
+std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& mesh, const RenderOptions& options);
 
 // The options' isosurfaces for a frame whose scalars are normalised over
 // [lo, hi]: values as normalised scalars, colours premultiplied by the

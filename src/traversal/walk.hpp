@@ -23,6 +23,9 @@ struct RayDepth {
   double k = 1;              // perspective: world length per unit h
   double z_end = std::numeric_limits<double>::infinity();  // far plane, opaque geometry
   double depth_opacity = 2;  // RayOutcome::depth_z where the opacity reaches it
+  RayLine line;  // the ray in world space (the shaded modes' light and normals)
+  // The world distance along the ray at screen depth Z (ViewFrame::ray_t).
+  double ray_t(double Z) const { return perspective ? -k / Z : Z; }
 };
 
 struct RayOutcome {
@@ -55,10 +58,16 @@ class RayIntegrator {
       : params_(params), depth_(depth), cell_s_(cell_s) {}
   // A segment in screen terms; false once the ray is done (opaque or ended).
   bool screen_segment(Segment seg);
-  // A segment already in world terms, its ends in screen Z.
-  bool integrate(double s_front, double s_back, double length, double z_front, double z_back) {
-    return Mode::add(params_, depth_.depth_opacity, state_,
-                     {s_front, s_back, length, z_front, z_back, depth_.perspective});
+  // A segment of tet `tet` already in world terms, its ends in screen Z.
+  bool integrate(uint32_t tet, double s_front, double s_back, double length, double z_front, double z_back) {
+    RaySegmentTerms seg{s_front, s_back, length, z_front, z_back, depth_.perspective};
+    if constexpr (Mode::kShaded) {
+      seg.tet = tet;
+      seg.t_front = depth_.ray_t(z_front);
+      seg.t_back = depth_.ray_t(z_back);
+      seg.line = &depth_.line;
+    }
+    return Mode::add(params_, depth_.depth_opacity, state_, seg);
   }
   // The pixel so far (colour premultiplied; depth: see RayDepth).
   RayEnd end() const { return Mode::end(params_, depth_.depth_opacity, state_); }
@@ -91,7 +100,7 @@ bool RayIntegrator<Mode>::screen_segment(Segment seg) {
     length = depth_.k * length / (seg.z_front * seg.z_back);
   }
   if (cell_s_) seg.s_front = seg.s_back = (*cell_s_)[seg.tet];
-  return integrate(seg.s_front, seg.s_back, length, seg.z_front, seg.z_back) && !last;
+  return integrate(seg.tet, seg.s_front, seg.s_back, length, seg.z_front, seg.z_back) && !last;
 }
 
 // One ray, through pixel centre (px, py), entering at `entries` in order.

@@ -218,7 +218,7 @@ class HybridRay {
       if (t_back > covered_) {
         const double t_front = std::max(t, covered_);
         ++out_.samples;
-        if (!integrator_.integrate(scalar(tet, t_front), scalar(tet, t_back), t_back - t_front,
+        if (!integrator_.integrate(tet, scalar(tet, t_front), scalar(tet, t_back), t_back - t_front,
                                    f_.screen_z(X_, Y_, t_front), f_.screen_z(X_, Y_, t_back)))
           return {Stop::done};
       }

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
 
 #include "integration/integrator.hpp"
 #include "scene/prepared_mesh.hpp"
+#include "tetcast/error.hpp"
 
 namespace tetcast::verify {
 namespace {
@@ -294,6 +296,148 @@ std::vector<RaySegment> BruteForce::segments(double px, double py) const {
 
 namespace {
 
+// Solves the 4 x 4 system a x = b by Gaussian elimination with partial
+// pivoting (a and b are overwritten); returns det(a), 0 when singular.
+double solve4(double a[4][4], double b[4], double x[4]) {
+  double det = 1;
+  for (int c = 0; c < 4; ++c) {
+    int pivot = c;
+    for (int r = c + 1; r < 4; ++r)
+      if (std::abs(a[r][c]) > std::abs(a[pivot][c])) pivot = r;
+    if (a[pivot][c] == 0) return 0;
+    if (pivot != c) {
+      std::swap(a[pivot], a[c]);
+      std::swap(b[pivot], b[c]);
+      det = -det;
+    }
+    det *= a[c][c];
+    for (int r = c + 1; r < 4; ++r) {
+      const double f = a[r][c] / a[c][c];
+      for (int k = c; k < 4; ++k) a[r][k] -= f * a[c][k];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int r = 3; r >= 0; --r) {
+    double v = b[r];
+    for (int k = r + 1; k < 4; ++k) v -= a[r][k] * x[k];
+    x[r] = v / a[r][r];
+  }
+  return det;
+}
+
+// The shading of RenderOptions::shading, written out again: each tet's
+// gradient as the solution of s = g.p + c at its four points (not the
+// library's Cramer rule), the points' volume-weighted means for smooth
+// normals, barycentric weights by the same elimination, and Blinn-Phong
+// on its own.
+class ShadingReference {
+ public:
+  ShadingReference(const PreparedMesh& pm, const Shading& shading) : m_(pm.mesh), shading_(shading) {
+    const std::vector<double>& s = pm.point_scalars();
+    const size_t tets = m_.tet_count();
+    grad_.resize(3 * tets);
+    std::vector<double> volume(tets);
+    for (size_t t = 0; t < tets; ++t) {
+      double a[4][4], b[4], x[4];
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t v = m_.tets[4 * t + k];
+        a[k][0] = m_.x[v], a[k][1] = m_.y[v], a[k][2] = m_.z[v], a[k][3] = 1;
+        b[k] = s[v];
+      }
+      const double det = solve4(a, b, x);
+      for (int c = 0; c < 3; ++c) grad_[3 * t + c] = det == 0 ? 0 : x[c];
+      volume[t] = std::abs(det) / 6;
+    }
+    if (shading.normals != Normals::smooth) return;
+    point_grad_.assign(3 * m_.point_count(), 0);
+    std::vector<double> weight(m_.point_count(), 0);
+    for (size_t t = 0; t < tets; ++t)
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t v = m_.tets[4 * t + k];
+        for (int c = 0; c < 3; ++c) point_grad_[3 * v + c] += volume[t] * grad_[3 * t + c];
+        weight[v] += volume[t];
+      }
+    for (size_t v = 0; v < weight.size(); ++v)
+      for (int c = 0; c < 3; ++c) point_grad_[3 * v + c] = weight[v] > 0 ? point_grad_[3 * v + c] / weight[v] : 0;
+  }
+
+  Vec gradient(uint32_t tet, Vec q) const {
+    if (point_grad_.empty()) return {grad_[3 * tet], grad_[3 * tet + 1], grad_[3 * tet + 2]};
+    double a[4][4], b[4] = {q.x, q.y, q.z, 1}, w[4];
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t v = m_.tets[4 * tet + k];
+      a[0][k] = m_.x[v], a[1][k] = m_.y[v], a[2][k] = m_.z[v], a[3][k] = 1;
+    }
+    if (solve4(a, b, w) == 0) return {grad_[3 * tet], grad_[3 * tet + 1], grad_[3 * tet + 2]};
+    Vec g{0, 0, 0};
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t v = m_.tets[4 * tet + k];
+      g = {g.x + w[k] * point_grad_[3 * v], g.y + w[k] * point_grad_[3 * v + 1], g.z + w[k] * point_grad_[3 * v + 2]};
+    }
+    return g;
+  }
+
+  // (D, S) of the shaded colour D c + S at world point q of the tet, seen
+  // along the unit ray direction d; and the gradient opacity's factor.
+  struct Light {
+    double d = 1, s = 0, opacity = 1;
+  };
+  Light at(uint32_t tet, Vec q, Vec d) const {
+    const Vec g = gradient(tet, q);
+    const double length = std::sqrt(dot(g, g));
+    Light l;
+    l.opacity = gradient_opacity(length);
+    if (!shading_.shade) return l;
+    l.d = shading_.ambient;
+    if (!(length > 0)) return l;
+    const Vec v{-d.x, -d.y, -d.z};  // towards the eye
+    Vec n{g.x / length, g.y / length, g.z / length};
+    if (dot(n, v) < 0) n = {-n.x, -n.y, -n.z};
+    Vec light = v;
+    if (shading_.light_dir) {
+      const Vec ld{shading_.light_dir->x, shading_.light_dir->y, shading_.light_dir->z};
+      const double k = std::sqrt(dot(ld, ld));
+      light = {ld.x / k, ld.y / k, ld.z / k};
+    }
+    l.d += shading_.diffuse * std::max(0.0, dot(n, light));
+    const Vec h{light.x + v.x, light.y + v.y, light.z + v.z};
+    const double hl = std::sqrt(dot(h, h));
+    if (hl > 0 && shading_.specular > 0)
+      l.s = shading_.specular * std::pow(std::max(0.0, dot(n, h) / hl), shading_.specular_power);
+    return l;
+  }
+
+ private:
+  const TetMesh& m_;
+  const Shading& shading_;
+  std::vector<double> grad_, point_grad_;
+
+  double gradient_opacity(double g) const {
+    const auto& p = shading_.gradient_opacity;
+    if (p.empty()) return 1;
+    if (g <= p.front().magnitude) return p.front().opacity;
+    if (g >= p.back().magnitude) return p.back().opacity;
+    size_t k = 0;
+    while (p[k + 1].magnitude < g) ++k;
+    const double f = (g - p[k].magnitude) / (p[k + 1].magnitude - p[k].magnitude);
+    return (1 - f) * p[k].opacity + f * p[k + 1].opacity;
+  }
+};
+
+// One ray's shading: the reference's gradients and the ray in world space.
+struct ShadedRay {
+  const ShadingReference* shading = nullptr;  // null: unshaded
+  Vec origin{0, 0, 0}, direction{0, 0, 1};
+  Vec at(double t) const { return {origin.x + t * direction.x, origin.y + t * direction.y, origin.z + t * direction.z}; }
+};
+
+// A premultiplied contribution lit: D rgb + S a, at most a per channel.
+void light_contribution(const ShadingReference::Light& l, RayColor& c) {
+  c.r = std::min(l.d * c.r + l.s * c.a, c.a);
+  c.g = std::min(l.d * c.g + l.s * c.a, c.a);
+  c.b = std::min(l.d * c.b + l.s * c.a, c.a);
+}
+
 // The segments cut where the ray ends (t_end).
 std::vector<RaySegment> cut_at(std::vector<RaySegment> segs, double t_end) {
   std::vector<RaySegment> out;
@@ -312,10 +456,16 @@ std::vector<RaySegment> cut_at(std::vector<RaySegment> segs, double t_end) {
 // reaches max_alpha, as the walk does. `reached` gets the depth where the
 // opacity first reached depth_opacity (unchanged: never).
 RayColor composite_from(RayColor color, const std::vector<RaySegment>& segs, const RenderOptions& o,
-                        double& reached) {
-  const double inv_unit = 1 / o.unit_distance;
+                        double& reached, const ShadedRay& shade = {}) {
   for (const RaySegment& s : segs) {
     const double length = s.z_out - s.z_in;
+    // Shaded: the light at the segment's midpoint scales what the segment
+    // adds (its colour D times, plus S times its opacity); the gradient
+    // opacity scales its attenuation.
+    ShadingReference::Light light;
+    if (shade.shading) light = shade.shading->at(s.tet, shade.at(0.5 * (s.z_in + s.z_out)), shade.direction);
+    const double inv_unit = light.opacity / o.unit_distance;
+    const RayColor before = color;
     if (o.integrator == Integrator::paper) {
       ColorAttenuation f = o.transfer.at(s.s_in), b = o.transfer.at(s.s_out);
       f.a *= inv_unit;
@@ -323,6 +473,11 @@ RayColor composite_from(RayColor color, const std::vector<RaySegment>& segs, con
       integrate_paper(f, b, length, color);
     } else {
       integrate_exact(o.transfer, s.s_in, s.s_out, length, inv_unit, color);
+    }
+    if (shade.shading) {
+      RayColor added{color.r - before.r, color.g - before.g, color.b - before.b, color.a - before.a};
+      light_contribution(light, added);
+      color = {before.r + added.r, before.g + added.g, before.b + added.b, color.a};
     }
     if (o.depth_opacity && color.a >= *o.depth_opacity && std::isinf(reached)) reached = s.z_out;
     if (color.a >= o.max_alpha) break;
@@ -376,7 +531,7 @@ RayColor additive_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
 // integrated between consecutive events, and each surface composited over
 // what lies behind. Crossings count on (front, back] of a segment.
 RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& o, double lo, double hi,
-                      bool volume, double& reached) {
+                      bool volume, double& reached, const ShadedRay& shade) {
   struct Event {
     double t;
     size_t value;
@@ -386,7 +541,7 @@ RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
   double volume_depth = std::numeric_limits<double>::infinity(), surface = volume_depth;
   auto integrate_volume = [&](RaySegment piece) {
     if (!volume || !(piece.z_out > piece.z_in)) return;
-    color = composite_from(color, {piece}, o, volume_depth);
+    color = composite_from(color, {piece}, o, volume_depth, shade);
   };
   for (const RaySegment& s : segs) {
     std::vector<Event> events;
@@ -406,9 +561,12 @@ RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
       const ColorAttenuation at = o.transfer.at(se);
       const glm::dvec3 c = o.iso_color ? *o.iso_color : glm::dvec3(at.r, at.g, at.b);
       const double a = o.iso_opacity, behind = 1 - color.a;
-      color.r += behind * a * c.r;
-      color.g += behind * a * c.g;
-      color.b += behind * a * c.b;
+      RayColor lit{a * c.r, a * c.g, a * c.b, a};
+      if (shade.shading && o.shading.shade)
+        light_contribution(shade.shading->at(s.tet, shade.at(e.t), shade.direction), lit);
+      color.r += behind * lit.r;
+      color.g += behind * lit.g;
+      color.b += behind * lit.b;
       color.a += behind * a;
       if (std::isinf(surface)) surface = e.t;
       if (color.a >= o.max_alpha) {
@@ -427,12 +585,12 @@ RayColor surfaces_ray(const std::vector<RaySegment>& segs, const RenderOptions& 
 // (not through the walk's ray modes). `reached`: the depth output.
 RayColor integrate_ray(const std::vector<RaySegment>& all, const RenderOptions& o, double lo, double hi,
                        double t_end = std::numeric_limits<double>::infinity(),
-                       double* reached = nullptr) {
+                       double* reached = nullptr, const ShadedRay& shade = {}) {
   double depth = std::numeric_limits<double>::infinity();
   const std::vector<RaySegment> segs = cut_at(all, t_end);
   RayColor color;
   if (o.blend == BlendMode::isosurface || (o.blend == BlendMode::composite && !o.iso_values.empty())) {
-    color = surfaces_ray(segs, o, lo, hi, o.blend == BlendMode::composite, depth);
+    color = surfaces_ray(segs, o, lo, hi, o.blend == BlendMode::composite, depth, shade);
     if (reached) *reached = depth;
     return color;
   }
@@ -441,7 +599,7 @@ RayColor integrate_ray(const std::vector<RaySegment>& all, const RenderOptions& 
   };
   switch (o.blend) {
     case BlendMode::composite:
-    case BlendMode::isosurface: color = composite_from({}, segs, o, depth); break;
+    case BlendMode::isosurface: color = composite_from({}, segs, o, depth, shade); break;
     case BlendMode::additive: color = additive_ray(segs, o, depth); break;
     case BlendMode::maximum:
     case BlendMode::minimum: {
@@ -483,6 +641,7 @@ void store_pixel(const RayColor& c, const glm::dvec4& bg, float* px) {
 }  // namespace
 
 void reference_pixel(const BruteForce& bf, const RenderOptions& o, double px, double py, float* rgba) {
+  if (o.shading.active()) throw Error("reference_pixel: shading needs the mesh: use reference_render");
   store_pixel(integrate_ray(bf.segments(px, py), o, bf.scalar_lo(), bf.scalar_hi()), o.background, rgba);
 }
 
@@ -491,6 +650,8 @@ ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) 
   double lo = pm.scalar_min, hi = pm.scalar_max;
   if (o.scalar_range) std::tie(lo, hi) = *o.scalar_range;
   BruteForce bf(pm, frame, lo, hi);
+  std::optional<ShadingReference> shading;
+  if (o.shading.active()) shading.emplace(pm, o.shading);
   const int w = frame.width, h = frame.height;
   ReferenceImage out;
   out.image.width = w;
@@ -509,7 +670,12 @@ ReferenceImage reference_render(const PreparedMesh& pm, const RenderOptions& o) 
       if (!o.depth_limit.empty() && o.depth_limit[p] >= 0 && o.depth_limit[p] < 1)
         t_end = frame.ray_t(X, Y, frame.z_of_window_depth(X, Y, o.depth_limit[p]));
       double reached;
-      store_pixel(integrate_ray(segs, o, lo, hi, t_end, &reached), o.background, &out.image.rgba[4 * p]);
+      ShadedRay shade;
+      if (shading) {
+        const WorldRay ray = frame.ray(X, Y);
+        shade = {&*shading, {ray.origin.x, ray.origin.y, ray.origin.z}, {ray.direction.x, ray.direction.y, ray.direction.z}};
+      }
+      store_pixel(integrate_ray(segs, o, lo, hi, t_end, &reached, shade), o.background, &out.image.rgba[4 * p]);
       if (o.depth_opacity && std::isfinite(reached))
         out.depth[p] = float(std::clamp(frame.window_depth(X, Y, frame.screen_z(X, Y, reached)), 0.0, 1.0));
     }

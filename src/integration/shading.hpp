@@ -1,0 +1,95 @@
+#pragma once
+// A frame's shading (tetcast/shading.hpp) as the ray modes use it: the
+// gradients of the scalar (per tet, or per point for smooth normals), and
+// Blinn-Phong at a point of a ray.
+//
+// Per segment the gradient is constant (flat normals) or taken at the
+// segment's midpoint (smooth), so the shaded emission D c + S, with
+// D = ambient + diffuse max(n.l, 0) and S = specular max(n.h, 0)^p, is
+// constant along it; both integrators are linear in the emitted colour,
+// so the shaded segment adds D (its colour) + S (its opacity) where the
+// unshaded one added its colour (docs/design.md, "Shading").
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "integration/integrator.hpp"
+#include "tetcast/mesh.hpp"
+#include "tetcast/shading.hpp"
+
+namespace tetcast {
+
+// A ray in world space: origin + t direction (unit), t the world distance.
+struct RayLine {
+  glm::dvec3 origin{0}, direction{0, 0, 1};
+  glm::dvec3 at(double t) const { return origin + t * direction; }
+};
+
+// The light's factors at one point: the shaded colour is diffuse_factor
+// times the colour plus specular_term (white light); the volume's
+// attenuation there is multiplied by opacity_scale.
+struct PointLight {
+  double diffuse_factor = 1, specular_term = 0, opacity_scale = 1;
+};
+
+// The gradient of the scalar that is linear over the tet of points
+// p[0..3] with values s[0..3]; zero for a flat tet.
+glm::dvec3 linear_tet_gradient(const glm::dvec3 p[4], const double s[4]);
+
+// The tets' gradients (world units, data units of the scalar), and the
+// points' for smooth normals, made once per frame.
+class ShadingFrame {
+ public:
+  // `scalars`: one per point of `mesh` (point data only: cell data has no
+  // gradient). Throws Error for bad settings.
+  ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading);
+
+  const Shading& settings() const { return shading_; }
+  // The gradient at `point` of tet `tet` (flat: the tet's own).
+  glm::dvec3 gradient(uint32_t tet, const glm::dvec3& point) const;
+  // The light at `point` of `tet` seen along `direction` (the ray's).
+  PointLight light(uint32_t tet, const glm::dvec3& point, const glm::dvec3& direction) const;
+  uint64_t bytes() const { return 8 * (tet_grad_.size() + point_grad_.size()); }
+
+ private:
+  const TetMesh& mesh_;
+  Shading shading_;
+  glm::dvec3 light_dir_{0};  // unit; zero: the headlight
+  std::vector<double> tet_grad_;    // 3 per tet
+  std::vector<double> point_grad_;  // 3 per point; smooth normals only
+  glm::dvec3 tet_gradient(uint32_t tet) const {
+    return {tet_grad_[3 * tet], tet_grad_[3 * tet + 1], tet_grad_[3 * tet + 2]};
+  }
+  glm::dvec3 interpolated_gradient(uint32_t tet, const glm::dvec3& point) const;
+};
+
+// Blinn-Phong of a gradient g seen along `direction` (unit, from the eye),
+// two-sided (the normal turned to face the viewer), with `light_dir`
+// (unit, towards the light; zero: the headlight, -direction). A zero
+// gradient has no normal: only the ambient term.
+PointLight blinn_phong(const Shading& shading, const glm::dvec3& g, const glm::dvec3& direction,
+                       const glm::dvec3& light_dir);
+
+// vtkVolumeProperty's gradient opacity at magnitude g; 1 when empty.
+double gradient_opacity_at(std::span<const GradientOpacityPoint> points, double g);
+
+// A premultiplied contribution `added` (the segment's, or a surface's
+// colour) shaded: D rgb + S a, each channel at most its opacity (with
+// specular light or ambient + diffuse above 1 the shaded colour could pass
+// it, and a premultiplied colour above its opacity is no colour).
+inline void shade_contribution(const PointLight& l, RayColor& added) {
+  auto channel = [&](double c) {
+    const double v = l.diffuse_factor * c + l.specular_term * added.a;
+    return v > added.a ? added.a : v;
+  };
+  added.r = channel(added.r);
+  added.g = channel(added.g);
+  added.b = channel(added.b);
+}
+
+// Throws Error naming what is wrong with `shading`.
+void check_shading(const Shading& shading);
+
+}  // namespace tetcast
