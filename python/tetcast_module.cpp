@@ -735,6 +735,29 @@ void set_scene_camera(const py::dict& c, Camera& camera, const Bounds& b) {
   camera.scene = s;
 }
 
+// The shading keywords, checked by tetcast/__init__.py for their types:
+// shade, ambient, diffuse, specular, specular_power, light_dir (or None),
+// normals, gradient_opacity (a list of (magnitude, opacity) pairs).
+Shading shading_of(const py::dict& d) {
+  Shading s;
+  s.shade = d["shade"].cast<bool>();
+  s.ambient = d["ambient"].cast<double>();
+  s.diffuse = d["diffuse"].cast<double>();
+  s.specular = d["specular"].cast<double>();
+  s.specular_power = d["specular_power"].cast<double>();
+  if (!d["light_dir"].is_none()) {
+    const auto l = d["light_dir"].cast<std::array<double, 3>>();
+    s.light_dir = glm::dvec3(l[0], l[1], l[2]);
+  }
+  const std::string normals = d["normals"].cast<std::string>();
+  const std::optional<Normals> n = parse_normals(normals);
+  if (!n) throw py::value_error("normals: '" + normals + "' is not 'flat' or 'smooth'");
+  s.normals = *n;
+  for (const auto& p : d["gradient_opacity"].cast<std::vector<std::pair<double, double>>>())
+    s.gradient_opacity.push_back({p.first, p.second});
+  return s;
+}
+
 py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::optional<std::array<double, 3>> up,
                       double zoom, int width, int height, const py::object& tf, const std::string& integrator,
                       std::optional<std::pair<double, double>> scalar_range, double unit_distance, double max_alpha,
@@ -742,8 +765,9 @@ py::tuple render_mesh(const MeshHandle& h, std::array<double, 3> view_dir, std::
                       const std::string& colormap, const py::dict& camera, const py::object& depth_limit,
                       std::optional<double> depth_opacity, const std::string& blend,
                       const std::vector<double>& iso, std::optional<std::array<double, 3>> iso_color,
-                      double iso_opacity) {
+                      double iso_opacity, const py::dict& shading) {
   RenderOptions o;
+  o.shading = shading_of(shading);
   if (!camera.empty()) set_scene_camera(camera, o.camera, mesh_info(*h.prepared).bounds);
   std::vector<float> limit;
   if (!depth_limit.is_none()) {
@@ -910,7 +934,7 @@ PYBIND11_MODULE(_tetcast, m) {
         py::arg("width"), py::arg("height"), py::arg("tf"), py::arg("integrator"), py::arg("scalar_range"),
         py::arg("unit_distance"), py::arg("max_alpha"), py::arg("background"), py::arg("threads"), py::arg("isa"),
         py::arg("colormap"), py::arg("camera"), py::arg("depth_limit"), py::arg("depth_opacity"),
-        py::arg("blend"), py::arg("iso"), py::arg("iso_color"), py::arg("iso_opacity"));
+        py::arg("blend"), py::arg("iso"), py::arg("iso_color"), py::arg("iso_opacity"), py::arg("shading"));
   m.def("save", &save_image, py::arg("image"), py::arg("path"));
   m.def("png_bytes", &png_bytes, py::arg("image"));
   m.def("isa_supported", [](const std::string& name) { return isa_supported(parse_isa(name)); });

@@ -264,3 +264,68 @@ def test_isosurface_of_a_linear_field_is_its_plane(box):
     assert np.allclose(img.depth[inside], 0.5 * (front[inside] + back[inside]), atol=1e-4)
     with pytest.raises(Exception, match="iso"):
         tetcast.render(mesh, size=16, blend="isosurface")
+
+
+def _blinn_phong(n, view, light, ambient, diffuse, specular, power):
+    """The lit white of a surface with normal n seen along view (numpy,
+    written out here): two-sided, white light."""
+    to_eye = -view / np.linalg.norm(view)
+    n = n / np.linalg.norm(n)
+    if n @ to_eye < 0:
+        n = -n
+    to_light = to_eye if light is None else np.asarray(light, float) / np.linalg.norm(light)
+    h = to_light + to_eye
+    h = h / np.linalg.norm(h)
+    return ambient + diffuse * max(n @ to_light, 0.0) + specular * max(n @ h, 0.0) ** power
+
+
+@pytest.mark.parametrize("normals", ["flat", "smooth"])
+def test_shaded_isosurface_of_a_linear_field_is_lit_by_its_gradient(box, normals):
+    """s = a.x on the box with its inner points moved at random: every
+    tet's gradient is a, which numpy's least squares over all points finds
+    again; the white opaque isosurface is then lit, in every pixel, as
+    Blinn-Phong says for the normal a (flat and smooth normals alike)."""
+    points, hexes, _ = box
+    rng = np.random.default_rng(7)
+    inner = np.all((points > 1e-9) & (points < points.max(axis=0) - 1e-9), axis=1)
+    moved = points.copy()
+    moved[inner] += rng.uniform(-0.02, 0.02, size=(inner.sum(), 3))
+    a = np.array([0.8, -0.5, 0.3])
+    s = moved @ a + 0.1
+    gradient = np.linalg.lstsq(np.c_[moved, np.ones(len(moved))], s, rcond=None)[0][:3]
+    mesh = tetcast.Mesh(moved, hexes, cell_types=12, point_data={"s": s})
+    view = np.array([1.0, 0.4, -0.3])
+    light = (0.2, -1.0, 0.5)
+    img = np.asarray(tetcast.render(mesh, view_dir=tuple(view), size=48, blend="isosurface", iso=[0.3],
+                                    iso_colors=(1, 1, 1), shade=True, ambient=0.1, diffuse=0.6, specular=0.3,
+                                    specular_power=12, light_dir=light, normals=normals))
+    covered = img[..., 3] > 0.999
+    assert covered.sum() > 300
+    expected = min(_blinn_phong(gradient, view, light, 0.1, 0.6, 0.3, 12), 1.0)
+    assert np.allclose(img[covered][:, 0], expected, atol=1e-5)
+    headlight = np.asarray(tetcast.render(mesh, view_dir=tuple(view), size=48, blend="isosurface", iso=[0.3],
+                                          iso_colors=(1, 1, 1), shade=True, normals=normals))
+    assert np.allclose(headlight[covered][:, 0], _blinn_phong(gradient, view, None, 0, 1, 0, 10), atol=1e-5)
+
+
+def test_shading_keywords_are_checked(box):
+    points, hexes, scalar = box
+    mesh = tetcast.Mesh(points, hexes, cell_types=12, point_data={"s": scalar})
+    plain = np.asarray(tetcast.render(mesh, size=24))
+    assert np.array_equal(plain, np.asarray(tetcast.render(mesh, size=24, shade=False, specular=0.5)))
+    shaded = np.asarray(tetcast.render(mesh, size=24, shade=True, normals="smooth",
+                                       gradient_opacity=[(0, 1), (5, 0.2)]))
+    assert np.abs(shaded - plain).max() > 0.01
+    with pytest.raises(ValueError, match="normals"):
+        tetcast.render(mesh, size=16, shade=True, normals="phong")
+    with pytest.raises(TypeError, match="shade"):
+        tetcast.render(mesh, size=16, shade="yes")
+    with pytest.raises(Exception, match="specular"):
+        tetcast.render(mesh, size=16, shade=True, specular=-1)
+    with pytest.raises(ValueError, match="gradient_opacity"):
+        tetcast.render(mesh, size=16, gradient_opacity=[(1, 2, 3)])
+    with pytest.raises(Exception, match="composite or isosurface"):
+        tetcast.render(mesh, size=16, shade=True, blend="maximum")
+    with pytest.raises(TypeError, match="positional"):  # the shading keywords are keyword-only
+        tetcast.render(mesh, (1, 0, 0), None, 1, 16, None, "exact", None, 0, "auto", None, None, 0.995, None,
+                       None, None, None, 30, None, None, None, None, None, None, "composite", None, None, 1.0, True)

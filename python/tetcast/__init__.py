@@ -429,7 +429,9 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
            projection_matrix: Any = None, depth_limit: Any = None,
            depth_opacity: Optional[float] = None, blend: str = "composite",
            iso: Optional[Sequence[float]] = None, iso_colors: Optional[Sequence[float]] = None,
-           iso_opacity: float = 1.0) -> Image:
+           iso_opacity: float = 1.0, *, shade: bool = False, ambient: float = 0.0, diffuse: float = 1.0,
+           specular: float = 0.0, specular_power: float = 10.0, light_dir: Optional[Sequence[float]] = None,
+           normals: str = "flat", gradient_opacity: Optional[Sequence[Sequence[float]]] = None) -> Image:
     """Renders one view of ``mesh``; the GIL is released meanwhile.
 
     By default an orthographic view fitted to the mesh: view_dir, up, zoom.
@@ -462,7 +464,19 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
     (data units) whose isosurfaces are drawn exactly during the walk, with
     the volume (composite) or alone; coloured by tf at each value or all by
     iso_colors (R, G, B in [0, 1]), with opacity iso_opacity; the output
-    depth is then the first surface's. unit_distance: attenuation is per this distance (None:
+    depth is then the first surface's. shade (keyword only, as the
+    shading keywords after it): light the volume and the isosurfaces,
+    Blinn-Phong with white light, ambient + diffuse max(n.l, 0) times the
+    colour plus specular max(n.h, 0)^specular_power (defaults
+    vtkVolumeProperty's: 0, 1, 0, 10), the normal the scalar's gradient
+    turned to face the viewer; light_dir: the world direction towards the
+    light (None: a headlight); normals: "flat" (each tet's gradient) or
+    "smooth" (the points' volume-weighted mean gradients, interpolated);
+    gradient_opacity: (magnitude, opacity) pairs, magnitudes ascending in
+    data units per world unit, a piecewise-linear function that multiplies
+    the volume's attenuation (vtkVolumeProperty's gradient opacity), with
+    or without shade. Composite and isosurface blends, point data only.
+    unit_distance: attenuation is per this distance (None:
     ParaView's default for the mesh, the bounding-box diagonal over the
     cube root of the cell count).
     threads: 0 for all cores. isa: "auto", "scalar", "sse4", "avx2",
@@ -504,8 +518,29 @@ def render(mesh: Mesh, view_dir: Sequence[float] = (-1, -1, -1), up: Optional[Se
         0.0 if unit_distance is None else _positive(unit_distance, "unit_distance"),
         max_alpha, bg, threads, isa, "" if colormap is None else str(colormap),
         camera, depth_limit, depth_opacity, str(blend), _iso_values(iso),
-        None if iso_colors is None else _color3(iso_colors, "iso_colors"), _unit_interval(iso_opacity, "iso_opacity"))
+        None if iso_colors is None else _color3(iso_colors, "iso_colors"), _unit_interval(iso_opacity, "iso_opacity"),
+        _shading(shade, ambient, diffuse, specular, specular_power, light_dir, normals, gradient_opacity))
     return Image(pixels, stats, call_seconds, depth)
+
+
+def _shading(shade: Any, ambient: Any, diffuse: Any, specular: Any, specular_power: Any, light_dir: Any,
+             normals: Any, gradient_opacity: Any) -> Dict[str, Any]:
+    """The shading keywords, checked, for _core.render (which checks the ranges)."""
+    if not isinstance(shade, (bool, np.bool_)):
+        raise TypeError(f"shade: expected True or False, got {shade!r}")
+    pairs = []
+    if gradient_opacity is not None:
+        for p in gradient_opacity:
+            pair = tuple(float(v) for v in p)
+            if len(pair) != 2:
+                raise ValueError(f"gradient_opacity: expected (magnitude, opacity) pairs, got {p!r}")
+            pairs.append(pair)
+        if not pairs:
+            raise ValueError("gradient_opacity: expected at least one (magnitude, opacity) pair")
+    return {"shade": bool(shade), "ambient": float(ambient), "diffuse": float(diffuse),
+            "specular": float(specular), "specular_power": float(specular_power),
+            "light_dir": None if light_dir is None else _vector3(light_dir, "light_dir"),
+            "normals": str(normals), "gradient_opacity": pairs}
 
 
 def _iso_values(iso: Any) -> list:

@@ -78,7 +78,9 @@ def render(mesh: Mesh, view_dir: Sequence[float] = ..., up: Optional[Sequence[fl
            view_matrix: Optional[npt.ArrayLike] = ..., projection_matrix: Optional[npt.ArrayLike] = ...,
            depth_limit: Optional[npt.ArrayLike] = ..., depth_opacity: Optional[float] = ...,
            blend: str = ..., iso: Optional[Sequence[float]] = ..., iso_colors: Optional[Sequence[float]] = ...,
-           iso_opacity: float = ...) -> Image: ...
+           iso_opacity: float = ..., *, shade: bool = ..., ambient: float = ..., diffuse: float = ...,
+           specular: float = ..., specular_power: float = ..., light_dir: Optional[Sequence[float]] = ...,
+           normals: str = ..., gradient_opacity: Optional[Sequence[Sequence[float]]] = ...) -> Image: ...
 def orbit(mesh: Mesh, frames: int = ..., view_dir: Sequence[float] = ..., up: Optional[Sequence[float]] = ...,
           **render_options: Any) -> Iterator[Image]: ...
 def animate(mesh: Mesh, steps: Optional[Iterable[int]] = ..., range_per_step: bool = ...,
