@@ -36,8 +36,8 @@ if(TETCAST_BUILD_TESTS)
   set_tests_properties(paraview_client_server PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
                        RESOURCE_LOCK x_display)
   # Against ParaView's own views: vector components, the opacity convention
-  # of its Volume (Projected tetra), image data and rectilinear grids.
-  foreach(check vectors opacity structured)
+  # of its Volume (Projected tetra), the Shade checkbox, image data and rectilinear grids.
+  foreach(check vectors opacity shade structured)
     add_test(NAME paraview_pvbatch_${check}
       COMMAND bash ${PROJECT_SOURCE_DIR}/vtk/tests/xvfb_retry.sh pvbatch
               ${CMAKE_CURRENT_SOURCE_DIR}/tests/pvbatch_fidelity.py ${TETCAST_PARAVIEW_PLUGIN_FILE}

@@ -63,6 +63,11 @@ if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
     set_tests_properties(vtk_mapper_blend_modes PROPERTIES
       ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
     # Interactive frames at reduced resolution, still ones at full.
+    # ShadeOn against VTK's GPU ray caster with ShadeOn on a resampled copy.
+    add_test(NAME vtk_mapper_shading_vs_gpu
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/shading_vs_gpu.py)
+    set_tests_properties(vtk_mapper_shading_vs_gpu PROPERTIES
+      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display SKIP_RETURN_CODE 77)
     add_test(NAME vtk_mapper_interactive_frames
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/interactive_frames.py)
     set_tests_properties(vtk_mapper_interactive_frames PROPERTIES

@@ -56,6 +56,64 @@
         map), emission summed without occlusion (additive), or the
         volume property's isosurface values, opaque (isosurface).</Documentation>
       </IntVectorProperty>
+      <!-- Shading: "Shade" is the name of ParaView's image Volume
+           representation's checkbox; the coefficients keep tetcast names,
+           as the surface representations' Ambient, Diffuse, Specular and
+           SpecularPower already take those in the outer proxy. Defaults
+           are vtkVolumeProperty's. -->
+      <IntVectorProperty command="SetShade"
+                         default_values="0"
+                         name="Shade"
+                         label="Shade"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>Light the volume (and the isosurfaces): Blinn-Phong
+        with the renderer's headlight (or its first scene light), normals
+        from the gradient of the scalar. Point data only: cell data is drawn
+        unshaded.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty command="SetAmbient"
+                            default_values="0"
+                            name="TetcastAmbient"
+                            label="Ambient"
+                            number_of_elements="1">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Ambient coefficient of the shading.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty command="SetDiffuse"
+                            default_values="1"
+                            name="TetcastDiffuse"
+                            label="Diffuse"
+                            number_of_elements="1">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Diffuse coefficient of the shading.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty command="SetSpecular"
+                            default_values="0"
+                            name="TetcastSpecular"
+                            label="Specular"
+                            number_of_elements="1">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Specular coefficient of the shading.</Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty command="SetSpecularPower"
+                            default_values="10"
+                            name="TetcastSpecularPower"
+                            label="Specular Power"
+                            number_of_elements="1">
+        <DoubleRangeDomain name="range" min="0" max="128" />
+        <Documentation>Specular exponent of the shading.</Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty command="SetSmoothNormals"
+                         default_values="1"
+                         name="TetcastSmoothNormals"
+                         label="Smooth Normals"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>Normals of the shading: the points' volume-weighted
+        mean gradients interpolated in each tet (on), or each tet's own
+        gradient (off).</Documentation>
+      </IntVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"
                          name="TetcastThreads"
@@ -89,6 +147,12 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="Shade" />
+            <Property name="TetcastAmbient" />
+            <Property name="TetcastDiffuse" />
+            <Property name="TetcastSpecular" />
+            <Property name="TetcastSpecularPower" />
+            <Property name="TetcastSmoothNormals" panel_visibility="advanced" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
@@ -123,6 +187,12 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="Shade" />
+            <Property name="TetcastAmbient" />
+            <Property name="TetcastDiffuse" />
+            <Property name="TetcastSpecular" />
+            <Property name="TetcastSpecularPower" />
+            <Property name="TetcastSmoothNormals" panel_visibility="advanced" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
@@ -157,6 +227,12 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="Shade" />
+            <Property name="TetcastAmbient" />
+            <Property name="TetcastDiffuse" />
+            <Property name="TetcastSpecular" />
+            <Property name="TetcastSpecularPower" />
+            <Property name="TetcastSmoothNormals" panel_visibility="advanced" />
             <Property name="TetcastThreads" panel_visibility="advanced" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"

@@ -16,6 +16,10 @@ CHECK is one of:
   tetra, ParaView's default unstructured-grid mapper) and as "tetcast
   volume": >= 30 dB PSNR. The tetcast panel shows the unit distance
   (TetcastScalarOpacityUnitDistance, the same value as the Volume's).
+* shade: the representation's "Shade" checkbox (and its Ambient,
+  TetcastAmbient) reaches the mapper: a curvilinear grid shaded differs
+  from the unshaded view (< 30 dB) and is not blank, and unchecking it
+  gives the unshaded image again.
 * structured: hydrogen.vti (vtkImageData) and cth.vtr (vtkRectilinearGrid)
   offer "tetcast volume", and it renders them (not blank).
 
@@ -181,6 +185,29 @@ def check_opacity():
     return failed
 
 
+def check_shade():
+    reader = OpenDataFile(need(os.path.join(data_dir, "samples/StructuredGrid.vts")))
+    reader.UpdatePipeline()
+    view = new_view()
+    display = at_defaults(view, reader, "Density", "POINTS", "tetcast volume")
+    if display.GetProperty("Shade") is None:
+        print("the tetcast representation has no Shade property  FAILED")
+        Delete(view)
+        return True
+    plain = shot(view, "shade_off")
+    display.Shade = 1
+    display.TetcastAmbient = 0.2
+    shaded = shot(view, "shade_on")
+    display.Shade = 0
+    again = shot(view, "shade_off_again")
+    difference, same = psnr(plain, shaded), psnr(plain, again)
+    ok = difference < 30 and shaded.mean() > 0.01 and same >= 60
+    print("StructuredGrid.vts as tetcast volume, Shade on against off: PSNR %.1f dB (< 30), mean RGB %.3f and %.3f; "
+          "off again: %.1f dB (>= 60)%s" % (difference, shaded.mean(), plain.mean(), same, "" if ok else "  FAILED"))
+    Delete(view)
+    return not ok
+
+
 def check_structured():
     failed = False
     for name, array, association in (("hydrogen.vti", "probability_density", "POINTS"), ("cth.vtr", "Pressure", "CELLS")):
@@ -208,4 +235,5 @@ def check_structured():
     return failed
 
 
-sys.exit(1 if {"vectors": check_vectors, "opacity": check_opacity, "structured": check_structured}[check]() else 0)
+sys.exit(1 if {"vectors": check_vectors, "opacity": check_opacity, "shade": check_shade,
+                  "structured": check_structured}[check]() else 0)

@@ -17,6 +17,8 @@
 #include <vtkDataArray.h>
 #include <vtkDataSet.h>
 #include <vtkInformation.h>
+#include <vtkLight.h>
+#include <vtkLightCollection.h>
 #include <vtkMath.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
@@ -43,6 +45,8 @@
 #include <vtkVolumeMapper.h>
 #include <vtkVolumeProperty.h>
 #include <vtk_glew.h>
+
+#include <glm/geometric.hpp>
 #include <vtkAutoInit.h>
 
 // The text of Refuse() needs a font renderer, whoever links the module.
@@ -54,6 +58,61 @@ VTK_MODULE_INIT(vtkRenderingFreeType);
 #include "vtk_to_cells.hpp"
 
 namespace {
+
+// The volume property's gradient opacity, when it has one that is not
+// disabled: its nodes (vtkPiecewiseFunction's midpoint and sharpness are
+// taken as linear).
+std::vector<tetcast::GradientOpacityPoint> gradient_opacity(vtkVolumeProperty* property)
+{
+  std::vector<tetcast::GradientOpacityPoint> points;
+  if (!property->HasGradientOpacity(0) || property->GetDisableGradientOpacity(0))
+  {
+    return points;
+  }
+  vtkPiecewiseFunction* f = property->GetGradientOpacity(0);
+  for (int k = 0; k < f->GetSize(); ++k)
+  {
+    double node[4];
+    f->GetNodeValue(k, node);
+    points.push_back({ node[0], node[1] });
+  }
+  return points;
+}
+
+// The direction towards the renderer's first switched-on light when it is
+// a scene light, in the volume's data coordinates (what tetcast calls the
+// world: the volume's matrix is part of the view); a headlight or camera
+// light follows the view: the headlight, none.
+std::optional<glm::dvec3> scene_light_direction(vtkRenderer* ren, vtkVolume* vol)
+{
+  vtkLightCollection* lights = ren->GetLights();
+  lights->InitTraversal();
+  for (vtkLight* light = lights->GetNextItem(); light; light = lights->GetNextItem())
+  {
+    if (!light->GetSwitch())
+    {
+      continue;
+    }
+    if (!light->LightTypeIsSceneLight())
+    {
+      return std::nullopt;
+    }
+    double p[3], f[3];
+    light->GetPosition(p);
+    light->GetFocalPoint(f);
+    vtkNew<vtkMatrix4x4> to_data;
+    vtkMatrix4x4::Invert(vol->GetMatrix(), to_data);
+    double world[4] = { p[0] - f[0], p[1] - f[1], p[2] - f[2], 0 }, data[4];
+    to_data->MultiplyPoint(world, data);
+    const glm::dvec3 d(data[0], data[1], data[2]);
+    if (glm::length(d) > 0)
+    {
+      return d;
+    }
+    return std::nullopt;
+  }
+  return std::nullopt;
+}
 
 // The blend mode for vtkVolumeMapper's numbering of BlendMode (a superset
 // of vtkUnstructuredGridVolumeMapper's COMPOSITE_BLEND and
@@ -221,6 +280,7 @@ public:
   std::vector<float> Depth;  // rows from the top
   vtkNew<vtkTextActor> Message;  // why nothing is drawn, shown in the viewport
   std::string LastRefusal;       // logged once, not at every frame
+  bool WarnedCellShading = false;  // cell data with ShadeOn: warned once
   vtkTextureObject* Texture = nullptr;
   std::unique_ptr<vtkOpenGLQuadHelper> Quad;
 
@@ -827,6 +887,34 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       options.iso_values.push_back(values->GetValue(k));
   }
 
+  if (property->GetShade(0) && (options.blend == tetcast::BlendMode::composite ||
+                                  options.blend == tetcast::BlendMode::isosurface))
+  {
+    if (in.Key.scalars.cell)
+    {
+      if (!in.WarnedCellShading)
+      {
+        vtkWarningMacro("shading needs point data: cell data, constant in each cell, has no gradient; drawn unshaded");
+        in.WarnedCellShading = true;
+      }
+    }
+    else
+    {
+      tetcast::Shading& s = options.shading;
+      s.shade = true;
+      s.ambient = property->GetAmbient(0);
+      s.diffuse = property->GetDiffuse(0);
+      s.specular = property->GetSpecular(0);
+      s.specular_power = property->GetSpecularPower(0);
+      s.light_dir = scene_light_direction(ren, vol);
+      s.normals = this->SmoothNormals ? tetcast::Normals::smooth : tetcast::Normals::flat;
+    }
+  }
+  if (!in.Key.scalars.cell && options.blend == tetcast::BlendMode::composite)
+  {
+    options.shading.gradient_opacity = gradient_opacity(property);
+  }
+
   // Reading the depth buffer waits for the drawing before it to finish
   // (0.15 s a frame in pvbatch on a software OpenGL): done only when the
   // renderer has opaque geometry to intermix.
@@ -970,6 +1058,7 @@ void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "IntermixIntersectingGeometry: " << this->IntermixIntersectingGeometry << "\n";
   os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
+  os << indent << "SmoothNormals: " << this->SmoothNormals << "\n";
   os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "AutoAdjustImageSampleDistance: " << this->AutoAdjustImageSampleDistance << "\n";

@@ -25,7 +25,14 @@
  * values, opaque, in the colour function's colours); any other is refused
  * with a message in the view.
  *
- * Gradient opacity and shading are not applied. Multi-component arrays
+ * The volume property's shading is honoured (ShadeOn, Ambient, Diffuse,
+ * Specular, SpecularPower, and its gradient opacity function when one is
+ * set and not disabled): tetcast's Blinn-Phong with white light of
+ * intensity 1 from the renderer's first switched-on light when that is a
+ * scene light (its direction from the focal point to the position), else
+ * a headlight; normals smooth (SmoothNormals, default on, closest to the
+ * GPU mapper's central differences) or flat. Cell data has no gradient:
+ * it is drawn unshaded, with a warning. Multi-component arrays
  * are rendered as VTK maps them through the colour transfer function: by
  * its VectorMode (magnitude or component) and VectorComponent, which is
  * what ParaView's colour map sets; SetVectorMode overrides it.
@@ -172,6 +179,17 @@ public:
   void SetInputData(vtkUnstructuredGridBase* input) override;
   ///@}
 
+  ///@{
+  /**
+   * Normals of the shading (the volume property's ShadeOn): smooth, the
+   * points' volume-weighted mean gradients interpolated in each tet (1, the
+   * default), or flat, each tet's own gradient (0).
+   */
+  vtkSetMacro(SmoothNormals, vtkTypeBool);
+  vtkGetMacro(SmoothNormals, vtkTypeBool);
+  vtkBooleanMacro(SmoothNormals, vtkTypeBool);
+  ///@}
+
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   void ReleaseGraphicsResources(vtkWindow* window) override;
 
@@ -191,6 +209,7 @@ protected:
   int NumberOfThreads = 0;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
+  vtkTypeBool SmoothNormals = 1;
   int VectorMode = COLOR_FUNCTION;
   int VectorComponent = 0;
   double TransferFunctionTolerance = 2.0 / 255;

@@ -4,6 +4,7 @@
 #include <vtkInformation.h>
 #include <vtkObjectFactory.h>
 #include <vtkTetcastVolumeMapper.h>
+#include <vtkVolumeProperty.h>
 
 namespace {
 const char* kMapperName = "tetcast";
@@ -63,6 +64,42 @@ void vtkTetcastVolumeRepresentation::SetNumberOfThreads(int threads)
 int vtkTetcastVolumeRepresentation::GetNumberOfThreads()
 {
   return this->TetcastMapper->GetNumberOfThreads();
+}
+
+void vtkTetcastVolumeRepresentation::SetShade(bool on)
+{
+  this->Property->SetShade(on ? 1 : 0);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetAmbient(double value)
+{
+  this->Property->SetAmbient(value);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetDiffuse(double value)
+{
+  this->Property->SetDiffuse(value);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetSpecular(double value)
+{
+  this->Property->SetSpecular(value);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetSpecularPower(double value)
+{
+  this->Property->SetSpecularPower(value);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetSmoothNormals(bool on)
+{
+  this->TetcastMapper->SetSmoothNormals(on ? 1 : 0);
+  this->MarkModified();
 }
 
 int vtkTetcastVolumeRepresentation::FillInputPortInformation(int, vtkInformation* info)

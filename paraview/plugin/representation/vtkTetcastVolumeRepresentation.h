@@ -60,6 +60,21 @@ public:
   int GetNumberOfThreads();
   ///@}
 
+  ///@{
+  /**
+   * Lighting, as ParaView's image Volume representation offers it: forwarded
+   * to the volume property (Shade, Ambient, Diffuse, Specular,
+   * SpecularPower), which vtkTetcastVolumeMapper honours; and the mapper's
+   * normals, smooth (1, the default) or flat (0).
+   */
+  void SetShade(bool on);
+  void SetAmbient(double value);
+  void SetDiffuse(double value);
+  void SetSpecular(double value);
+  void SetSpecularPower(double value);
+  void SetSmoothNormals(bool on);
+  ///@}
+
 protected:
   vtkTetcastVolumeRepresentation();
   ~vtkTetcastVolumeRepresentation() override;
