@@ -2,6 +2,8 @@
 // all, with the packet kernels and with the scalar path; the time of each
 // stage as counters (milliseconds per frame). BM_frame makes every frame's
 // arrays afresh, as a single render does.
+#include <chrono>
+
 #include "bench_common.hpp"
 
 namespace tetcast::bench {
@@ -94,6 +96,42 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
   }
 }
 
+// Shading's cost, one thread: every iteration renders the unshaded frame
+// (packet kernels and scalar path) and the shaded one (flat and smooth
+// normals, headlight, VTK's default coefficients; shaded frames run on the
+// scalar path), in turn, so drift of the host slows all alike. Counters:
+// each frame's milliseconds.
+void BM_frame_shading(benchmark::State& state, const std::string& name) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  struct Variant {
+    const char* name;
+    Isa isa;
+    bool shade;
+    Normals normals;
+  };
+  const Variant variants[] = {{"composite_packets_ms", Isa::automatic, false, Normals::flat},
+                              {"composite_scalar_ms", Isa::scalar, false, Normals::flat},
+                              {"shade_flat_ms", Isa::automatic, true, Normals::flat},
+                              {"shade_smooth_ms", Isa::automatic, true, Normals::smooth}};
+  double seconds[4] = {};
+  FrameBuffers buffers;
+  for (auto _ : state)
+    for (int v = 0; v < 4; ++v) {
+      RenderOptions opt = view_options(kImageSize, 1);
+      opt.isa = variants[v].isa;
+      opt.shading.shade = variants[v].shade;
+      opt.shading.normals = variants[v].normals;
+      const auto start = std::chrono::steady_clock::now();
+      RenderResult r = render(*pm, opt, buffers);
+      seconds[v] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      benchmark::DoNotOptimize(r.image.rgba.data());
+    }
+  using benchmark::Counter;
+  for (int v = 0; v < 4; ++v) state.counters[variants[v].name] = Counter(seconds[v] * 1e3, Counter::kAvgIterations);
+  state.counters["shade_flat_over_composite"] = seconds[2] / seconds[0];
+}
+
 // The packet kernels (the widest this CPU has) and the scalar reference.
 #define TETCAST_FRAME_BENCH(dataset)                                              \
   BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1, Isa::automatic)    \
@@ -116,6 +154,7 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
       ->UseRealTime()
 
 TETCAST_FRAME_BENCH(bluntfin);
+BENCHMARK_CAPTURE(BM_frame_shading, bluntfin, "bluntfin")->Unit(benchmark::kMillisecond)->UseRealTime();
 TETCAST_FRAME_BENCH(combustion);
 TETCAST_FRAME_BENCH(demo);
 

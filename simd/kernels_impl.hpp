@@ -653,6 +653,16 @@ struct AverageBlend {
   static constexpr LaneBlend kBlend = LaneBlend::average;
 };
 
+// The composite blend shaded flat (WalkInputs::shade_rows): the base
+// integration, then what the segment added, d, becomes D d_rgb + S d_a
+// (each channel at most d_a), with D and S of its tet.
+template <class Base>
+struct FlatShaded : Base {};
+template <class Integration>
+constexpr bool kFlatShaded = false;
+template <class Base>
+constexpr bool kFlatShaded<FlatShaded<Base>> = true;
+
 template <int W, class Scalars, class Integration>
 class TileWalker {
  public:
@@ -890,6 +900,15 @@ class TileWalker {
   // template parameters, and the walk ran 5-15% slower.)
   [[gnu::always_inline]] inline void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back);
+  // FlatShaded: the light of each lane's tet on what its segment added
+  // to the colour (`before`: the colour before the segment). Lanes not ok
+  // added nothing.
+  void shade_added(Lanes<W>& L, const F before[4]) const {
+    F light[4];
+    load_rows4<W>(in_.shade_rows, L.tet_rows, light);
+    const F added_a = L.color[3] - before[3];
+    for (int c = 0; c < 3; ++c) L.color[c] = before[c] + vmin(light[0] * (L.color[c] - before[c]) + light[1] * added_a, added_a);
+  }
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
@@ -1052,6 +1071,9 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
 template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back) {
   constexpr LaneBlend kBlend = Integration::kBlend;
+  F before[4];
+  if constexpr (kFlatShaded<Integration>)
+    for (int c = 0; c < 4; ++c) before[c] = L.color[c];
   if constexpr (kBlend == LaneBlend::maximum || kBlend == LaneBlend::minimum) {
     // The segment's extreme is at one of its ends (L.value: the front).
     constexpr bool kMax = kBlend == LaneBlend::maximum;
@@ -1080,6 +1102,7 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
     integrate_paper<W>(front, back, length, L.color);
     for (int c = 0; c < 4; ++c) L.front[c] = back[c];  // lanes not ok are retired
   }
+  if constexpr (kFlatShaded<Integration>) shade_added(L, before);
 }
 
 // Lanes that finished a ray, left a part of the mesh, or could not go on.
@@ -1137,6 +1160,16 @@ void integrate_segments(const WalkInputs& in, const float* s0, const float* s1, 
 }
 
 template <int W, class Scalars>
+void walk_shaded_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
+  if constexpr (!Scalars::kPerCell) {
+    if (in.exact)
+      TileWalker<W, Scalars, FlatShaded<ExactIntegration>>(in, rect, out).run();
+    else
+      TileWalker<W, Scalars, FlatShaded<PaperIntegration>>(in, rect, out).run();
+  }
+}
+
+template <int W, class Scalars>
 void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
   if (in.blend == kBlendMaximum)
     TileWalker<W, Scalars, ExtremeBlend<true>>(in, rect, out).run();
@@ -1144,6 +1177,8 @@ void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& 
     TileWalker<W, Scalars, ExtremeBlend<false>>(in, rect, out).run();
   else if (in.blend == kBlendAverage)
     TileWalker<W, Scalars, AverageBlend>(in, rect, out).run();
+  else if (in.shade_rows && !Scalars::kPerCell)  // (cell data has no gradient)
+    walk_shaded_tile<W, Scalars>(in, rect, out);
   else if (in.exact)
     TileWalker<W, Scalars, ExactIntegration>(in, rect, out).run();
   else

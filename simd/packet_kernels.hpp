@@ -144,6 +144,10 @@ struct WalkInputs {
   // row) during the step (PacketWalk decides: it pays only where the rows
   // do not fit the cache).
   bool prefetch = true;
+  // Flat shading of the composite blend (orthographic frames, the light
+  // constant in each tet): per tet, 4 floats, D and S of the shaded
+  // colour D c + S, then two unused; null: unshaded.
+  const float* shade_rows = nullptr;
 };
 
 // The blend modes the kernels have (tetcast::BlendMode's values; the

@@ -132,8 +132,8 @@ double max_channel(const Image& a) { return *std::max_element(a.rgba.begin(), a.
 void check_against_reference(const PreparedMesh& pm, const Camera& camera, const std::string& view) {
   for (const ShadeCase& c : shade_cases()) {
     RenderOptions o = shaded_options(c, camera);
+    o.isa = Isa::scalar;  // (the packets: ShadingPackets)
     const RenderResult got = render(pm, o);
-    EXPECT_EQ(got.stats.isa, "scalar");
     const ReferenceImage ref = reference_render(pm, o);
     const double diff = max_channel_diff(got.image, ref.image);
 
@@ -175,6 +175,43 @@ TEST(ShadingReference, Perspective) {
   check_against_reference(*pm, camera, "perspective inside");
 }
 
+// Orthographic frames with flat normals (and no gradient opacity) are
+// shaded by the packet kernels, from each tet's light: the same image as
+// the scalar path's on every instruction set, within the float walk's
+// tolerance. Perspective and smooth frames stay on the scalar path.
+TEST(ShadingPackets, EqualTheScalarPath) {
+  auto pm = prepare(random_mesh(51, 7, 0.2));
+  for (const ShadeCase& c : shade_cases()) {
+    if (c.normals != Normals::flat || c.gradient_opacity || c.surfaces) continue;
+    for (uint64_t v = 0; v < 3; ++v) {
+      RenderOptions o = shaded_options(c, random_camera(800 + v, 48, 64, 48, 64));
+      o.isa = Isa::scalar;
+      const RenderResult scalar = render(*pm, o);
+      RenderOptions plain = o;
+      plain.shading = {};
+      const double effect = max_channel_diff(scalar.image, render(*pm, plain).image);
+      EXPECT_GT(effect, 0.02) << c.name;
+      for (Isa isa : packet_isas()) {
+        if (!isa_supported(isa)) continue;
+        o.isa = isa;
+        const RenderResult packets = render(*pm, o);
+        EXPECT_EQ(packets.stats.isa, isa_name(isa)) << c.name;
+        const double diff = max_channel_diff(packets.image, scalar.image);
+        EXPECT_LT(diff, 1e-3) << c.name << " " << isa_name(isa);
+        std::cout << "[shading] packets " << isa_name(isa) << " [" << c.name << "] view " << v
+                  << ": max channel difference from the scalar path " << diff << " (shading changes it by up to "
+                  << effect << ")\n";
+      }
+    }
+  }
+  // What the kernels do not shade runs on the scalar path.
+  RenderOptions smooth = shaded_options(shade_cases()[1], random_camera(900, 32, 32, 32, 32));
+  EXPECT_EQ(render(*pm, smooth).stats.isa, "scalar");
+  RenderOptions flat = shaded_options(shade_cases()[0], random_camera(900, 32, 32, 32, 32));
+  flat.shading.gradient_opacity = {{0, 1}, {1, 0.5}};
+  EXPECT_EQ(render(*pm, flat).stats.isa, "scalar");
+}
+
 TEST(ShadingOff, LeavesTheImageAsItWas) {
   auto pm = prepare(random_mesh(31, 6, 0.2));
   RenderOptions plain;
@@ -189,7 +226,7 @@ TEST(ShadingOff, LeavesTheImageAsItWas) {
     plain.isa = off.isa = isa;
     const RenderResult a = render(*pm, plain), b = render(*pm, off);
     EXPECT_EQ(a.image.rgba, b.image.rgba) << isa_name(isa);
-    EXPECT_EQ(a.stats.isa, b.stats.isa) << "shading off keeps the packet kernels";
+    EXPECT_EQ(a.stats.isa, b.stats.isa) << "shading off keeps the kernels";
   }
   // Lit by ambient 1 alone, a segment adds what it added unlit (D = 1,
   // S = 0): the image up to the rounding of taking the contribution out

@@ -4,6 +4,7 @@
 #include <string>
 
 #include <glm/geometric.hpp>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "tetcast/error.hpp"
@@ -130,6 +131,18 @@ PointLight ShadingFrame::light(uint32_t tet, const glm::dvec3& point, const glm:
   if (shading_.shade) l = blinn_phong(shading_, g, direction, light_dir_);
   l.opacity_scale = gradient_opacity_at(shading_.gradient_opacity, glm::length(g));
   return l;
+}
+
+void ShadingFrame::tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const {
+  const size_t tets = tet_grad_.size() / 3;
+  rows.assign(4 * tets, 0.0f);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t != r.end(); ++t) {
+      const PointLight l = blinn_phong(shading_, tet_gradient(uint32_t(t)), direction, light_dir_);
+      rows[4 * t] = float(l.diffuse_factor);
+      rows[4 * t + 1] = float(l.specular_term);
+    }
+  });
 }
 
 PointLight blinn_phong(const Shading& s, const glm::dvec3& g, const glm::dvec3& direction,

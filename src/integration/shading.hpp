@@ -53,6 +53,14 @@ class ShadingFrame {
   PointLight light(uint32_t tet, const glm::dvec3& point, const glm::dvec3& direction) const;
   uint64_t bytes() const { return 8 * (tet_grad_.size() + point_grad_.size()); }
 
+  // Whether the light is constant in each tet for rays along one
+  // direction (flat normals, no gradient opacity): then the packet walk
+  // shades orthographic frames from tet_light_rows.
+  bool constant_per_tet() const { return point_grad_.empty() && shading_.gradient_opacity.empty(); }
+  // Per tet, 4 floats: D and S of the light for rays along `direction`
+  // (unit), then two zeros (a row the packet walk reads with one load).
+  void tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const;
+
  private:
   const TetMesh& mesh_;
   Shading shading_;

@@ -88,6 +88,13 @@ std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
   return out;
 }
 
+// Shading the packet walk has: flat normals without gradient opacity, seen
+// along one direction (orthographic), where the light is constant in each
+// tet (simd::WalkInputs::shade_rows); the rest is shaded on the scalar path.
+bool packets_shade(const RenderOptions& o, const ViewFrame& frame) {
+  return o.shading.normals == Normals::flat && o.shading.gradient_opacity.empty() && !frame.perspective;
+}
+
 void check_options(const RenderOptions& o) {
   if (!(o.unit_distance > 0) || !std::isfinite(o.unit_distance))
     throw Error("unit distance must be positive");
@@ -227,9 +234,10 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  // The kernels have neither the additive blend, isosurfaces nor shading.
+  // The kernels have neither the additive blend nor isosurfaces, and shade
+  // only where the light is constant in each tet.
   if (opt.blend == BlendMode::additive || opt.blend == BlendMode::isosurface || !opt.iso_values.empty() ||
-      opt.shading.active())
+      (opt.shading.active() && !packets_shade(opt, frame)))
     kernels = nullptr;
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "integration/integrator.hpp"
+#include "integration/shading.hpp"
+#include "tetcast/error.hpp"
 
 namespace tetcast {
 
@@ -124,6 +126,14 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   if (wf.depth_opacity) inputs_.depth_opacity = float(*wf.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
   inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
+  if (params.shading) {
+    // Only frames whose light is constant in each tet take the kernels
+    // (render/frame.cpp: packets_shade).
+    if (!wf.frame || wf.frame->perspective || !params.shading->constant_per_tet())
+      throw Error("packet walk: shading needs an orthographic frame and flat normals");
+    params.shading->tet_light_rows(wf.frame->view, shade_rows_);
+    inputs_.shade_rows = shade_rows_.data();
+  }
 }
 
 }  // namespace tetcast

@@ -40,6 +40,7 @@ class PacketWalk {
   std::vector<float> lo_, value_[4], slope_[4];
   // erfcx and Dawson's D as cubic pieces, for the kernel's `exact` integrator.
   std::vector<float> special_[4];
+  std::vector<float> shade_rows_;  // the light per tet (RayParams::shading)
   simd::WalkInputs inputs_;
 };
 
