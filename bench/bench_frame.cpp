@@ -2,9 +2,16 @@
 // all, with the packet kernels and with the scalar path; the time of each
 // stage as counters (milliseconds per frame). BM_frame makes every frame's
 // arrays afresh, as a single render does.
-#include <chrono>
-
 #include "bench_common.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <tbb/task_arena.h>
+
+#include "integration/shading.hpp"
 
 namespace tetcast::bench {
 namespace {
@@ -132,6 +139,24 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
   state.counters["shade_flat_over_composite"] = seconds[2] / seconds[0];
 }
 
+// The per-frame part of shading alone, one thread: the gradients
+// (ShadingFrame) and, for the packets, each tet's light row.
+void BM_shading_frame(benchmark::State& state, const std::string& name, Normals normals) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  Shading shading;
+  shading.shade = true;
+  shading.normals = normals;
+  tbb::task_arena one(1);
+  std::vector<float> rows;
+  for (auto _ : state)
+    one.execute([&] {
+      const ShadingFrame frame(pm->mesh, pm->point_scalars(), shading);
+      if (normals == Normals::flat) frame.tet_light_rows(glm::dvec3(-1, -1, -1) / std::sqrt(3.0), rows);
+      benchmark::DoNotOptimize(rows.data());
+    });
+}
+
 // The packet kernels (the widest this CPU has) and the scalar reference.
 #define TETCAST_FRAME_BENCH(dataset)                                              \
   BENCHMARK_CAPTURE(BM_frame, dataset##_1_thread, #dataset, 1, Isa::automatic)    \
@@ -155,6 +180,8 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
 
 TETCAST_FRAME_BENCH(bluntfin);
 BENCHMARK_CAPTURE(BM_frame_shading, bluntfin, "bluntfin")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_shading_frame, bluntfin_flat, "bluntfin", Normals::flat)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_shading_frame, bluntfin_smooth, "bluntfin", Normals::smooth)->Unit(benchmark::kMillisecond)->UseRealTime();
 TETCAST_FRAME_BENCH(combustion);
 TETCAST_FRAME_BENCH(demo);
 
