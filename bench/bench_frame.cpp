@@ -140,7 +140,8 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
 }
 
 // The per-frame part of shading alone, one thread: the gradients
-// (ShadingFrame) and, for the packets, each tet's light row.
+// (ShadingFrame: the points' for smooth normals) or, for the packets, each
+// tet's light row made from the tet (flat).
 void BM_shading_frame(benchmark::State& state, const std::string& name, Normals normals) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
@@ -151,7 +152,7 @@ void BM_shading_frame(benchmark::State& state, const std::string& name, Normals 
   std::vector<float> rows;
   for (auto _ : state)
     one.execute([&] {
-      const ShadingFrame frame(pm->mesh, pm->point_scalars(), shading);
+      const ShadingFrame frame(pm->mesh, pm->point_scalars(), shading, normals != Normals::flat);
       if (normals == Normals::flat) frame.tet_light_rows(glm::dvec3(-1, -1, -1) / std::sqrt(3.0), rows);
       benchmark::DoNotOptimize(rows.data());
     });

@@ -68,34 +68,49 @@ glm::dvec3 linear_tet_gradient(const glm::dvec3 p[4], const double s[4]) {
   return ((s[1] - s[0]) * c23 + (s[2] - s[0]) * c31 + (s[3] - s[0]) * c12) / det;
 }
 
-ShadingFrame::ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading)
-    : mesh_(mesh), shading_(shading) {
+ShadingFrame::ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading,
+                           bool tet_table)
+    : mesh_(mesh), scalars_(scalars), shading_(shading) {
   check_shading(shading);
   if (shading.light_dir) light_dir_ = glm::normalize(*shading.light_dir);
   const size_t tets = mesh.tet_count();
+  if (shading.normals == Normals::smooth) {
+    smooth_point_gradients();
+    return;
+  }
+  if (!tet_table) return;
   tet_grad_.resize(3 * tets);
-  tbb::parallel_for(size_t(0), tets, [&](size_t t) {
-    glm::dvec3 p[4];
-    double s[4];
-    tet_corners(mesh, scalars, uint32_t(t), p, s);
-    const glm::dvec3 g = linear_tet_gradient(p, s);
-    for (int k = 0; k < 3; ++k) tet_grad_[3 * t + k] = g[k];
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t t = r.begin(); t != r.end(); ++t) {
+      const glm::dvec3 g = gradient_of_tet(uint32_t(t));
+      for (int k = 0; k < 3; ++k) tet_grad_[3 * t + k] = g[k];
+    }
   });
-  if (shading.normals != Normals::smooth) return;
+}
+
+glm::dvec3 ShadingFrame::gradient_of_tet(uint32_t tet) const {
+  glm::dvec3 p[4];
+  double s[4];
+  tet_corners(mesh_, scalars_, tet, p, s);
+  return linear_tet_gradient(p, s);
+}
+
+void ShadingFrame::smooth_point_gradients() {
   // Each point's gradient: the mean of its tets' gradients weighted by
   // their volumes, summed tet by tet into flat arrays (in tet order, so
   // the sums do not depend on the thread count).
-  const size_t points = mesh.point_count();
+  const size_t points = mesh_.point_count(), tets = mesh_.tet_count();
   point_grad_.assign(3 * points, 0.0);
   std::vector<double> volume(points, 0.0);
   for (size_t t = 0; t < tets; ++t) {
     glm::dvec3 p[4];
     double s[4];
-    tet_corners(mesh, scalars, uint32_t(t), p, s);
+    tet_corners(mesh_, scalars_, uint32_t(t), p, s);
+    const glm::dvec3 g = linear_tet_gradient(p, s);
     const double v = std::abs(glm::dot(p[1] - p[0], glm::cross(p[2] - p[0], p[3] - p[0])));
     for (int k = 0; k < 4; ++k) {
-      const uint32_t q = mesh.tets[4 * t + k];
-      for (int c = 0; c < 3; ++c) point_grad_[3 * q + c] += v * tet_grad_[3 * t + c];
+      const uint32_t q = mesh_.tets[4 * t + k];
+      for (int c = 0; c < 3; ++c) point_grad_[3 * q + c] += v * g[c];
       volume[q] += v;
     }
   }
@@ -134,13 +149,40 @@ PointLight ShadingFrame::light(uint32_t tet, const glm::dvec3& point, const glm:
 }
 
 void ShadingFrame::tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const {
-  const size_t tets = tet_grad_.size() / 3;
+  // blinn_phong for one direction, written out so that the loop waits on
+  // one square root and one division a tet, not five (the per-frame cost
+  // of a shaded packet frame: Blunt Fin's 187 k tets took 6-9 ms on one
+  // thread through blinn_phong): the normal needs the gradient's direction
+  // only, and with rays along one direction the half vector is one vector.
+  const size_t tets = mesh_.tet_count();
   rows.assign(4 * tets, 0.0f);
+  const glm::dvec3 to_eye = -direction;
+  const glm::dvec3 to_light = light_dir_ == glm::dvec3(0) ? to_eye : light_dir_;
+  const glm::dvec3 half_sum = to_light + to_eye;
+  const double half_length = glm::length(half_sum);
+  const bool specular = shading_.specular > 0 && half_length > 0;
+  const glm::dvec3 half = specular ? half_sum / half_length : glm::dvec3(0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t t = r.begin(); t != r.end(); ++t) {
-      const PointLight l = blinn_phong(shading_, tet_gradient(uint32_t(t)), direction, light_dir_);
-      rows[4 * t] = float(l.diffuse_factor);
-      rows[4 * t + 1] = float(l.specular_term);
+      glm::dvec3 p[4];
+      double s[4];
+      tet_corners(mesh_, scalars_, uint32_t(t), p, s);
+      // The gradient times the determinant (Cramer's rule without its
+      // division): the same direction up to sign, which the two-sided
+      // normal settles.
+      const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0], e3 = p[3] - p[0];
+      const glm::dvec3 c23 = glm::cross(e2, e3);
+      const glm::dvec3 g = (s[1] - s[0]) * c23 + (s[2] - s[0]) * glm::cross(e3, e1) + (s[3] - s[0]) * glm::cross(e1, e2);
+      const double length2 = glm::dot(g, g);
+      double diffuse = shading_.ambient, specular_term = 0;
+      if (glm::dot(e1, c23) != 0 && length2 > 0 && std::isfinite(length2)) {
+        glm::dvec3 n = g / std::sqrt(length2);
+        if (glm::dot(n, to_eye) < 0) n = -n;
+        diffuse += shading_.diffuse * std::max(glm::dot(n, to_light), 0.0);
+        if (specular) specular_term = shading_.specular * std::pow(std::max(glm::dot(n, half), 0.0), shading_.specular_power);
+      }
+      rows[4 * t] = float(diffuse);
+      rows[4 * t + 1] = float(specular_term);
     }
   });
 }

@@ -38,13 +38,16 @@ struct PointLight {
 // p[0..3] with values s[0..3]; zero for a flat tet.
 glm::dvec3 linear_tet_gradient(const glm::dvec3 p[4], const double s[4]);
 
-// The tets' gradients (world units, data units of the scalar), and the
-// points' for smooth normals, made once per frame.
+// The gradients of a frame (world units, data units of the scalar): the
+// points' for smooth normals; for flat ones each tet's, kept in a table
+// where the scalar walk reads them once per segment, made from the tet
+// where they are needed once (the packet walk's light rows).
 class ShadingFrame {
  public:
   // `scalars`: one per point of `mesh` (point data only: cell data has no
-  // gradient). Throws Error for bad settings.
-  ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading);
+  // gradient); both must outlive the frame. `tet_table`: keep flat
+  // normals' gradients (24 bytes a tet). Throws Error for bad settings.
+  ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading, bool tet_table = true);
 
   const Shading& settings() const { return shading_; }
   // The gradient at `point` of tet `tet` (flat: the tet's own).
@@ -56,20 +59,26 @@ class ShadingFrame {
   // Whether the light is constant in each tet for rays along one
   // direction (flat normals, no gradient opacity): then the packet walk
   // shades orthographic frames from tet_light_rows.
-  bool constant_per_tet() const { return point_grad_.empty() && shading_.gradient_opacity.empty(); }
+  bool constant_per_tet() const {
+    return shading_.normals == Normals::flat && shading_.gradient_opacity.empty();
+  }
   // Per tet, 4 floats: D and S of the light for rays along `direction`
   // (unit), then two zeros (a row the packet walk reads with one load).
   void tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const;
 
  private:
   const TetMesh& mesh_;
+  std::span<const double> scalars_;
   Shading shading_;
   glm::dvec3 light_dir_{0};  // unit; zero: the headlight
-  std::vector<double> tet_grad_;    // 3 per tet
+  std::vector<double> tet_grad_;    // 3 per tet, or empty: made from the tet
   std::vector<double> point_grad_;  // 3 per point; smooth normals only
   glm::dvec3 tet_gradient(uint32_t tet) const {
+    if (tet_grad_.empty()) return gradient_of_tet(tet);
     return {tet_grad_[3 * tet], tet_grad_[3 * tet + 1], tet_grad_[3 * tet + 2]};
   }
+  glm::dvec3 gradient_of_tet(uint32_t tet) const;
+  void smooth_point_gradients();
   glm::dvec3 interpolated_gradient(uint32_t tet, const glm::dvec3& point) const;
 };
 

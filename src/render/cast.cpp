@@ -112,14 +112,14 @@ void LostPixels::add(const std::vector<uint8_t>& lost) {
 }
 
 FrameCast::FrameCast(const PreparedMesh& pm, const RenderOptions& opt, const ViewFrame& f, const RayEnds& e,
-                     Image& im, RenderStats& st, DepthOut& d, LostPixels& l)
+                     Image& im, RenderStats& st, DepthOut& d, LostPixels& l, bool packets)
     : mesh(pm),
       options(opt),
       frame(f),
       ends(e),
       range(scalar_range(pm, opt)),
       iso(iso_surfaces(opt, range.lo, range.hi)),
-      shading(shading_frame(pm, opt)),
+      shading(shading_frame(pm, opt, packets)),
       params(ray_params(opt, &iso, shading.get())),
       compositor(opt.background),
       image(im),

@@ -160,8 +160,10 @@ struct PacketTile {
 
 // What every cast of one frame reads, and where it puts its rays.
 struct FrameCast {
+  // `packets`: the packet kernels cast the frame (the scalar path only
+  // its redone rays).
   FrameCast(const PreparedMesh& mesh, const RenderOptions& options, const ViewFrame& frame, const RayEnds& ends,
-            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost);
+            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost, bool packets);
   // The per-pixel facts of one ray for the scalar walks.
   RayDepth ray_depth(int i, int j) const;
   // Counts of a cast, in tile order, with the pixels it lost.

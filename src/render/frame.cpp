@@ -50,13 +50,14 @@ RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso, const
           options.max_alpha, iso, shading};
 }
 
-std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& pm, const RenderOptions& options) {
+std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& pm, const RenderOptions& options,
+                                                  bool packets) {
   if (!options.shading.active()) return nullptr;
   if (!pm.cell_scalars().empty())
     throw Error("shading needs point data: '" + pm.scalar_name() +
                 "' is cell data, constant in each cell, and has no gradient (render it with --cell-data average, "
                 "or without shading)");
-  return std::make_unique<const ShadingFrame>(pm.mesh, pm.point_scalars(), options.shading);
+  return std::make_unique<const ShadingFrame>(pm.mesh, pm.point_scalars(), options.shading, !packets);
 }
 
 IsoSurfaces iso_surfaces(const RenderOptions& o, double lo, double hi) {
@@ -250,7 +251,7 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
     const auto t2 = Clock::now();
     const NearZone zone = build_near_zone(pm, frame);
     const RayEnds ends = ray_ends(frame, opt);
-    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost);  // (with shading's gradients)
+    FrameCast cast(pm, opt, frame, ends, image, st, depth, lost, kernels != nullptr);  // (with shading's gradients)
     const double extra_prep2 = seconds_since(t2);
     auto run = [&](auto& data) {
       prepare_frame(pm, frame, cast.range, kernels, zone, data, entry_budget(pm, opt), &st);

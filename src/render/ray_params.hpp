@@ -17,7 +17,10 @@ RayParams ray_params(const RenderOptions& options, const IsoSurfaces* iso = null
 
 // The frame's gradients when options.shading is active, else null. Throws
 // Error for cell data rendered exactly (no gradient) or bad settings.
-std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& mesh, const RenderOptions& options);
+// `packets`: the packet walk shades the frame (from per-tet light rows), so
+// no table of the tets' gradients is kept.
+std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& mesh, const RenderOptions& options,
+                                                  bool packets = false);
 
 // The options' isosurfaces for a frame whose scalars are normalised over
 // [lo, hi]: values as normalised scalars, colours premultiplied by the
