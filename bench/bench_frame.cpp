@@ -4,8 +4,8 @@
 // arrays afresh, as a single render does.
 #include "bench_common.hpp"
 
-#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -107,7 +107,15 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
 // (packet kernels and scalar path) and the shaded one (flat and smooth
 // normals, headlight, VTK's default coefficients; shaded frames run on the
 // scalar path), in turn, so drift of the host slows all alike. Counters:
-// each frame's milliseconds.
+// each frame's milliseconds of this thread's CPU time (a one-thread
+// render runs on the calling thread), which neighbours on a shared host
+// disturb far less than the wall clock.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 void BM_frame_shading(benchmark::State& state, const std::string& name) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;
@@ -129,9 +137,9 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
       opt.isa = variants[v].isa;
       opt.shading.shade = variants[v].shade;
       opt.shading.normals = variants[v].normals;
-      const auto start = std::chrono::steady_clock::now();
+      const double start = thread_cpu_seconds();
       RenderResult r = render(*pm, opt, buffers);
-      seconds[v] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      seconds[v] += thread_cpu_seconds() - start;
       benchmark::DoNotOptimize(r.image.rgba.data());
     }
   using benchmark::Counter;
