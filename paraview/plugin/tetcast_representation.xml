@@ -105,14 +105,14 @@
         <Documentation>Specular exponent of the shading.</Documentation>
       </DoubleVectorProperty>
       <IntVectorProperty command="SetSmoothNormals"
-                         default_values="1"
+                         default_values="0"
                          name="TetcastSmoothNormals"
                          label="Smooth Normals"
                          number_of_elements="1">
         <BooleanDomain name="bool" />
         <Documentation>Normals of the shading: the points' volume-weighted
-        mean gradients interpolated in each tet (on), or each tet's own
-        gradient (off).</Documentation>
+        mean gradients interpolated in each tet (on; slower), or each tet's
+        own gradient (off, the default).</Documentation>
       </IntVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"

@@ -30,8 +30,9 @@
  * set and not disabled): tetcast's Blinn-Phong with white light of
  * intensity 1 from the renderer's first switched-on light when that is a
  * scene light (its direction from the focal point to the position), else
- * a headlight; normals smooth (SmoothNormals, default on, closest to the
- * GPU mapper's central differences) or flat. Cell data has no gradient:
+ * a headlight; normals flat (each tet's gradient, the default: the packet
+ * kernels shade them in parallel views) or smooth (SmoothNormalsOn). Cell
+ * data has no gradient:
  * it is drawn unshaded, with a warning. Multi-component arrays
  * are rendered as VTK maps them through the colour transfer function: by
  * its VectorMode (magnitude or component) and VectorComponent, which is
@@ -181,9 +182,12 @@ public:
 
   ///@{
   /**
-   * Normals of the shading (the volume property's ShadeOn): smooth, the
-   * points' volume-weighted mean gradients interpolated in each tet (1, the
-   * default), or flat, each tet's own gradient (0).
+   * Normals of the shading (the volume property's ShadeOn): flat, each
+   * tet's own gradient (0, the default: the packet kernels shade parallel
+   * views with them, and they were as close to VTK's GPU ray caster as
+   * smooth ones, docs/vtk-paraview.md), or smooth, the points'
+   * volume-weighted mean gradients interpolated in each tet (1; always on
+   * the scalar path, several times slower).
    */
   vtkSetMacro(SmoothNormals, vtkTypeBool);
   vtkGetMacro(SmoothNormals, vtkTypeBool);
@@ -209,7 +213,7 @@ protected:
   int NumberOfThreads = 0;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
-  vtkTypeBool SmoothNormals = 1;
+  vtkTypeBool SmoothNormals = 0;
   int VectorMode = COLOR_FUNCTION;
   int VectorComponent = 0;
   double TransferFunctionTolerance = 2.0 / 255;

@@ -9,7 +9,8 @@ the field resampled to a fine image (trilinear between its samples, its
 normals by central differences). Both take the same volume property (the
 scalar opacity per unit length: OpacityPerUnitLength on), the renderer's
 headlight, parallel and perspective cameras. Asserted: the shaded images
-agree within 28 dB PSNR (RGB over black), and the unshaded ones too (the
+(flat and smooth normals) agree within 28 dB PSNR (RGB over black), and
+the unshaded ones too (the
 set-up matches); our shaded image is far from VTK's unshaded one, so the
 check fails when the shading is not applied. Run with ParaView's VTK under
 xvfb-run, with the build's python/ directory on PYTHONPATH.
@@ -91,9 +92,10 @@ def volume_property(lo, hi, shade):
     return prop
 
 
-def tetcast_mapper():
+def tetcast_mapper(smooth=False):
     mapper = vtkTetcastVolumeMapper()
     mapper.SetOpacityPerUnitLength(1)
+    mapper.SetSmoothNormals(1 if smooth else 0)
     mapper.SetAutoAdjustImageSampleDistance(0)
     return mapper
 
@@ -147,6 +149,7 @@ def main():
     for perspective in (False, True):
         view = "perspective" if perspective else "parallel"
         shaded = render(data, tetcast_mapper(), volume_property(lo, hi, True), perspective)
+        smooth = render(data, tetcast_mapper(smooth=True), volume_property(lo, hi, True), perspective)
         gpu_shaded = render(image, gpu_mapper(), volume_property(lo, hi, True), perspective)
         plain = render(data, tetcast_mapper(), volume_property(lo, hi, False), perspective)
         gpu_plain = render(image, gpu_mapper(), volume_property(lo, hi, False), perspective)
@@ -154,7 +157,8 @@ def main():
             print("VTK's GPU mapper drew nothing here (no OpenGL 3.2?): skipped")
             return 77
         figures = {
-            "shaded vs GPU shaded": (psnr(shaded, gpu_shaded), 28, True),
+            "shaded (flat normals) vs GPU shaded": (psnr(shaded, gpu_shaded), 28, True),
+            "shaded (smooth normals) vs GPU shaded": (psnr(smooth, gpu_shaded), 28, True),
             "unshaded vs GPU unshaded": (psnr(plain, gpu_plain), 28, True),
             "shaded vs GPU unshaded": (psnr(shaded, gpu_plain), 28, False),
         }

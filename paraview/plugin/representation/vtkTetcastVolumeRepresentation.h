@@ -65,7 +65,7 @@ public:
    * Lighting, as ParaView's image Volume representation offers it: forwarded
    * to the volume property (Shade, Ambient, Diffuse, Specular,
    * SpecularPower), which vtkTetcastVolumeMapper honours; and the mapper's
-   * normals, smooth (1, the default) or flat (0).
+   * normals, flat (0, the default) or smooth (1).
    */
   void SetShade(bool on);
   void SetAmbient(double value);
