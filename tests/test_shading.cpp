@@ -210,6 +210,13 @@ TEST(ShadingPackets, EqualTheScalarPath) {
   RenderOptions flat = shaded_options(shade_cases()[0], random_camera(900, 32, 32, 32, 32));
   flat.shading.gradient_opacity = {{0, 1}, {1, 0.5}};
   EXPECT_EQ(render(*pm, flat).stats.isa, "scalar");
+  // The kernels' isosurfaces are not lit: shaded frames with surfaces stay
+  // on the scalar path too (flat normals, orthographic).
+  RenderOptions surfaces = shaded_options(shade_cases().back(), random_camera(900, 32, 32, 32, 32));
+  ASSERT_EQ(surfaces.shading.normals, Normals::flat);
+  EXPECT_EQ(render(*pm, surfaces).stats.isa, "scalar");
+  surfaces.blend = BlendMode::composite;
+  EXPECT_EQ(render(*pm, surfaces).stats.isa, "scalar");
 }
 
 TEST(ShadingOff, LeavesTheImageAsItWas) {

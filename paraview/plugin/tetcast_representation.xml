@@ -114,6 +114,18 @@
         mean gradients interpolated in each tet (on; slower), or each tet's
         own gradient (off, the default).</Documentation>
       </IntVectorProperty>
+      <DoubleVectorProperty command="SetIsosurfaceValue"
+                            set_number_command="SetNumberOfIsosurfaces"
+                            name="TetcastIsosurfaceValues"
+                            label="Isosurfaces"
+                            number_of_elements="0"
+                            number_of_elements_per_command="1"
+                            repeat_command="1"
+                            use_index="1">
+        <Documentation>The values of the Isosurface blend mode (at most
+        16), drawn opaque in the colour map's colours, each found exactly
+        in every tet.</Documentation>
+      </DoubleVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"
                          name="TetcastThreads"
@@ -147,6 +159,7 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="TetcastIsosurfaceValues" />
             <Property name="Shade" />
             <Property name="TetcastAmbient" />
             <Property name="TetcastDiffuse" />
@@ -187,6 +200,7 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="TetcastIsosurfaceValues" />
             <Property name="Shade" />
             <Property name="TetcastAmbient" />
             <Property name="TetcastDiffuse" />
@@ -227,6 +241,7 @@
                       exposed_name="TetcastScalarOpacityUnitDistance" />
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
+            <Property name="TetcastIsosurfaceValues" />
             <Property name="Shade" />
             <Property name="TetcastAmbient" />
             <Property name="TetcastDiffuse" />

@@ -2,7 +2,7 @@
 // The ray modes: one policy type per blend mode (and, for the composite
 // blend, per integrator), which the scalar walks are templated on
 // (traversal/walk.hpp, traversal/world_walk.cpp; the packet kernels have
-// their own in simd/kernels_impl.hpp). A mode keeps its State along a
+// their own in simd/tile_walker-inl.hpp). A mode keeps its State along a
 // ray, takes the ray's segments front to back (add: false once the ray is
 // done) and turns the state into the pixel (end).
 //
@@ -97,7 +97,9 @@ template <Integrator I>
 struct ShadedComposite {
   using Base = Composite<I>;
   static constexpr BlendMode kBlend = BlendMode::composite;
-  static constexpr bool kHandsOver = false;  // the packet walk does not shade
+  // (The packet walk shades only some frames: the near zone casts shaded
+  // rays whole.)
+  static constexpr bool kHandsOver = false;
   static constexpr bool kShaded = true;
   using State = typename Base::State;
   static bool add(const RayParams& p, double depth_opacity, State& st, const RaySegmentTerms& seg) {

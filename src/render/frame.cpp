@@ -89,11 +89,13 @@ std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
   return out;
 }
 
-// Shading the packet walk has: flat normals without gradient opacity, seen
-// along one direction (orthographic), where the light is constant in each
-// tet (simd::WalkInputs::shade_rows); the rest is shaded on the scalar path.
+// Shading the packet walk has: the composite volume without isosurfaces,
+// flat normals without gradient opacity, seen along one direction
+// (orthographic), where the light is constant in each tet
+// (simd::WalkInputs::shade_rows); the rest is shaded on the scalar path.
 bool packets_shade(const RenderOptions& o, const ViewFrame& frame) {
-  return o.shading.normals == Normals::flat && o.shading.gradient_opacity.empty() && !frame.perspective;
+  return o.blend == BlendMode::composite && o.iso_values.empty() && o.shading.normals == Normals::flat &&
+         o.shading.gradient_opacity.empty() && !frame.perspective;
 }
 
 void check_options(const RenderOptions& o) {
@@ -235,9 +237,11 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, Fram
   image.height = frame.height;
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
-  // The kernels have neither the additive blend nor isosurfaces, and shade
-  // only where the light is constant in each tet.
-  if (opt.blend == BlendMode::additive || opt.blend == BlendMode::isosurface || !opt.iso_values.empty() ||
+  // The kernels have neither the additive blend nor isosurfaces of cell
+  // data (none inside cells: only the scalar path's walk knows that), and
+  // shade only where the light is constant in each tet, without surfaces.
+  const bool surfaces = opt.blend == BlendMode::isosurface || !opt.iso_values.empty();
+  if (opt.blend == BlendMode::additive || (surfaces && !pm.cell_scalars().empty()) ||
       (opt.shading.active() && !packets_shade(opt, frame)))
     kernels = nullptr;
   st.isa = kernels ? kernels->name : "scalar";

@@ -2,14 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "integration/integrator.hpp"
 #include "integration/shading.hpp"
 #include "tetcast/error.hpp"
+#include "view/view_transform.hpp"
 
 namespace tetcast {
 
-static_assert(simd::kLinkPointBits == kPointBits, "the kernels read Connectivity::links' second halves");
 
 namespace {
 
@@ -56,6 +57,22 @@ void append_cubics(double (*f)(double), double (*df)(double, double), std::vecto
 }
 
 }  // namespace
+
+void PacketWalk::set_isosurfaces(const RayParams& params) {
+  if (!params.iso) return;
+  const IsoSurfaces& iso = *params.iso;
+  std::vector<size_t> order(iso.s.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return iso.s[a] < iso.s[b]; });
+  for (size_t k : order) {
+    const RayColor& c = iso.color[k];
+    iso_s_.push_back(float(iso.s[k]));
+    for (double v : {c.r, c.g, c.b, c.a}) iso_rgba_.push_back(float(v));
+  }
+  inputs_.iso_count = int(iso_s_.size());
+  inputs_.iso_s = iso_s_.data();
+  inputs_.iso_rgba = iso_rgba_.data();
+}
 
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
                        const RayParams& params, const WalkFrame& wf) {
@@ -115,13 +132,14 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
       for (int c = 0; c < 3; ++c) inputs_.ray_matrix[3 * r + c] = float(wf.frame->ray_matrix[c][r]);
   }
   static_assert(int(BlendMode::maximum) == simd::kBlendMaximum && int(BlendMode::minimum) == simd::kBlendMinimum &&
-                int(BlendMode::average) == simd::kBlendAverage);
+                int(BlendMode::average) == simd::kBlendAverage && int(BlendMode::isosurface) == simd::kBlendIsosurface);
   inputs_.blend = int(params.blend);
+  set_isosurfaces(params);
   // (the attenuation the table holds is per float-frame unit)
   inputs_.unit_distance = float(1 / (inv_unit * length_unit));
   inputs_.z_end = wf.z_end;
   const double z_far = wf.z_far * sp.z_scale;  // in the float frame's Z
-  inputs_.z_far = std::isfinite(z_far) ? float(std::clamp(z_far, -1e30, 1e30)) : float(z_far);
+  inputs_.z_far = std::isfinite(z_far) ? float(clamp_to_float_screen(z_far)) : float(z_far);
   inputs_.skip = wf.skip;
   if (wf.depth_opacity) inputs_.depth_opacity = float(*wf.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
@@ -129,8 +147,9 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   if (params.shading) {
     // Only frames whose light is constant in each tet take the kernels
     // (render/frame.cpp: packets_shade).
-    if (!wf.frame || wf.frame->perspective || !params.shading->constant_per_tet())
-      throw Error("packet walk: shading needs an orthographic frame and flat normals");
+    const bool surfaces = params.blend != BlendMode::composite || (params.iso && !params.iso->empty());
+    if (!wf.frame || wf.frame->perspective || !params.shading->constant_per_tet() || surfaces)
+      throw Error("packet walk: shading needs an orthographic frame, flat normals and no isosurfaces");
     params.shading->tet_light_rows(wf.frame->view, shade_rows_);
     inputs_.shade_rows = shade_rows_.data();
   }
