@@ -354,6 +354,68 @@ TEST(MemoryLimits, LzmaArraysSharingOneBlockAreRefusedBeforeTheyAreDecoded) {
   EXPECT_LT(r.peak_bytes, base + (uint64_t(64) << 20)) << "peak " << r.peak_bytes << ", one tet " << base;
 }
 
+// A PLOT3D grid whose header declares 400^3 points (317 M tets): a sparse
+// file of 768 MB that holds nothing on disk. It was read whole (the file
+// mapped, 1.5 GB of coordinates) before load_mesh refused it; now the
+// header alone refuses it, before the file is mapped, and the message
+// names the limit the user gave, not what the read left of it.
+TEST(MemoryLimits, APlot3dGridIsRefusedFromItsHeaderBeforeItIsRead) {
+  const fs::path xyz = scratch() / "header_400.xyz";
+  {
+    const int32_t dims[3] = {400, 400, 400};  // little-endian, no record markers
+    std::ofstream out(xyz, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(dims), sizeof dims);
+  }
+  fs::resize_file(xyz, 12 + uint64_t(400) * 400 * 400 * 3 * 4);  // float32 x, y, z: a hole
+
+  LoadOptions limited;
+  limited.max_memory = uint64_t(256) << 20;
+  const std::string message = error_of([&] { (void)read_cells(xyz.string(), limited); });
+  EXPECT_TRUE(contains(message, "header_400.xyz: needs about ")) << message;
+  EXPECT_TRUE(contains(message, "64000000 points and 63521199 cells")) << message;
+  EXPECT_TRUE(contains(message, "the limit is 256 MiB (max memory)")) << message;
+
+  const fs::path one = scratch() / "one_tet_for_plot3d_baseline.vtk";
+  test::write_file(one, std::string(kOneTet) + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n");
+  const uint64_t base = baseline_peak("info " + quoted(one));
+  const MeasuredRun r = run_measured("info " + quoted(xyz) + " --max-memory 256M");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "the limit is 256 MiB (max memory)")) << r.output;
+  EXPECT_LT(r.peak_bytes, base + (uint64_t(64) << 20)) << "peak " << r.peak_bytes << ", one tet " << base;
+  fs::remove(xyz);
+}
+
+// A raw-appended .vtu whose piece declares 40 M points and cells, its
+// appended data a 1 GB hole: the whole file was mapped and read in
+// (MAP_POPULATE) before the header's counts were checked. It is now mapped
+// lazily: refused from the header with only the XML's pages read.
+TEST(MemoryLimits, ARawAppendedVtuIsRefusedBeforeItsDataIsRead) {
+  const fs::path vtu = scratch() / "header_40m.vtu";
+  test::write_file(vtu, R"(<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">
+  <UnstructuredGrid><Piece NumberOfPoints="40000000" NumberOfCells="40000000">
+    <Points><DataArray type="Float64" NumberOfComponents="3" format="appended" offset="0"/></Points>
+    <Cells>
+      <DataArray type="Int64" Name="connectivity" format="appended" offset="960000008"/>
+      <DataArray type="Int64" Name="offsets" format="appended" offset="2240000016"/>
+      <DataArray type="UInt8" Name="types" format="appended" offset="2560000024"/>
+    </Cells>
+  </Piece></UnstructuredGrid>
+  <AppendedData encoding="raw">
+_)");
+  fs::resize_file(vtu, fs::file_size(vtu) + (uint64_t(1) << 30));
+
+  const fs::path one = scratch() / "one_tet_for_vtu_baseline.vtk";
+  test::write_file(one, std::string(kOneTet) + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n");
+  const uint64_t base = baseline_peak("info " + quoted(one));
+  const MeasuredRun r = run_measured("info " + quoted(vtu) + " --max-memory 256M");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "header_40m.vtu: needs about ")) << r.output;
+  EXPECT_TRUE(contains(r.output, "the limit is 256 MiB (max memory)")) << r.output;
+  EXPECT_LT(r.peak_bytes, base + (uint64_t(64) << 20)) << "peak " << r.peak_bytes << ", one tet " << base;
+  fs::remove(vtu);
+}
+
 // An Exodus II HDF5 file with 400 nodal variables that were never written
 // (HDF5 keeps no room for them, so the 260 KB file declares 4.8 GiB)
 // reached 5 GB in the reading process and was then called corrupt. They
