@@ -4,6 +4,15 @@
 // arrays afresh, as a single render does.
 #include "bench_common.hpp"
 
+#include <cmath>
+#include <ctime>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <tbb/task_arena.h>
+
+#include "integration/shading.hpp"
+
 namespace tetcast::bench {
 namespace {
 
@@ -94,6 +103,69 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
   }
 }
 
+// Shading's cost, one thread: every iteration renders the unshaded frame
+// (packet kernels and scalar path) and the shaded one (flat and smooth
+// normals, headlight, VTK's default coefficients; shaded frames run on the
+// scalar path), in turn, so drift of the host slows all alike. Counters:
+// each frame's milliseconds of this thread's CPU time (a one-thread
+// render runs on the calling thread), which neighbours on a shared host
+// disturb far less than the wall clock.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+void BM_frame_shading(benchmark::State& state, const std::string& name) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  struct Variant {
+    const char* name;
+    Isa isa;
+    bool shade;
+    Normals normals;
+  };
+  const Variant variants[] = {{"composite_packets_ms", Isa::automatic, false, Normals::flat},
+                              {"composite_scalar_ms", Isa::scalar, false, Normals::flat},
+                              {"shade_flat_ms", Isa::automatic, true, Normals::flat},
+                              {"shade_smooth_ms", Isa::automatic, true, Normals::smooth}};
+  double seconds[4] = {};
+  FrameBuffers buffers;
+  for (auto _ : state)
+    for (int v = 0; v < 4; ++v) {
+      RenderOptions opt = view_options(kImageSize, 1);
+      opt.isa = variants[v].isa;
+      opt.shading.shade = variants[v].shade;
+      opt.shading.normals = variants[v].normals;
+      const double start = thread_cpu_seconds();
+      RenderResult r = render(*pm, opt, buffers);
+      seconds[v] += thread_cpu_seconds() - start;
+      benchmark::DoNotOptimize(r.image.rgba.data());
+    }
+  using benchmark::Counter;
+  for (int v = 0; v < 4; ++v) state.counters[variants[v].name] = Counter(seconds[v] * 1e3, Counter::kAvgIterations);
+  state.counters["shade_flat_over_composite"] = seconds[2] / seconds[0];
+}
+
+// The per-frame part of shading alone, one thread: the gradients
+// (ShadingFrame: the points' for smooth normals) or, for the packets, each
+// tet's light row made from the tet (flat).
+void BM_shading_frame(benchmark::State& state, const std::string& name, Normals normals) {
+  auto pm = mesh_or_skip(state, name);
+  if (!pm) return;
+  Shading shading;
+  shading.shade = true;
+  shading.normals = normals;
+  tbb::task_arena one(1);
+  std::vector<float> rows;
+  for (auto _ : state)
+    one.execute([&] {
+      const ShadingFrame frame(pm->mesh, pm->point_scalars(), shading, normals != Normals::flat);
+      if (normals == Normals::flat) frame.tet_light_rows(glm::dvec3(-1, -1, -1) / std::sqrt(3.0), rows);
+      benchmark::DoNotOptimize(rows.data());
+    });
+}
+
 // The blend modes and isosurfaces against the composite frame, one
 // thread: every iteration renders each mode in turn (so drift slows all
 // alike), in its own FrameBuffers. Counters: each mode's milliseconds per
@@ -160,6 +232,9 @@ void BM_frame_modes(benchmark::State& state, const std::string& name) {
       ->UseRealTime()
 
 TETCAST_FRAME_BENCH(bluntfin);
+BENCHMARK_CAPTURE(BM_frame_shading, bluntfin, "bluntfin")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_shading_frame, bluntfin_flat, "bluntfin", Normals::flat)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_shading_frame, bluntfin_smooth, "bluntfin", Normals::smooth)->Unit(benchmark::kMillisecond)->UseRealTime();
 TETCAST_FRAME_BENCH(combustion);
 TETCAST_FRAME_BENCH(demo);
 

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -14,6 +15,7 @@
 
 #include "integration/integrator.hpp"
 #include "progress/meter.hpp"
+#include "integration/shading.hpp"
 #include "render/execution.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "simd/packet_kernels.hpp"
@@ -159,8 +161,11 @@ struct PacketTile {
 
 // What every cast of one frame reads, and where it puts its rays.
 struct FrameCast {
+  // `packets`: the packet kernels cast the frame (the scalar path only
+  // its redone rays).
   FrameCast(const PreparedMesh& mesh, const RenderOptions& options, const ViewFrame& frame, const RayEnds& ends,
-            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost, progress::Meter& meter);
+            Image& image, RenderStats& stats, DepthOut& depth, LostPixels& lost, progress::Meter& meter,
+            bool packets);
   // The per-pixel facts of one ray for the scalar walks.
   RayDepth ray_depth(int i, int j) const;
   // Counts of a cast, in tile order, with the pixels it lost.
@@ -203,6 +208,7 @@ struct FrameCast {
   const RayEnds& ends;
   const ScalarRange range;
   const IsoSurfaces iso;
+  const std::unique_ptr<const ShadingFrame> shading;  // null: unshaded
   const RayParams params;
   const Compositor compositor;
   Image& image;

@@ -44,6 +44,7 @@ class PacketWalk {
   std::vector<float> special_[4];
   // The isosurfaces' values in ascending order and their colours.
   std::vector<float> iso_s_, iso_rgba_;
+  std::vector<float> shade_rows_;  // the light per tet (RayParams::shading)
   simd::WalkInputs inputs_;
 };
 

@@ -69,6 +69,21 @@ public:
   int GetNumberOfThreads();
   ///@}
 
+  ///@{
+  /**
+   * Lighting, as ParaView's image Volume representation offers it: forwarded
+   * to the volume property (Shade, Ambient, Diffuse, Specular,
+   * SpecularPower), which vtkTetcastVolumeMapper honours; and the mapper's
+   * normals, flat (0, the default) or smooth (1).
+   */
+  void SetShade(bool on);
+  void SetAmbient(double value);
+  void SetDiffuse(double value);
+  void SetSpecular(double value);
+  void SetSpecularPower(double value);
+  void SetSmoothNormals(bool on);
+  ///@}
+
 protected:
   vtkTetcastVolumeRepresentation();
   ~vtkTetcastVolumeRepresentation() override;
