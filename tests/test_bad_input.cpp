@@ -463,7 +463,7 @@ TEST(Options, JsonTransferFunctionWithByteOrderMark) {
 // reader that blocked on a FIFO or read /dev/zero without end fails the test
 // instead of hanging it or taking the machine's memory.
 CommandResult run_bounded(const std::string& args) {
-  return tetcast::test::run_command("ulimit -v 4000000; timeout 60 '" + std::string(TETCAST_CLI_PATH) + "' " + args +
+  return tetcast::test::run_command(tetcast::test::address_space_cap(4000000) + "timeout 60 '" + std::string(TETCAST_CLI_PATH) + "' " + args +
                                     " 2>&1");
 }
 

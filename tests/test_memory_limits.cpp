@@ -234,7 +234,7 @@ struct MeasuredRun {
 MeasuredRun run_measured(const std::string& args) {
   MeasuredRun r;
   const fs::path out = scratch() / ("output_" + std::to_string(::getpid()));
-  const std::string command = "ulimit -v 8388608; exec '" + std::string(TETCAST_CLI_PATH) + "' " + args + " > '" +
+  const std::string command = test::address_space_cap(8388608) + "exec '" + std::string(TETCAST_CLI_PATH) + "' " + args + " > '" +
                               out.string() + "' 2>&1";
   const pid_t child = fork();
   if (child < 0) return r;
@@ -247,6 +247,9 @@ MeasuredRun run_measured(const std::string& args) {
   if (wait4(child, &status, 0, &usage) != child) return r;
   r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   r.peak_bytes = uint64_t(usage.ru_maxrss) * 1024;
+#ifdef TETCAST_TEST_SANITIZED
+  r.peak_bytes = 0;  // (meaningless under the sanitizers: the peaks are not compared)
+#endif
   std::ifstream in(out, std::ios::binary);
   r.output.assign(std::istreambuf_iterator<char>(in), {});
   // (the cell lists of warnings about thousands of tets are long)

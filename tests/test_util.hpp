@@ -25,6 +25,18 @@
 
 namespace tetcast::test {
 
+// A shell prefix that caps a command's address space at `kib` KiB, or
+// nothing under the sanitizers (their shadow memory reserves terabytes of
+// address space: the command could not start).
+inline std::string address_space_cap(unsigned long kib) {
+#ifdef TETCAST_TEST_SANITIZED
+  (void)kib;
+  return "";
+#else
+  return "ulimit -v " + std::to_string(kib) + "; ";
+#endif
+}
+
 // TETCAST_DATA, else ../shared/data beside the source tree.
 inline std::filesystem::path data_dir() {
   if (const char* env = std::getenv("TETCAST_DATA")) return env;
