@@ -38,57 +38,38 @@ if(TETCAST_BUILD_VTK_PYTHON)
 endif()
 
 if(TETCAST_BUILD_TESTS AND TETCAST_BUILD_VTK_PYTHON)
-  # Against VTK's Bunyk ray caster in the same kind of window (off screen,
-  # under xvfb-run).
+  # The mapper's tests: Python scripts in tests/ against VTK's own
+  # renderers and filters, in off-screen windows under xvfb-run (through
+  # xvfb_retry.sh), one X display at a time. A script exits 77 to skip.
   find_program(TETCAST_XVFB_RUN xvfb-run)
+  function(tetcast_vtk_test name script timeout)
+    add_test(NAME ${name}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE}
+              ${CMAKE_CURRENT_SOURCE_DIR}/tests/${script})
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python
+                         TIMEOUT ${timeout} RESOURCE_LOCK x_display SKIP_RETURN_CODE 77)
+  endfunction()
   if(TETCAST_XVFB_RUN)
-    add_test(NAME vtk_mapper_vs_bunyk
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/compare_with_bunyk.py)
-    set_tests_properties(vtk_mapper_vs_bunyk PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 600 RESOURCE_LOCK x_display)
+    # Against VTK's Bunyk ray caster in the same kind of window.
+    tetcast_vtk_test(vtk_mapper_vs_bunyk compare_with_bunyk.py 600)
     # Random data ranges with a diverging map all render; a refusal is
     # written in the view.
-    add_test(NAME vtk_mapper_transfer_ranges
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/transfer_range_sweep.py)
-    set_tests_properties(vtk_mapper_transfer_ranges PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    tetcast_vtk_test(vtk_mapper_transfer_ranges transfer_range_sweep.py 300)
     # Vector arrays by the colour function's VectorMode / VectorComponent.
-    add_test(NAME vtk_mapper_vector_modes
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/vector_modes.py)
-    set_tests_properties(vtk_mapper_vector_modes PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    tetcast_vtk_test(vtk_mapper_vector_modes vector_modes.py 300)
     # SetBlendMode's modes against analytic values.
-    add_test(NAME vtk_mapper_blend_modes
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/blend_modes.py)
-    set_tests_properties(vtk_mapper_blend_modes PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    tetcast_vtk_test(vtk_mapper_blend_modes blend_modes.py 300)
     # ISOSURFACE_BLEND against vtkContourFilter in the same window.
-    add_test(NAME vtk_mapper_isosurface_vs_contour
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/isosurface_vs_contour.py)
-    set_tests_properties(vtk_mapper_isosurface_vs_contour PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
-    # Interactive frames at reduced resolution, still ones at full.
+    tetcast_vtk_test(vtk_mapper_isosurface_vs_contour isosurface_vs_contour.py 300)
     # ShadeOn against VTK's GPU ray caster with ShadeOn on a resampled copy.
-    add_test(NAME vtk_mapper_shading_vs_gpu
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/shading_vs_gpu.py)
-    set_tests_properties(vtk_mapper_shading_vs_gpu PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display SKIP_RETURN_CODE 77)
-    add_test(NAME vtk_mapper_interactive_frames
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/interactive_frames.py)
-    set_tests_properties(vtk_mapper_interactive_frames PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
-    add_test(NAME vtk_mapper_time_steps
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/time_steps_keep_preparation.py)
-    set_tests_properties(vtk_mapper_time_steps PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    tetcast_vtk_test(vtk_mapper_shading_vs_gpu shading_vs_gpu.py 300)
+    # Interactive frames at reduced resolution, still ones at full.
+    tetcast_vtk_test(vtk_mapper_interactive_frames interactive_frames.py 300)
+    # A time series' steps on one preparation.
+    tetcast_vtk_test(vtk_mapper_time_steps time_steps_keep_preparation.py 300)
     # Progress events (ProgressEvent) during a Render.
-    add_test(NAME vtk_mapper_progress_events
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/progress_events.py)
-    set_tests_properties(vtk_mapper_progress_events PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
-    add_test(NAME vtk_docs_example
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/xvfb_retry.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_docs_example.py)
-    set_tests_properties(vtk_docs_example PROPERTIES
-      ENVIRONMENT PYTHONPATH=${PROJECT_BINARY_DIR}/python TIMEOUT 300 RESOURCE_LOCK x_display)
+    tetcast_vtk_test(vtk_mapper_progress_events progress_events.py 300)
+    # The example of vtk-paraview.md, as written there.
+    tetcast_vtk_test(vtk_docs_example run_docs_example.py 300)
   endif()
 endif()
