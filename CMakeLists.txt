@@ -26,7 +26,16 @@ if(TETCAST_WITH_OPENIMAGEIO)
 endif()
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(embree 3 REQUIRED)
+# Embree is for the references alone (the verify command, the tests, the
+# benchmarks): an embedder's build of the core leaves them out.
+option(TETCAST_BUILD_VERIFY "The references behind `tetcast verify`, the tests and the benchmarks (Embree)" ON)
+if(NOT TETCAST_BUILD_VERIFY AND (TETCAST_BUILD_TESTS OR TETCAST_BUILD_BENCH))
+  message(FATAL_ERROR "the tests and benchmarks compare with the references: with -DTETCAST_BUILD_VERIFY=OFF "
+                      "set -DTETCAST_BUILD_TESTS=OFF -DTETCAST_BUILD_BENCH=OFF too")
+endif()
+if(TETCAST_BUILD_VERIFY)
+  find_package(embree 3 REQUIRED)
+endif()
 # The VTK XML reader: XML, its compressors, base64.
 find_package(pugixml REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -178,14 +187,20 @@ target_compile_options(tetcast PRIVATE -ffp-contract=off -Wall -Wextra)
 
 # The references behind `tetcast verify` (and the tests): the brute-force
 # renderer in double precision and Embree's hits on the boundary triangles.
-add_library(tetcast_verify STATIC src/verify/brute_force.cpp src/verify/embree_scene.cpp src/verify/verify.cpp)
-target_include_directories(tetcast_verify PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
-target_link_libraries(tetcast_verify PUBLIC tetcast embree TBB::tbb)
-target_compile_options(tetcast_verify PRIVATE -ffp-contract=off -Wall -Wextra)
+if(TETCAST_BUILD_VERIFY)
+  add_library(tetcast_verify STATIC src/verify/brute_force.cpp src/verify/embree_scene.cpp src/verify/verify.cpp)
+  target_include_directories(tetcast_verify PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+  target_link_libraries(tetcast_verify PUBLIC tetcast embree TBB::tbb)
+  target_compile_options(tetcast_verify PRIVATE -ffp-contract=off -Wall -Wextra)
+endif()
 
 add_executable(tetcast_cli src/cli/main.cpp src/cli/animate.cpp src/cli/progress_line.cpp)
 set_target_properties(tetcast_cli PROPERTIES OUTPUT_NAME tetcast)
-target_link_libraries(tetcast_cli PRIVATE tetcast tetcast_verify CLI11::CLI11 TBB::tbb)
+target_link_libraries(tetcast_cli PRIVATE tetcast CLI11::CLI11 TBB::tbb)
+if(TETCAST_BUILD_VERIFY)
+  target_link_libraries(tetcast_cli PRIVATE tetcast_verify)
+  target_compile_definitions(tetcast_cli PRIVATE TETCAST_HAVE_VERIFY=1)
+endif()
 target_include_directories(tetcast_cli PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 
 install(TARGETS tetcast EXPORT tetcastTargets

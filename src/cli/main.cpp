@@ -22,7 +22,9 @@
 #include "tetcast/report.hpp"
 #include "scene/prepared_mesh.hpp"
 #include "tetcast/tetcast.hpp"
+#if TETCAST_HAVE_VERIFY
 #include "verify/verify.hpp"
+#endif
 
 namespace {
 
@@ -529,6 +531,7 @@ int run_convert(const MeshArgs& m, const std::string& out) {
   return 0;
 }
 
+#if TETCAST_HAVE_VERIFY
 // Compares the mesh's pixel lists with Embree's hits and sampled pixels
 // with the brute force, over axis, diagonal and random views; the exit
 // status says whether everything agreed.
@@ -540,6 +543,7 @@ int run_verify(const MeshArgs& m, const verify::VerifyOptions& options) {
   std::cout << verify::format_table(reports);
   return verify::all_agree(reports) ? 0 : 3;
 }
+#endif
 
 // `animate` (animate.cpp) with this file's options and defaults.
 int run_animate(const MeshArgs& m, const ViewArgs& v, const cli::AnimateArgs& args) {
@@ -618,6 +622,7 @@ int main(int argc, char** argv) {
   add_mesh_options(convert, mesh_args);
   convert->add_option("-o,--output", out, "Output .vtk file")->required();
 
+#if TETCAST_HAVE_VERIFY
   verify::VerifyOptions verify_options;
   std::string verify_isa = "auto";
   auto* verify_cmd = app.add_subcommand(
@@ -630,6 +635,7 @@ int main(int argc, char** argv) {
   verify_cmd->add_option("--seed", verify_options.seed, "Seed of the random views and samples")->capture_default_str();
   verify_cmd->add_option("--isa", verify_isa, "Kernels of the rendered image: scalar, auto or a packet instruction set")
       ->check(CLI::IsMember(isa_names()))->capture_default_str();
+#endif
 
   try {
     app.parse(argc, argv);
@@ -644,10 +650,12 @@ int main(int argc, char** argv) {
     if (*orbit) return run_orbit(mesh_args, view_args, frames, out, stats_path);
     if (*animate) return run_animate(mesh_args, view_args, animate_args);
     if (*convert) return run_convert(mesh_args, out);
+#if TETCAST_HAVE_VERIFY
     if (*verify_cmd) {
       verify_options.isa = parse_isa(verify_isa);
       return run_verify(mesh_args, verify_options);
     }
+#endif
   } catch (const std::exception& e) {
     progress_line.clear();
     std::cerr << "tetcast: error: " << e.what() << "\n";
