@@ -23,7 +23,14 @@ if [[ $step == session ]]; then
   sleep 3
   timeout 120 pvpython "$scripts/client_server.py" "$plugin" "$data" "$out/client_server.png" $port
   status=$?
+  # pvserver's SIGTERM handler has hung now and then (the session stuck
+  # in `wait` until the test's timeout): 10 s to exit, then SIGKILL.
   kill $server 2>/dev/null
+  for _ in $(seq 20); do
+    kill -0 $server 2>/dev/null || break
+    sleep 0.5
+  done
+  kill -9 $server 2>/dev/null
   wait $server 2>/dev/null
   exit $status
 fi
