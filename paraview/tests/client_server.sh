@@ -26,12 +26,10 @@ if [[ $step == session ]]; then
   # pvserver's SIGTERM handler has hung now and then (the session stuck
   # in `wait` until the test's timeout): 10 s to exit, then SIGKILL.
   kill $server 2>/dev/null
-  for _ in $(seq 20); do
-    kill -0 $server 2>/dev/null || break
-    sleep 0.5
-  done
-  kill -9 $server 2>/dev/null
+  (sleep 10 && kill -9 $server 2>/dev/null) &
+  killer=$!
   wait $server 2>/dev/null
+  kill $killer 2>/dev/null
   exit $status
 fi
 exec bash "$source_dir/vtk/tests/xvfb_retry.sh" bash "$0" "$plugin" "$scripts" "$out" session
