@@ -66,12 +66,20 @@ TEST(Progress, EveryStageOfBluntFinGoesFromZeroToOne) {
   expect_whole_stage(r, "split", 3);
   auto prepared = prepare(std::move(mesh), PrepareOptions{2, r.callback()});
   expect_whole_stage(r, "prepare", 4);
+  // On two threads the calls still come from this thread alone; how many
+  // depends on how many tiles this thread took (the other's are seen when
+  // it next adds its own), so the count is checked on one thread.
   RenderOptions o = view(256);
   o.threads = 2;
   o.progress = r.callback();
   (void)render(*prepared, o);
-  expect_whole_stage(r, "frame", 20);
+  expect_whole_stage(r, "frame", 2);
   EXPECT_EQ(r.calls.size(), 4u);
+  Recorder one;
+  o.threads = 1;
+  o.progress = one.callback();
+  (void)render(*prepared, o);
+  expect_whole_stage(one, "frame", 20);
 }
 
 // An unstructured .vtu counts its arrays as it reads them; the scalar
@@ -86,6 +94,7 @@ TEST(Progress, AnXmlFileCountsItsArrays) {
   expect_whole_stage(r, "split", 2);
   RenderOptions o = view(64);
   o.isa = Isa::scalar;
+  o.threads = 1;  // (every tile seen by this thread: the count does not depend on the other's share)
   o.progress = r.callback();
   (void)render(*prepared, o);
   expect_whole_stage(r, "frame", 5);

@@ -3,7 +3,6 @@
 #include "io/file_contents.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cctype>
 #include <new>
 
@@ -13,7 +12,7 @@
 namespace tetcast::io {
 
 std::span<const ReaderEntry* const> reader_registry() {
-  static constexpr std::array<const ReaderEntry*, 7> kReaders = {
+  static constexpr const ReaderEntry* kReaders[] = {
       &kLegacyVtkReader,
       &kPlot3dReader,
       &kGmshReader,
