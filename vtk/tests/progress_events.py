@@ -40,6 +40,9 @@ prop = vtkVolumeProperty()
 prop.SetColor(color)
 prop.SetScalarOpacity(opacity)
 mapper = vtkTetcastVolumeMapper()
+# (one thread: the events come from the thread that renders, each time it
+# finishes a tile, so their count would depend on its share of the tiles)
+mapper.SetNumberOfThreads(1)
 mapper.SetInputData(data)
 events = []
 mapper.AddObserver(vtkCommand.ProgressEvent,
