@@ -19,11 +19,12 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkCommand
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty, vtkWindowToImageFilter
 from vtkmodules.vtkRenderingVolume import vtkVolumeMapper
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 N = 9
 OPACITY = 0.6
@@ -61,11 +62,7 @@ def render(mode, errors=None, iso=None):
     volume.SetProperty(prop)
     renderer = vtkRenderer()
     renderer.AddVolume(volume)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(64, 64)
-    window.AddRenderer(renderer)
+    window = offscreen_window(renderer, 64, 64)
     camera = renderer.GetActiveCamera()
     camera.ParallelProjectionOn()
     camera.SetFocalPoint(4, 4, 4)

@@ -31,11 +31,12 @@ from vtkmodules.vtkFiltersSources import vtkSphereSource
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401 (the Bunyk mapper's image display helper)
 from vtkmodules.vtkRenderingCore import vtkActor, vtkColorTransferFunction, vtkPolyDataMapper, \
-    vtkRenderWindow, vtkRenderer, vtkVolume, vtkVolumeProperty
+    vtkRenderer, vtkVolume, vtkVolumeProperty
 from vtkmodules.vtkRenderingVolume import vtkUnstructuredGridBunykRayCastFunction, \
     vtkUnstructuredGridLinearRayIntegrator, vtkUnstructuredGridVolumeRayCastMapper
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 WIDTH, HEIGHT = 240, 192
 NI, NJ, NK = 11, 9, 8
@@ -136,11 +137,7 @@ def render(data, mapper, prop, perspective, sphere=False):
     renderer.AddVolume(volume)
     if sphere:
         renderer.AddActor(sphere_actor(data.GetBounds()))
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(WIDTH, HEIGHT)
-    window.AddRenderer(renderer)
+    window = offscreen_window(renderer, WIDTH, HEIGHT)
     set_camera(renderer.GetActiveCamera(), data.GetBounds(), perspective)
     renderer.ResetCameraClippingRange()
     window.Render()

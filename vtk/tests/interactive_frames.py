@@ -19,10 +19,11 @@ from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
 from vtkmodules.vtkFiltersSources import vtkSphereSource
 from vtkmodules.vtkImagingCore import vtkRTAnalyticSource
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper, vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper, vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty, vtkWindowToImageFilter
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 source = vtkRTAnalyticSource()
 source.SetWholeExtent(-8, 8, -8, 8, -8, 8)
@@ -44,11 +45,7 @@ volume.SetMapper(mapper)
 volume.SetProperty(prop)
 renderer = vtkRenderer()
 renderer.AddVolume(volume)
-window = vtkRenderWindow()
-window.SetOffScreenRendering(1)
-window.SetMultiSamples(0)
-window.SetSize(256, 256)
-window.AddRenderer(renderer)
+window = offscreen_window(renderer, 256, 256)
 renderer.ResetCamera()
 renderer.GetActiveCamera().Azimuth(30)
 renderer.ResetCameraClippingRange()

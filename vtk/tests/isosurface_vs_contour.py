@@ -28,11 +28,12 @@ from vtkmodules.vtkFiltersCore import vtkContourFilter
 from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 from vtkmodules.vtkRenderingCore import vtkActor, vtkColorTransferFunction, vtkPolyDataMapper, \
-    vtkRenderWindow, vtkRenderer, vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter
+    vtkRenderer, vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter
 from vtkmodules.vtkRenderingVolume import vtkVolumeMapper
 
 import tetcast
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 N = 25  # points per side on [-1, 1]
 RADIUS = 0.7
@@ -81,12 +82,8 @@ def grab(window, zbuffer=False):
 
 def vtk_images(grid, parallel):
     """The contour's image and z-buffer, then the mapper's image, in one window."""
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(SIZE, SIZE)
     renderer = vtkRenderer()
-    window.AddRenderer(renderer)
+    window = offscreen_window(renderer, SIZE, SIZE)
 
     contour = vtkContourFilter()
     contour.SetInputData(grid)

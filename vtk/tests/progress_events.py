@@ -16,10 +16,11 @@ from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkCommonCore import vtkCommand
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 N = 24
 i, j, k = np.meshgrid(np.arange(N), np.arange(N), np.arange(N), indexing="ij")
@@ -52,11 +53,7 @@ volume.SetMapper(mapper)
 volume.SetProperty(prop)
 renderer = vtkRenderer()
 renderer.AddVolume(volume)
-window = vtkRenderWindow()
-window.SetOffScreenRendering(1)
-window.SetMultiSamples(0)
-window.SetSize(160, 120)
-window.AddRenderer(renderer)
+window = offscreen_window(renderer, 160, 120)
 renderer.ResetCamera()
 
 

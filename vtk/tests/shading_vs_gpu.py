@@ -25,11 +25,12 @@ from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction, vtkStructuredGri
 from vtkmodules.vtkFiltersCore import vtkResampleToImage
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 WIDTH, HEIGHT = 240, 192
 NI, NJ, NK = 21, 17, 15  # points; cells of 0.5 over [0, 10] x [0, 8] x [0, 7]
@@ -115,11 +116,7 @@ def render(data, mapper, prop, perspective):
     renderer = vtkRenderer()
     renderer.SetBackground(0, 0, 0)
     renderer.AddVolume(volume)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(WIDTH, HEIGHT)
-    window.AddRenderer(renderer)
+    window = offscreen_window(renderer, WIDTH, HEIGHT)
     camera = renderer.GetActiveCamera()
     camera.SetFocalPoint(5, 4, 3.5)
     camera.SetPosition(5 - 26, 4 - 17, 3.5 + 20)

@@ -20,10 +20,11 @@ from vtkmodules.vtkCommonCore import vtkFloatArray
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction, vtkUnstructuredGrid
 from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 W, H = 96, 80
 
@@ -70,11 +71,7 @@ class View:
         volume.SetProperty(volume_property())
         self.renderer = vtkRenderer()
         self.renderer.AddVolume(volume)
-        self.window = vtkRenderWindow()
-        self.window.SetOffScreenRendering(1)
-        self.window.SetMultiSamples(0)
-        self.window.SetSize(W, H)
-        self.window.AddRenderer(self.renderer)
+        self.window = offscreen_window(self.renderer, W, H)
         camera = self.renderer.GetActiveCamera()
         camera.SetPosition(-12, -9, 14)
         camera.SetFocalPoint(4, 3.2, 2.4)

@@ -19,10 +19,11 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 import vtkmodules.vtkRenderingFreeType  # noqa: F401 (text rendering)
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty, vtkWindowToImageFilter
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 SIZE = 48
 N = 6  # points per side of the image data
@@ -58,11 +59,7 @@ def main():
     volume.SetProperty(prop)
     renderer = vtkRenderer()
     renderer.AddVolume(volume)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(SIZE, SIZE)
-    window.AddRenderer(renderer)
+    window = offscreen_window(renderer, SIZE, SIZE)
     renderer.ResetCamera()
     renderer.GetActiveCamera().Azimuth(25)
     renderer.GetActiveCamera().Elevation(15)

@@ -16,10 +16,11 @@ import numpy as np
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderWindow, vtkRenderer, vtkVolume, \
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkRenderer, vtkVolume, \
     vtkVolumeProperty, vtkWindowToImageFilter
 
 from tetcast_vtk import vtkTetcastVolumeMapper
+from offscreen import offscreen_window
 
 N = 9
 i, j, k = np.meshgrid(np.arange(N), np.arange(N), np.arange(N), indexing="ij")
@@ -54,11 +55,7 @@ def render(data, color, mapper=None):
     volume.SetProperty(prop)
     renderer = vtkRenderer()
     renderer.AddVolume(volume)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(96, 96)
-    window.AddRenderer(renderer)
+    window = offscreen_window(renderer, 96, 96)
     renderer.ResetCamera()
     renderer.GetActiveCamera().Azimuth(30)
     renderer.GetActiveCamera().Elevation(20)
