@@ -50,6 +50,7 @@ arm64_tests=(
 )
 arm64_exclude='*BluntFin*:*Combustion*:*Dataset*:*Soak*:ImageOutput.*:CommandLine.*'
 arm64_exclude+=':CameraCli.*:PacketDispatch.CommandLine*:Connectivity.PaperTable1'
+arm64_exclude+=':GmshReader.UnknownTypesAreCountedWhenNothingIsLeftOrPreparingFails'  # (its last part runs the command line)
 # (and one of the slowest under qemu, whose subject, the point numbering,
 # does not depend on the instruction set: the axis-aligned views themselves run)
 arm64_exclude+=':*AxisAlignedViewsAnyPointNumbering*'
