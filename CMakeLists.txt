@@ -106,9 +106,14 @@ option(TETCAST_BUILD_PARAVIEW "Build the ParaView plug-in (paraview/)" ${tetcast
 # ran 3-6% faster so on Zen 5 (two copies in one process; with GCC's
 # default padding its speed moved by up to 4% with where the linker put
 # it), and AVX2's no slower (docs/performance.md, "Kernel alignment").
+# The inlining budget is raised for the kernels: with a walker instantiated
+# for every blend mode, isosurfaces and shading, GCC's default unit-growth
+# limits stopped inlining into the composite walker, and its walk on Blunt
+# Fin ran 24-28% slower (AVX-512 exact 36.1 against 29.3 ms; restored with
+# these, docs/performance.md "Blend modes and isosurfaces").
 set(TETCAST_KERNEL_OPTIONS "")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set(TETCAST_KERNEL_OPTIONS "-falign-loops=32;-falign-jumps=32")
+  set(TETCAST_KERNEL_OPTIONS "-falign-loops=32;-falign-jumps=32;--param=inline-unit-growth=400;--param=large-function-growth=800")
 endif()
 include(TetcastIsaTable)
 tetcast_isa_kernels(TETCAST_KERNEL_SOURCES)
