@@ -201,7 +201,7 @@ endif()
 
 add_executable(tetcast_cli src/cli/main.cpp src/cli/animate.cpp src/cli/progress_line.cpp)
 set_target_properties(tetcast_cli PROPERTIES OUTPUT_NAME tetcast)
-target_link_libraries(tetcast_cli PRIVATE tetcast CLI11::CLI11 TBB::tbb)
+target_link_libraries(tetcast_cli PRIVATE tetcast CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
 if(TETCAST_BUILD_VERIFY)
   target_link_libraries(tetcast_cli PRIVATE tetcast_verify)
   target_compile_definitions(tetcast_cli PRIVATE TETCAST_HAVE_VERIFY=1)

@@ -2,6 +2,8 @@
 // prepared once (with_scalars) and renders a frame; a step whose geometry
 // differs from the prepared one (a moving mesh) is prepared again, and the
 // command says so.
+#include <nlohmann/json.hpp>
+
 #include "cli/animate.hpp"
 
 #include <algorithm>
@@ -61,17 +63,9 @@ std::string json_number(double v) {
   return buf;
 }
 
+// (quoting and escaping by the JSON library)
 std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += c;
-    else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else out += c;
-  }
-  return out + "\"";
+  return nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);  // (bytes that are not UTF-8: U+FFFD)
 }
 
 // The rendered values' range of one step's arrays.

@@ -1,6 +1,8 @@
 // The JSON of `tetcast info` and --stats-json (report_json.hpp), written
 // by hand so that the layout stays as documented: one key a line, numbers
 // as short as reads back exactly, null for what is not finite.
+#include <nlohmann/json.hpp>
+
 #include "tetcast/report.hpp"
 
 #include <charconv>
@@ -25,17 +27,9 @@ std::string json_number(double v) {
   return std::string(buf, end);
 }
 
+// (quoting and escaping by the JSON library)
 std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += c;
-    else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else out += c;
-  }
-  return out + "\"";
+  return nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);  // (bytes that are not UTF-8: U+FFFD)
 }
 
 uint64_t peak_rss_bytes() {
