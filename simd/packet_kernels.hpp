@@ -92,6 +92,18 @@ struct TransferTable {
 
 // (WalkInputs::links' encoding: simd/link_encoding.hpp.)
 
+// Blinn-Phong for rays of many directions (WalkInputs::shade_per_ray):
+// D = ambient + diffuse max(n.l, 0) and S = specular max(n.h, 0)^power,
+// with n the tet's normal turned towards the eye, l the unit direction
+// towards the light (the eye's for a headlight) and h the half vector of
+// l and the eye's direction. Without `shade` (gradient opacity alone):
+// ambient 1, the others 0.
+struct ShadeLight {
+  float ambient = 1, diffuse = 0, specular = 0, power = 1;
+  bool headlight = true;
+  float to_light[3] = {};  // unit, world; unused for a headlight
+};
+
 struct WalkInputs {
   ScreenF screen;
   const uint32_t* tets;        // 4 point indices per tet, positively oriented (read on entry)
@@ -147,10 +159,17 @@ struct WalkInputs {
   // row) during the step (PacketWalk decides: it pays only where the rows
   // do not fit the cache).
   bool prefetch = true;
-  // Flat shading of the composite blend (orthographic frames, the light
-  // constant in each tet): per tet, 4 floats, D and S of the shaded
-  // colour D c + S, then two unused; null: unshaded.
+  // Shading with flat normals (point data; the composite blend, with or
+  // without isosurfaces, and the isosurface blend): a segment's
+  // contribution d becomes D d_rgb + S d_a and its attenuation is scaled
+  // by G (gradient opacity); a surface's colour is lit with D and S too.
+  // Per tet, 4 floats; null: unshaded. Along one direction (orthographic,
+  // shade_per_ray false) the light is constant in each tet: D, S, G, 0.
+  // Per ray (perspective): the tet's unit normal (zero where the gradient
+  // is) and G, with D and S from shade_light per lane.
   const float* shade_rows = nullptr;
+  bool shade_per_ray = false;
+  ShadeLight shade_light = {};
 };
 
 // The blend modes the kernels have (tetcast::BlendMode's values; the

@@ -68,6 +68,9 @@ struct Lanes {
   F color[4]{};  // premultiplied, front to back
   F front[4]{};  // transfer function at value
   F surface_z{};  // screen Z of the first isosurface met (SurfacesIntegration)
+  // Lit per ray: the unit direction towards the eye and the half vector
+  // of it and the light (world).
+  F to_eye[3]{}, half[3]{};
   I below{};     // how many transfer function control points are <= value
   // The tet's point opposite the entry face (from the link that led here,
   // WalkInputs::links), and where the entry face's slots are in the tet:
@@ -139,16 +142,20 @@ struct AverageBlend {
   static constexpr bool kSurfaces = false;
 };
 
-// The composite blend shaded flat (WalkInputs::shade_rows; no
-// isosurfaces): the base integration, then what the segment added, d,
-// becomes D d_rgb + S d_a (each channel at most d_a), with D and S of its
-// tet.
-template <class Base>
-struct FlatShaded : Base {};
+// A lit integration (WalkInputs::shade_rows, flat normals): the base
+// integration with the segment's attenuation scaled by the gradient
+// opacity, then what each volume piece added, d, becomes D d_rgb + S d_a
+// (each channel at most d_a), and each isosurface's colour likewise.
+// kPerRay: D and S per lane from the tet's normal (perspective frames),
+// else read per tet (rays along one direction).
+template <class Base, bool kPerRay_>
+struct Lit : Base {
+  static constexpr bool kPerRay = kPerRay_;
+};
 template <class Integration>
-constexpr bool kFlatShaded = false;
-template <class Base>
-constexpr bool kFlatShaded<FlatShaded<Base>> = true;
+constexpr bool kLit = false;
+template <class Base, bool kPerRay>
+constexpr bool kLit<Lit<Base, kPerRay>> = true;
 
 template <int W, class Scalars, class Integration>
 class TileWalker {
@@ -246,6 +253,9 @@ class TileWalker {
       const float dx = m[0] * x + m[1] * y + m[2], dy = m[3] * x + m[4] * y + m[5];
       const float dz = m[6] * x + m[7] * y + m[8];
       L.k[k] = __builtin_sqrtf(dx * dx + dy * dy + dz * dz);
+      if constexpr (kLit<Integration>) {
+        if constexpr (Integration::kPerRay) start_light(L, k, dx / -L.k[k], dy / -L.k[k], dz / -L.k[k]);
+      }
     }
     enter(L, k);
   }
@@ -392,18 +402,31 @@ class TileWalker {
   // template parameters, and the walk ran 5-15% slower.)
   [[gnu::always_inline]] inline void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back);
-  // FlatShaded: the light of each lane's tet on what its segment added
-  // to the colour (`before`: the colour before the segment). Lanes not ok
-  // added nothing.
-  void shade_added(Lanes<W>& L, const F before[4]) const {
-    F light[4];
-    load_rows4<W>(in_.shade_rows, L.tet_rows, light);
+  // Lit: D, S and G (see Lit) of each lane's tet.
+  struct SegmentLight {
+    F diffuse, specular, opacity;
+  };
+  SegmentLight segment_light(const Lanes<W>& L) const;
+  void start_light(Lanes<W>& L, int k, float eye_x, float eye_y, float eye_z) const;
+  // The paper's formulas over front -> back, lit: with the attenuation
+  // scaled by G. (The exact integrator scales the length instead: its
+  // emission is c tau, so scaling tau is scaling the length; the paper's
+  // emission is c.)
+  static void paper_segment(const F front[4], const F back[4], F length, F color[4], const SegmentLight* light) {
+    if (!light) return integrate_paper<W>(front, back, length, color);
+    const F f[4] = {front[0], front[1], front[2], front[3] * light->opacity};
+    const F b[4] = {back[0], back[1], back[2], back[3] * light->opacity};
+    integrate_paper<W>(f, b, length, color);
+  }
+  // What a piece of the volume added to the colour (`before`: the colour
+  // before it), lit. Lanes not ok added nothing.
+  static void light_added(Lanes<W>& L, const F before[4], const SegmentLight& light) {
     const F added_a = L.color[3] - before[3];
     for (int c = 0; c < 3; ++c)
-      L.color[c] = before[c] + vmin(light[0] * (L.color[c] - before[c]) + light[1] * added_a, added_a);
+      L.color[c] = before[c] + vmin(light.diffuse * (L.color[c] - before[c]) + light.specular * added_a, added_a);
   }
-  void integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length);
-  void integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length, F z_back);
+  void integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length, const SegmentLight* light);
+  void integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length, F z_back, const SegmentLight* light);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
@@ -567,8 +590,12 @@ template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back) {
   constexpr LaneBlend kBlend = Integration::kBlend;
   F before[4];
-  if constexpr (kFlatShaded<Integration>)
+  SegmentLight lit;
+  if constexpr (kLit<Integration>) {
+    lit = segment_light(L);
+    if constexpr (Integration::kExact) length *= lit.opacity;  // (see paper_segment)
     for (int c = 0; c < 4; ++c) before[c] = L.color[c];
+  }
   if constexpr (kBlend == LaneBlend::maximum || kBlend == LaneBlend::minimum) {
     // The segment's extreme is at one of its ends (L.value: the front).
     constexpr bool kMax = kBlend == LaneBlend::maximum;
@@ -583,7 +610,8 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
     L.color[1] += length;
     L.color[2] = ok ? vmin(L.color[2], L.z) : L.color[2];
   } else if constexpr (Integration::kSurfaces) {
-    integrate_with_surfaces(L, ok, s_back, length, z_back);
+    integrate_with_surfaces(L, ok, s_back, length, z_back, kLit<Integration> ? &lit : nullptr);
+    return;  // (lit piece by piece)
   } else if constexpr (Integration::kExact) {
     // Per cell, the segment is flat at the cell's value.
     if constexpr (Scalars::kPerCell) {
@@ -596,24 +624,69 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
     transfer_.at(s_back, back);
     // Per cell, the front of the segment has the cell's value too.
     const F* front = Scalars::kPerCell ? back : L.front;
-    integrate_paper<W>(front, back, length, L.color);
+    paper_segment(front, back, length, L.color, kLit<Integration> ? &lit : nullptr);
     for (int c = 0; c < 4; ++c) L.front[c] = back[c];  // lanes not ok are retired
   }
-  if constexpr (kFlatShaded<Integration>) shade_added(L, before);
+  if constexpr (kLit<Integration>) light_added(L, before, lit);
+}
+
+template <int W, class Scalars, class Integration>
+auto TileWalker<W, Scalars, Integration>::segment_light(const Lanes<W>& L) const -> SegmentLight {
+  F row[4];
+  load_rows4<W>(in_.shade_rows, L.tet_rows, row);
+  if constexpr (!Integration::kPerRay) {
+    return {row[0], row[1], row[2]};
+  } else {
+    // Two-sided: the normal turned towards the eye (n.e < 0: flipped).
+    const ShadeLight& s = in_.shade_light;
+    const F n_eye = row[0] * L.to_eye[0] + row[1] * L.to_eye[1] + row[2] * L.to_eye[2];
+    const F side = n_eye < 0 ? splat<F>(-1.0f) : splat<F>(1.0f);
+    F n_light = side * n_eye, n_half = n_light;  // a headlight: l = h = e
+    if (!s.headlight) {
+      n_light = side * (row[0] * s.to_light[0] + row[1] * s.to_light[1] + row[2] * s.to_light[2]);
+      n_half = side * (row[0] * L.half[0] + row[1] * L.half[1] + row[2] * L.half[2]);
+    }
+    const F diffuse = s.ambient + s.diffuse * vmax(n_light, F{});
+    const F specular = s.specular > 0 ? s.specular * vpow01<W>(vmax(n_half, F{}), s.power) : F{};
+    return {diffuse, specular, row[3]};
+  }
+}
+
+// Lane k's ray towards the eye (unit) and its half vector with the light.
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::start_light(Lanes<W>& L, int k, float eye_x, float eye_y,
+                                                      float eye_z) const {
+  const float e[3] = {eye_x, eye_y, eye_z};
+  const ShadeLight& s = in_.shade_light;
+  float h[3], length2 = 0;
+  for (int c = 0; c < 3; ++c) {
+    L.to_eye[c][k] = e[c];
+    h[c] = s.headlight ? e[c] : e[c] + s.to_light[c];
+    length2 += h[c] * h[c];
+  }
+  // (l = -e: no half vector, and no specular light, as blinn_phong has it)
+  const float inv = length2 > 0 ? 1 / __builtin_sqrtf(length2) : 0.0f;
+  for (int c = 0; c < 3; ++c) L.half[c][k] = h[c] * inv;
 }
 
 // The volume over a piece s0 -> s1 of the segment in the lanes of `todo`
-// (the front values at s0); the others keep their colour and front.
+// (the front values at s0), lit by `light` when not null; the others keep
+// their colour and front.
 template <int W, class Scalars, class Integration>
-void TileWalker<W, Scalars, Integration>::integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length) {
+void TileWalker<W, Scalars, Integration>::integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length,
+                                                           const SegmentLight* light) {
+  F before[4];
+  if (light)
+    for (int c = 0; c < 4; ++c) before[c] = L.color[c];
   if constexpr (Integration::kExact) {
     integrate_exact<W>(in_, transfer_, todo, s0, s1, length, L.front, L.color, L.below, odds_);
   } else {
     F back[4];
     transfer_.at(s1, back);
-    integrate_paper<W>(L.front, back, todo ? length : F{}, L.color);
+    paper_segment(L.front, back, todo ? length : F{}, L.color, light);
     for (int c = 0; c < 4; ++c) L.front[c] = todo ? back[c] : L.front[c];
   }
+  if (light) light_added(L, before, *light);
 }
 
 // The segment L.value -> s_back with the isosurfaces it crosses: value v
@@ -625,7 +698,7 @@ void TileWalker<W, Scalars, Integration>::integrate_volume(Lanes<W>& L, I todo, 
 // reaches max_alpha, as the scalar path's ray modes do.
 template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length,
-                                                                   F z_back) {
+                                                                   F z_back, const SegmentLight* light) {
   const F s_front = L.value, ds = s_back - s_front;
   const I up = ds > 0;
   const F inv_ds = 1.0f / (ds == 0 ? splat<F>(1.0f) : ds);
@@ -639,15 +712,17 @@ void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I
     if (!mask_bits<W>(open)) continue;
     const F u = vmin(splat<F>(1.0f), vmax(F{}, (v - s_front) * inv_ds));
     if constexpr (Integration::kWithVolume) {
-      integrate_volume(L, open, s_from, open ? v : s_from, open ? length * (u - from) : F{});
+      integrate_volume(L, open, s_from, open ? v : s_from, open ? length * (u - from) : F{}, light);
       stopped |= open & (L.color[3] >= in_.max_alpha);
       open &= ~stopped;
     }
     const F visible = 1.0f - L.color[3];
-    for (int c = 0; c < 4; ++c) {
-      const F surface = up ? splat<F>(in_.iso_rgba[4 * ascending + c]) : splat<F>(in_.iso_rgba[4 * descending + c]);
-      L.color[c] = open ? vfma<W>(visible, surface, L.color[c]) : L.color[c];
-    }
+    F surface[4];
+    for (int c = 0; c < 4; ++c)
+      surface[c] = up ? splat<F>(in_.iso_rgba[4 * ascending + c]) : splat<F>(in_.iso_rgba[4 * descending + c]);
+    if (light)  // (lit as the volume, at most its opacity; unlit, D is 1 and S 0)
+      for (int c = 0; c < 3; ++c) surface[c] = vmin(light->diffuse * surface[c] + light->specular * surface[3], surface[3]);
+    for (int c = 0; c < 4; ++c) L.color[c] = open ? vfma<W>(visible, surface[c], L.color[c]) : L.color[c];
     const I first = open & (L.surface_z == __builtin_inff());
     if (mask_bits<W>(first)) {
       F z = L.z + u * (z_back - L.z);
@@ -663,7 +738,7 @@ void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I
   }
   if constexpr (Integration::kWithVolume) {
     const I rest = ok & ~stopped;
-    integrate_volume(L, rest, s_from, s_back, rest ? length * (1.0f - from) : F{});
+    integrate_volume(L, rest, s_from, s_back, rest ? length * (1.0f - from) : F{}, light);
   }
 }
 
@@ -688,20 +763,37 @@ void TileWalker<W, Scalars, Integration>::attend(Lanes<W>& L, uint32_t bits, I o
   }
 }
 
-template <int W, class Scalars>
-void walk_shaded_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
-  if constexpr (!Scalars::kPerCell) {
-    if (in.exact)
-      TileWalker<W, Scalars, FlatShaded<ExactIntegration>>(in, rect, out).run();
-    else
-      TileWalker<W, Scalars, FlatShaded<PaperIntegration>>(in, rect, out).run();
-  }
+// Lit frames (point data): the composite blend with or without
+// isosurfaces, or the isosurface blend.
+template <int W, bool kPerRay>
+void walk_lit_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
+  auto run = [&](auto integration) {
+    TileWalker<W, PointScalars, Lit<decltype(integration), kPerRay>>(in, rect, out).run();
+  };
+  if (in.blend == kBlendIsosurface)
+    run(SurfacesIntegration<PaperIntegration, false>{});
+  else if (in.iso_count > 0 && in.exact)
+    run(SurfacesIntegration<ExactIntegration, true>{});
+  else if (in.iso_count > 0)
+    run(SurfacesIntegration<PaperIntegration, true>{});
+  else if (in.exact)
+    run(ExactIntegration{});
+  else
+    run(PaperIntegration{});
 }
 
 template <int W, class Scalars>
 void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
-  // (Cell data has no isosurfaces inside its cells: PacketWalk leaves them to the scalar path.)
+  // (Cell data has no isosurfaces inside its cells, nor a gradient:
+  // PacketWalk leaves them to the scalar path.)
   if constexpr (!Scalars::kPerCell) {
+    if (in.shade_rows) {
+      if (in.shade_per_ray)
+        walk_lit_tile<W, true>(in, rect, out);
+      else
+        walk_lit_tile<W, false>(in, rect, out);
+      return;
+    }
     if (in.blend == kBlendIsosurface) {
       TileWalker<W, Scalars, SurfacesIntegration<PaperIntegration, false>>(in, rect, out).run();
       return;
@@ -720,8 +812,6 @@ void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& 
     TileWalker<W, Scalars, ExtremeBlend<false>>(in, rect, out).run();
   else if (in.blend == kBlendAverage)
     TileWalker<W, Scalars, AverageBlend>(in, rect, out).run();
-  else if (in.shade_rows && !Scalars::kPerCell)  // (cell data has no gradient)
-    walk_shaded_tile<W, Scalars>(in, rect, out);
   else if (in.exact)
     TileWalker<W, Scalars, ExactIntegration>(in, rect, out).run();
   else

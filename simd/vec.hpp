@@ -457,4 +457,41 @@ inline uint32_t append_lanes(uint32_t bits, typename Pack<W>::F depth, typename 
 #error "no packet kernels for this architecture: see tetcast/isa_table.def"
 #endif
 
+// x^p for x in [0, 1] and p >= 0 (the specular term of Blinn-Phong), as
+// 2^(p log2 x), each a short series: within 4e-7 of powf relative (the
+// shading tests bound it); 0 at x = 0 and below. Written once for every
+// instruction set with the extensions' casts (bits) and conversions.
+template <int W>
+inline typename Pack<W>::F vpow01(typename Pack<W>::F x, float p) {
+  using F = typename Pack<W>::F;
+  using I = typename Pack<W>::I;
+  // log2 x = e + log2 m, m in [sqrt(1/2), sqrt(2)); with t = (m-1)/(m+1),
+  // ln m = 2 (t + t^3/3 + t^5/5 + ...), |t| <= 0.172.
+  const I bits = I(x);
+  I e = ((bits >> 23) & 0xff) - 127;
+  F m = F((bits & 0x7fffff) | 0x3f800000);
+  const I high = m > 1.41421356f;
+  m = high ? m * 0.5f : m;
+  e -= high;  // (a true mask is -1)
+  const F t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+  F series = vfma<W>(t2, splat<F>(1.0f / 9), splat<F>(1.0f / 7));
+  series = vfma<W>(series, t2, splat<F>(1.0f / 5));
+  series = vfma<W>(series, t2, splat<F>(1.0f / 3));
+  series = vfma<W>(series, t2, splat<F>(1.0f));
+  const F log2_x = __builtin_convertvector(e, F) + t * series * 2.88539008f;  // 2 / ln 2
+  // 2^y = 2^n 2^f with n near y, f in [-0.5, 0.5]: the exponential's
+  // series to f^6; below 2^-126 the result is 0 to the shading.
+  const F y = vmax(log2_x * p, splat<F>(-126.0f));
+  const I n = __builtin_convertvector(y - 0.5f, I);  // (y <= 0 up to rounding: truncation rounds)
+  const F f = (y - __builtin_convertvector(n, F)) * 0.693147181f;
+  F exp_f = vfma<W>(f, splat<F>(1.0f / 720), splat<F>(1.0f / 120));
+  exp_f = vfma<W>(exp_f, f, splat<F>(1.0f / 24));
+  exp_f = vfma<W>(exp_f, f, splat<F>(1.0f / 6));
+  exp_f = vfma<W>(exp_f, f, splat<F>(0.5f));
+  exp_f = vfma<W>(exp_f, f, splat<F>(1.0f));
+  exp_f = vfma<W>(exp_f, f, splat<F>(1.0f));
+  const F scale = F((n + 127) << 23);
+  return x > 0 ? exp_f * scale : F{};
+}
+
 }  // namespace tetcast::simd::TETCAST_KERNEL_ISA

@@ -126,7 +126,7 @@ double max_channel_diff(const Image& a, const Image& b) {
 
 double max_channel(const Image& a) { return *std::max_element(a.rgba.begin(), a.rgba.end()); }
 
-// Shaded renders (scalar path: shaded frames never take the packets)
+// Shaded renders on the scalar path (the packets: ShadingPackets)
 // against the reference, which differs from the unshaded image by far
 // more than the tolerance.
 void check_against_reference(const PreparedMesh& pm, const Camera& camera, const std::string& view) {
@@ -175,16 +175,52 @@ TEST(ShadingReference, Perspective) {
   check_against_reference(*pm, camera, "perspective inside");
 }
 
-// Orthographic frames with flat normals (and no gradient opacity) are
-// shaded by the packet kernels, from each tet's light: the same image as
-// the scalar path's on every instruction set, within the float walk's
-// tolerance. Perspective and smooth frames stay on the scalar path.
+// Frames with flat normals are shaded by the packet kernels: from each
+// tet's light along the view (orthographic), or per lane from the tet's
+// normal (perspective), with gradient opacity and lit isosurfaces: the
+// same image as the scalar path's on every instruction set, within the
+// float walk's tolerance. Smooth normals stay on the scalar path.
+Camera perspective_camera(uint64_t v) {
+  Camera camera;
+  camera.width = 56;
+  camera.height = 48;
+  SceneCamera s;
+  const double a = 0.9 + 1.3 * double(v);
+  s.position = {0.5 + 2.4 * std::cos(a), 0.65 + 2.4 * std::sin(a), 1.6 - 0.5 * double(v)};
+  s.focal_point = {0.5, 0.65, 0.4};
+  s.view_up = glm::dvec3(0, 0, 1);
+  s.view_angle = 35 + 10 * double(v);
+  camera.scene = s;
+  return camera;
+}
+
 TEST(ShadingPackets, EqualTheScalarPath) {
   auto pm = prepare(random_mesh(51, 7, 0.2));
+  std::vector<ShadeCase> cases;
   for (const ShadeCase& c : shade_cases()) {
-    if (c.normals != Normals::flat || c.gradient_opacity || c.surfaces) continue;
-    for (uint64_t v = 0; v < 3; ++v) {
-      RenderOptions o = shaded_options(c, random_camera(800 + v, 48, 64, 48, 64));
+    if (c.normals != Normals::flat) continue;
+    cases.push_back(c);
+    ShadeCase with_opacity = c;  // gradient opacity on every flat case
+    with_opacity.name += ", gradient opacity";
+    with_opacity.gradient_opacity = true;
+    cases.push_back(with_opacity);
+  }
+  ShadeCase surfaces = shade_cases()[2];  // a light off the view, specular
+  surfaces.name += ", with isosurfaces";
+  surfaces.surfaces = true;
+  cases.push_back(surfaces);
+  // A narrow highlight (the kernels' power series on the specular term).
+  cases.push_back({"exact flat sharp highlight", Integrator::exact, Normals::flat, 0.05, 0.5, 0.9, 60, {}, false});
+  ShadeCase opacity_alone = shade_cases()[0];
+  opacity_alone.name = "gradient opacity alone";
+  opacity_alone.gradient_opacity = true;
+  cases.push_back(opacity_alone);
+  for (const ShadeCase& c : cases) {
+    for (uint64_t v = 0; v < 4; ++v) {
+      const bool perspective = v >= 2;
+      const Camera camera = perspective ? perspective_camera(v - 2) : random_camera(800 + v, 48, 64, 48, 64);
+      RenderOptions o = shaded_options(c, camera);
+      if (c.name == "gradient opacity alone") o.shading.shade = false;
       o.isa = Isa::scalar;
       const RenderResult scalar = render(*pm, o);
       RenderOptions plain = o;
@@ -197,26 +233,17 @@ TEST(ShadingPackets, EqualTheScalarPath) {
         const RenderResult packets = render(*pm, o);
         EXPECT_EQ(packets.stats.isa, isa_name(isa)) << c.name;
         const double diff = max_channel_diff(packets.image, scalar.image);
-        EXPECT_LT(diff, 1e-3) << c.name << " " << isa_name(isa);
-        std::cout << "[shading] packets " << isa_name(isa) << " [" << c.name << "] view " << v
+        EXPECT_LT(diff, 1e-3) << c.name << " " << isa_name(isa) << " view " << v;
+        std::cout << "[shading] packets " << isa_name(isa) << " [" << c.name << "] "
+                  << (perspective ? "perspective" : "orthographic") << " view " << v
                   << ": max channel difference from the scalar path " << diff << " (shading changes it by up to "
                   << effect << ")\n";
       }
     }
   }
-  // What the kernels do not shade runs on the scalar path.
+  // Smooth normals run on the scalar path.
   RenderOptions smooth = shaded_options(shade_cases()[1], random_camera(900, 32, 32, 32, 32));
   EXPECT_EQ(render(*pm, smooth).stats.isa, "scalar");
-  RenderOptions flat = shaded_options(shade_cases()[0], random_camera(900, 32, 32, 32, 32));
-  flat.shading.gradient_opacity = {{0, 1}, {1, 0.5}};
-  EXPECT_EQ(render(*pm, flat).stats.isa, "scalar");
-  // The kernels' isosurfaces are not lit: shaded frames with surfaces stay
-  // on the scalar path too (flat normals, orthographic).
-  RenderOptions surfaces = shaded_options(shade_cases().back(), random_camera(900, 32, 32, 32, 32));
-  ASSERT_EQ(surfaces.shading.normals, Normals::flat);
-  EXPECT_EQ(render(*pm, surfaces).stats.isa, "scalar");
-  surfaces.blend = BlendMode::composite;
-  EXPECT_EQ(render(*pm, surfaces).stats.isa, "scalar");
 }
 
 TEST(ShadingOff, LeavesTheImageAsItWas) {

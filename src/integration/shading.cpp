@@ -148,42 +148,67 @@ PointLight ShadingFrame::light(uint32_t tet, const glm::dvec3& point, const glm:
   return l;
 }
 
-void ShadingFrame::tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const {
-  // blinn_phong for one direction, written out so that the loop waits on
-  // one square root and one division a tet, not five (the per-frame cost
-  // of a shaded packet frame: Blunt Fin's 187 k tets took 6-9 ms on one
-  // thread through blinn_phong): the normal needs the gradient's direction
-  // only, and with rays along one direction the half vector is one vector.
+// Per tet, 4 floats from row(normal, magnitude, out): the gradient's unit
+// direction (up to sign, which the two-sided normal settles; zero for a
+// zero gradient or a flat tet) and its magnitude. One square root and one
+// division a tet (a shaded packet frame pays this per frame: Blunt Fin's
+// 187 k tets took 6-9 ms on one thread through blinn_phong).
+template <class Row>
+void ShadingFrame::tet_rows(std::vector<float>& rows, Row&& row) const {
   const size_t tets = mesh_.tet_count();
   rows.assign(4 * tets, 0.0f);
-  const glm::dvec3 to_eye = -direction;
-  const glm::dvec3 to_light = light_dir_ == glm::dvec3(0) ? to_eye : light_dir_;
-  const glm::dvec3 half_sum = to_light + to_eye;
-  const double half_length = glm::length(half_sum);
-  const bool specular = shading_.specular > 0 && half_length > 0;
-  const glm::dvec3 half = specular ? half_sum / half_length : glm::dvec3(0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t t = r.begin(); t != r.end(); ++t) {
       glm::dvec3 p[4];
       double s[4];
       tet_corners(mesh_, scalars_, uint32_t(t), p, s);
       // The gradient times the determinant (Cramer's rule without its
-      // division): the same direction up to sign, which the two-sided
-      // normal settles.
+      // division).
       const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0], e3 = p[3] - p[0];
       const glm::dvec3 c23 = glm::cross(e2, e3);
       const glm::dvec3 g = (s[1] - s[0]) * c23 + (s[2] - s[0]) * glm::cross(e3, e1) + (s[3] - s[0]) * glm::cross(e1, e2);
-      const double length2 = glm::dot(g, g);
-      double diffuse = shading_.ambient, specular_term = 0;
-      if (glm::dot(e1, c23) != 0 && length2 > 0 && std::isfinite(length2)) {
-        glm::dvec3 n = g / std::sqrt(length2);
+      const double det = glm::dot(e1, c23), length2 = glm::dot(g, g);
+      glm::dvec3 normal(0);
+      double magnitude = 0;
+      if (det != 0 && length2 > 0 && std::isfinite(length2)) {
+        const double length = std::sqrt(length2);
+        normal = g / length;
+        magnitude = length / std::abs(det);
+      }
+      row(normal, magnitude, &rows[4 * t]);
+    }
+  });
+}
+
+void ShadingFrame::tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const {
+  // blinn_phong for one direction: with rays along one direction the half
+  // vector is one vector.
+  const glm::dvec3 to_eye = -direction;
+  const glm::dvec3 to_light = light_dir_ == glm::dvec3(0) ? to_eye : light_dir_;
+  const glm::dvec3 half_sum = to_light + to_eye;
+  const double half_length = glm::length(half_sum);
+  const bool specular = shading_.specular > 0 && half_length > 0;
+  const glm::dvec3 half = specular ? half_sum / half_length : glm::dvec3(0);
+  tet_rows(rows, [&](glm::dvec3 n, double magnitude, float* out) {
+    double diffuse = 1, specular_term = 0;
+    if (shading_.shade) {
+      diffuse = shading_.ambient;
+      if (n != glm::dvec3(0)) {
         if (glm::dot(n, to_eye) < 0) n = -n;
         diffuse += shading_.diffuse * std::max(glm::dot(n, to_light), 0.0);
         if (specular) specular_term = shading_.specular * std::pow(std::max(glm::dot(n, half), 0.0), shading_.specular_power);
       }
-      rows[4 * t] = float(diffuse);
-      rows[4 * t + 1] = float(specular_term);
     }
+    out[0] = float(diffuse);
+    out[1] = float(specular_term);
+    out[2] = float(gradient_opacity_at(shading_.gradient_opacity, magnitude));
+  });
+}
+
+void ShadingFrame::tet_normal_rows(std::vector<float>& rows) const {
+  tet_rows(rows, [&](const glm::dvec3& n, double magnitude, float* out) {
+    for (int c = 0; c < 3; ++c) out[c] = float(n[c]);
+    out[3] = float(gradient_opacity_at(shading_.gradient_opacity, magnitude));
   });
 }
 

@@ -56,15 +56,18 @@ class ShadingFrame {
   PointLight light(uint32_t tet, const glm::dvec3& point, const glm::dvec3& direction) const;
   uint64_t bytes() const { return 8 * (tet_grad_.size() + point_grad_.size()); }
 
-  // Whether the light is constant in each tet for rays along one
-  // direction (flat normals, no gradient opacity): then the packet walk
-  // shades orthographic frames from tet_light_rows.
-  bool constant_per_tet() const {
-    return shading_.normals == Normals::flat && shading_.gradient_opacity.empty();
-  }
-  // Per tet, 4 floats: D and S of the light for rays along `direction`
-  // (unit), then two zeros (a row the packet walk reads with one load).
+  // Whether a ray's light is constant in each tet (flat normals): then the
+  // packet walk lights the frame from rows of 4 floats per tet, with G the
+  // gradient opacity's factor on the tet's attenuation (1 without it).
+  bool flat() const { return shading_.normals == Normals::flat; }
+  // For rays along `direction` (unit): D and S of the light (1 and 0
+  // without `shade`), G, 0.
   void tet_light_rows(const glm::dvec3& direction, std::vector<float>& rows) const;
+  // For rays of many directions: the unit normal (zero where the gradient
+  // is), G.
+  void tet_normal_rows(std::vector<float>& rows) const;
+  // The unit direction towards the light; zero: the headlight.
+  const glm::dvec3& light_direction() const { return light_dir_; }
 
  private:
   const TetMesh& mesh_;
@@ -78,6 +81,8 @@ class ShadingFrame {
     return {tet_grad_[3 * tet], tet_grad_[3 * tet + 1], tet_grad_[3 * tet + 2]};
   }
   glm::dvec3 gradient_of_tet(uint32_t tet) const;
+  template <class Row>
+  void tet_rows(std::vector<float>& rows, Row&& row) const;
   void smooth_point_gradients();
   glm::dvec3 interpolated_gradient(uint32_t tet, const glm::dvec3& point) const;
 };

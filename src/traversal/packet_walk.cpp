@@ -144,15 +144,27 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   if (wf.depth_opacity) inputs_.depth_opacity = float(*wf.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
   inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
-  if (params.shading) {
-    // Only frames whose light is constant in each tet take the kernels
-    // (render/frame.cpp: packets_shade).
-    const bool surfaces = params.blend != BlendMode::composite || (params.iso && !params.iso->empty());
-    if (!wf.frame || wf.frame->perspective || !params.shading->constant_per_tet() || surfaces)
-      throw Error("packet walk: shading needs an orthographic frame, flat normals and no isosurfaces");
-    params.shading->tet_light_rows(wf.frame->view, shade_rows_);
-    inputs_.shade_rows = shade_rows_.data();
+  if (params.shading) set_light(*params.shading, wf);
+}
+
+// Only frames with flat normals take the kernels (render/frame.cpp:
+// packets_shade): the light of a ray is then constant in each tet, read
+// from a row per tet, or made per lane from the tet's normal when the
+// rays have many directions (perspective).
+void PacketWalk::set_light(const ShadingFrame& shading, const WalkFrame& wf) {
+  if (!wf.frame || !shading.flat()) throw Error("packet walk: shading needs flat normals");
+  if (!wf.frame->perspective) {
+    shading.tet_light_rows(wf.frame->view, shade_rows_);
+  } else {
+    shading.tet_normal_rows(shade_rows_);
+    const Shading& s = shading.settings();
+    simd::ShadeLight& light = inputs_.shade_light;
+    if (s.shade) light = {float(s.ambient), float(s.diffuse), float(s.specular), float(s.specular_power)};
+    light.headlight = shading.light_direction() == glm::dvec3(0);
+    for (int c = 0; c < 3; ++c) light.to_light[c] = float(shading.light_direction()[c]);
+    inputs_.shade_per_ray = true;
   }
+  inputs_.shade_rows = shade_rows_.data();
 }
 
 }  // namespace tetcast
