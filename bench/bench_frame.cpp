@@ -8,6 +8,7 @@
 #include <ctime>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 #include <tbb/task_arena.h>
 
@@ -104,16 +105,36 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
 }
 
 // Shading's cost, one thread: every iteration renders the unshaded frame
-// (packet kernels and scalar path) and the shaded one (flat and smooth
-// normals, headlight, VTK's default coefficients; shaded frames run on the
-// scalar path), in turn, so drift of the host slows all alike. Counters:
-// each frame's milliseconds of this thread's CPU time (a one-thread
-// render runs on the calling thread), which neighbours on a shared host
-// disturb far less than the wall clock.
+// (packet kernels and scalar path) and the shaded ones (flat normals on
+// the kernels, smooth ones on the scalar path; headlight and VTK's
+// default coefficients unless named), orthographic and perspective, in
+// turn, so drift of the host slows all alike. Counters: each frame's
+// milliseconds of this thread's CPU time (a one-thread render runs on the
+// calling thread), which neighbours on a shared host disturb far less
+// than the wall clock, and the shaded frames' ratios to the unshaded one
+// of their projection.
 double thread_cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// A perspective view along the benchmarks' direction, the mesh filling
+// the image (30 degrees, the bounding sphere just inside).
+Camera perspective_camera(const PreparedMesh& pm, int size) {
+  const glm::dvec3 lo(pm.bounds.lo[0], pm.bounds.lo[1], pm.bounds.lo[2]);
+  const glm::dvec3 hi(pm.bounds.hi[0], pm.bounds.hi[1], pm.bounds.hi[2]);
+  const glm::dvec3 centre = 0.5 * (lo + hi), dir = glm::normalize(glm::dvec3(kViewDir[0], kViewDir[1], kViewDir[2]));
+  const double r = 0.5 * glm::length(hi - lo);
+  SceneCamera s;
+  s.focal_point = centre;
+  s.position = centre - dir * (r / std::sin(15 * M_PI / 180));
+  s.view_up = std::abs(dir.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+  s.view_angle = 30;
+  Camera camera;
+  camera.width = camera.height = size;
+  camera.scene = s;
+  return camera;
 }
 
 void BM_frame_shading(benchmark::State& state, const std::string& name) {
@@ -122,29 +143,48 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
   struct Variant {
     const char* name;
     Isa isa;
-    bool shade;
-    Normals normals;
+    bool shade, perspective;
+    Normals normals = Normals::flat;
+    double specular = 0;
+    bool gradient_opacity = false;
   };
-  const Variant variants[] = {{"composite_packets_ms", Isa::automatic, false, Normals::flat},
-                              {"composite_scalar_ms", Isa::scalar, false, Normals::flat},
-                              {"shade_flat_ms", Isa::automatic, true, Normals::flat},
-                              {"shade_smooth_ms", Isa::automatic, true, Normals::smooth}};
-  double seconds[4] = {};
+  const Variant variants[] = {{"composite_packets_ms", Isa::automatic, false, false},
+                              {"composite_scalar_ms", Isa::scalar, false, false},
+                              {"shade_flat_ms", Isa::automatic, true, false},
+                              {"shade_smooth_ms", Isa::automatic, true, false, Normals::smooth},
+                              {"perspective_composite_ms", Isa::automatic, false, true},
+                              {"perspective_shade_flat_ms", Isa::automatic, true, true},
+                              {"perspective_shade_specular_ms", Isa::automatic, true, true, Normals::flat, 0.4},
+                              {"perspective_gradient_opacity_ms", Isa::automatic, false, true, Normals::flat, 0, true}};
+  constexpr size_t kVariants = std::size(variants);
+  double seconds[kVariants] = {};
   FrameBuffers buffers;
+  std::string isa;
   for (auto _ : state)
-    for (int v = 0; v < 4; ++v) {
+    for (size_t v = 0; v < kVariants; ++v) {
+      const Variant& x = variants[v];
       RenderOptions opt = view_options(kImageSize, 1);
-      opt.isa = variants[v].isa;
-      opt.shading.shade = variants[v].shade;
-      opt.shading.normals = variants[v].normals;
+      if (x.perspective) opt.camera = perspective_camera(*pm, kImageSize);
+      opt.isa = x.isa;
+      opt.shading.shade = x.shade;
+      opt.shading.normals = x.normals;
+      opt.shading.specular = x.specular;
+      opt.shading.specular_power = 20;
+      if (x.gradient_opacity) opt.shading.gradient_opacity = {{0, 0.2}, {1, 1}};
       const double start = thread_cpu_seconds();
       RenderResult r = render(*pm, opt, buffers);
       seconds[v] += thread_cpu_seconds() - start;
       benchmark::DoNotOptimize(r.image.rgba.data());
+      if (v == 5) isa = r.stats.isa;
     }
   using benchmark::Counter;
-  for (int v = 0; v < 4; ++v) state.counters[variants[v].name] = Counter(seconds[v] * 1e3, Counter::kAvgIterations);
+  for (size_t v = 0; v < kVariants; ++v)
+    state.counters[variants[v].name] = Counter(seconds[v] * 1e3, Counter::kAvgIterations);
   state.counters["shade_flat_over_composite"] = seconds[2] / seconds[0];
+  state.counters["perspective_shade_flat_ratio"] = seconds[5] / seconds[4];
+  state.counters["perspective_shade_specular_ratio"] = seconds[6] / seconds[4];
+  state.counters["perspective_gradient_opacity_ratio"] = seconds[7] / seconds[4];
+  state.SetLabel("perspective shaded on " + isa);
 }
 
 // The per-frame part of shading alone, one thread: the gradients
