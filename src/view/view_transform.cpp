@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 
 namespace tetcast {
 namespace {
@@ -323,11 +324,10 @@ template <class T>
 void transform_points_to(const TetMesh& mesh, std::span<const double> scalar, std::span<const double> cell_scalar,
                          const ViewFrame& f, double lo, double hi, ScreenArrays<T>& out) {
   const size_t n = mesh.point_count();
-  out.x.resize(n);
-  out.y.resize(n);
-  out.z.resize(n);
-  out.s.resize(n);
-  if constexpr (std::is_same_v<T, float>) out.rows.resize(4 * n);
+  // (On huge pages: a first frame of a large mesh otherwise spends most
+  // of Prep.II in the page faults of these arrays.)
+  for (std::vector<T>* v : {&out.x, &out.y, &out.z, &out.s}) memory::resize_huge(*v, n);
+  if constexpr (std::is_same_v<T, float>) memory::resize_huge(out.rows, 4 * n);
   const ScreenOut<T> o{out.x.data(), out.y.data(), out.z.data(), out.s.data(), out.rows.data()};
   const double *__restrict mx = mesh.x.data(), *__restrict my = mesh.y.data(), *__restrict mz = mesh.z.data();
   const double* __restrict ms = scalar.data();
