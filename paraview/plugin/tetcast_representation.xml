@@ -123,8 +123,26 @@
                             repeat_command="1"
                             use_index="1">
         <Documentation>The values of the Isosurface blend mode (at most
-        16), drawn opaque in the colour map's colours, each found exactly
-        in every tet.</Documentation>
+        16), in the colour map's colours, each found exactly in every tet;
+        with Isosurfaces In Volume, drawn inside the Composite volume too.</Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty command="SetIsosurfacesWithVolume"
+                         default_values="0"
+                         name="TetcastIsosurfacesWithVolume"
+                         label="Isosurfaces In Volume"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>Draw the Isosurfaces inside the Composite volume,
+        composited with it in depth order (off: only the Isosurface blend
+        mode draws them).</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty command="SetIsosurfaceOpacity"
+                            default_values="1"
+                            name="TetcastIsosurfaceOpacity"
+                            label="Isosurface Opacity"
+                            number_of_elements="1">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Opacity of the isosurfaces (1: opaque).</Documentation>
       </DoubleVectorProperty>
       <IntVectorProperty command="SetNumberOfThreads"
                          default_values="0"
@@ -160,6 +178,8 @@
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
             <Property name="TetcastIsosurfaceValues" />
+            <Property name="TetcastIsosurfacesWithVolume" />
+            <Property name="TetcastIsosurfaceOpacity" />
             <Property name="Shade" />
             <Property name="TetcastAmbient" />
             <Property name="TetcastDiffuse" />
@@ -201,6 +221,8 @@
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
             <Property name="TetcastIsosurfaceValues" />
+            <Property name="TetcastIsosurfacesWithVolume" />
+            <Property name="TetcastIsosurfaceOpacity" />
             <Property name="Shade" />
             <Property name="TetcastAmbient" />
             <Property name="TetcastDiffuse" />
@@ -242,6 +264,8 @@
             <Property name="TetcastOpacityPerUnitLength" />
             <Property name="TetcastBlendMode" />
             <Property name="TetcastIsosurfaceValues" />
+            <Property name="TetcastIsosurfacesWithVolume" />
+            <Property name="TetcastIsosurfaceOpacity" />
             <Property name="Shade" />
             <Property name="TetcastAmbient" />
             <Property name="TetcastDiffuse" />

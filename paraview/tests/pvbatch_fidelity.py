@@ -266,12 +266,20 @@ def check_isosurface():
     volume.TetcastIsosurfaceValues = values
     place_camera(view, tets)
     masks.append(shot(view, "isosurface_tetcast").mean(axis=1) > 0.5)
+    # The same surfaces inside a transparent Composite volume.
+    GetOpacityTransferFunction("RTData").Points = [0.0, 0.0, 0.5, 0.0, 400.0, 0.0, 0.5, 0.0]
+    volume.TetcastBlendMode = 0
+    volume.TetcastIsosurfacesWithVolume = 1
+    place_camera(view, tets)
+    masks.append(shot(view, "isosurface_in_volume").mean(axis=1) > 0.5)
     Delete(view)
     covered = int(masks[0].sum())
     agreement = psnr(masks[0].astype(float), masks[1].astype(float))
-    ok = agreement >= 30 and covered > 0.05 * WIDTH * HEIGHT
-    print("isosurfaces %s: contour covers %d pixels, tetcast %d; masks %.1f dB%s" % (
-        values, covered, int(masks[1].sum()), agreement, "" if ok else "  FAILED"))
+    in_volume = psnr(masks[0].astype(float), masks[2].astype(float))
+    ok = agreement >= 30 and in_volume >= 30 and covered > 0.05 * WIDTH * HEIGHT
+    print("isosurfaces %s: contour covers %d pixels, tetcast %d; masks %.1f dB; in the composite volume %d, "
+          "%.1f dB%s" % (values, covered, int(masks[1].sum()), agreement, int(masks[2].sum()), in_volume,
+                         "" if ok else "  FAILED"))
     return not ok
 
 

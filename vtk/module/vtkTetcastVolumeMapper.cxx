@@ -897,20 +897,24 @@ void vtkTetcastVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return;
   }
   options.blend = *blend;
-  if (options.blend == tetcast::BlendMode::isosurface)
+  const bool surfaces_alone = options.blend == tetcast::BlendMode::isosurface;
+  if (surfaces_alone ||
+    (options.blend == tetcast::BlendMode::composite && this->IsosurfacesWithVolume))
   {
-    // vtkVolumeProperty's isosurface values, drawn opaque in the colour
-    // function's colours.
+    // vtkVolumeProperty's isosurface values, in the colour function's
+    // colours (the composite blend may have none: the volume alone).
     vtkContourValues* values = property->GetIsoSurfaceValues();
     const int n = values->GetNumberOfContours();
-    if (n == 0 || n > int(tetcast::kMaxIsoValues))
+    if ((surfaces_alone && n == 0) || n > int(tetcast::kMaxIsoValues))
     {
-      this->Refuse(ren, "the isosurface blend needs 1 to " + std::to_string(tetcast::kMaxIsoValues) +
+      this->Refuse(ren, std::string(surfaces_alone ? "the isosurface blend" : "IsosurfacesWithVolume") +
+          " takes " + (surfaces_alone ? "1" : "0") + " to " + std::to_string(tetcast::kMaxIsoValues) +
           " isosurface values in the volume property, got " + std::to_string(n));
       return;
     }
     for (int k = 0; k < n; ++k)
       options.iso_values.push_back(values->GetValue(k));
+    options.iso_opacity = this->IsosurfaceOpacity;
   }
 
   if (property->GetShade(0) && (options.blend == tetcast::BlendMode::composite ||
@@ -1086,6 +1090,8 @@ void vtkTetcastVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "IntermixIntersectingGeometry: " << this->IntermixIntersectingGeometry << "\n";
   os << indent << "OpacityPerUnitLength: " << this->OpacityPerUnitLength << "\n";
   os << indent << "SmoothNormals: " << this->SmoothNormals << "\n";
+  os << indent << "IsosurfacesWithVolume: " << this->IsosurfacesWithVolume << "\n";
+  os << indent << "IsosurfaceOpacity: " << this->IsosurfaceOpacity << "\n";
   os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "AutoAdjustImageSampleDistance: " << this->AutoAdjustImageSampleDistance << "\n";

@@ -194,6 +194,29 @@ public:
   vtkBooleanMacro(SmoothNormals, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * Isosurfaces inside the composite volume (tetcast's --iso with the
+   * composite blend): with COMPOSITE_BLEND and this on, every crossing of
+   * the volume property's isosurface values is composited in depth order
+   * with the volume, in the colour function's colours at
+   * IsosurfaceOpacity (lit when shading is on). Off by default, as VTK's
+   * mappers, which draw isosurfaces only in ISOSURFACE_BLEND.
+   */
+  vtkSetMacro(IsosurfacesWithVolume, vtkTypeBool);
+  vtkGetMacro(IsosurfacesWithVolume, vtkTypeBool);
+  vtkBooleanMacro(IsosurfacesWithVolume, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * The isosurfaces' opacity, in [0, 1] (1, the default: opaque), in both
+   * the isosurface blend and IsosurfacesWithVolume.
+   */
+  vtkSetClampMacro(IsosurfaceOpacity, double, 0.0, 1.0);
+  vtkGetMacro(IsosurfaceOpacity, double);
+  ///@}
+
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   void ReleaseGraphicsResources(vtkWindow* window) override;
 
@@ -214,6 +237,8 @@ protected:
   vtkTypeBool IntermixIntersectingGeometry = 1;
   vtkTypeBool OpacityPerUnitLength = 0;
   vtkTypeBool SmoothNormals = 0;
+  vtkTypeBool IsosurfacesWithVolume = 0;
+  double IsosurfaceOpacity = 1;
   int VectorMode = COLOR_FUNCTION;
   int VectorComponent = 0;
   double TransferFunctionTolerance = 2.0 / 255;

@@ -15,6 +15,10 @@ chordal error. Compared, as PSNR (both must reach 30 dB):
   (``depth_opacity``: the first surface's depth), over the pixels both
   cover, with the sphere's diameter as the peak.
 
+The same surface drawn by the composite blend with IsosurfacesWithVolume
+(the volume transparent) must give the contour's silhouette too, and
+nothing with the switch off.
+
 Perspective and parallel cameras, the camera outside the mesh. Run with
 ParaView's VTK under xvfb-run.
 """
@@ -121,8 +125,15 @@ def vtk_images(grid, parallel):
     set_camera(renderer, parallel)
     window.Render()
     tetcast_rgb = grab(window)
+    # The composite blend: the surface only with the switch on.
+    mapper.SetBlendMode(vtkVolumeMapper.COMPOSITE_BLEND)
+    window.Render()
+    composite_off_rgb = grab(window)
+    mapper.IsosurfacesWithVolumeOn()
+    window.Render()
+    composite_on_rgb = grab(window)
     window.Finalize()
-    return contour_rgb, contour_z, tetcast_rgb
+    return contour_rgb, contour_z, tetcast_rgb, composite_off_rgb, composite_on_rgb
 
 
 def eye_distance(window_depth, parallel):
@@ -139,10 +150,13 @@ def psnr(mse, peak=1.0):
 
 def compare(grid, mesh, parallel):
     label = "parallel" if parallel else "perspective"
-    contour_rgb, contour_z, tetcast_rgb = vtk_images(grid, parallel)
+    contour_rgb, contour_z, tetcast_rgb, composite_off_rgb, composite_on_rgb = vtk_images(grid, parallel)
     contour_mask = contour_rgb.mean(axis=2) > 0.5
     tetcast_mask = tetcast_rgb.mean(axis=2) > 0.5
     silhouette = psnr(np.mean((contour_mask != tetcast_mask).astype(float)))
+    in_volume_mask = composite_on_rgb.mean(axis=2) > 0.5
+    in_volume = psnr(np.mean((contour_mask != in_volume_mask).astype(float)))
+    switched_off = int((composite_off_rgb.mean(axis=2) > 0.5).sum())
 
     result = tetcast.render(mesh, size=SIZE, position=(2.2, -1.6, 1.3), focal_point=(0, 0, 0),
                             view_up=(0, 0, 1), view_angle=30, clipping_range=(NEAR, FAR),
@@ -153,10 +167,12 @@ def compare(grid, mesh, parallel):
     depth = psnr(float(np.mean(difference ** 2)), peak=2 * RADIUS)
     covered = int(contour_mask.sum())
     ok = silhouette >= 30 and depth >= 30 and covered > 0.2 * SIZE * SIZE and both.sum() > 0.95 * covered
+    ok = ok and in_volume >= 30 and switched_off == 0
     print(f"{label}: {covered} pixels covered by the contour, {int(tetcast_mask.sum())} by the mapper, "
           f"silhouette {silhouette:.1f} dB ({int((contour_mask != tetcast_mask).sum())} pixels differ), "
-          f"depth {depth:.1f} dB (largest difference {float(np.abs(difference).max()):.2e} world units)"
-          f"{'' if ok else '  FAILED'}")
+          f"depth {depth:.1f} dB (largest difference {float(np.abs(difference).max()):.2e} world units); "
+          f"composite blend with the surfaces in the volume: silhouette {in_volume:.1f} dB, "
+          f"{switched_off} pixels covered with the switch off{'' if ok else '  FAILED'}")
     return ok
 
 

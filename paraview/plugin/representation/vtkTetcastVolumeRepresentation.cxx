@@ -124,6 +124,18 @@ void vtkTetcastVolumeRepresentation::SetSmoothNormals(bool on)
   this->MarkModified();
 }
 
+void vtkTetcastVolumeRepresentation::SetIsosurfacesWithVolume(bool on)
+{
+  this->TetcastMapper->SetIsosurfacesWithVolume(on ? 1 : 0);
+  this->MarkModified();
+}
+
+void vtkTetcastVolumeRepresentation::SetIsosurfaceOpacity(double opacity)
+{
+  this->TetcastMapper->SetIsosurfaceOpacity(opacity);
+  this->MarkModified();
+}
+
 int vtkTetcastVolumeRepresentation::FillInputPortInformation(int, vtkInformation* info)
 {
   info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkDataSet");

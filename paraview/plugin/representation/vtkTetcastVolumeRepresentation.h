@@ -63,6 +63,15 @@ public:
 
   ///@{
   /**
+   * The isosurfaces inside the composite volume, and their opacity
+   * (vtkTetcastVolumeMapper's IsosurfacesWithVolume, IsosurfaceOpacity).
+   */
+  void SetIsosurfacesWithVolume(bool on);
+  void SetIsosurfaceOpacity(double opacity);
+  ///@}
+
+  ///@{
+  /**
    * Threads of the ray caster on each rank; 0 (the default) uses all cores.
    */
   void SetNumberOfThreads(int threads);
