@@ -4,7 +4,11 @@
 #include <array>
 #include <limits>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 
 namespace tetcast {
 
@@ -64,21 +68,29 @@ std::vector<uint32_t> split_structured_grid(int ni, int nj, int nk, bool periodi
 
   const std::array<std::array<TetCorners, 5>, 2> templates = {cell_template(0), cell_template(1)};
   const int cells_i = periodic_i ? ni : ni - 1;
+  // Row by row of cells in parallel, each row's tets at their place: the
+  // split of a 50 M-tet grid is one pass over 800 MB, which one thread
+  // writes at a fraction of the memory's speed.
+  constexpr int kTetValues = 5 * 4;
   std::vector<uint32_t> tets;
-  tets.reserve(size_t(cells_i) * size_t(nj - 1) * size_t(nk - 1) * 20);
-  for (int k = 0; k + 1 < nk; ++k)
-    for (int j = 0; j + 1 < nj; ++j)
+  memory::resize_huge(tets, size_t(cells_i) * size_t(nj - 1) * size_t(nk - 1) * kTetValues);
+  const size_t rows = size_t(nj - 1) * size_t(nk - 1);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, rows, 16), [&](const tbb::blocked_range<size_t>& range) {
+    for (size_t row = range.begin(); row != range.end(); ++row) {
+      const int j = int(row % size_t(nj - 1)), k = int(row / size_t(nj - 1));
+      uint32_t* out = &tets[row * size_t(cells_i) * kTetValues];
       for (int i = 0; i < cells_i; ++i) {
+        const uint32_t next_i = i + 1 == ni ? 0 : uint32_t(i + 1);  // wraps only when periodic
         uint32_t corner[8];
         for (Corner c = 0; c < 8; ++c) {
-          const uint64_t pi = uint64_t(i + offset(c, 0)) % uint64_t(ni);  // wraps only when periodic
-          const uint64_t pj = uint64_t(j + offset(c, 1));
-          const uint64_t pk = uint64_t(k + offset(c, 2));
-          corner[c] = static_cast<uint32_t>(pi + uint64_t(ni) * (pj + uint64_t(nj) * pk));
+          const uint64_t pj = uint64_t(j + offset(c, 1)), pk = uint64_t(k + offset(c, 2));
+          corner[c] = uint32_t((offset(c, 0) ? next_i : uint32_t(i)) + uint64_t(ni) * (pj + uint64_t(nj) * pk));
         }
         for (const TetCorners& t : templates[(i + j + k) % 2])
-          for (Corner c : t) tets.push_back(corner[c]);
+          for (Corner c : t) *out++ = corner[c];
       }
+    }
+  });
   return tets;
 }
 
