@@ -392,12 +392,13 @@ void spread_to_link_rows(LinkTable& table) {
 
 // Keeps the tets marked kKeep, renumbers them and their links (nothing to
 // do when every tet is kept: the links then already are the result).
-void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn) {
+void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn,
+             LinkCompletion complete) {
   const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   if (!all_kept) compact_in_place(mesh, state, links.neighbor);
   spread_to_link_rows(links.neighbor);
   conn.links = std::move(links.neighbor);
-  complete_links(mesh, conn);
+  if (complete == LinkCompletion::now) complete_links(mesh, conn);
 }
 
 // "FILE: ", or nothing for a mesh made in memory (whose source is no file).
@@ -477,7 +478,7 @@ uint64_t count_components(const Connectivity& conn, size_t tets) {
 
 }  // namespace
 
-Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double share) {
+Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double share, LinkCompletion complete) {
   if (mesh.tet_count() >= (1u << 30))
     throw Error(prefix(mesh) + "too many tets (" + std::to_string(mesh.tet_count()) +
                 "); fewer than 2^30 are supported");
@@ -511,7 +512,7 @@ Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double sh
   }
   report_dropped(mesh, state, conn);
   m.phase(0.8 * share, 0.95 * share, 1);
-  compact(mesh, state, links, conn);
+  compact(mesh, state, links, conn, complete);
   m.add(1);
   conn.components = count_components(conn, mesh.tet_count());
   m.phase(share, share, 1);  // (reports `share`: the caller's part comes after)

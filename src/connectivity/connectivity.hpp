@@ -87,7 +87,12 @@ struct Connectivity {
 // rewritten to the kept tets.
 // `meter` (may be null) is counted from 0 to `share` of its stage, by
 // chunks of tets and points.
-Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter = nullptr, double share = 1);
+// `complete`: later leaves the links' second halves and the boundary
+// faces (complete_links) to a caller that renumbers the mesh first and
+// completes them after (Prep.I's curve order), so that they are made once.
+enum class LinkCompletion { now, later };
+Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter = nullptr, double share = 1,
+                                LinkCompletion complete = LinkCompletion::now);
 
 // Renumbers points and tets along a Morton curve (points by their position,
 // tets by their smallest point), rewriting the tets, their links, the

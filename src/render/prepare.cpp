@@ -58,7 +58,8 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, const PrepareOptions& 
   }
   make_arena(threads).execute([&] {
     const bool reorder = pm->mesh.tet_count() >= kCurveOrderTets;
-    pm->connectivity = build_connectivity(pm->mesh, &meter, reorder ? 0.85 : 1.0);
+    pm->connectivity = build_connectivity(pm->mesh, &meter, reorder ? 0.85 : 1.0,
+                                          reorder ? LinkCompletion::later : LinkCompletion::now);
     if (reorder) {
       meter.phase(0.85, 1, 1);
       order_along_curve(pm->mesh, pm->connectivity, &pm->point_source);
