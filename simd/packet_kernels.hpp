@@ -102,6 +102,7 @@ struct ShadeLight {
   float ambient = 1, diffuse = 0, specular = 0, power = 1;
   bool headlight = true;
   float to_light[3] = {};  // unit, world; unused for a headlight
+  float view_to_eye[3] = {};  // orthographic frames: every ray's direction to the eye (unit)
 };
 
 struct WalkInputs {
@@ -170,6 +171,15 @@ struct WalkInputs {
   const float* shade_rows = nullptr;
   bool shade_per_ray = false;
   ShadeLight shade_light = {};
+  // Smooth normals instead (shade_rows null): per point, 4 floats, the
+  // gradient (world units), in perspective frames times -Z (the point's
+  // screen Z, as the screen scalar is s / h), then 0; lit per lane as
+  // above. Their gradient opacity: points (magnitude ascending, opacity),
+  // as vtkVolumeProperty's; none: 1.
+  const float* point_gradients = nullptr;
+  int gradient_opacity_points = 0;
+  const float* gradient_magnitudes = nullptr;
+  const float* gradient_opacities = nullptr;
 };
 
 // The blend modes the kernels have (tetcast::BlendMode's values; the

@@ -71,6 +71,11 @@ struct Lanes {
   // Lit per ray: the unit direction towards the eye and the half vector
   // of it and the light (world).
   F to_eye[3]{}, half[3]{};
+  // Lit smooth: the points' gradients (WalkInputs::point_gradients) in the
+  // entry face's slots, and the gradient at z and where the segment ends,
+  // in the screen form the scalar s has (world gradient times -Z in
+  // perspective frames, so that it is linear in the screen).
+  F entry_g[3][3]{}, g[3]{}, g_back[3]{};
   I below{};     // how many transfer function control points are <= value
   // The tet's point opposite the entry face (from the link that led here,
   // WalkInputs::links), and where the entry face's slots are in the tet:
@@ -142,20 +147,31 @@ struct AverageBlend {
   static constexpr bool kSurfaces = false;
 };
 
-// A lit integration (WalkInputs::shade_rows, flat normals): the base
-// integration with the segment's attenuation scaled by the gradient
-// opacity, then what each volume piece added, d, becomes D d_rgb + S d_a
+// A lit integration (WalkInputs::shade_rows or point_gradients): the
+// base integration with the segment's attenuation scaled by the gradient
+// opacity G, then what each volume piece added, d, becomes D d_rgb + S d_a
 // (each channel at most d_a), and each isosurface's colour likewise.
-// kPerRay: D and S per lane from the tet's normal (perspective frames),
-// else read per tet (rays along one direction).
-template <class Base, bool kPerRay_>
+// Where D, S and G come from:
+enum class LitBy {
+  tet_light,   // flat normals, rays along one direction: read per tet
+  tet_normal,  // flat normals, rays of many directions: per lane from the tet's normal
+  smooth,      // smooth normals: per lane from the gradient interpolated
+               // from the points' (carried on the entry face like the scalar)
+};
+template <class Base, LitBy kBy>
 struct Lit : Base {
-  static constexpr bool kPerRay = kPerRay_;
+  static constexpr LitBy kLitBy = kBy;
+  static constexpr bool kPerRay = kBy != LitBy::tet_light;
+  static constexpr bool kSmooth = kBy == LitBy::smooth;
 };
 template <class Integration>
 constexpr bool kLit = false;
-template <class Base, bool kPerRay>
-constexpr bool kLit<Lit<Base, kPerRay>> = true;
+template <class Base, LitBy kBy>
+constexpr bool kLit<Lit<Base, kBy>> = true;
+template <class Integration>
+constexpr bool kSmoothLit = false;
+template <class Base>
+constexpr bool kSmoothLit<Lit<Base, LitBy::smooth>> = true;
 
 template <int W, class Scalars, class Integration>
 class TileWalker {
@@ -256,6 +272,9 @@ class TileWalker {
       if constexpr (kLit<Integration>) {
         if constexpr (Integration::kPerRay) start_light(L, k, dx / -L.k[k], dy / -L.k[k], dz / -L.k[k]);
       }
+    } else if constexpr (kLit<Integration>) {
+      const float* e = in_.shade_light.view_to_eye;
+      if constexpr (Integration::kPerRay) start_light(L, k, e[0], e[1], e[2]);
     }
     enter(L, k);
   }
@@ -295,6 +314,13 @@ class TileWalker {
     const float s = Scalars::kPerCell ? in_.cell_s[tet]
                     : sum == 0       ? (p[0][3] + p[1][3] + p[2][3]) / 3
                                      : (w[0] * p[0][3] + w[1] * p[1][3] + w[2] * p[2][3]) / sum;
+    if constexpr (kSmoothLit<Integration>) {
+      for (int c = 0; c < 3; ++c) {
+        float at[3];
+        for (int n = 0; n < 3; ++n) at[n] = L.entry_g[n][c][k] = in_.point_gradients[4 * size_t(v[n]) + c];
+        L.g[c][k] = sum == 0 ? (at[0] + at[1] + at[2]) / 3 : (w[0] * at[0] + w[1] * at[1] + w[2] * at[2]) / sum;
+      }
+    }
     L.s[k] = s;
     // Perspective: the screen scalar is s/h, with h = -1/Z.
     const float value = in_.perspective && !Scalars::kPerCell ? s / -L.z[k] : s;
@@ -371,7 +397,10 @@ class TileWalker {
   // only the rest is integrated. The screen scalar is linear in Z.
   void skip_covered(Lanes<W>& L, I behind, F z_exit, F s_exit) const {
     const F z_front = vmin(L.covered, z_exit);
-    L.s = behind ? L.s + (s_exit - L.s) * fraction_to(L.z, z_exit, z_front) : L.s;
+    const F moved = fraction_to(L.z, z_exit, z_front);
+    L.s = behind ? L.s + (s_exit - L.s) * moved : L.s;
+    if constexpr (kSmoothLit<Integration>)
+      for (int c = 0; c < 3; ++c) L.g[c] = behind ? L.g[c] + (L.g_back[c] - L.g[c]) * moved : L.g[c];
     L.z = behind ? z_front : L.z;
     if constexpr (!Scalars::kPerCell) {
       const F value = in_.perspective ? L.s / -L.z : L.s;
@@ -402,11 +431,20 @@ class TileWalker {
   // template parameters, and the walk ran 5-15% slower.)
   [[gnu::always_inline]] inline void step(Lanes<W>& L);
   void integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back);
-  // Lit: D, S and G (see Lit) of each lane's tet.
+  // Lit: D, S and G (see Lit) of each lane's segment, from what
+  // SegmentNormals holds: the tet's row (flat), or the world gradients at
+  // the segment's ends (smooth), the light then taken at fraction u.
   struct SegmentLight {
     F diffuse, specular, opacity;
   };
-  SegmentLight segment_light(const Lanes<W>& L) const;
+  struct SegmentNormals {
+    F row[4];
+    F front[3], back[3];
+  };
+  SegmentNormals segment_normals(const Lanes<W>& L, F z_back) const;
+  SegmentLight light_at(const Lanes<W>& L, const SegmentNormals& n, F u) const;
+  SegmentLight blinn_phong(const Lanes<W>& L, const F normal[3], F opacity) const;
+  F gradient_opacity(F magnitude) const;
   void start_light(Lanes<W>& L, int k, float eye_x, float eye_y, float eye_z) const;
   // The paper's formulas over front -> back, lit: with the attenuation
   // scaled by G. (The exact integrator scales the length instead: its
@@ -426,7 +464,7 @@ class TileWalker {
       L.color[c] = before[c] + vmin(light.diffuse * (L.color[c] - before[c]) + light.specular * added_a, added_a);
   }
   void integrate_volume(Lanes<W>& L, I todo, F s0, F s1, F length, const SegmentLight* light);
-  void integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length, F z_back, const SegmentLight* light);
+  void integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length, F z_back, const SegmentNormals* normals);
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
@@ -491,6 +529,12 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
     L.entry_z[slot] = exits[slot] ? zd : L.entry_z[slot];
     L.entry_s[slot] = exits[slot] ? sd : L.entry_s[slot];
   }
+  if constexpr (kSmoothLit<Integration>) {
+    F dg[4];
+    load_rows4<W>(in_.point_gradients, L.d_rows, dg);
+    for (int slot = 0; slot < 3; ++slot)
+      for (int c = 0; c < 3; ++c) L.entry_g[slot][c] = exits[slot] ? dg[c] : L.entry_g[slot][c];
+  }
   L.entry_e[0] = e0;
   L.entry_e[1] = e1;
   L.entry_e[2] = e2;
@@ -504,12 +548,18 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   F z_exit = edge_on ? L.z
                      : vmax(L.z, (e0 * L.entry_z[0] + e1 * L.entry_z[1] + e2 * L.entry_z[2]) * inv);
   F s_exit = edge_on ? L.s : (e0 * L.entry_s[0] + e1 * L.entry_s[1] + e2 * L.entry_s[2]) * inv;
+  if constexpr (kSmoothLit<Integration>)
+    for (int c = 0; c < 3; ++c)
+      L.g_back[c] = edge_on ? L.g[c] : (e0 * L.entry_g[0][c] + e1 * L.entry_g[1][c] + e2 * L.entry_g[2][c]) * inv;
   // A ray that ends inside this tet (far plane, opaque geometry) stops
-  // there; the screen scalar is linear in Z along the ray.
+  // there; the screen scalar (and gradient) is linear in Z along the ray.
   const I ends = ok & (z_exit >= L.z_end);
   if (mask_bits<W>(ends)) {
     const F z_stop = vmax(L.z, L.z_end);
-    s_exit = ends ? L.s + (s_exit - L.s) * fraction_to(L.z, z_exit, z_stop) : s_exit;
+    const F cut = fraction_to(L.z, z_exit, z_stop);
+    s_exit = ends ? L.s + (s_exit - L.s) * cut : s_exit;
+    if constexpr (kSmoothLit<Integration>)
+      for (int c = 0; c < 3; ++c) L.g_back[c] = ends ? L.g[c] + (L.g_back[c] - L.g[c]) * cut : L.g_back[c];
     z_exit = ends ? z_stop : z_exit;
   }
   if constexpr (Scalars::kPerCell) s_exit = L.s = L.value = gather<W>(in_.cell_s, L.tet);
@@ -549,6 +599,8 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   L.z = z_exit;
   L.s = s_exit;
   L.value = value_exit;
+  if constexpr (kSmoothLit<Integration>)
+    for (int c = 0; c < 3; ++c) L.g[c] = L.g_back[c];
   // A near tet ahead: the near zone's walk redoes this ray.
   I enters_near{};
   if (in_.near_tets) {
@@ -590,11 +642,15 @@ template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back) {
   constexpr LaneBlend kBlend = Integration::kBlend;
   F before[4];
+  SegmentNormals normals;
   SegmentLight lit;
   if constexpr (kLit<Integration>) {
-    lit = segment_light(L);
-    if constexpr (Integration::kExact) length *= lit.opacity;  // (see paper_segment)
-    for (int c = 0; c < 4; ++c) before[c] = L.color[c];
+    normals = segment_normals(L, z_back);
+    if constexpr (!Integration::kSurfaces) {  // (which light each piece)
+      lit = light_at(L, normals, splat<F>(0.5f));
+      if constexpr (Integration::kExact) length *= lit.opacity;  // (see paper_segment)
+      for (int c = 0; c < 4; ++c) before[c] = L.color[c];
+    }
   }
   if constexpr (kBlend == LaneBlend::maximum || kBlend == LaneBlend::minimum) {
     // The segment's extreme is at one of its ends (L.value: the front).
@@ -610,7 +666,7 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
     L.color[1] += length;
     L.color[2] = ok ? vmin(L.color[2], L.z) : L.color[2];
   } else if constexpr (Integration::kSurfaces) {
-    integrate_with_surfaces(L, ok, s_back, length, z_back, kLit<Integration> ? &lit : nullptr);
+    integrate_with_surfaces(L, ok, s_back, length, z_back, kLit<Integration> ? &normals : nullptr);
     return;  // (lit piece by piece)
   } else if constexpr (Integration::kExact) {
     // Per cell, the segment is flat at the cell's value.
@@ -631,25 +687,72 @@ void TileWalker<W, Scalars, Integration>::integrate(Lanes<W>& L, I ok, F s_back,
 }
 
 template <int W, class Scalars, class Integration>
-auto TileWalker<W, Scalars, Integration>::segment_light(const Lanes<W>& L) const -> SegmentLight {
-  F row[4];
-  load_rows4<W>(in_.shade_rows, L.tet_rows, row);
-  if constexpr (!Integration::kPerRay) {
-    return {row[0], row[1], row[2]};
-  } else {
-    // Two-sided: the normal turned towards the eye (n.e < 0: flipped).
-    const ShadeLight& s = in_.shade_light;
-    const F n_eye = row[0] * L.to_eye[0] + row[1] * L.to_eye[1] + row[2] * L.to_eye[2];
-    const F side = n_eye < 0 ? splat<F>(-1.0f) : splat<F>(1.0f);
-    F n_light = side * n_eye, n_half = n_light;  // a headlight: l = h = e
-    if (!s.headlight) {
-      n_light = side * (row[0] * s.to_light[0] + row[1] * s.to_light[1] + row[2] * s.to_light[2]);
-      n_half = side * (row[0] * L.half[0] + row[1] * L.half[1] + row[2] * L.half[2]);
+auto TileWalker<W, Scalars, Integration>::segment_normals(const Lanes<W>& L, F z_back) const -> SegmentNormals {
+  SegmentNormals n;
+  if constexpr (kSmoothLit<Integration>) {
+    // World gradients: the screen form divided by -Z in perspective.
+    const F front = in_.perspective ? -1.0f / L.z : splat<F>(1.0f);
+    const F back = in_.perspective ? -1.0f / z_back : splat<F>(1.0f);
+    for (int c = 0; c < 3; ++c) {
+      n.front[c] = L.g[c] * front;
+      n.back[c] = L.g_back[c] * back;
     }
-    const F diffuse = s.ambient + s.diffuse * vmax(n_light, F{});
-    const F specular = s.specular > 0 ? s.specular * vpow01<W>(vmax(n_half, F{}), s.power) : F{};
-    return {diffuse, specular, row[3]};
+  } else {
+    load_rows4<W>(in_.shade_rows, L.tet_rows, n.row);
   }
+  return n;
+}
+
+template <int W, class Scalars, class Integration>
+auto TileWalker<W, Scalars, Integration>::light_at(const Lanes<W>& L, const SegmentNormals& n, F u) const
+    -> SegmentLight {
+  if constexpr (Integration::kLitBy == LitBy::tet_light) {
+    return {n.row[0], n.row[1], n.row[2]};
+  } else if constexpr (Integration::kLitBy == LitBy::tet_normal) {
+    return blinn_phong(L, n.row, n.row[3]);
+  } else {
+    // The gradient is linear along the segment (in world distance, as u).
+    F g[3];
+    for (int c = 0; c < 3; ++c) g[c] = n.front[c] + u * (n.back[c] - n.front[c]);
+    const F magnitude = vsqrt<W>(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const F inv = magnitude > 0 ? 1.0f / (magnitude > 0 ? magnitude : splat<F>(1.0f)) : F{};
+    const F normal[3] = {g[0] * inv, g[1] * inv, g[2] * inv};  // zero: no normal
+    return blinn_phong(L, normal, gradient_opacity(magnitude));
+  }
+}
+
+// D and S of a unit normal (zero: none, the ambient term alone).
+template <int W, class Scalars, class Integration>
+auto TileWalker<W, Scalars, Integration>::blinn_phong(const Lanes<W>& L, const F n[3], F opacity) const
+    -> SegmentLight {
+  // Two-sided: the normal turned towards the eye (n.e < 0: flipped).
+  const ShadeLight& s = in_.shade_light;
+  const F n_eye = n[0] * L.to_eye[0] + n[1] * L.to_eye[1] + n[2] * L.to_eye[2];
+  const F side = n_eye < 0 ? splat<F>(-1.0f) : splat<F>(1.0f);
+  F n_light = side * n_eye, n_half = n_light;  // a headlight: l = h = e
+  if (!s.headlight) {
+    n_light = side * (n[0] * s.to_light[0] + n[1] * s.to_light[1] + n[2] * s.to_light[2]);
+    n_half = side * (n[0] * L.half[0] + n[1] * L.half[1] + n[2] * L.half[2]);
+  }
+  const F diffuse = s.ambient + s.diffuse * vmax(n_light, F{});
+  const F specular = s.specular > 0 ? s.specular * vpow01<W>(vmax(n_half, F{}), s.power) : F{};
+  return {diffuse, specular, opacity};
+}
+
+// vtkVolumeProperty's gradient opacity at each lane's magnitude
+// (WalkInputs::gradient_opacity_*): linear between its points, constant
+// beyond its ends; 1 without points.
+template <int W, class Scalars, class Integration>
+auto TileWalker<W, Scalars, Integration>::gradient_opacity(F magnitude) const -> F {
+  const int n = in_.gradient_opacity_points;
+  if (n == 0) return splat<F>(1.0f);
+  const float *m = in_.gradient_magnitudes, *o = in_.gradient_opacities;
+  F out = splat<F>(o[0]);
+  for (int k = 1; k < n; ++k) {
+    const F t = vmin(splat<F>(1.0f), (magnitude - m[k - 1]) * (1.0f / (m[k] - m[k - 1])));
+    out = magnitude > m[k - 1] ? o[k - 1] + t * (o[k] - o[k - 1]) : out;
+  }
+  return out;
 }
 
 // Lane k's ray towards the eye (unit) and its half vector with the light.
@@ -698,12 +801,24 @@ void TileWalker<W, Scalars, Integration>::integrate_volume(Lanes<W>& L, I todo, 
 // reaches max_alpha, as the scalar path's ray modes do.
 template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I ok, F s_back, F length,
-                                                                   F z_back, const SegmentLight* light) {
+                                                                   F z_back, const SegmentNormals* normals) {
   const F s_front = L.value, ds = s_back - s_front;
   const I up = ds > 0;
   const F inv_ds = 1.0f / (ds == 0 ? splat<F>(1.0f) : ds);
   F from{}, s_from = s_front;  // the fraction integrated so far, and the scalar there
   I stopped{};
+  // The volume from `from` to `to` of the segment (s0 -> s1), lit at its
+  // middle, as the scalar path lights each piece.
+  auto volume_piece = [&](I todo, F s0, F s1, F to) {
+    F piece = todo ? length * (to - from) : F{};
+    if constexpr (kLit<Integration>) {
+      const SegmentLight light = light_at(L, *normals, 0.5f * (from + to));
+      if constexpr (Integration::kExact) piece *= light.opacity;  // (see paper_segment)
+      integrate_volume(L, todo, s0, s1, piece, &light);
+    } else {
+      integrate_volume(L, todo, s0, s1, piece, nullptr);
+    }
+  };
   const int n = in_.iso_count;
   for (int j = 0; j < n; ++j) {
     const int ascending = j, descending = n - 1 - j;
@@ -712,7 +827,7 @@ void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I
     if (!mask_bits<W>(open)) continue;
     const F u = vmin(splat<F>(1.0f), vmax(F{}, (v - s_front) * inv_ds));
     if constexpr (Integration::kWithVolume) {
-      integrate_volume(L, open, s_from, open ? v : s_from, open ? length * (u - from) : F{}, light);
+      volume_piece(open, s_from, open ? v : s_from, u);
       stopped |= open & (L.color[3] >= in_.max_alpha);
       open &= ~stopped;
     }
@@ -720,8 +835,10 @@ void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I
     F surface[4];
     for (int c = 0; c < 4; ++c)
       surface[c] = up ? splat<F>(in_.iso_rgba[4 * ascending + c]) : splat<F>(in_.iso_rgba[4 * descending + c]);
-    if (light)  // (lit as the volume, at most its opacity; unlit, D is 1 and S 0)
-      for (int c = 0; c < 3; ++c) surface[c] = vmin(light->diffuse * surface[c] + light->specular * surface[3], surface[3]);
+    if constexpr (kLit<Integration>) {  // (lit as the volume, at most its opacity; unlit, D is 1 and S 0)
+      const SegmentLight light = light_at(L, *normals, u);
+      for (int c = 0; c < 3; ++c) surface[c] = vmin(light.diffuse * surface[c] + light.specular * surface[3], surface[3]);
+    }
     for (int c = 0; c < 4; ++c) L.color[c] = open ? vfma<W>(visible, surface[c], L.color[c]) : L.color[c];
     const I first = open & (L.surface_z == __builtin_inff());
     if (mask_bits<W>(first)) {
@@ -738,7 +855,7 @@ void TileWalker<W, Scalars, Integration>::integrate_with_surfaces(Lanes<W>& L, I
   }
   if constexpr (Integration::kWithVolume) {
     const I rest = ok & ~stopped;
-    integrate_volume(L, rest, s_from, s_back, rest ? length * (1.0f - from) : F{}, light);
+    volume_piece(rest, s_from, s_back, splat<F>(1.0f));
   }
 }
 
@@ -765,10 +882,10 @@ void TileWalker<W, Scalars, Integration>::attend(Lanes<W>& L, uint32_t bits, I o
 
 // Lit frames (point data): the composite blend with or without
 // isosurfaces, or the isosurface blend.
-template <int W, bool kPerRay>
+template <int W, LitBy kBy>
 void walk_lit_tile(const WalkInputs& in, const TileRect& rect, WalkTileOutput& out) {
   auto run = [&](auto integration) {
-    TileWalker<W, PointScalars, Lit<decltype(integration), kPerRay>>(in, rect, out).run();
+    TileWalker<W, PointScalars, Lit<decltype(integration), kBy>>(in, rect, out).run();
   };
   if (in.blend == kBlendIsosurface)
     run(SurfacesIntegration<PaperIntegration, false>{});
@@ -787,11 +904,15 @@ void walk_tile_with(const WalkInputs& in, const TileRect& rect, WalkTileOutput& 
   // (Cell data has no isosurfaces inside its cells, nor a gradient:
   // PacketWalk leaves them to the scalar path.)
   if constexpr (!Scalars::kPerCell) {
+    if (in.point_gradients) {
+      walk_lit_tile<W, LitBy::smooth>(in, rect, out);
+      return;
+    }
     if (in.shade_rows) {
       if (in.shade_per_ray)
-        walk_lit_tile<W, true>(in, rect, out);
+        walk_lit_tile<W, LitBy::tet_normal>(in, rect, out);
       else
-        walk_lit_tile<W, false>(in, rect, out);
+        walk_lit_tile<W, LitBy::tet_light>(in, rect, out);
       return;
     }
     if (in.blend == kBlendIsosurface) {

@@ -175,11 +175,12 @@ TEST(ShadingReference, Perspective) {
   check_against_reference(*pm, camera, "perspective inside");
 }
 
-// Frames with flat normals are shaded by the packet kernels: from each
-// tet's light along the view (orthographic), or per lane from the tet's
-// normal (perspective), with gradient opacity and lit isosurfaces: the
-// same image as the scalar path's on every instruction set, within the
-// float walk's tolerance. Smooth normals stay on the scalar path.
+// Every shaded frame of point data runs on the packet kernels: flat
+// normals from each tet's light along the view (orthographic) or per lane
+// from the tet's normal (perspective), smooth ones per lane from the
+// points' gradients carried along the walk, with gradient opacity and lit
+// isosurfaces: the same image as the scalar path's on every instruction
+// set, within the float walk's tolerance.
 Camera perspective_camera(uint64_t v) {
   Camera camera;
   camera.width = 56;
@@ -198,7 +199,6 @@ TEST(ShadingPackets, EqualTheScalarPath) {
   auto pm = prepare(random_mesh(51, 7, 0.2));
   std::vector<ShadeCase> cases;
   for (const ShadeCase& c : shade_cases()) {
-    if (c.normals != Normals::flat) continue;
     cases.push_back(c);
     ShadeCase with_opacity = c;  // gradient opacity on every flat case
     with_opacity.name += ", gradient opacity";
@@ -241,9 +241,6 @@ TEST(ShadingPackets, EqualTheScalarPath) {
       }
     }
   }
-  // Smooth normals run on the scalar path.
-  RenderOptions smooth = shaded_options(shade_cases()[1], random_camera(900, 32, 32, 32, 32));
-  EXPECT_EQ(render(*pm, smooth).stats.isa, "scalar");
 }
 
 TEST(ShadingOff, LeavesTheImageAsItWas) {

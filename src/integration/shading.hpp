@@ -68,6 +68,8 @@ class ShadingFrame {
   void tet_normal_rows(std::vector<float>& rows) const;
   // The unit direction towards the light; zero: the headlight.
   const glm::dvec3& light_direction() const { return light_dir_; }
+  // Smooth normals: the points' gradients, 3 per point (empty for flat).
+  std::span<const double> point_gradients() const { return point_grad_; }
 
  private:
   const TetMesh& mesh_;

@@ -64,13 +64,6 @@ std::vector<float> window_depths(const ViewFrame& f, const DepthOut& depth) {
   return out;
 }
 
-// Shading the packet walk has: flat normals (the light of a ray constant
-// in each tet), with or without gradient opacity, for the composite blend
-// with or without isosurfaces and for the isosurface blend
-// (simd::WalkInputs::shade_rows); smooth normals are shaded on the scalar
-// path.
-bool packets_shade(const RenderOptions& o) { return o.shading.normals == Normals::flat; }
-
 void check_options(const RenderOptions& o) {
   if (!(o.unit_distance > 0) || !std::isfinite(o.unit_distance))
     throw Error("unit distance must be positive");
@@ -211,12 +204,9 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, deta
   image.rgba.assign(size_t(frame.width) * frame.height * 4, 0.0f);
   const simd::PacketKernels* kernels = packet_kernels_for(opt.isa, pm);
   // The kernels have neither the additive blend nor isosurfaces of cell
-  // data (none inside cells: only the scalar path's walk knows that), and
-  // shade only with flat normals (the light of a ray constant in each tet).
+  // data (none inside cells: only the scalar path's walk knows that).
   const bool surfaces = opt.blend == BlendMode::isosurface || !opt.iso_values.empty();
-  if (opt.blend == BlendMode::additive || (surfaces && !pm.cell_scalars().empty()) ||
-      (opt.shading.active() && !packets_shade(opt)))
-    kernels = nullptr;
+  if (opt.blend == BlendMode::additive || (surfaces && !pm.cell_scalars().empty())) kernels = nullptr;
   st.isa = kernels ? kernels->name : "scalar";
   st.lanes = kernels ? kernels->lanes : 1;
   DepthOut depth;

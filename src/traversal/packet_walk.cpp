@@ -4,6 +4,9 @@
 #include <cmath>
 #include <numeric>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "integration/integrator.hpp"
 #include "integration/shading.hpp"
 #include "tetcast/error.hpp"
@@ -144,27 +147,52 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
   if (wf.depth_opacity) inputs_.depth_opacity = float(*wf.depth_opacity);
   const size_t walk_bytes = pm.mesh.tet_count() * 2 * sizeof(uint32_t[4]) + sp.rows.size() * sizeof(float);
   inputs_.prefetch = walk_bytes > kPrefetchAboveBytes;
-  if (params.shading) set_light(*params.shading, wf);
+  if (params.shading) set_light(*params.shading, wf, sp);
 }
 
-// Only frames with flat normals take the kernels (render/frame.cpp:
-// packets_shade): the light of a ray is then constant in each tet, read
-// from a row per tet, or made per lane from the tet's normal when the
-// rays have many directions (perspective).
-void PacketWalk::set_light(const ShadingFrame& shading, const WalkFrame& wf) {
-  if (!wf.frame || !shading.flat()) throw Error("packet walk: shading needs flat normals");
-  if (!wf.frame->perspective) {
-    shading.tet_light_rows(wf.frame->view, shade_rows_);
-  } else {
-    shading.tet_normal_rows(shade_rows_);
-    const Shading& s = shading.settings();
-    simd::ShadeLight& light = inputs_.shade_light;
-    if (s.shade) light = {float(s.ambient), float(s.diffuse), float(s.specular), float(s.specular_power)};
-    light.headlight = shading.light_direction() == glm::dvec3(0);
-    for (int c = 0; c < 3; ++c) light.to_light[c] = float(shading.light_direction()[c]);
-    inputs_.shade_per_ray = true;
+// With flat normals the light of a ray is constant in each tet: read from
+// a row per tet, or made per lane from the tet's normal when the rays have
+// many directions (perspective). With smooth normals the lanes
+// interpolate the points' gradients, given in the screen form of the
+// scalar (times -Z in perspective: linear in the screen).
+void PacketWalk::set_light(const ShadingFrame& shading, const WalkFrame& wf, const ScreenPointsF& screen) {
+  if (!wf.frame) throw Error("packet walk: shading needs the frame's view");
+  const ViewFrame& frame = *wf.frame;
+  const Shading& s = shading.settings();
+  simd::ShadeLight& light = inputs_.shade_light;
+  if (s.shade) light = {float(s.ambient), float(s.diffuse), float(s.specular), float(s.specular_power)};
+  light.headlight = shading.light_direction() == glm::dvec3(0);
+  for (int c = 0; c < 3; ++c) {
+    light.to_light[c] = float(shading.light_direction()[c]);
+    light.view_to_eye[c] = float(-frame.view[c]);
   }
-  inputs_.shade_rows = shade_rows_.data();
+  if (shading.flat()) {
+    if (frame.perspective) {
+      shading.tet_normal_rows(shade_rows_);
+      inputs_.shade_per_ray = true;
+    } else {
+      shading.tet_light_rows(frame.view, shade_rows_);
+    }
+    inputs_.shade_rows = shade_rows_.data();
+    return;
+  }
+  const std::span<const double> g = shading.point_gradients();
+  const size_t points = g.size() / 3;
+  shade_rows_.assign(4 * points, 0.0f);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, points, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t p = r.begin(); p != r.end(); ++p) {
+      const double to_screen = frame.perspective ? -double(screen.z[p]) : 1.0;
+      for (int c = 0; c < 3; ++c) shade_rows_[4 * p + c] = float(g[3 * p + c] * to_screen);
+    }
+  });
+  inputs_.point_gradients = shade_rows_.data();
+  for (const GradientOpacityPoint& point : s.gradient_opacity) {
+    gradient_magnitudes_.push_back(float(point.magnitude));
+    gradient_opacities_.push_back(float(point.opacity));
+  }
+  inputs_.gradient_opacity_points = int(gradient_magnitudes_.size());
+  inputs_.gradient_magnitudes = gradient_magnitudes_.data();
+  inputs_.gradient_opacities = gradient_opacities_.data();
 }
 
 }  // namespace tetcast

@@ -37,7 +37,7 @@ class PacketWalk {
 
  private:
   void set_isosurfaces(const RayParams& params);
-  void set_light(const ShadingFrame& shading, const WalkFrame& frame);
+  void set_light(const ShadingFrame& shading, const WalkFrame& frame, const ScreenPointsF& screen);
 
   // The transfer function as segments, for the kernel's `paper` integrator.
   std::vector<float> lo_, value_[4], slope_[4];
@@ -45,7 +45,9 @@ class PacketWalk {
   std::vector<float> special_[4];
   // The isosurfaces' values in ascending order and their colours.
   std::vector<float> iso_s_, iso_rgba_;
-  std::vector<float> shade_rows_;  // the light or the normal per tet (RayParams::shading)
+  // The light or the normal per tet, or the gradient per point (RayParams::shading).
+  std::vector<float> shade_rows_;
+  std::vector<float> gradient_magnitudes_, gradient_opacities_;
   simd::WalkInputs inputs_;
 };
 
