@@ -105,8 +105,8 @@ void BM_frame_scaling(benchmark::State& state, const std::string& name) {
 }
 
 // Shading's cost, one thread: every iteration renders the unshaded frame
-// (packet kernels and scalar path) and the shaded ones (flat normals on
-// the kernels, smooth ones on the scalar path; headlight and VTK's
+// (packet kernels and scalar path) and the shaded ones (flat and smooth
+// normals, on the kernels; headlight and VTK's
 // default coefficients unless named), orthographic and perspective, in
 // turn, so drift of the host slows all alike. Counters: each frame's
 // milliseconds of this thread's CPU time (a one-thread render runs on the

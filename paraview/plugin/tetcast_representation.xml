@@ -111,7 +111,7 @@
                          number_of_elements="1">
         <BooleanDomain name="bool" />
         <Documentation>Normals of the shading: the points' volume-weighted
-        mean gradients interpolated in each tet (on; slower), or each tet's
+        mean gradients interpolated in each tet (on), or each tet's
         own gradient (off, the default).</Documentation>
       </IntVectorProperty>
       <DoubleVectorProperty command="SetIsosurfaceValue"

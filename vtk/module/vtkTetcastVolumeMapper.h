@@ -30,8 +30,8 @@
  * set and not disabled): tetcast's Blinn-Phong with white light of
  * intensity 1 from the renderer's first switched-on light when that is a
  * scene light (its direction from the focal point to the position), else
- * a headlight; normals flat (each tet's gradient, the default: the packet
- * kernels shade them in parallel views) or smooth (SmoothNormalsOn). Cell
+ * a headlight; normals flat (each tet's gradient, the default) or smooth
+ * (SmoothNormalsOn), both shaded by the packet kernels. Cell
  * data has no gradient:
  * it is drawn unshaded, with a warning. Multi-component arrays
  * are rendered as VTK maps them through the colour transfer function: by
@@ -183,11 +183,9 @@ public:
   ///@{
   /**
    * Normals of the shading (the volume property's ShadeOn): flat, each
-   * tet's own gradient (0, the default: the packet kernels shade parallel
-   * views with them, and they were as close to VTK's GPU ray caster as
-   * smooth ones, docs/vtk-paraview.md), or smooth, the points'
-   * volume-weighted mean gradients interpolated in each tet (1; always on
-   * the scalar path, several times slower).
+   * tet's own gradient (0, the default: as close to VTK's GPU ray caster
+   * as smooth ones, docs/vtk-paraview.md), or smooth, the points'
+   * volume-weighted mean gradients interpolated in each tet (1).
    */
   vtkSetMacro(SmoothNormals, vtkTypeBool);
   vtkGetMacro(SmoothNormals, vtkTypeBool);
