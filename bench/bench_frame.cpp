@@ -187,9 +187,10 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
   state.SetLabel("perspective shaded on " + isa);
 }
 
-// The per-frame part of shading alone, one thread: the gradients
-// (ShadingFrame: the points' for smooth normals) or, for the packets, each
-// tet's light row made from the tet (flat).
+// The per-frame part of shading alone, one thread: for flat normals each
+// tet's light row made from the tet (the packets'); for smooth ones the
+// points' gradients, which the first frame makes and the mesh keeps
+// (PreparedMesh::kept_point_gradients).
 void BM_shading_frame(benchmark::State& state, const std::string& name, Normals normals) {
   auto pm = mesh_or_skip(state, name);
   if (!pm) return;

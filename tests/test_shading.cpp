@@ -243,6 +243,28 @@ TEST(ShadingPackets, EqualTheScalarPath) {
   }
 }
 
+// The points' gradients of smooth normals are kept by the prepared mesh
+// for its next frames: a mesh with other scalars (with_scalars) must not
+// see the first one's, and frames after the first must not change.
+TEST(ShadingSmooth, KeptGradientsFollowTheScalars) {
+  const TetMesh m = random_mesh(61, 6, 0.2);
+  auto pm = prepare(m);
+  RenderOptions o = shaded_options(shade_cases()[1], random_camera(950, 48, 48, 48, 48));
+  ASSERT_EQ(o.shading.normals, Normals::smooth);
+  const RenderResult first = render(*pm, o);
+  EXPECT_EQ(render(*pm, o).image.rgba, first.image.rgba);
+  std::vector<double> other(m.scalar.size());
+  for (size_t p = 0; p < other.size(); ++p) other[p] = m.x[p] * m.x[p] - 2 * m.y[p] + 0.5 * m.z[p];
+  auto replaced = with_scalars(pm, other);
+  TetMesh fresh = m;
+  fresh.scalar = other;
+  auto afresh = prepare(fresh);
+  o.scalar_range = std::make_pair(-3.0, 2.0);
+  const double diff = max_channel_diff(render(*replaced, o).image, render(*afresh, o).image);
+  EXPECT_LT(diff, 1e-6);
+  EXPECT_GT(max_channel_diff(render(*replaced, o).image, render(*pm, o).image), 0.02);
+}
+
 TEST(ShadingOff, LeavesTheImageAsItWas) {
   auto pm = prepare(random_mesh(31, 6, 0.2));
   RenderOptions plain;

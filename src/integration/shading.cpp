@@ -69,13 +69,17 @@ glm::dvec3 linear_tet_gradient(const glm::dvec3 p[4], const double s[4]) {
 }
 
 ShadingFrame::ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading,
-                           bool tet_table)
+                           bool tet_table, std::span<const double> point_gradients)
     : mesh_(mesh), scalars_(scalars), shading_(shading) {
   check_shading(shading);
   if (shading.light_dir) light_dir_ = glm::normalize(*shading.light_dir);
   const size_t tets = mesh.tet_count();
   if (shading.normals == Normals::smooth) {
-    smooth_point_gradients();
+    if (point_gradients.size() != 3 * mesh.point_count()) {
+      own_point_grad_ = smooth_point_gradients(mesh, scalars);
+      point_gradients = own_point_grad_;
+    }
+    point_grad_ = point_gradients;
     return;
   }
   if (!tet_table) return;
@@ -95,27 +99,25 @@ glm::dvec3 ShadingFrame::gradient_of_tet(uint32_t tet) const {
   return linear_tet_gradient(p, s);
 }
 
-void ShadingFrame::smooth_point_gradients() {
-  // Each point's gradient: the mean of its tets' gradients weighted by
-  // their volumes, summed tet by tet into flat arrays (in tet order, so
-  // the sums do not depend on the thread count).
-  const size_t points = mesh_.point_count(), tets = mesh_.tet_count();
-  point_grad_.assign(3 * points, 0.0);
-  std::vector<double> volume(points, 0.0);
+std::vector<double> smooth_point_gradients(const TetMesh& mesh, std::span<const double> scalars) {
+  // Summed tet by tet into flat arrays.
+  const size_t points = mesh.point_count(), tets = mesh.tet_count();
+  std::vector<double> grad(3 * points, 0.0), volume(points, 0.0);
   for (size_t t = 0; t < tets; ++t) {
     glm::dvec3 p[4];
     double s[4];
-    tet_corners(mesh_, scalars_, uint32_t(t), p, s);
+    tet_corners(mesh, scalars, uint32_t(t), p, s);
     const glm::dvec3 g = linear_tet_gradient(p, s);
     const double v = std::abs(glm::dot(p[1] - p[0], glm::cross(p[2] - p[0], p[3] - p[0])));
     for (int k = 0; k < 4; ++k) {
-      const uint32_t q = mesh_.tets[4 * t + k];
-      for (int c = 0; c < 3; ++c) point_grad_[3 * q + c] += v * g[c];
+      const uint32_t q = mesh.tets[4 * t + k];
+      for (int c = 0; c < 3; ++c) grad[3 * q + c] += v * g[c];
       volume[q] += v;
     }
   }
   for (size_t q = 0; q < points; ++q)
-    for (int c = 0; c < 3; ++c) point_grad_[3 * q + c] = volume[q] > 0 ? point_grad_[3 * q + c] / volume[q] : 0;
+    for (int c = 0; c < 3; ++c) grad[3 * q + c] = volume[q] > 0 ? grad[3 * q + c] / volume[q] : 0;
+  return grad;
 }
 
 glm::dvec3 ShadingFrame::interpolated_gradient(uint32_t tet, const glm::dvec3& point) const {

@@ -46,15 +46,19 @@ class ShadingFrame {
  public:
   // `scalars`: one per point of `mesh` (point data only: cell data has no
   // gradient); both must outlive the frame. `tet_table`: keep flat
-  // normals' gradients (24 bytes a tet). Throws Error for bad settings.
-  ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading, bool tet_table = true);
+  // normals' gradients (24 bytes a tet). `point_gradients`: smooth
+  // normals' (smooth_point_gradients of these scalars) when the caller
+  // keeps them, else made here; they must outlive the frame. Throws Error
+  // for bad settings.
+  ShadingFrame(const TetMesh& mesh, std::span<const double> scalars, const Shading& shading, bool tet_table = true,
+               std::span<const double> point_gradients = {});
 
   const Shading& settings() const { return shading_; }
   // The gradient at `point` of tet `tet` (flat: the tet's own).
   glm::dvec3 gradient(uint32_t tet, const glm::dvec3& point) const;
   // The light at `point` of `tet` seen along `direction` (the ray's).
   PointLight light(uint32_t tet, const glm::dvec3& point, const glm::dvec3& direction) const;
-  uint64_t bytes() const { return 8 * (tet_grad_.size() + point_grad_.size()); }
+  uint64_t bytes() const { return 8 * (tet_grad_.size() + own_point_grad_.size()); }
 
   // Whether a ray's light is constant in each tet (flat normals): then the
   // packet walk lights the frame from rows of 4 floats per tet, with G the
@@ -77,7 +81,8 @@ class ShadingFrame {
   Shading shading_;
   glm::dvec3 light_dir_{0};  // unit; zero: the headlight
   std::vector<double> tet_grad_;    // 3 per tet, or empty: made from the tet
-  std::vector<double> point_grad_;  // 3 per point; smooth normals only
+  std::vector<double> own_point_grad_;  // (when the caller keeps none)
+  std::span<const double> point_grad_;  // 3 per point; smooth normals only
   glm::dvec3 tet_gradient(uint32_t tet) const {
     if (tet_grad_.empty()) return gradient_of_tet(tet);
     return {tet_grad_[3 * tet], tet_grad_[3 * tet + 1], tet_grad_[3 * tet + 2]};
@@ -85,9 +90,14 @@ class ShadingFrame {
   glm::dvec3 gradient_of_tet(uint32_t tet) const;
   template <class Row>
   void tet_rows(std::vector<float>& rows, Row&& row) const;
-  void smooth_point_gradients();
   glm::dvec3 interpolated_gradient(uint32_t tet, const glm::dvec3& point) const;
 };
+
+// Smooth normals' gradients: each point's the mean of its tets' gradients
+// weighted by their volumes, 3 per point (in tet order, so that they do
+// not depend on the thread count). View-independent: a renderer keeps them
+// for the frames of one set of scalars (PreparedMesh::kept_point_gradients).
+std::vector<double> smooth_point_gradients(const TetMesh& mesh, std::span<const double> scalars);
 
 // Blinn-Phong of a gradient g seen along `direction` (unit, from the eye),
 // two-sided (the normal turned to face the viewer), with `light_dir`

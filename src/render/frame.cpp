@@ -32,7 +32,9 @@ std::unique_ptr<const ShadingFrame> shading_frame(const PreparedMesh& pm, const 
     throw Error("shading needs point data: '" + pm.scalar_name() +
                 "' is cell data, constant in each cell, and has no gradient (render it with --cell-data average, "
                 "or without shading)");
-  return std::make_unique<const ShadingFrame>(pm.mesh, pm.point_scalars(), options.shading, !packets);
+  const bool smooth = options.shading.normals == Normals::smooth;
+  return std::make_unique<const ShadingFrame>(pm.mesh, pm.point_scalars(), options.shading, !packets,
+                                              smooth ? pm.kept_point_gradients() : std::span<const double>());
 }
 
 IsoSurfaces iso_surfaces(const RenderOptions& o, double lo, double hi) {

@@ -8,9 +8,12 @@
 // geometry. A copy of a PreparedMesh is a deep copy (tests and benchmarks
 // change a copy's tets); sharing is with_scalars()'s alone.
 #include <memory>
+#include <mutex>
+#include <span>
 #include <vector>
 
 #include "connectivity/connectivity.hpp"
+#include "integration/shading.hpp"
 #include "tetcast/mesh.hpp"
 
 namespace tetcast {
@@ -36,7 +39,7 @@ class PreparedMesh {
   PreparedMesh() : PreparedMesh(std::make_shared<Geometry>()) {}
   PreparedMesh(const PreparedMesh& o) : PreparedMesh(std::make_shared<Geometry>(*o.geometry_)) { copy_facts(o); }
   PreparedMesh& operator=(const PreparedMesh& o) {
-    if (this != &o) *geometry_ = *o.geometry_, copy_facts(o);
+    if (this != &o) *geometry_ = *o.geometry_, copy_facts(o), kept_ = std::make_unique<Kept>();
     return *this;
   }
   // A mesh sharing `o`'s geometry with other scalars.
@@ -60,6 +63,14 @@ class PreparedMesh {
   const Scalars* replaced_scalars() const { return scalars_.get(); }
   // Whether `o` shares this mesh's geometry.
   bool shares_geometry(const PreparedMesh& o) const { return geometry_ == o.geometry_; }
+  // Smooth shading's gradients of the rendered scalars at the points
+  // (smooth_point_gradients, 24 bytes a point), made by the first frame
+  // that needs them and kept for the next ones: they do not depend on the
+  // view. Thread-safe; not copied with the mesh (a copy may be changed).
+  std::span<const double> kept_point_gradients() const {
+    std::call_once(kept_->once, [&] { kept_->point_gradients = smooth_point_gradients(mesh, point_scalars()); });
+    return kept_->point_gradients;
+  }
 
  private:
   explicit PreparedMesh(std::shared_ptr<Geometry> g)
@@ -73,6 +84,11 @@ class PreparedMesh {
 
   std::shared_ptr<Geometry> geometry_;
   std::shared_ptr<const Scalars> scalars_;  // null: the mesh's own
+  struct Kept {
+    std::once_flag once;
+    std::vector<double> point_gradients;
+  };
+  std::unique_ptr<Kept> kept_ = std::make_unique<Kept>();
 };
 
 }  // namespace tetcast
