@@ -24,14 +24,14 @@ namespace tetcast::test {
 namespace {
 
 
-struct FrameData {
+struct ScreenLists {
   ViewFrame frame;
   ScreenPoints screen;
   PixelLists lists;
 };
 
-FrameData make_frame(const PreparedMesh& pm, const Camera& camera) {
-  FrameData d;
+ScreenLists make_frame(const PreparedMesh& pm, const Camera& camera) {
+  ScreenLists d;
   d.frame = make_view_frame(camera, pm.bounds);
   transform_points(pm.mesh, d.frame, pm.scalar_min, pm.scalar_max, d.screen);
   build_pixel_lists(pm, d.screen, d.frame.width, d.frame.height, d.lists);
@@ -164,7 +164,7 @@ double inside_distance(const std::vector<Point2>& hull, Point2 p) {
 
 void check_aligned_view(const TetMesh& mesh, const Camera& camera, const std::string& name) {
   auto pm = prepare(mesh);
-  FrameData d = make_frame(*pm, camera);
+  ScreenLists d = make_frame(*pm, camera);
   std::vector<Point2> hull = box_silhouette(pm->bounds, d.frame);
   uint64_t inside = 0, active = 0, wrong = 0;
   double closest = INFINITY;
@@ -210,7 +210,7 @@ TEST(AlignedVisibility, BodyDiagonal) {
 // Along +x every front entry lies on the box face x = 0, at depth -2.
 TEST(AlignedVisibility, AlongXDepths) {
   auto pm = prepare(axis_aligned_grid());
-  FrameData d = make_frame(*pm, axis_camera({1, 0, 0}));
+  ScreenLists d = make_frame(*pm, axis_camera({1, 0, 0}));
   for (int j = 0; j < d.frame.height; ++j)
     for (int i = 0; i < d.frame.width; ++i)
       for (const PixelEntry& e : d.lists.at(i, j)) ASSERT_EQ(e.depth, -2.0) << i << "," << j;

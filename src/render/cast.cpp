@@ -48,7 +48,7 @@ RayEnds ray_ends(const ViewFrame& f, const RenderOptions& o) {
 
 template <class T>
 void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarRange& range,
-                   const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
+                   const simd::PacketKernels* kernels, const NearZone& zone, ScreenLists<T>& out,
                    uint64_t max_entries, RenderStats* timing) {
   auto t = Clock::now();
   transform_points(pm.mesh, pm.point_scalars(), pm.cell_scalars(), frame, range.lo, range.hi, out.screen);
@@ -61,9 +61,9 @@ void prepare_frame(const PreparedMesh& pm, const ViewFrame& frame, const ScalarR
   if (timing) timing->visibility_s = seconds_since(t);
 }
 template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&, const simd::PacketKernels*,
-                            const NearZone&, FrameData<float>&, uint64_t, RenderStats*);
+                            const NearZone&, ScreenLists<float>&, uint64_t, RenderStats*);
 template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&, const simd::PacketKernels*,
-                            const NearZone&, FrameData<double>&, uint64_t, RenderStats*);
+                            const NearZone&, ScreenLists<double>&, uint64_t, RenderStats*);
 
 uint64_t frame_estimate(const PreparedMesh& pm, const RenderOptions& opt, bool entries) {
   const uint64_t pixels = uint64_t(std::max(opt.camera.width, 0)) * uint64_t(std::max(opt.camera.height, 0));
@@ -216,7 +216,7 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
   std::vector<TileCounts> counts(grid.count());
   std::vector<uint8_t> redo(size_t(grid.width) * grid.height, 0);
   const RayEnds& ends = cast.ends;
-  const WalkFrame walk_frame{&cast.frame, ends.z_float.empty() ? nullptr : ends.z_float.data(),
+  const WalkRays walk_frame{&cast.frame, ends.z_float.empty() ? nullptr : ends.z_float.data(),
                              zone.pixel.empty() ? nullptr : zone.pixel.data(), ends.everywhere,
                              cast.options.depth_opacity};
   const PacketWalk walk(cast.mesh, sp, lists, cast.params, walk_frame);
@@ -260,7 +260,7 @@ void cast_packets(FrameCast& cast, const ScreenPointsF& sp, const PixelLists& li
     // own pixel lists (the float lists can disagree exactly where the
     // packet walk gave up).
     // (Its lists come beside the float ones: the budget is what those left.)
-    FrameData<double> redo_frame;
+    ScreenLists<double> redo_frame;
     const uint64_t budget = entry_budget(cast.mesh, cast.options);
     prepare_frame(cast.mesh, cast.frame, cast.range, nullptr, zone, redo_frame,
                   budget > lists.used ? budget - lists.used : 0);

@@ -66,10 +66,11 @@ struct RayEnds {
 };
 RayEnds ray_ends(const ViewFrame& frame, const RenderOptions& options);
 
-// Prep.II and visibility of one frame: float screen points for the packet
-// kernels, double for the scalar path.
+// Prep.II and visibility of one frame, the screen points and the pixel
+// lists: float screen points for the packet kernels, double for the
+// scalar path.
 template <class T>
-struct FrameData {
+struct ScreenLists {
   ScreenArrays<T> screen;
   PixelLists lists;
   // What this frame's data takes (RenderStats::frame_bytes)...
@@ -88,13 +89,13 @@ struct FrameData {
 // PixelListsTooLarge). With `timing`, the two stages' times go there.
 template <class T>
 void prepare_frame(const PreparedMesh& mesh, const ViewFrame& frame, const ScalarRange& range,
-                   const simd::PacketKernels* kernels, const NearZone& zone, FrameData<T>& out,
+                   const simd::PacketKernels* kernels, const NearZone& zone, ScreenLists<T>& out,
                    uint64_t max_entries, RenderStats* timing = nullptr);
 extern template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&,
-                                   const simd::PacketKernels*, const NearZone&, FrameData<float>&, uint64_t,
+                                   const simd::PacketKernels*, const NearZone&, ScreenLists<float>&, uint64_t,
                                    RenderStats*);
 extern template void prepare_frame(const PreparedMesh&, const ViewFrame&, const ScalarRange&,
-                                   const simd::PacketKernels*, const NearZone&, FrameData<double>&, uint64_t,
+                                   const simd::PacketKernels*, const NearZone&, ScreenLists<double>&, uint64_t,
                                    RenderStats*);
 
 // The frame's memory, estimated before anything is allocated: the image

@@ -102,8 +102,8 @@ void check_options(const RenderOptions& o) {
 
 // One frame's arrays for each path, and whether a render is using them.
 struct detail::FrameArrays {
-  FrameData<float> packets;
-  FrameData<double> scalar;
+  ScreenLists<float> packets;
+  ScreenLists<double> scalar;
   std::atomic<bool> busy{false};
   uint64_t room() const { return packets.room() + scalar.room(); }
 };
@@ -172,7 +172,7 @@ Error lists_too_large(const PreparedMesh& pm, const RenderOptions& opt, const Pi
 
 // The casts of one frame, after its Prep.II and visibility in `data`.
 template <class T>
-void cast_frame(FrameCast& cast, const FrameData<T>& data, const NearZone& zone,
+void cast_frame(FrameCast& cast, const ScreenLists<T>& data, const NearZone& zone,
                 const simd::PacketKernels* kernels) {
   if constexpr (std::is_same_v<T, float>) {
     cast_packets(cast, data.screen, data.lists, *kernels, zone);
@@ -235,8 +235,8 @@ RenderResult render_frame(const PreparedMesh& pm, const RenderOptions& opt, deta
     };
     // (Arrays kept from an earlier frame are resized, not refilled: every
     // value a frame reads is written by it first.)
-    FrameData<float> packets;
-    FrameData<double> scalar;
+    ScreenLists<float> packets;
+    ScreenLists<double> scalar;
     if (kernels) run(reuse ? reuse->packets : packets);
     else run(reuse ? reuse->scalar : scalar);
   });
@@ -283,10 +283,10 @@ uint64_t frame_bytes(const PreparedMesh& pm, const RenderOptions& opt) {
         bytes = data.bytes() + zone.bytes() + ray_ends(frame, opt).bytes();
       };
       if (kernels) {
-        FrameData<float> data;
+        ScreenLists<float> data;
         measure(data);
       } else {
-        FrameData<double> data;
+        ScreenLists<double> data;
         measure(data);
       }
     });

@@ -112,7 +112,7 @@ void cast_near_zone_packets(FrameCast& cast, const NearZone& zone, const ScreenP
   });
 
   const RayEnds& ends = cast.ends;
-  const WalkFrame walk_frame{&cast.frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data(),
+  const WalkRays walk_frame{&cast.frame, ends.z_float.empty() ? nullptr : ends.z_float.data(), skip.data(),
                              ends.everywhere, cast.options.depth_opacity};
   const PacketWalk walk(cast.mesh, screen_f, rest, cast.params, walk_frame);
   simd::WalkInputs inputs = walk.inputs();

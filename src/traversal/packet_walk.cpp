@@ -78,7 +78,7 @@ void PacketWalk::set_isosurfaces(const RayParams& params) {
 }
 
 PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const PixelLists& lists,
-                       const RayParams& params, const WalkFrame& wf) {
+                       const RayParams& params, const WalkRays& wf) {
   // The kernels' lengths are in the float frame's unit (ScreenArrays::
   // unit world units): attenuation per world unit times it, and so the
   // paper integrator's colour, which is emitted per unit of length. The
@@ -155,7 +155,7 @@ PacketWalk::PacketWalk(const PreparedMesh& pm, const ScreenPointsF& sp, const Pi
 // many directions (perspective). With smooth normals the lanes
 // interpolate the points' gradients, given in the screen form of the
 // scalar (times -Z in perspective: linear in the screen).
-void PacketWalk::set_light(const ShadingFrame& shading, const WalkFrame& wf, const ScreenPointsF& screen) {
+void PacketWalk::set_light(const ShadingFrame& shading, const WalkRays& wf, const ScreenPointsF& screen) {
   if (!wf.frame) throw Error("packet walk: shading needs the frame's view");
   const ViewFrame& frame = *wf.frame;
   const Shading& s = shading.settings();

@@ -14,9 +14,12 @@
 
 namespace tetcast {
 
-// What a frame adds beyond the mesh and its pixel lists (simd::WalkInputs):
-// the projection, where each ray ends and which pixels are cast elsewhere.
-struct WalkFrame {
+// The rays of a frame as the packet walk takes them, beyond the mesh and
+// its pixel lists (simd::WalkInputs): their projection, where each ends
+// and which pixels are cast elsewhere. (Of the frame's types, ViewFrame is
+// its view, ScreenLists its Prep.II and visibility arrays, FrameBuffers
+// their room kept between frames, WalkRays this.)
+struct WalkRays {
   const ViewFrame* frame = nullptr;  // null: orthographic
   const float* z_end = nullptr;      // per pixel, screen Z; null: nowhere
   const uint8_t* skip = nullptr;     // per pixel; null: none
@@ -29,7 +32,7 @@ class PacketWalk {
  public:
   // Keeps pointers to all its arguments: they must outlive the walk.
   PacketWalk(const PreparedMesh& mesh, const ScreenPointsF& screen, const PixelLists& lists,
-             const RayParams& params, const WalkFrame& frame = {});
+             const RayParams& params, const WalkRays& frame = {});
   PacketWalk(const PacketWalk&) = delete;
   PacketWalk& operator=(const PacketWalk&) = delete;
 
@@ -37,7 +40,7 @@ class PacketWalk {
 
  private:
   void set_isosurfaces(const RayParams& params);
-  void set_light(const ShadingFrame& shading, const WalkFrame& frame, const ScreenPointsF& screen);
+  void set_light(const ShadingFrame& shading, const WalkRays& frame, const ScreenPointsF& screen);
 
   // The transfer function as segments, for the kernel's `paper` integrator.
   std::vector<float> lo_, value_[4], slope_[4];
