@@ -1,6 +1,6 @@
 """Frame times of vtkTetcastVolumeMapper against VTK's Bunyk ray caster.
 
-    xvfb-run -a /usr/bin/python3 bench/vtk_mapper_bench.py DATA_DIR [SIZE [FRAMES [tetcast]]]
+    xvfb-run -a /usr/bin/python3 bench/frame/vtk_mapper_bench.py DATA_DIR [SIZE [FRAMES [tetcast]]]
 
 (PYTHONPATH must hold the build's python/ directory.) Blunt Fin (PLOT3D,
 density) is read with vtkMultiBlockPLOT3DReader and split into tetrahedra

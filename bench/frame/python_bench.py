@@ -3,7 +3,7 @@
 tetcast.render() against the library's render() call inside it, and a
 Mesh built from numpy arrays of about 5 M tets beyond Prep.I.
 
-Run: PYTHONPATH=build/python /usr/bin/python3 bench/python_bench.py [--frames N]
+Run: PYTHONPATH=build/python /usr/bin/python3 bench/frame/python_bench.py [--frames N]
 Data: TETCAST_DATA or ../shared/data (bluntfin/).
 """
 import argparse

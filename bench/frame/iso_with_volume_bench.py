@@ -2,7 +2,7 @@
 offer it today, a Contour filter's surfaces drawn with the volume by the
 Projected tetra mapper (ParaView's default for unstructured grids).
 
-    xvfb-run -a /usr/bin/python3 bench/iso_with_volume_bench.py DATA_DIR [SIZE [FRAMES]]
+    xvfb-run -a /usr/bin/python3 bench/frame/iso_with_volume_bench.py DATA_DIR [SIZE [FRAMES]]
 
 (PYTHONPATH must hold the build's python/ directory.) Blunt Fin split into
 tets as in vtk_mapper_bench.py, three isovalues at a quarter, half and
