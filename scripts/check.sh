@@ -46,7 +46,7 @@ tsan_filter='Thread|Concurrent|Stress'
 arm64_tests=(
   test_packets test_isa test_integrators test_render test_walk_bruteforce test_edge_function
   test_connectivity test_cameras test_readers test_legacy_vtk_reader test_vtk_xml_reader
-  test_gmsh_reader test_tetgen_reader test_plot3d_multiblock test_tetrahedralize
+  test_gmsh_reader test_tetgen_reader test_plot3d_multiblock test_tetrahedralize test_shading
 )
 arm64_exclude='*BluntFin*:*Combustion*:*Dataset*:*Soak*:ImageOutput.*:CommandLine.*'
 arm64_exclude+=':CameraCli.*:PacketDispatch.CommandLine*:Connectivity.PaperTable1'
