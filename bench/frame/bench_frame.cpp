@@ -155,7 +155,8 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
                               {"perspective_composite_ms", Isa::automatic, false, true},
                               {"perspective_shade_flat_ms", Isa::automatic, true, true},
                               {"perspective_shade_specular_ms", Isa::automatic, true, true, Normals::flat, 0.4},
-                              {"perspective_gradient_opacity_ms", Isa::automatic, false, true, Normals::flat, 0, true}};
+                              {"perspective_gradient_opacity_ms", Isa::automatic, false, true, Normals::flat, 0, true},
+                              {"perspective_shade_smooth_ms", Isa::automatic, true, true, Normals::smooth}};
   constexpr size_t kVariants = std::size(variants);
   double seconds[kVariants] = {};
   FrameBuffers buffers;
@@ -184,6 +185,8 @@ void BM_frame_shading(benchmark::State& state, const std::string& name) {
   state.counters["perspective_shade_flat_ratio"] = seconds[5] / seconds[4];
   state.counters["perspective_shade_specular_ratio"] = seconds[6] / seconds[4];
   state.counters["perspective_gradient_opacity_ratio"] = seconds[7] / seconds[4];
+  state.counters["shade_smooth_ratio"] = seconds[3] / seconds[0];
+  state.counters["perspective_shade_smooth_ratio"] = seconds[8] / seconds[4];
   state.SetLabel("perspective shaded on " + isa);
 }
 
