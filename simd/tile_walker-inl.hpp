@@ -430,6 +430,20 @@ class TileWalker {
   // (Inlined into run(): GCC stopped doing so once the walker had three
   // template parameters, and the walk ran 5-15% slower.)
   [[gnu::always_inline]] inline void step(Lanes<W>& L);
+  // What a step finds before it integrates (see step()).
+  struct StepExit {
+    Edge<W> da, db, dc;  // the edges d -> slot 0, 1, 2 at the pixel
+    I exits[3];          // the exit is the face opposite slot j's point
+    I next, d_next, rot_next, found;  // the link across it, and whether there is one
+    I d;                 // d, opposite the entry face: its row, relative to the pixel
+    F dx, dy, dz, ds;
+    F e[3], len2;        // the exit face's weights in the slots
+    I ok, ends;          // the lanes that stepped, and those whose rays end in this tet
+  };
+  [[gnu::always_inline]] inline StepExit find_exit(Lanes<W>& L) const;
+  [[gnu::always_inline]] inline void carry_exit_face(Lanes<W>& L, StepExit& x) const;
+  [[gnu::always_inline]] inline void segment_to_exit(Lanes<W>& L, StepExit& x);
+  [[gnu::always_inline]] inline void move_to_next(Lanes<W>& L, const StepExit& x);
   void integrate(Lanes<W>& L, I ok, F s_back, F length, F z_back);
   // Lit: D, S and G (see Lit) of each lane's segment, from what
   // SegmentNormals holds: the tet's row (flat), or the world gradients at
@@ -468,8 +482,22 @@ class TileWalker {
   void attend(Lanes<W>& L, uint32_t bits, I ok, I leave, I stop, I overrun);
 };
 
+// One step of every lane: the exit face and the link across it
+// (find_exit), the exit face carried into the entry slots
+// (carry_exit_face), the segment to the exit integrated (segment_to_exit),
+// and the lane moved into the next tet or retired (move_to_next). Each is
+// inlined into step(), and step() into run().
 template <int W, class Scalars, class Integration>
 void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
+  StepExit x = find_exit(L);
+  carry_exit_face(L, x);
+  segment_to_exit(L, x);
+  move_to_next(L, x);
+  prefetch(L);
+}
+
+template <int W, class Scalars, class Integration>
+auto TileWalker<W, Scalars, Integration>::find_exit(Lanes<W>& L) const -> StepExit {
   const ScreenF& sp = in_.screen;
   // The entry face's points are carried from the previous step in three
   // slots (a face shared by two tets has the same points in opposite
@@ -510,24 +538,31 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // (A rotation of 3: the link's tets do not list the face in opposite
   // orders, never so between kept tets; the ray is redone.)
   const I found = L.live & (exit_a | exit_b | exit_c) & (rotation != 3);
+  StepExit x{da, db, dc, {exit_a, exit_b, exit_c}, next, d_next, rot_next, found, id, rxd, ryd, zd, sd, {}, {}, {}, {}};
+  return x;
+}
 
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::carry_exit_face(Lanes<W>& L, StepExit& x) const {
+  const Edge<W>&da = x.da, &db = x.db, &dc = x.dc;
+  const I exit_a = x.exits[0], exit_b = x.exits[1], exit_c = x.exits[2];
+  const I* exits = x.exits;
   // The exit face is the entry face with d in slot j: the next tet's entry
   // face, in its outward order up to rotation. Its edge values at the pixel
   // (slot k+1 -> k+2) are the old one opposite j and two edges through d;
   // minus them are the exit face's barycentric weights, of one sign by the
   // tests above (up to rounding where a sign came from the exact test), so
   // the interpolation is convex.
-  const I exits[3] = {exit_a, exit_b, exit_c};
   const F e0 = exit_a ? L.entry_e[0] : exit_c ? -db.value : dc.value;
   const F e1 = exit_b ? L.entry_e[1] : exit_a ? -dc.value : da.value;
   const F e2 = exit_c ? L.entry_e[2] : exit_b ? -da.value : db.value;
   const F len2 = exit_a ? vmax(db.len2, dc.len2) : exit_b ? vmax(dc.len2, da.len2) : vmax(da.len2, db.len2);
   for (int slot = 0; slot < 3; ++slot) {
-    L.entry_id[slot] = exits[slot] ? id : L.entry_id[slot];
-    L.entry_x[slot] = exits[slot] ? rxd : L.entry_x[slot];
-    L.entry_y[slot] = exits[slot] ? ryd : L.entry_y[slot];
-    L.entry_z[slot] = exits[slot] ? zd : L.entry_z[slot];
-    L.entry_s[slot] = exits[slot] ? sd : L.entry_s[slot];
+    L.entry_id[slot] = exits[slot] ? x.d : L.entry_id[slot];
+    L.entry_x[slot] = exits[slot] ? x.dx : L.entry_x[slot];
+    L.entry_y[slot] = exits[slot] ? x.dy : L.entry_y[slot];
+    L.entry_z[slot] = exits[slot] ? x.dz : L.entry_z[slot];
+    L.entry_s[slot] = exits[slot] ? x.ds : L.entry_s[slot];
   }
   if constexpr (kSmoothLit<Integration>) {
     F dg[4];
@@ -538,11 +573,17 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   L.entry_e[0] = e0;
   L.entry_e[1] = e1;
   L.entry_e[2] = e2;
+  x.e[0] = e0, x.e[1] = e1, x.e[2] = e2, x.len2 = len2;
+}
+
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::segment_to_exit(Lanes<W>& L, StepExit& x) {
+  const F e0 = x.e[0], e1 = x.e[1], e2 = x.e[2], len2 = x.len2;
   const F sum = e0 + e1 + e2;
   // Seen edge-on (projected area at rounding level): the ray lies in the
   // face's plane, so it leaves where it is.
   // A lane whose weights overflowed (absurd coordinates) is redone in double.
-  const I ok = found & ((sum - sum) == 0);
+  const I ok = x.found & ((sum - sum) == 0);
   const I edge_on = ~(-sum > 4e-6f * len2);
   const F inv = 1.0f / (edge_on ? splat<F>(1.0f) : sum);
   F z_exit = edge_on ? L.z
@@ -586,21 +627,26 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   // An exact zero among the exit face's values: the ray crossed its edge
   // or a vertex. New ones come only from walk_edge's exact path (outside
   // its bound a value is not zero); the kept one was flagged when made.
-  if (da.zeros | db.zeros | dc.zeros) [[unlikely]] {
+  if (x.da.zeros | x.db.zeros | x.dc.zeros) [[unlikely]] {
     uint32_t degenerate = mask_bits<W>(ok & ((e0 == 0) | (e1 == 0) | (e2 == 0)));
     while (degenerate) {
       L.flags[__builtin_ctz(degenerate)] |= kPixelDegenerate;
       degenerate &= degenerate - 1;
     }
   }
-
-  // A lane that is not ok is retired below (or was already): what it
+  // A lane that is not ok is retired after (or was already): what it
   // carries no longer matters, so no blends.
   L.z = z_exit;
   L.s = s_exit;
   L.value = value_exit;
   if constexpr (kSmoothLit<Integration>)
     for (int c = 0; c < 3; ++c) L.g[c] = L.g_back[c];
+  x.ok = ok, x.ends = ends;
+}
+
+template <int W, class Scalars, class Integration>
+void TileWalker<W, Scalars, Integration>::move_to_next(Lanes<W>& L, const StepExit& x) {
+  const I ok = x.ok, ends = x.ends, next = x.next;
   // A near tet ahead: the near zone's walk redoes this ray.
   I enters_near{};
   if (in_.near_tets) {
@@ -610,8 +656,8 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   }
   L.tet = ok ? (next >> 2) & int32_t(kHandleTetMask) : L.tet;
   L.face = ok ? next & 3 : L.face;
-  L.d = ok ? d_next : L.d;
-  L.rot = rot_next;  // (lanes not ok are retired, lanes entering anew start at 0)
+  L.d = ok ? x.d_next : L.d;
+  L.rot = x.rot_next;  // (lanes not ok are retired, lanes entering anew start at 0)
   L.steps += 1;
   const I leave = ok & (next == -1);
   // (The other blends never stop early.)
@@ -635,7 +681,6 @@ void TileWalker<W, Scalars, Integration>::step(Lanes<W>& L) {
   } else if (const uint32_t attention = walked | mask_bits<W>(opaque)) {
     attend(L, attention, ok, leave, stop, overrun);
   }
-  prefetch(L);
 }
 
 template <int W, class Scalars, class Integration>
