@@ -13,9 +13,12 @@ target_compile_options(tetcast_test_reference INTERFACE -ffp-contract=off)
 target_compile_definitions(tetcast_test_reference INTERFACE TETCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            TETCAST_CLI_PATH="$<TARGET_FILE:tetcast_cli>")
 
-# One executable per tests/test_*.cpp; each sees the library's internals
-# (src/, simd/) because the tests check the stages one by one.
-file(GLOB TETCAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# One executable per tests/<folder>/test_*.cpp; each sees the library's
+# internals (src/, simd/) because the tests check the stages one by one.
+# The folders are the stages they test (io, tetrahedralize, connectivity,
+# integration, simd, view, traversal, render, verify); system/ holds the
+# tests of the whole (soak, stress, hostile and bad input, the samples).
+file(GLOB TETCAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 # Built without image output or the Exodus reader (the arm64 cross build):
 # the tests that read images back or read Exodus files are left out.
 if(NOT TETCAST_WITH_OPENIMAGEIO)
