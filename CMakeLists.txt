@@ -126,6 +126,8 @@ add_library(tetcast
   src/tetrahedralize/structured_grid.cpp
   src/io/load_mesh.cpp
   src/io/reader_registry.cpp
+  src/io/text_cursor.cpp
+  src/io/binary_decoder.cpp
   src/io/vtk_reader.cpp
   src/io/vtk_writer.cpp
   src/io/output_file.cpp

@@ -24,8 +24,6 @@
 // one (-1 = the last) and every array takes its block of that step, or of
 // its latest earlier step (data that does not change), or its first.
 #include <algorithm>
-#include <charconv>
-#include <cmath>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -34,8 +32,10 @@
 #include <string_view>
 #include <vector>
 
+#include "io/binary_decoder.hpp"
 #include "io/file_contents.hpp"
 #include "io/reader_registry.hpp"
+#include "io/text_cursor.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
 #include "tetcast/io.hpp"
@@ -191,112 +191,43 @@ constexpr int kMaxComponents = 16;
 class MshParser {
  public:
   MshParser(const std::string& path, std::string_view data, const LoadOptions& options)
-      : path_(path), data_(data), options_(options) {}
+      : path_(path), in_(data, {}, path), bin_(data, io::ByteOrder::little, path_), options_(options) {}
 
   CellMesh parse();
 
  private:
-  // Where we are, for messages: the line in text files, the byte in binary ones.
-  [[noreturn]] void fail(const std::string& what) const {
-    std::string where = section_.empty() ? "" : "$" + section_ + ", ";
-    if (binary_) where += "byte " + std::to_string(pos_);
-    else where += "line " + std::to_string(1 + std::count(data_.begin(), data_.begin() + ptrdiff_t(pos_), '\n'));
-    throw Error(path_ + ": " + where + ": " + what);
-  }
+  // Messages say where: "$Section, line N" in text, "byte N" in binary data.
+  [[noreturn]] void fail(const std::string& what) const { in_.fail(what); }
+  bool binary() const { return in_.binary(); }
 
-  size_t remaining() const { return data_.size() - pos_; }
-
-  void skip_space() {
-    while (pos_ < data_.size() && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r' ||
-                                   data_[pos_] == '\n'))
-      ++pos_;
-  }
-
-  // The rest of the current line, without its end.
-  std::string_view line() {
-    const size_t end = std::min(data_.find('\n', pos_), data_.size());
-    std::string_view s = data_.substr(pos_, end - pos_);
-    pos_ = std::min(end + 1, data_.size());
-    while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-    return s;
-  }
-
-  std::string_view token(const char* what) {
-    skip_space();
-    const size_t start = pos_;
-    while (pos_ < data_.size() && !std::strchr(" \t\r\n", data_[pos_])) ++pos_;
-    if (start == pos_) fail("file ends, expected " + std::string(what) + " (truncated)");
-    return data_.substr(start, pos_ - start);
-  }
-
-  int64_t integer(const char* what) {
-    const std::string_view t = token(what);
-    int64_t v = 0;
-    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    if (ec != std::errc() || p != t.data() + t.size())
-      fail("expected " + std::string(what) + " (an integer), found \"" + printable(t) + "\"");
-    return v;
-  }
-
-  double real(const char* what) {
-    const std::string_view t = token(what);
-    double v = 0;
-    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    if (ec == std::errc::result_out_of_range) return std::strtod(std::string(t).c_str(), nullptr);
-    if (ec != std::errc() || p != t.data() + t.size())
-      fail("expected " + std::string(what) + " (a number), found \"" + printable(t) + "\"");
-    return v;
-  }
-
-  static std::string printable(std::string_view s) {
-    std::string out;
-    for (char c : s.substr(0, 40)) out += (c >= 32 && c < 127) ? c : '?';
-    return s.size() > 40 ? out + "..." : out;
-  }
+  int64_t integer(const char* what) { return in_.next_integer(what); }
+  double real(const char* what) { return in_.next_real(what); }
 
   // A count read from the file, refused unless the bytes left could hold
   // that many items of at least `min_bytes` each.
-  uint64_t checked_count(int64_t n, uint64_t min_bytes, const std::string& what) {
-    if (n < 0) fail(what + " is negative (" + std::to_string(n) + ")");
-    if (uint64_t(n) > remaining() / min_bytes)
-      fail(what + " is " + std::to_string(n) + " but only " + std::to_string(remaining()) +
-           " bytes are left, room for at most " + std::to_string(remaining() / min_bytes) + " (wrong count or truncated)");
-    return uint64_t(n);
+  uint64_t checked_count(int64_t n, uint64_t min_bytes, const std::string& what) const {
+    return in_.checked_count(n, min_bytes, what);
   }
 
-  // --- binary values ---
-  void need(uint64_t bytes, const char* what) {
-    if (bytes > remaining()) fail("file ends inside " + std::string(what) + " (truncated)");
+  // --- binary values, in the writer's byte order ---
+  void need(uint64_t bytes, const char* what) const {
+    if (bytes > in_.remaining()) fail("file ends inside " + std::string(what) + " (truncated)");
   }
-  uint64_t raw(int bytes) {
-    uint64_t v = 0;
-    unsigned char b[8];
-    std::memcpy(b, data_.data() + pos_, size_t(bytes));
-    pos_ += size_t(bytes);
-    for (int i = 0; i < bytes; ++i) {
-      const int k = swap_ ? i : bytes - 1 - i;  // little-endian unless swapped
-      v = (v << 8) | b[k];
-    }
+  template <class T>
+  T binary_value(const char* what) {
+    need(sizeof(T), what);
+    const T v = bin_.at<T>(in_.offset());
+    in_.advance(sizeof(T));
     return v;
   }
-  int32_t bin_int(const char* what) {
-    need(4, what);
-    return int32_t(uint32_t(raw(4)));
-  }
+  int32_t bin_int(const char* what) { return binary_value<int32_t>(what); }
+  // A size_t field of 4.1 binary files: 8 bytes, or 4 (data-size 4).
   uint64_t bin_size(const char* what) {
-    need(uint64_t(size_bytes_), what);
-    return raw(size_bytes_);
-  }
-  double bin_double(const char* what) {
-    need(8, what);
-    const uint64_t bits = raw(8);
-    double d;
-    std::memcpy(&d, &bits, 8);
-    return d;
+    return size_bytes_ == 8 ? binary_value<uint64_t>(what) : binary_value<uint32_t>(what);
   }
   // An integer field that is int in binary files (or size_t if `size_t_field`).
   int64_t field(const char* what, bool size_t_field = false) {
-    if (!binary_) return integer(what);
+    if (!binary()) return integer(what);
     if (size_t_field) {
       const uint64_t v = bin_size(what);
       if (v > uint64_t(std::numeric_limits<int64_t>::max())) fail(std::string(what) + " is too large");
@@ -304,24 +235,25 @@ class MshParser {
     }
     return bin_int(what);
   }
-  double value(const char* what) { return binary_ ? bin_double(what) : real(what); }
+  double value(const char* what) { return binary() ? binary_value<double>(what) : real(what); }
 
   // --- sections ---
   void expect_end(const std::string& name) {
-    skip_space();
-    const std::string_view l = line();
-    if (l != "$End" + name) fail("expected \"$End" + name + "\", found \"" + printable(l) + "\"");
+    in_.skip_space();
+    const std::string_view l = in_.rest_of_line();
+    if (l != "$End" + name) fail("expected \"$End" + name + "\", found " + io::quoted(l));
   }
   void skip_section(const std::string& name) {
     const std::string end = "$End" + name;
-    size_t at = pos_;
+    const std::string_view data = in_.text();
+    size_t at = in_.offset();
     while (true) {
-      at = data_.find(end, at);
+      at = data.find(end, at);
       if (at == std::string_view::npos) fail("file ends before \"" + end + "\" (truncated)");
-      if (at == 0 || data_[at - 1] == '\n') break;
+      if (at == 0 || data[at - 1] == '\n') break;
       ++at;
     }
-    pos_ = at;
+    in_.seek(at);
     expect_end(name);
   }
 
@@ -339,14 +271,11 @@ class MshParser {
   void finish_data(CellMesh& mesh);
 
   std::string path_;
-  std::string_view data_;
+  io::TextCursor in_;
+  io::BinaryDecoder bin_;  // its byte order is set by $MeshFormat
   const LoadOptions& options_;
-  size_t pos_ = 0;
-  std::string section_;
 
   bool v4_ = false;
-  bool binary_ = false;
-  bool swap_ = false;
   int size_bytes_ = 8;  // a size_t in 4.1 binary files
 
   CellMesh mesh_;
@@ -359,34 +288,26 @@ class MshParser {
 };
 
 void MshParser::read_format() {
-  const std::string_view l = line();
+  const std::string_view l = in_.rest_of_line();
   // "version file-type data-size"
-  std::string_view parts[3];
-  size_t n = 0, at = 0;
-  while (n < 3 && at < l.size()) {
-    while (at < l.size() && (l[at] == ' ' || l[at] == '\t')) ++at;
-    const size_t start = at;
-    while (at < l.size() && l[at] != ' ' && l[at] != '\t') ++at;
-    if (at > start) parts[n++] = l.substr(start, at - start);
-  }
-  if (n < 3) fail("expected \"version file-type data-size\", found \"" + printable(l) + "\"");
-  const std::string_view version = parts[0];
+  io::TextCursor words(l);
+  const std::string_view version = words.word(), file_type = words.word(), data_size = words.word();
+  if (data_size.empty()) fail("expected \"version file-type data-size\", found " + io::quoted(l));
   if (version == "4.1") v4_ = true;
   else if (!(version == "2" || version == "2.0" || version == "2.1" || version == "2.2"))
-    fail("MSH version " + printable(version) + " is not supported (2.2 and 4.1 are)");
-  if (parts[1] != "0" && parts[1] != "1") fail("file-type must be 0 (ASCII) or 1 (binary), not " + printable(parts[1]));
-  binary_ = parts[1] == "1";
-  if (binary_) {
-    if (v4_ && parts[2] == "4") size_bytes_ = 4;
-    else if (parts[2] != "8")
-      fail("data-size " + printable(parts[2]) + " is not supported (8" + std::string(v4_ ? " or 4" : "") + ")");
+    fail("MSH version " + io::printable(version) + " is not supported (2.2 and 4.1 are)");
+  if (file_type != "0" && file_type != "1") fail("file-type must be 0 (ASCII) or 1 (binary), not " + io::printable(file_type));
+  in_.set_binary(file_type == "1");
+  if (binary()) {
+    if (v4_ && data_size == "4") size_bytes_ = 4;
+    else if (data_size != "8")
+      fail("data-size " + io::printable(data_size) + " is not supported (8" + std::string(v4_ ? " or 4" : "") + ")");
     // The integer 1 in the writer's byte order.
     need(4, "the byte-order check");
-    const char* p = data_.data() + pos_;
-    if (p[0] == 1 && p[1] == 0 && p[2] == 0 && p[3] == 0) swap_ = false;
-    else if (p[0] == 0 && p[1] == 0 && p[2] == 0 && p[3] == 1) swap_ = true;
+    if (io::load<uint32_t>(in_.here(), io::ByteOrder::little) == 1) bin_ = {in_.text(), io::ByteOrder::little, path_};
+    else if (io::load<uint32_t>(in_.here(), io::ByteOrder::big) == 1) bin_ = {in_.text(), io::ByteOrder::big, path_};
     else fail("the byte-order check after the format line is not the integer 1 in either byte order");
-    pos_ += 4;
+    in_.advance(4);
   }
   expect_end("MeshFormat");
 }
@@ -410,12 +331,12 @@ void MshParser::read_nodes() {
 }
 
 void MshParser::read_nodes_v2() {
-  const uint64_t n = checked_count(integer("the node count"), binary_ ? 28 : 8, "the node count");
-  if (binary_) line();  // the rest of the count's line; binary data follow
+  const uint64_t n = checked_count(integer("the node count"), binary() ? 28 : 8, "the node count");
+  if (binary()) in_.rest_of_line();  // the rest of the count's line; binary data follow
   memory::check_file(path_, n, 0, 0);
   node_tags_.reserve(n);
   for (uint64_t i = 0; i < n; ++i) {
-    const int64_t tag = binary_ ? bin_int("a node tag") : integer("a node tag");
+    const int64_t tag = binary() ? bin_int("a node tag") : integer("a node tag");
     if (tag <= 0) fail("node tag " + std::to_string(tag) + " is not positive");
     const double x = value("a coordinate"), y = value("a coordinate"), z = value("a coordinate");
     add_node(uint64_t(tag), x, y, z);
@@ -423,7 +344,7 @@ void MshParser::read_nodes_v2() {
 }
 
 void MshParser::read_nodes_v4() {
-  const bool b = binary_;
+  const bool b = binary();
   const uint64_t blocks = checked_count(field("the entity block count", true), b ? 20 : 8, "the entity block count");
   const uint64_t total = checked_count(field("the node count", true), b ? 32 : 8, "the node count");
   field("the smallest node tag", true);
@@ -484,15 +405,15 @@ void MshParser::read_elements() {
 }
 
 void MshParser::read_elements_v2() {
-  const uint64_t n = checked_count(integer("the element count"), binary_ ? 12 : 8, "the element count");
+  const uint64_t n = checked_count(integer("the element count"), binary() ? 12 : 8, "the element count");
   uint64_t nodes[kMaxNodesPerElement];
-  if (!binary_) {
+  if (!binary()) {
     for (uint64_t i = 0; i < n; ++i) {
       const int64_t tag = integer("an element tag");
       const int64_t gmsh = integer("an element type");
       const ElementType* type = find_element_type(gmsh);
       if (!type) {  // its line can be skipped
-        line();
+        in_.rest_of_line();
         ++skipped_types_[std::to_string(gmsh)];
         continue;
       }
@@ -508,7 +429,7 @@ void MshParser::read_elements_v2() {
     }
     return;
   }
-  line();  // the rest of the count's line; binary data follow
+  in_.rest_of_line();  // the rest of the count's line; binary data follow
   // Blocks of elements of one type: type, count, tag count, then the elements.
   uint64_t done = 0;
   while (done < n) {
@@ -536,7 +457,7 @@ void MshParser::read_elements_v2() {
 }
 
 void MshParser::read_elements_v4() {
-  const bool b = binary_;
+  const bool b = binary();
   const uint64_t blocks = checked_count(field("the entity block count", true), b ? 20 : 8, "the entity block count");
   const uint64_t total = checked_count(field("the element count", true), b ? 2 * size_bytes_ : 4, "the element count");
   field("the smallest element tag", true);
@@ -552,9 +473,9 @@ void MshParser::read_elements_v4() {
     if (n > total - done) fail("the blocks have more elements than the " + std::to_string(total) + " the header says");
     const ElementType* type = find_element_type(gmsh);
     if (!type) {
-      if (binary_) fail("unknown element type " + std::to_string(gmsh) + " (its size is unknown, so a binary file cannot be read past it)");
-      line();  // the block header's end
-      for (uint64_t e = 0; e < n; ++e) line();
+      if (binary()) fail("unknown element type " + std::to_string(gmsh) + " (its size is unknown, so a binary file cannot be read past it)");
+      in_.rest_of_line();  // the block header's end
+      for (uint64_t e = 0; e < n; ++e) in_.rest_of_line();
       skipped_types_[std::to_string(gmsh)] += n;
       done += n;
       continue;
@@ -584,9 +505,9 @@ void MshParser::read_data(bool cell) {
   int64_t step = 0, components = 1, count = 0;
   const int64_t strings = integer("the string tag count");
   if (strings < 0 || strings > 100) fail("string tag count " + std::to_string(strings));
-  skip_space();
+  in_.skip_space();
   for (int64_t i = 0; i < strings; ++i) {
-    std::string_view s = line();
+    std::string_view s = in_.rest_of_line();
     if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
     if (i == 0) name = std::string(s);
   }
@@ -607,11 +528,11 @@ void MshParser::read_data(bool cell) {
   if (components < 1 || components > kMaxComponents)
     fail("\"" + name + "\" has " + std::to_string(components) + " components (1 to " + std::to_string(kMaxComponents) + " are supported)");
   const size_t tuples = cell ? mesh_.types.size() : mesh_.point_count();
-  const uint64_t each = binary_ ? 4 + 8 * uint64_t(components) : 2 * uint64_t(1 + components);
+  const uint64_t each = binary() ? 4 + 8 * uint64_t(components) : 2 * uint64_t(1 + components);
   const uint64_t n = checked_count(count, each, "the value count of \"" + name + "\"");
   if (n > tuples)
     fail("\"" + name + "\" has " + std::to_string(n) + " values but there are " + std::to_string(tuples) + " " + kind + "s");
-  if (binary_) line();  // the rest of the last tag's line; binary data follow
+  if (binary()) in_.rest_of_line();  // the rest of the last tag's line; binary data follow
 
   auto it = std::find_if(series_.begin(), series_.end(),
                          [&](const DataSeries& s) { return s.name == name && s.cell == cell; });
@@ -626,7 +547,7 @@ void MshParser::read_data(bool cell) {
   if (d.given.empty() && tuples) {
     // Sparse blocks of many steps must not allocate far more than the file holds.
     allocated_values_ += uint64_t(tuples) * uint64_t(components);
-    if (allocated_values_ > data_.size() + 4096)
+    if (allocated_values_ > in_.text().size() + 4096)
       fail("the data blocks would need " + std::to_string(allocated_values_) +
            " values, more than a file of this size can give (too many sparse blocks)");
     d.time = time;
@@ -635,7 +556,7 @@ void MshParser::read_data(bool cell) {
   }
   const TagMap& map = cell ? elements_ : nodes_;
   for (uint64_t i = 0; i < n; ++i) {
-    const int64_t tag = binary_ ? bin_int("a tag") : integer("a tag");
+    const int64_t tag = binary() ? bin_int("a tag") : integer("a tag");
     const uint32_t index = tag > 0 ? map.find(uint64_t(tag)) : TagMap::kNone;
     if (index == TagMap::kNone)
       fail("\"" + name + "\" gives a value for " + kind + " tag " + std::to_string(tag) + ", which is not in the mesh");
@@ -689,16 +610,15 @@ CellMesh MshParser::parse() {
   mesh_.source = path_;
   bool have_format = false;
   while (true) {
-    skip_space();
-    if (pos_ >= data_.size()) break;
-    const std::string_view head = line();
-    if (head.empty() || head[0] != '$') fail("expected a section (\"$Name\"), found \"" + printable(head) + "\"");
+    if (in_.at_end()) break;
+    const std::string_view head = in_.rest_of_line();
+    if (head.empty() || head[0] != '$') fail("expected a section (\"$Name\"), found " + io::quoted(head));
     const std::string name(head.substr(1));
-    section_ = name;
+    in_.set_context("$" + name);
     if (name == "MeshFormat") {
       read_format();
       have_format = true;
-      section_.clear();
+      in_.set_context({});
       continue;
     }
     if (!have_format) fail("the file does not start with $MeshFormat");
@@ -708,17 +628,17 @@ CellMesh MshParser::parse() {
     else if (name == "ElementData") read_data(true);
     else {
       skip_section(name);
-      section_.clear();
+      in_.set_context({});
       continue;
     }
     expect_end(name);
-    section_.clear();
+    in_.set_context({});
   }
   if (!have_format) fail("no $MeshFormat section: not a Gmsh MSH file");
   if (!have_nodes_) fail("no $Nodes section");
   if (!have_elements_) fail("no $Elements section");
   finish_data(mesh_);
-  mesh_.format = std::string("Gmsh MSH ") + (v4_ ? "4.1" : "2.2") + (binary_ ? " binary" : " ASCII");
+  mesh_.format = std::string("Gmsh MSH ") + (v4_ ? "4.1" : "2.2") + (binary() ? " binary" : " ASCII");
   return std::move(mesh_);
 }
 
