@@ -4,23 +4,24 @@
 // face stream in place of the point list), STRUCTURED_GRID,
 // RECTILINEAR_GRID and STRUCTURED_POINTS, with every POINT_DATA and
 // CELL_DATA array. The file is read into memory once and parsed in place:
-// headers as whitespace-separated words, ASCII numbers with
-// std::from_chars, binary blocks by offset. Every count is checked against
+// headers as whitespace-separated words and ASCII numbers with the text
+// cursor, binary blocks with the binary decoder. Every count is checked against
 // the bytes left before anything is allocated, so no input can make the
 // reader crash or allocate absurd amounts.
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <charconv>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <optional>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
+#include "io/binary_decoder.hpp"
 #include "io/file_contents.hpp"
 #include "io/reader_registry.hpp"
+#include "io/text_cursor.hpp"
 #include "io/whole_mesh_readers.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
@@ -36,26 +37,23 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
+using io::quoted;
 
-std::string quoted(std::string_view s) {
-  constexpr size_t kMax = 40;  // keep messages readable for binary garbage
-  std::string out = "\"";
-  for (char c : s.substr(0, kMax)) out += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
-  if (s.size() > kMax) out += "...";
-  return out + "\"";
-}
+// Words are separated by any whitespace; there are no comments.
+constexpr io::TextSyntax kSyntax{" \t\n\r\f\v"};
 
 // --- data types ------------------------------------------------------------
 
-enum class Kind { signed_int, unsigned_int, real, text };
-
+// A data type of the file: a number type, or strings.
 struct DataType {
-  Kind kind;
-  unsigned bytes;
+  io::NumberType number = io::NumberType::f32;
+  bool text = false;
+  size_t bytes() const { return io::number_size(number); }
 };
+constexpr DataType kText{io::NumberType::u8, true};
 
 std::optional<DataType> parse_data_type(std::string_view word) {
+  using enum io::NumberType;
   struct Entry {
     const char* name;
     DataType type;
@@ -63,20 +61,19 @@ std::optional<DataType> parse_data_type(std::string_view word) {
   // "long" is 8 bytes as VTK writes it on LP64 systems; "vtkIdType" is
   // written as a 32-bit int by VTK's legacy writer.
   static constexpr Entry kTypes[] = {
-      {"float", {Kind::real, 4}},          {"double", {Kind::real, 8}},
-      {"char", {Kind::signed_int, 1}},     {"signed_char", {Kind::signed_int, 1}},
-      {"unsigned_char", {Kind::unsigned_int, 1}},
-      {"short", {Kind::signed_int, 2}},    {"unsigned_short", {Kind::unsigned_int, 2}},
-      {"int", {Kind::signed_int, 4}},      {"unsigned_int", {Kind::unsigned_int, 4}},
-      {"long", {Kind::signed_int, 8}},     {"unsigned_long", {Kind::unsigned_int, 8}},
-      {"long_long", {Kind::signed_int, 8}}, {"unsigned_long_long", {Kind::unsigned_int, 8}},
-      {"vtkidtype", {Kind::signed_int, 4}},
-      {"vtktypeint8", {Kind::signed_int, 1}},   {"vtktypeuint8", {Kind::unsigned_int, 1}},
-      {"vtktypeint16", {Kind::signed_int, 2}},  {"vtktypeuint16", {Kind::unsigned_int, 2}},
-      {"vtktypeint32", {Kind::signed_int, 4}},  {"vtktypeuint32", {Kind::unsigned_int, 4}},
-      {"vtktypeint64", {Kind::signed_int, 8}},  {"vtktypeuint64", {Kind::unsigned_int, 8}},
-      {"vtktypefloat32", {Kind::real, 4}},      {"vtktypefloat64", {Kind::real, 8}},
-      {"string", {Kind::text, 0}},         {"utf8_string", {Kind::text, 0}},
+      {"float", {f32}},          {"double", {f64}},
+      {"char", {i8}},            {"signed_char", {i8}},      {"unsigned_char", {u8}},
+      {"short", {i16}},          {"unsigned_short", {u16}},
+      {"int", {i32}},            {"unsigned_int", {u32}},
+      {"long", {i64}},           {"unsigned_long", {u64}},
+      {"long_long", {i64}},      {"unsigned_long_long", {u64}},
+      {"vtkidtype", {i32}},
+      {"vtktypeint8", {i8}},     {"vtktypeuint8", {u8}},
+      {"vtktypeint16", {i16}},   {"vtktypeuint16", {u16}},
+      {"vtktypeint32", {i32}},   {"vtktypeuint32", {u32}},
+      {"vtktypeint64", {i64}},   {"vtktypeuint64", {u64}},
+      {"vtktypefloat32", {f32}}, {"vtktypefloat64", {f64}},
+      {"string", kText},         {"utf8_string", kText},
   };
   const std::string name = lower(word);
   for (const Entry& e : kTypes)
@@ -84,153 +81,24 @@ std::optional<DataType> parse_data_type(std::string_view word) {
   return std::nullopt;
 }
 
-uint64_t load_big_endian(const char* p, unsigned bytes) {
-  uint64_t v = 0;
-  for (unsigned i = 0; i < bytes; ++i) v = (v << 8) | static_cast<unsigned char>(p[i]);
-  return v;
-}
-
-double decode_real(const char* p, DataType t) {
-  const uint64_t bits = load_big_endian(p, t.bytes);
-  if (t.kind == Kind::real) {
-    if (t.bytes == 4) {
-      float f;
-      const uint32_t b32 = static_cast<uint32_t>(bits);
-      std::memcpy(&f, &b32, 4);
-      return f;
-    }
-    double d;
-    std::memcpy(&d, &bits, 8);
-    return d;
-  }
-  if (t.kind == Kind::unsigned_int) return static_cast<double>(bits);
-  const unsigned shift = 64 - 8 * t.bytes;  // sign-extend from the top bit
-  return static_cast<double>(static_cast<int64_t>(bits << shift) >> shift);
-}
-
-int64_t decode_integer(const char* p, DataType t) {
-  const uint64_t bits = load_big_endian(p, t.bytes);
-  if (t.kind == Kind::unsigned_int)
-    return bits > uint64_t(std::numeric_limits<int64_t>::max()) ? std::numeric_limits<int64_t>::max()
-                                                                 : static_cast<int64_t>(bits);
-  const unsigned shift = 64 - 8 * t.bytes;
-  return static_cast<int64_t>(bits << shift) >> shift;
-}
-
+// VTK's numbers may carry a '+' sign, which from_chars does not take.
 template <class Number>
 bool parse_number(std::string_view token, Number& out) {
   if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), out);
-  return ec == std::errc() && end == token.data() + token.size();
+  return io::parse_number(token, out) == std::errc();
 }
 
-bool parse_real(std::string_view token, double& out) { return parse_number(token, out); }
+bool parse_value(std::string_view token, DataType, int64_t& out) { return parse_number(token, out); }
 
 // ASCII values of a float array are rounded to float, as VTK stores them,
 // so that an ASCII file and its binary twin read the same.
-bool parse_real(std::string_view token, DataType t, double& out) {
-  if (t.kind != Kind::real || t.bytes != 4) return parse_number(token, out);
+bool parse_value(std::string_view token, DataType t, double& out) {
+  if (t.number != io::NumberType::f32) return parse_number(token, out);
   float f;
   if (!parse_number(token, f)) return false;
   out = f;
   return true;
 }
-
-bool parse_integer(std::string_view token, int64_t& out) { return parse_number(token, out); }
-
-// --- cursor over the file ----------------------------------------------------
-
-// Position in the file, and the primitive reads. Locations in messages are
-// lines in ASCII files and byte offsets in binary ones.
-class Cursor {
- public:
-  Cursor(const std::string& file, std::string_view data) : file_(file), data_(data) {}
-
-  void set_binary(bool binary) { binary_ = binary; }
-  bool binary() const { return binary_; }
-  size_t remaining() const { return data_.size() - pos_; }
-  const char* here() const { return data_.data() + pos_; }
-  void advance(size_t bytes) { pos_ += bytes; }
-
-  // The line (ASCII) or byte offset (binary) here, for a message given later.
-  size_t location() const { return binary_ ? pos_ : line_; }
-  std::string where_at(size_t location) const {
-    return file_ + (binary_ ? ": byte " : ": line ") + std::to_string(location) + ": ";
-  }
-  std::string where() const { return where_at(location()); }
-  [[noreturn]] void fail(const std::string& what) const { throw Error(where() + what); }
-
-  bool at_end() {
-    skip_space();
-    return pos_ >= data_.size();
-  }
-
-  // The next whitespace-separated word, across lines; empty at the end.
-  std::string_view word() {
-    skip_space();
-    return take_word();
-  }
-
-  // The next word on the current line; empty if the line has no more.
-  std::string_view word_on_line() {
-    while (pos_ < data_.size() && is_space(data_[pos_]) && data_[pos_] != '\n') ++pos_;
-    return take_word();
-  }
-
-  // The rest of the current line, consuming its newline.
-  std::string_view line() {
-    const size_t start = pos_;
-    while (pos_ < data_.size() && data_[pos_] != '\n') ++pos_;
-    std::string_view text = data_.substr(start, pos_ - start);
-    if (pos_ < data_.size()) {
-      ++pos_;
-      ++line_;
-    }
-    while (!text.empty() && is_space(text.back())) text.remove_suffix(1);
-    return text;
-  }
-
-  // Ends a header line: nothing else may follow on it. Binary data starts
-  // right after its newline, so exactly one newline is consumed.
-  void end_line(std::string_view section) {
-    const std::string_view extra = word_on_line();
-    if (!extra.empty()) fail(std::string(section) + ": unexpected " + quoted(extra) + " at the end of the line");
-    if (pos_ < data_.size()) {
-      ++pos_;  // the '\n'
-      ++line_;
-    }
-  }
-
-  // Whether the next word is `keyword` (not consumed). Where binary data
-  // may follow, whitespace ahead may be data, so only the exact position
-  // is looked at.
-  bool next_is(std::string_view keyword, bool data_may_follow) {
-    if (!binary_ || !data_may_follow) skip_space();
-    if (remaining() < keyword.size()) return false;
-    if (lower(data_.substr(pos_, keyword.size())) != lower(keyword)) return false;
-    return remaining() == keyword.size() || is_space(data_[pos_ + keyword.size()]);
-  }
-
- private:
-  void skip_space() {
-    while (pos_ < data_.size() && is_space(data_[pos_])) {
-      if (data_[pos_] == '\n') ++line_;
-      ++pos_;
-    }
-  }
-
-  std::string_view take_word() {
-    const size_t start = pos_;
-    while (pos_ < data_.size() && !is_space(data_[pos_])) ++pos_;
-    return data_.substr(start, pos_ - start);
-  }
-
-  const std::string& file_;
-  std::string_view data_;
-  size_t pos_ = 0;
-  size_t line_ = 1;
-  bool binary_ = false;
-};
 
 // --- the reader ----------------------------------------------------------------
 
@@ -280,13 +148,14 @@ struct BadId {
   const char* section;
   size_t cell;
   int64_t value;
-  size_t location;
+  size_t offset;
 };
 constexpr size_t kMaxBadIds = 1 << 20;
 
 class VtkReader {
  public:
-  VtkReader(const std::string& path, std::string_view data) : path_(path), in_(path, data), file_size_(data.size()) {}
+  VtkReader(const std::string& path, std::string_view data)
+      : path_(path), in_(data, kSyntax, path), bin_(data, io::ByteOrder::big, path_), file_size_(data.size()) {}
 
   CellMesh read() {
     read_header();
@@ -298,18 +167,36 @@ class VtkReader {
   [[noreturn]] void fail(const std::string& what) const { in_.fail(what); }
   [[noreturn]] void fail_file(const std::string& what) const { throw Error(path_ + ": " + what); }
 
+  // Ends a header line: nothing else may follow on it. Binary data starts
+  // right after its newline, so exactly one newline is consumed.
+  void end_line(std::string_view section) {
+    const std::string_view extra = in_.word_on_line();
+    if (!extra.empty()) fail(std::string(section) + ": unexpected " + quoted(extra) + " at the end of the line");
+    in_.rest_of_line();
+  }
+
+  // Whether the next word is `keyword`, in any case (not consumed). Where
+  // binary data may follow, whitespace ahead may be data, so only the exact
+  // position is looked at.
+  bool next_is(std::string_view keyword, bool data_may_follow) {
+    if (!in_.binary() || !data_may_follow) in_.skip_space();
+    if (in_.remaining() < keyword.size()) return false;
+    if (lower({in_.here(), keyword.size()}) != lower(keyword)) return false;
+    return in_.remaining() == keyword.size() || in_.is_space(in_.here()[keyword.size()]);
+  }
+
   // --- header lines and counts
 
   void read_header() {
-    std::string first = lower(in_.line());
-    first.erase(std::remove_if(first.begin(), first.end(), is_space), first.end());
+    std::string first = lower(in_.rest_of_line());
+    first.erase(std::remove_if(first.begin(), first.end(), [&](char c) { return in_.is_space(c); }), first.end());
     if (first.rfind("#vtkdatafile", 0) != 0)
       fail_file("not a legacy VTK file (the first line should be \"# vtk DataFile Version x.y\")");
-    in_.line();  // the title, free text
+    in_.rest_of_line();  // the title, free text
     const std::string format = lower(in_.word());
     if (format == "binary") in_.set_binary(true);
     else if (format != "ascii") fail("expected ASCII or BINARY, found " + quoted(format));
-    in_.end_line("format");
+    end_line("format");
     if (lower(in_.word()) != "dataset") fail("expected DATASET and the kind of data set");
     const std::string_view kind = in_.word_on_line();
     const std::string k = lower(kind);
@@ -325,14 +212,13 @@ class VtkReader {
            "RECTILINEAR_GRID and STRUCTURED_POINTS");
     kind_ = std::string(kind);
     for (char& c : kind_) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    in_.end_line("DATASET");
+    end_line("DATASET");
   }
 
   size_t count_on_line(const std::string& section, const char* what) {
     const std::string_view word = in_.word_on_line();
     uint64_t n = 0;
-    const auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), n);
-    if (word.empty() || ec != std::errc() || end != word.data() + word.size())
+    if (io::parse_number(word, n) != std::errc())
       fail(section + ": expected " + what + ", found " + (word.empty() ? "the end of the line" : quoted(word)));
     return static_cast<size_t>(n);
   }
@@ -340,7 +226,7 @@ class VtkReader {
   double real_on_line(const std::string& section, const char* what) {
     const std::string_view word = in_.word_on_line();
     double v = 0;
-    if (word.empty() || !parse_real(word, v) || !std::isfinite(v))
+    if (!parse_number(word, v) || !std::isfinite(v))
       fail(section + ": expected " + what + ", found " + (word.empty() ? "the end of the line" : quoted(word)));
     return v;
   }
@@ -367,13 +253,13 @@ class VtkReader {
     if (__builtin_mul_overflow(b.items, b.per_item, &total))
       fail(b.what + ": count " + std::to_string(b.items) + " is too large");
     const size_t room = in_.remaining();
-    if (in_.binary() && t.kind != Kind::text) {
-      if (total > room / t.bytes)
+    if (in_.binary() && !t.text) {
+      if (total > room / t.bytes())
         fail(b.what + ": expected " + std::to_string(b.items) + " " + b.unit + " (" +
-             std::to_string(b.per_item * t.bytes) + " bytes each), file ends after " +
-             std::to_string(room / t.bytes / std::max<size_t>(b.per_item, 1)) + " (truncated)");
-    } else if (t.kind == Kind::text ? total > room + 1    // a string takes its length byte or newline
-                                    : total > room / 2 + 1) {  // a number, a digit and a separator
+             std::to_string(b.per_item * t.bytes()) + " bytes each), file ends after " +
+             std::to_string(room / t.bytes() / std::max<size_t>(b.per_item, 1)) + " (truncated)");
+    } else if (t.text ? total > room + 1              // a string takes its length byte or newline
+                      : total > room / 2 + 1) {  // a number, a digit and a separator
       fail(b.what + ": expected " + std::to_string(b.items) + " " + b.unit + ", but only " +
            std::to_string(room) + " bytes are left in the file (truncated)");
     }
@@ -400,36 +286,35 @@ class VtkReader {
   // Calls sink(i, value) for each value of the block, as double.
   template <class Sink>
   void read_reals(const Block& b, DataType t, Sink&& sink) {
-    if (t.kind == Kind::text) fail(b.what + ": the data type must be numeric");
-    const size_t total = checked_total(b, t);
-    for (size_t i = 0; i < total; ++i) {
-      if (in_.binary()) {
-        sink(i, decode_real(in_.here(), t));
-        in_.advance(t.bytes);
-        continue;
-      }
-      const std::string_view token = value_token(b, i);
-      double v;
-      if (!parse_real(token, t, v)) fail_not_number(b, i, token);
-      sink(i, v);
-    }
+    if (t.text) fail(b.what + ": the data type must be numeric");
+    read_numbers<double>(b, t, sink);
   }
 
   // Calls sink(i, value) for each value of the block, as int64.
   template <class Sink>
   void read_integers(const Block& b, DataType t, Sink&& sink) {
-    if (t.kind != Kind::signed_int && t.kind != Kind::unsigned_int)
-      fail(b.what + ": the data type must be an integer type");
+    if (t.text || io::is_real(t.number)) fail(b.what + ": the data type must be an integer type");
+    read_numbers<int64_t>(b, t, sink);
+  }
+
+  template <class Number, class Sink>
+  void read_numbers(const Block& b, DataType t, Sink&& sink) {
     const size_t total = checked_total(b, t);
+    if (in_.binary()) {
+      // The cursor is on each value while the sink looks at it, so that a
+      // message about the value names its byte.
+      const size_t start = in_.offset(), bytes = t.bytes();
+      bin_.each<Number>(start, total, t.number, [&](size_t i, Number v) {
+        in_.seek(start + i * bytes);
+        sink(i, v);
+      });
+      in_.seek(start + total * bytes);
+      return;
+    }
     for (size_t i = 0; i < total; ++i) {
-      if (in_.binary()) {
-        sink(i, decode_integer(in_.here(), t));
-        in_.advance(t.bytes);
-        continue;
-      }
       const std::string_view token = value_token(b, i);
-      int64_t v;
-      if (!parse_integer(token, v)) fail_not_number(b, i, token);
+      Number v;
+      if (!parse_value(token, t, v)) fail_not_number(b, i, token);
       sink(i, v);
     }
   }
@@ -441,9 +326,9 @@ class VtkReader {
   }
 
   void skip_values(const Block& b, DataType t) {
-    if (t.kind == Kind::text) return skip_strings(b);
+    if (t.text) return skip_strings(b);
     if (in_.binary()) {
-      in_.advance(checked_total(b, t) * t.bytes);
+      in_.advance(checked_total(b, t) * t.bytes());
       return;
     }
     read_reals(b, t, [](size_t, double) {});
@@ -452,19 +337,21 @@ class VtkReader {
   // String arrays: one string per line in ASCII; in binary each string has
   // a big-endian length of 1, 2, 4 or 8 bytes, chosen by its top two bits.
   void skip_strings(const Block& b) {
-    const size_t total = checked_total(b, DataType{Kind::text, 0});
+    const size_t total = checked_total(b, kText);
     for (size_t i = 0; i < total; ++i) {
       if (!in_.binary()) {
         if (in_.remaining() == 0) fail_truncated(b, i);
-        in_.line();
+        in_.rest_of_line();
         continue;
       }
       if (in_.remaining() == 0) fail_truncated(b, i);
       const unsigned tag = static_cast<unsigned char>(*in_.here()) >> 6;
-      const unsigned header = tag == 3 ? 1 : tag == 2 ? 2 : tag == 1 ? 4 : 8;
+      using enum io::NumberType;
+      const io::NumberType length_type = tag == 3 ? u8 : tag == 2 ? u16 : tag == 1 ? u32 : u64;
+      const size_t header = io::number_size(length_type);
       if (in_.remaining() < header) fail_truncated(b, i);
       const uint64_t mask = header == 8 ? ~uint64_t(0) : (uint64_t(1) << (8 * header - 2)) - 1;
-      const uint64_t length = load_big_endian(in_.here(), header) & mask;
+      const uint64_t length = bin_.value_at<uint64_t>(in_.offset(), length_type) & mask;
       if (length > in_.remaining() - header) fail_truncated(b, i);
       in_.advance(header + length);
     }
@@ -491,7 +378,7 @@ class VtkReader {
     if (key == "metadata") return skip_metadata();
     if (section_ != Section::none && read_attribute(key)) return;
     double number;
-    if (parse_real(word, number))
+    if (parse_number(word, number))
       fail("expected a keyword, found the number " + quoted(word) + " (more values than a count said?)");
     fail("unexpected keyword " + quoted(word) + " in a " + kind_ + " data set");
   }
@@ -507,7 +394,7 @@ class VtkReader {
     if (points_) fail("a second POINTS section");
     const size_t n = count_on_line("POINTS", "a point count");
     const DataType t = type_on_line("POINTS");
-    in_.end_line("POINTS");
+    end_line("POINTS");
     if (n > std::numeric_limits<uint32_t>::max()) fail("POINTS: " + std::to_string(n) + " points are more than 2^32-1");
     const Block b{"POINTS", n, 3, "points"};
     const size_t values = checked_total(b, t);
@@ -534,14 +421,14 @@ class VtkReader {
         fail("DIMENSIONS: " + std::to_string(n) + " is not a usable point count (each must be at least 1, "
              "and the grid at most 2^32-1 points)");
     }
-    in_.end_line("DIMENSIONS");
+    end_line("DIMENSIONS");
     dims_ = d;
   }
 
   void read_triple(const char* section, Dataset dataset, std::array<double, 3>& out) {
     expect_dataset(section, {dataset});
     for (double& v : out) v = real_on_line(section, "three numbers");
-    in_.end_line(section);
+    end_line(section);
   }
 
   void read_coordinates(const char* section, int axis) {
@@ -549,7 +436,7 @@ class VtkReader {
     if (coordinates_read_[axis]) fail(std::string("a second ") + section + " section");
     const size_t n = count_on_line(section, "a coordinate count");
     const DataType t = type_on_line(section);
-    in_.end_line(section);
+    end_line(section);
     coordinates_[axis] = read_values(Block{section, n, 1, "coordinates"}, t);
     for (size_t i = 0; i < n; ++i)
       if (!std::isfinite(coordinates_[axis][i])) fail(std::string(section) + ": coordinate " + std::to_string(i) + " is not finite");
@@ -568,8 +455,8 @@ class VtkReader {
     if (!offsets_.empty()) fail("a second CELLS section");
     const size_t first = count_on_line("CELLS", "the cell count");
     const size_t second = count_on_line("CELLS", "the size of the cell list");
-    in_.end_line("CELLS");
-    if (in_.next_is("OFFSETS", true)) read_cells_51(first, second);
+    end_line("CELLS");
+    if (next_is("OFFSETS", true)) read_cells_51(first, second);
     else read_cells_legacy(first, second);
   }
 
@@ -579,7 +466,7 @@ class VtkReader {
   uint32_t cell_value(const char* section, size_t cell, int64_t value) {
     const bool negative = value < 0, huge = value > int64_t(std::numeric_limits<uint32_t>::max());
     if (negative || huge || (points_ && uint64_t(value) >= *points_)) {
-      const BadId bad{section, cell, value, in_.location()};
+      const BadId bad{section, cell, value, in_.offset()};
       if (negative || huge) fail_bad_id(bad);
       if (bad_ids_.size() < kMaxBadIds) bad_ids_.push_back(bad);
       else fail_bad_id(bad);  // more than any polyhedron count could explain
@@ -590,7 +477,7 @@ class VtkReader {
   void read_cells_legacy(size_t cells, size_t size) {
     if (cells > size) fail("CELLS: " + std::to_string(cells) + " cells cannot fit in a list of size " + std::to_string(size));
     const Block b{"CELLS", size, 1, "values in the cell list"};
-    const DataType t{Kind::signed_int, 4};
+    const DataType t{io::NumberType::i32};
     checked_total(b, t);
     // After the byte check: a count the file cannot hold is refused as such.
     memory::check_file(path_, points_.value_or(0), cells, size - cells);
@@ -619,7 +506,7 @@ class VtkReader {
   void read_cells_51(size_t offset_count, size_t connectivity_size) {
     in_.word();  // OFFSETS
     const DataType offset_type = type_on_line("OFFSETS");
-    in_.end_line("OFFSETS");
+    end_line("OFFSETS");
     const Block ob{"OFFSETS", offset_count, 1, "offsets"};
     const size_t offsets = checked_total(ob, offset_type);
     // After the byte check: a count the file cannot hold is refused as such.
@@ -638,7 +525,7 @@ class VtkReader {
            std::to_string(connectivity_size));
     if (lower(in_.word()) != "connectivity") fail("expected CONNECTIVITY after OFFSETS");
     const DataType index_type = type_on_line("CONNECTIVITY");
-    in_.end_line("CONNECTIVITY");
+    end_line("CONNECTIVITY");
     const Block cb{"CONNECTIVITY", connectivity_size, 1, "point indices"};
     connectivity_.resize(checked_total(cb, index_type));
     size_t cell = 0;
@@ -652,12 +539,13 @@ class VtkReader {
     expect_dataset("CELL_TYPES", {Dataset::unstructured_grid});
     if (types_read_) fail("a second CELL_TYPES section");
     const size_t n = count_on_line("CELL_TYPES", "the cell count");
-    in_.end_line("CELL_TYPES");
+    end_line("CELL_TYPES");
     if (!offsets_.empty() && n != offsets_.size() - 1)
       fail("CELL_TYPES: " + std::to_string(n) + " types for " + std::to_string(offsets_.size() - 1) + " cells");
     const Block b{"CELL_TYPES", n, 1, "cell types"};
-    types_.resize(checked_total(b, DataType{Kind::signed_int, 4}));
-    read_integers(b, DataType{Kind::signed_int, 4}, [&](size_t i, int64_t type) {
+    const DataType t{io::NumberType::i32};
+    types_.resize(checked_total(b, t));
+    read_integers(b, t, [&](size_t i, int64_t type) {
       if (type < 0 || type > 255 || cell_dimension(int(type)) < 0)
         fail("CELL_TYPES: cell " + std::to_string(i) + " has cell type " + std::to_string(type) +
              ", which is not a VTK cell type (unknown)");
@@ -670,7 +558,7 @@ class VtkReader {
 
   void start_section(Section section, const char* keyword) {
     const size_t count = count_on_line(keyword, "a count");
-    in_.end_line(keyword);
+    end_line(keyword);
     if ((section == Section::point ? point_section_ : cell_section_))
       fail(std::string("a second ") + keyword + " section");
     (section == Section::point ? point_section_ : cell_section_) = count;
@@ -680,8 +568,8 @@ class VtkReader {
 
   // METADATA blocks (VTK 8+) run to the next empty line.
   void skip_metadata() {
-    in_.end_line("METADATA");
-    while (in_.remaining() > 0 && !in_.line().empty()) {
+    end_line("METADATA");
+    while (in_.remaining() > 0 && !in_.rest_of_line().empty()) {
     }
   }
 
@@ -706,7 +594,7 @@ class VtkReader {
       per_tuple = int(dimension);
     }
     const std::string_view type_word = word_on_line(section, "a data type");
-    in_.end_line(section);
+    end_line(section);
     read_array(section + " " + name, name, type_word, size_t(per_tuple), section_count_);
     return true;
   }
@@ -717,15 +605,14 @@ class VtkReader {
     const std::string_view components = in_.word_on_line();
     size_t ncomp = 1;
     if (!components.empty()) {
-      const auto [end, ec] = std::from_chars(components.data(), components.data() + components.size(), ncomp);
-      if (ec != std::errc() || end != components.data() + components.size() || ncomp == 0)
+      if (io::parse_number(components, ncomp) != std::errc() || ncomp == 0)
         fail("SCALARS: expected a component count, found " + quoted(components));
     }
-    in_.end_line("SCALARS");
-    if (in_.next_is("LOOKUP_TABLE", true)) {
+    end_line("SCALARS");
+    if (next_is("LOOKUP_TABLE", true)) {
       in_.word();
       word_on_line("LOOKUP_TABLE", "a table name");
-      in_.end_line("LOOKUP_TABLE");
+      end_line("LOOKUP_TABLE");
     }
     if (section_ == Section::point && active_scalars_.empty()) active_scalars_ = name;
     read_array("SCALARS " + name, name, type_word, ncomp, section_count_);
@@ -734,9 +621,9 @@ class VtkReader {
   void skip_lookup_table() {
     const std::string name(word_on_line("LOOKUP_TABLE", "a table name"));
     const size_t size = count_on_line("LOOKUP_TABLE", "the table size");
-    in_.end_line("LOOKUP_TABLE");
+    end_line("LOOKUP_TABLE");
     // RGBA entries: floats in ASCII, bytes in binary.
-    const DataType t = in_.binary() ? DataType{Kind::unsigned_int, 1} : DataType{Kind::real, 4};
+    const DataType t{in_.binary() ? io::NumberType::u8 : io::NumberType::f32};
     skip_values(Block{"LOOKUP_TABLE " + name, size, 4, "entries"}, t);
   }
 
@@ -745,9 +632,9 @@ class VtkReader {
   void read_color_scalars() {
     const std::string name(word_on_line("COLOR_SCALARS", "a name"));
     const size_t ncomp = count_on_line("COLOR_SCALARS", "the number of values");
-    in_.end_line("COLOR_SCALARS");
+    end_line("COLOR_SCALARS");
     if (ncomp < 1 || ncomp > 4) fail("COLOR_SCALARS: " + std::to_string(ncomp) + " values per colour (1 to 4 expected)");
-    const DataType t = in_.binary() ? DataType{Kind::unsigned_int, 1} : DataType{Kind::real, 4};
+    const DataType t{in_.binary() ? io::NumberType::u8 : io::NumberType::f32};
     if (section_ == Section::point && active_scalars_.empty()) active_scalars_ = name;
     const std::string what = "COLOR_SCALARS " + name;
     DataArray a{name, int(ncomp), read_values(Block{what, section_count_, ncomp, "tuples"}, t)};
@@ -762,7 +649,7 @@ class VtkReader {
   void read_field() {
     const std::string field(word_on_line("FIELD", "a name"));
     const size_t arrays = count_on_line("FIELD", "the number of arrays");
-    in_.end_line("FIELD");
+    end_line("FIELD");
     for (size_t a = 0; a < arrays; ++a) {
       const std::string_view name_word = in_.word();
       if (name_word.empty()) fail("FIELD " + field + ": expected " + std::to_string(arrays) + " arrays, file ends after " + std::to_string(a));
@@ -772,7 +659,7 @@ class VtkReader {
       const size_t ncomp = count_on_line(what, "the component count");
       const size_t ntuples = count_on_line(what, "the tuple count");
       const std::string_view type_word = word_on_line(what, "a data type");
-      in_.end_line(what);
+      end_line(what);
       if (section_ == Section::none) {
         const std::optional<DataType> type = parse_data_type(type_word);
         if (!type) fail(what + ": unsupported data type " + quoted(type_word));
@@ -783,7 +670,7 @@ class VtkReader {
                std::to_string(section_count_) + " (mismatched array length)");
         read_array(what, name, type_word, ncomp, ntuples);
       }
-      if (in_.next_is("METADATA", false)) {
+      if (next_is("METADATA", false)) {
         in_.word();
         skip_metadata();
       }
@@ -800,7 +687,7 @@ class VtkReader {
     if (ncomp < 1 || ncomp > size_t(std::numeric_limits<int>::max()))
       fail(what + ": " + std::to_string(ncomp) + " components is not a usable component count");
     const Block b{what, ntuples, ncomp, "tuples"};
-    if (type->kind == Kind::text) {
+    if (type->text) {
       skip_values(b, *type);
       warnings_.push_back(path_ + ": " + what + ": a string array, skipped");
       return;
@@ -815,7 +702,7 @@ class VtkReader {
   // --- the result
 
   [[noreturn]] void fail_bad_id(const BadId& b) const {
-    throw Error(in_.where_at(b.location) + b.section + ": cell " + std::to_string(b.cell) + " has point index " +
+    throw Error(in_.where_at(b.offset) + b.section + ": cell " + std::to_string(b.cell) + " has point index " +
                 std::to_string(b.value) +
                 (points_ ? " but there are " + std::to_string(*points_) + " points" : std::string()) +
                 " (out of range)");
@@ -1008,7 +895,8 @@ class VtkReader {
   }
 
   const std::string& path_;
-  Cursor in_;
+  io::TextCursor in_;
+  io::BinaryDecoder bin_;  // legacy VTK's binary data is big-endian
   size_t file_size_;
   Dataset dataset_ = Dataset::unstructured_grid;
   std::string kind_;
