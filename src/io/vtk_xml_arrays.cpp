@@ -9,6 +9,7 @@
 // padding) or together with the data; the stream below decodes both.
 #include "io/vtk_xml_arrays.hpp"
 
+#include "io/text_cursor.hpp"
 #include "memory/memory_limit.hpp"
 
 extern "C" {  // a C library whose header does not say so
@@ -24,10 +25,8 @@ extern "C" {  // a C library whose header does not say so
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <climits>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -176,15 +175,12 @@ class ByteSource {
   size_t pos_ = 0;
 };
 
+ByteOrder byte_order(const FileEncoding& e) { return e.big_endian ? ByteOrder::big : ByteOrder::little; }
+
 uint64_t read_header_int(ByteSource& in, const FileEncoding& e, const char* what) {
-  if (e.header64) {
-    uint64_t v;
-    in.read(&v, 8, what);
-    return e.big_endian ? __builtin_bswap64(v) : v;
-  }
-  uint32_t v;
-  in.read(&v, 4, what);
-  return e.big_endian ? __builtin_bswap32(v) : v;
+  char bytes[8];
+  in.read(bytes, e.header64 ? 8 : 4, what);
+  return e.header64 ? load<uint64_t>(bytes, byte_order(e)) : load<uint32_t>(bytes, byte_order(e));
 }
 
 // ---------------------------------------------------------------- conversion
@@ -193,8 +189,8 @@ uint64_t read_header_int(ByteSource& in, const FileEncoding& e, const char* what
 // pieces fed in (compressed blocks need not end on an element).
 class Converter {
  public:
-  Converter(ScalarType type, bool swap, const std::function<void(const Chunk&)>& sink)
-      : type_(type), size_(scalar_size(type)), swap_(swap && size_ > 1), sink_(sink) {}
+  Converter(ScalarType type, ByteOrder order, const std::function<void(const Chunk&)>& sink)
+      : type_(type), size_(number_size(type)), swap_(order != kNativeOrder && size_ > 1), sink_(sink) {}
 
   void feed(const uint8_t* p, size_t n) {
     if (carry_size_ > 0) {
@@ -222,21 +218,9 @@ class Converter {
   void emit(const uint8_t* p, size_t bytes) {
     std::memcpy(buffer_, p, bytes);
     const size_t count = bytes / size_;
-    if (swap_) swap_in_place(count);
+    if (swap_) byte_swap_each(buffer_, count, size_);
     sink_(Chunk{type_, buffer_, next_, count});
     next_ += count;
-  }
-  void swap_in_place(size_t count) {
-    if (size_ == 2) {
-      auto* v = reinterpret_cast<uint16_t*>(buffer_);
-      for (size_t i = 0; i < count; ++i) v[i] = __builtin_bswap16(v[i]);
-    } else if (size_ == 4) {
-      auto* v = reinterpret_cast<uint32_t*>(buffer_);
-      for (size_t i = 0; i < count; ++i) v[i] = __builtin_bswap32(v[i]);
-    } else {
-      auto* v = reinterpret_cast<uint64_t*>(buffer_);
-      for (size_t i = 0; i < count; ++i) v[i] = __builtin_bswap64(v[i]);
-    }
   }
 
   ScalarType type_;
@@ -250,7 +234,7 @@ class Converter {
 };
 
 void check_byte_count(const ArrayRef& a, uint64_t bytes, uint64_t expected) {
-  const uint64_t size = scalar_size(a.type);
+  const uint64_t size = number_size(a.type);
   if (expected > UINT64_MAX / size || bytes != expected * size)
     fail(a, "has " + str(bytes) + " bytes of data, but " + str(expected) + " " + scalar_name(a.type) +
                 " values need " + (expected > UINT64_MAX / size ? std::string("more") : str(expected * size)) +
@@ -265,7 +249,7 @@ void decode_uncompressed(const FileEncoding& e, const ArrayRef& a, ByteSource& i
     fail(a, "the header announces " + str(bytes) + " bytes but only " + str(in.max_remaining()) +
                 " are left in the file (truncated or offset past the data)");
   sized();
-  Converter conv(a.type, e.big_endian, sink);
+  Converter conv(a.type, byte_order(e), sink);
   if (in.raw()) {
     conv.feed(in.view(bytes, "the values"), bytes);
     return;
@@ -373,7 +357,7 @@ void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in,
                   " bytes from " + str(sizes[b]) + " compressed bytes, more than the compressor can produce (corrupt header)");
   }
   sized();
-  Converter conv(a.type, e.big_endian, sink);
+  Converter conv(a.type, byte_order(e), sink);
   // Blocks are independent: a batch of them (a few MiB) is decompressed in
   // parallel, then converted in order. A lone last block may be far smaller
   // than the block size, so the buffer is sized by what is really there.
@@ -447,41 +431,37 @@ void decode_ascii(const ArrayRef& a, uint64_t expected, const std::function<void
     first += filled;
     filled = 0;
   };
-  const char* p = t.data();
-  const char* end = p + t.size();
+  TextCursor words(t);
   while (true) {
-    while (p < end && (*p == ' ' || *p == '\n' || *p == '\r' || *p == '\t')) ++p;
-    if (p == end) break;
-    const char* q = p;
-    while (q < end && !(*q == ' ' || *q == '\n' || *q == '\r' || *q == '\t')) ++q;
+    const std::string_view token = words.word();
+    if (token.empty()) break;
     if (count == expected) fail(a, "has more than the " + str(expected) + " values expected (wrong count)");
-    std::from_chars_result r;
+    std::errc ec;
     if (real) {
-      r = std::from_chars(p, q, buf.f[filled]);
-      if (r.ec == std::errc::result_out_of_range && r.ptr == q) {
-        // Too small (subnormal or below): its nearest double, as strtod
-        // gives it. Too large: refused, like the other readers do (read as
-        // 0 it would be a silently wrong value).
-        const std::string token(p, q);
-        r.ec = std::errc(), buf.f[filled] = std::strtod(token.c_str(), nullptr);
+      double& v = buf.f[filled];
+      ec = parse_number(token, v);
+      // Too small (subnormal or below): its nearest double, as strtod
+      // gives it. Too large: refused, like the other readers do (read as
+      // 0 it would be a silently wrong value).
+      if (ec == std::errc::result_out_of_range) {
+        v = nearest_double(token);
+        ec = std::errc();
       }
-      if (r.ec == std::errc() && r.ptr == q && !(std::abs(buf.f[filled]) <= max_real) && !std::isnan(buf.f[filled]))
-        fail(a, "ascii value " + str(count) + " \"" + std::string(p, size_t(std::min<ptrdiff_t>(q - p, 40))) +
-                    "\" is out of the range of " + scalar_name(a.type) + " (its magnitude is above " +
-                    (a.type == ScalarType::f32 ? "3.4e38" : "1.8e308") + ")");
+      if (ec == std::errc() && !(std::abs(v) <= max_real) && !std::isnan(v))
+        fail(a, "ascii value " + str(count) + " " + quoted(token) + " is out of the range of " + scalar_name(a.type) +
+                    " (its magnitude is above " + (a.type == ScalarType::f32 ? "3.4e38" : "1.8e308") + ")");
     } else if (unsigned64) {
-      r = std::from_chars(p, q, buf.u[filled]);
+      ec = parse_number(token, buf.u[filled]);
     } else {
-      r = std::from_chars(p, q, buf.i[filled]);
+      ec = parse_number(token, buf.i[filled]);
     }
-    if (r.ec != std::errc() || r.ptr != q) {
-      const std::string token(p, size_t(std::min<ptrdiff_t>(q - p, 40)));
-      if (count == 0 && r.ec != std::errc::result_out_of_range) throw NonNumericText(a.what + ": the ascii value \"" + token + "\" is not a number");
-      fail(a, "ascii value " + str(count) + " \"" + token + "\" is not a " + scalar_name(a.type) + " number");
+    if (ec != std::errc()) {
+      if (count == 0 && ec != std::errc::result_out_of_range)
+        throw NonNumericText(a.what + ": the ascii value " + quoted(token) + " is not a number");
+      fail(a, "ascii value " + str(count) + " " + quoted(token) + " is not a " + scalar_name(a.type) + " number");
     }
     ++count;
     if (++filled == kChunk) flush();
-    p = q;
   }
   if (count != expected) fail(a, "has " + str(count) + " ascii values, " + str(expected) + " are expected (wrong count)");
   if (filled > 0 || !announced) flush();
@@ -493,15 +473,6 @@ std::optional<ScalarType> parse_scalar_type(std::string_view name) {
   for (const TypeName& t : kTypeNames)
     if (name == t.name) return t.type;
   return std::nullopt;
-}
-
-size_t scalar_size(ScalarType t) {
-  switch (t) {
-    case ScalarType::i8: case ScalarType::u8: return 1;
-    case ScalarType::i16: case ScalarType::u16: return 2;
-    case ScalarType::i32: case ScalarType::u32: case ScalarType::f32: return 4;
-    default: return 8;
-  }
 }
 
 const char* scalar_name(ScalarType t) {

@@ -11,16 +11,16 @@
 #include <string>
 #include <string_view>
 
+#include "io/binary_decoder.hpp"
 #include "tetcast/error.hpp"
 
 namespace tetcast::io::vtkxml {
 
-enum class ScalarType : uint8_t { i8, u8, i16, u16, i32, u32, i64, u64, f32, f64 };
+using ScalarType = NumberType;
 
 // "Int8" .. "Float64" (and the old names "Char", "UChar", ...); nothing for
 // String, Bit and unknown names.
 std::optional<ScalarType> parse_scalar_type(std::string_view name);
-size_t scalar_size(ScalarType t);
 const char* scalar_name(ScalarType t);
 
 enum class Compressor : uint8_t { none, zlib, lz4, lzma };
@@ -69,18 +69,7 @@ void decode_array(const FileEncoding& encoding, const ArrayRef& array, uint64_t 
 // Calls f(const T* values, size_t n) with the chunk's values typed.
 template <class F>
 void visit_chunk(const Chunk& c, F&& f) {
-  switch (c.type) {
-    case ScalarType::i8: return f(static_cast<const int8_t*>(c.values), c.count);
-    case ScalarType::u8: return f(static_cast<const uint8_t*>(c.values), c.count);
-    case ScalarType::i16: return f(static_cast<const int16_t*>(c.values), c.count);
-    case ScalarType::u16: return f(static_cast<const uint16_t*>(c.values), c.count);
-    case ScalarType::i32: return f(static_cast<const int32_t*>(c.values), c.count);
-    case ScalarType::u32: return f(static_cast<const uint32_t*>(c.values), c.count);
-    case ScalarType::i64: return f(static_cast<const int64_t*>(c.values), c.count);
-    case ScalarType::u64: return f(static_cast<const uint64_t*>(c.values), c.count);
-    case ScalarType::f32: return f(static_cast<const float*>(c.values), c.count);
-    case ScalarType::f64: return f(static_cast<const double*>(c.values), c.count);
-  }
+  with_number_type(c.type, [&](auto tag) { f(static_cast<const decltype(tag)*>(c.values), c.count); });
 }
 
 }  // namespace tetcast::io::vtkxml
