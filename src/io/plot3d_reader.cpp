@@ -19,12 +19,12 @@
 // IBLANK values are read past and ignored: every point is kept.
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <optional>
 #include <string_view>
 #include <vector>
 
+#include "io/binary_decoder.hpp"
 #include "io/file_contents.hpp"
 #include "io/reader_registry.hpp"
 #include "io/whole_mesh_readers.hpp"
@@ -67,46 +67,14 @@ std::string blocks_text(const std::vector<Dims>& blocks) {
 
 uint64_t point_count(const Dims& d) { return uint64_t(d[0]) * uint64_t(d[1]) * uint64_t(d[2]); }
 
-// Reads fixed-size numbers of one byte order from a file buffer. Callers
-// check the range first.
-class Bytes {
- public:
-  Bytes(std::string_view data, bool big_endian) : data_(data), big_(big_endian) {}
-
-  size_t size() const { return data_.size(); }
-
-  uint64_t word(size_t offset, int bytes) const {
-    uint64_t v = 0;
-    for (int i = 0; i < bytes; ++i) {
-      const int byte = big_ ? i : bytes - 1 - i;
-      v = (v << 8) | static_cast<unsigned char>(data_[offset + size_t(byte)]);
-    }
-    return v;
-  }
-  int32_t int32(size_t offset) const { return static_cast<int32_t>(word(offset, 4)); }
-
-  // A float32 or float64 value, as double.
-  double real(size_t offset, int bytes) const {
-    const uint64_t bits = word(offset, bytes);
-    if (bytes == 4) {
-      const uint32_t b32 = static_cast<uint32_t>(bits);
-      float f;
-      std::memcpy(&f, &b32, 4);
-      return f;
-    }
-    double d;
-    std::memcpy(&d, &bits, 8);
-    return d;
-  }
-
- private:
-  std::string_view data_;
-  bool big_;
-};
+// The numbers of a file buffer under a layout's byte order.
+io::BinaryDecoder decoder(std::string_view data, bool big_endian) {
+  return {data, big_endian ? io::ByteOrder::big : io::ByteOrder::little};
+}
 
 // Reads an int32 record marker at `offset` if it is inside the buffer.
-bool marker_is(const Bytes& b, size_t offset, uint64_t value) {
-  return offset + 4 <= b.size() && uint64_t(uint32_t(b.int32(offset))) == value;
+bool marker_is(const io::BinaryDecoder& b, size_t offset, uint64_t value) {
+  return b.fits(offset, 1, 4) && b.at<uint32_t>(offset) == value;
 }
 
 // The dimensions under one layout guess, or nothing if they make no sense:
@@ -115,7 +83,7 @@ bool marker_is(const Bytes& b, size_t offset, uint64_t value) {
 // hold. `data` may be only the head of the file.
 std::optional<Layout> try_layout(std::string_view data, uint64_t file_size, bool big, bool markers,
                                  bool block_count) {
-  const Bytes b(data, big);
+  const io::BinaryDecoder b = decoder(data, big);
   Layout l{big, markers, block_count, {}, 0};
   size_t at = 0;
   uint64_t blocks = 1;
@@ -123,7 +91,7 @@ std::optional<Layout> try_layout(std::string_view data, uint64_t file_size, bool
     if (markers && !marker_is(b, at, 4)) return std::nullopt;
     at += markers ? 4 : 0;
     if (at + 4 > b.size()) return std::nullopt;
-    const int32_t n = b.int32(at);
+    const int32_t n = b.at<int32_t>(at);
     if (n < 1 || uint64_t(n) > file_size / 12) return std::nullopt;
     blocks = uint64_t(n);
     at += 4;
@@ -137,7 +105,7 @@ std::optional<Layout> try_layout(std::string_view data, uint64_t file_size, bool
   l.blocks.resize(blocks);
   for (uint64_t k = 0; k < blocks; ++k)
     for (int a = 0; a < 3; ++a) {
-      const int32_t d = b.int32(at + 12 * k + 4 * size_t(a));
+      const int32_t d = b.at<int32_t>(at + 12 * k + 4 * size_t(a));
       if (d <= 0 || uint64_t(d) > file_size) return std::nullopt;
       l.blocks[k][size_t(a)] = d;
     }
@@ -171,7 +139,8 @@ uint64_t grid_record(const Dims& d, int precision, bool iblank) {
 // Whether the grid records fill the file exactly under this layout,
 // precision and IBLANK choice (with markers that frame every record when
 // `check_markers`; the head of a file cannot show them).
-bool grid_fits(const Bytes& b, const Layout& l, uint64_t file_size, int precision, bool iblank, bool check_markers) {
+bool grid_fits(const io::BinaryDecoder& b, const Layout& l, uint64_t file_size, int precision, bool iblank,
+               bool check_markers) {
   uint64_t at = l.body;
   for (const Dims& d : l.blocks) {
     const uint64_t length = grid_record(d, precision, iblank);
@@ -215,14 +184,16 @@ struct Grid {
 
 // `n` values of `precision` bytes from `start` into `out`, counted on
 // `meter` a chunk at a time (a block of 400^3 points is 64 M values).
-void read_values(const Bytes& b, size_t start, size_t n, int precision, std::vector<double>& out,
+void read_values(const io::BinaryDecoder& b, size_t start, size_t n, int precision, std::vector<double>& out,
                  progress::Meter& meter) {
   constexpr size_t kChunk = size_t(1) << 20;
+  const io::NumberType type = precision == 4 ? io::NumberType::f32 : io::NumberType::f64;
   out.resize(n);
   for (size_t first = 0; first < n; first += kChunk) {
-    const size_t end = std::min(n, first + kChunk);
-    for (size_t i = first; i < end; ++i) out[i] = b.real(start + i * size_t(precision), precision);
-    meter.add(end - first);
+    const size_t count = std::min(n - first, kChunk);
+    double* to = out.data() + first;
+    b.each<double>(start + first * size_t(precision), count, type, [to](size_t i, double v) { to[i] = v; });
+    meter.add(count);
   }
 }
 
@@ -232,7 +203,7 @@ void read_values(const Bytes& b, size_t start, size_t n, int precision, std::vec
 std::optional<std::vector<Dims>> header_blocks(const std::string& path) {
   const FileContents head(path, 64 * 1024);
   for (const Layout& l : plausible_layouts(head.bytes(), head.file_size())) {
-    const Bytes b(head.bytes(), l.big_endian);
+    const io::BinaryDecoder b = decoder(head.bytes(), l.big_endian);
     for (int precision : {4, 8})
       for (bool iblank : {false, true})
         if (grid_fits(b, l, head.file_size(), precision, iblank, false)) return l.blocks;
@@ -261,7 +232,7 @@ Grid read_grid(const std::string& path, progress::Meter& meter, double share) {
   const std::string_view data = file.bytes();
   const std::vector<Layout> layouts = plausible_layouts(data, data.size());
   for (const Layout& l : layouts) {
-    const Bytes b(data, l.big_endian);
+    const io::BinaryDecoder b = decoder(data, l.big_endian);
     for (int precision : {4, 8})
       for (bool iblank : {false, true}) {
         if (!grid_fits(b, l, data.size(), precision, iblank, true)) continue;
@@ -312,7 +283,7 @@ std::vector<BlockSolution> read_solution(const std::string& path, const Grid& gr
   const FileContents file(path);
   const std::string_view data = file.bytes();
   const Layout l = find_q_layout(path, data, grid, grid_path);
-  const Bytes b(data, l.big_endian);
+  const io::BinaryDecoder b = decoder(data, l.big_endian);
   const int p = grid.precision;
   uint64_t all = 0;
   for (const Dims& d : l.blocks) all += kQVariables * point_count(d);
@@ -433,7 +404,7 @@ io::Match match_plot3d(const io::FileProbe& probe) {
   const bool ext = e == ".xyz" || e == ".bin" || e == ".x" || e == ".p3d" || e == ".q";
   // No magic: the header's dims must fill the file exactly for some layout.
   for (const Layout& l : plausible_layouts(probe.head, probe.size)) {
-    const Bytes b(probe.head, l.big_endian);
+    const io::BinaryDecoder b = decoder(probe.head, l.big_endian);
     for (int precision : {4, 8})
       for (bool iblank : {false, true})
         if (grid_fits(b, l, probe.size, precision, iblank, false))
