@@ -11,6 +11,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 
 namespace tetcast::io {
 
@@ -57,28 +58,9 @@ class TextCursor {
   bool is_space(char c) const { return kind(c) == Kind::space || kind(c) == Kind::newline; }
 
   // Past spaces, line ends and comments.
-  void skip_space() {
-    const char* p = here();
-    const char* end = text_.data() + text_.size();
-    while (p < end) {
-      const Kind k = kind(*p);
-      if (k == Kind::word) break;
-      p = k == Kind::comment ? line_end(p) : p + 1;
-    }
-    pos_ = size_t(p - text_.data());
-  }
-
+  void skip_space() { skip(false); }
   // Past spaces and comments, up to the end of the line.
-  void skip_space_on_line() {
-    const char* p = here();
-    const char* end = text_.data() + text_.size();
-    while (p < end) {
-      const Kind k = kind(*p);
-      if (k == Kind::word || k == Kind::newline) break;
-      p = k == Kind::comment ? line_end(p) : p + 1;
-    }
-    pos_ = size_t(p - text_.data());
-  }
+  void skip_space_on_line() { skip(true); }
 
   bool at_end() {
     skip_space();
@@ -149,6 +131,19 @@ class TextCursor {
  private:
   enum class Kind : uint8_t { word, space, newline, comment };
   Kind kind(char c) const { return kinds_[static_cast<unsigned char>(c)]; }
+
+  // The loop works on a local pointer: with the position a member, every
+  // step would store it (a char read may alias it).
+  void skip(bool stop_at_newline) {
+    const char* p = here();
+    const char* end = text_.data() + text_.size();
+    while (p < end) {
+      const Kind k = kind(*p);
+      if (k == Kind::word || (stop_at_newline && k == Kind::newline)) break;
+      p = k == Kind::comment ? line_end(p) : p + 1;
+    }
+    pos_ = size_t(p - text_.data());
+  }
 
   const char* line_end(const char* p) const {
     const char* end = text_.data() + text_.size();
