@@ -609,12 +609,11 @@ void MshParser::finish_data(CellMesh& mesh) {
 CellMesh MshParser::parse() {
   mesh_.source = path_;
   bool have_format = false;
-  while (true) {
-    if (in_.at_end()) break;
+  while (!in_.at_end()) {
     const std::string_view head = in_.rest_of_line();
     if (head.empty() || head[0] != '$') fail("expected a section (\"$Name\"), found " + io::quoted(head));
     const std::string name(head.substr(1));
-    in_.set_context("$" + name);
+    in_.set_context(name.empty() ? std::string() : "$" + name);  // messages name the section
     if (name == "MeshFormat") {
       read_format();
       have_format = true;
