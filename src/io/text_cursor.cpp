@@ -3,6 +3,7 @@
 #include "io/text_cursor.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 
 #include "tetcast/error.hpp"
@@ -62,8 +63,12 @@ void TextCursor::fail_missing(const char* what) const {
 
 void TextCursor::fail_line_ends(const char* what) const { fail("the line ends, expected " + std::string(what)); }
 
+// Said where the token starts: in binary data, a run of bytes that should
+// have been a number can be long, and its start is what went wrong.
 void TextCursor::fail_not_number(std::string_view token, const char* what, const char* kind) const {
-  fail("expected " + std::string(what) + " (" + kind + "), found " + quoted(token));
+  const auto start = reinterpret_cast<uintptr_t>(token.data()), base = reinterpret_cast<uintptr_t>(text_.data());
+  const bool ours = start >= base && start - base <= text_.size();
+  fail_at(ours ? size_t(start - base) : pos_, "expected " + std::string(what) + " (" + kind + "), found " + quoted(token));
 }
 
 uint64_t TextCursor::checked_count(int64_t n, uint64_t min_bytes, const std::string& what,
