@@ -21,6 +21,7 @@ find_package(TBB REQUIRED)
 # throw an error saying so.
 option(TETCAST_WITH_OPENIMAGEIO "Image output (.png, .exr) through OpenImageIO" ON)
 option(TETCAST_WITH_EXODUS "The Exodus II reader (libexodusii, netCDF)" ON)
+option(TETCAST_WITH_COMPRESSION "Compressed .vtu arrays (zlib through libdeflate, LZ4, LZMA); off: refused with a message" ON)
 if(TETCAST_WITH_OPENIMAGEIO)
   find_package(OpenImageIO REQUIRED)
 endif()
@@ -38,11 +39,13 @@ if(TETCAST_BUILD_VERIFY)
 endif()
 # The VTK XML reader: XML, its compressors, base64.
 find_package(pugixml REQUIRED)
-find_package(ZLIB REQUIRED)
-find_package(LibLZMA REQUIRED)
-find_library(TETCAST_LZ4_LIBRARY lz4 REQUIRED)
 find_library(TETCAST_B64_LIBRARY b64 REQUIRED)
-find_library(TETCAST_DEFLATE_LIBRARY deflate REQUIRED)
+if(TETCAST_WITH_COMPRESSION)
+  find_package(ZLIB REQUIRED)
+  find_package(LibLZMA REQUIRED)
+  find_library(TETCAST_LZ4_LIBRARY lz4 REQUIRED)
+  find_library(TETCAST_DEFLATE_LIBRARY deflate REQUIRED)
+endif()
 
 # The Python module is built for Debian's interpreter (/usr/bin/python3)
 # unless Python3_EXECUTABLE names another one; it is on by default when
@@ -176,8 +179,11 @@ target_include_directories(tetcast
     ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetcast
   PUBLIC glm::glm
-  PRIVATE TBB::tbb pugixml::pugixml ZLIB::ZLIB LibLZMA::LibLZMA
-          ${TETCAST_LZ4_LIBRARY} ${TETCAST_B64_LIBRARY} ${TETCAST_DEFLATE_LIBRARY} nlohmann_json::nlohmann_json)
+  PRIVATE TBB::tbb pugixml::pugixml ${TETCAST_B64_LIBRARY} nlohmann_json::nlohmann_json)
+if(TETCAST_WITH_COMPRESSION)
+  target_link_libraries(tetcast PRIVATE ZLIB::ZLIB LibLZMA::LibLZMA ${TETCAST_LZ4_LIBRARY} ${TETCAST_DEFLATE_LIBRARY})
+  set_source_files_properties(src/io/vtk_xml_arrays.cpp PROPERTIES COMPILE_DEFINITIONS TETCAST_HAVE_COMPRESSION=1)
+endif()
 # (The definitions on the one file each that needs them.)
 if(TETCAST_WITH_OPENIMAGEIO)
   target_link_libraries(tetcast PRIVATE OpenImageIO::OpenImageIO)

@@ -17,6 +17,7 @@ file(GLOB TETCAST_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mi
 add_executable(tetcast_bench bench_main.cpp bench_common.cpp ${TETCAST_BENCH_SOURCES})
 target_include_directories(tetcast_bench PRIVATE
   ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/ab)
+find_package(ZLIB REQUIRED)  # (bench_readers writes zlib-compressed files)
 target_link_libraries(tetcast_bench PRIVATE tetcast benchmark::benchmark embree TBB::tbb ZLIB::ZLIB)
 # Same rounding as the library: the inlined edge tests must not be fused.
 target_compile_options(tetcast_bench PRIVATE -ffp-contract=off -Wall -Wextra)

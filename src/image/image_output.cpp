@@ -52,11 +52,11 @@ void check_image_extension(const std::string& path) {
 
 std::string encode_image(const Image& image, const std::string& path) {
   check_image_extension(path);
-  const bool eight_bit = lower_extension(path) == ".png";
   if (image.width <= 0 || image.height <= 0 ||
       image.rgba.size() != size_t(image.width) * image.height * 4)
     throw Error(path + ": image buffer does not match its size");
 #if TETCAST_HAVE_OPENIMAGEIO
+  const bool eight_bit = lower_extension(path) == ".png";
   auto out = OIIO::ImageOutput::create(eight_bit ? "png" : "openexr");
   if (!out || !out->supports("ioproxy"))
     throw Error(path + ": cannot write images of this type: " + OIIO::geterror());

@@ -15,9 +15,11 @@
 extern "C" {  // a C library whose header does not say so
 #include <b64/cdecode.h>
 }
+#if TETCAST_HAVE_COMPRESSION
 #include <lz4.h>
 #include <lzma.h>
 #include <libdeflate.h>
+#endif
 #include <memory>
 
 #include <tbb/parallel_for.h>
@@ -289,6 +291,10 @@ uint64_t max_expansion(Compressor c) {
 void decompress_block(const ArrayRef& a, Compressor c, uint64_t block, const uint8_t* in, size_t in_size,
                       uint8_t* out, size_t out_size, uint64_t lzma_memory) {
   const std::string where = "the " + std::string(compressor_name(c)) + " block " + str(block);
+#if !TETCAST_HAVE_COMPRESSION
+  (void)in, (void)in_size, (void)out, (void)out_size, (void)lzma_memory;
+  fail(a, where + ": this build of tetcast reads no compressed arrays (configured with TETCAST_WITH_COMPRESSION=OFF)");
+#else
   switch (c) {
     case Compressor::zlib: {
       // libdeflate reads the same zlib streams two to three times faster
@@ -326,6 +332,7 @@ void decompress_block(const ArrayRef& a, Compressor c, uint64_t block, const uin
     }
     default: fail(a, "no compressor");
   }
+#endif
 }
 
 void decode_compressed(const FileEncoding& e, const ArrayRef& a, ByteSource& in, uint64_t expected,
