@@ -458,9 +458,11 @@ inline uint32_t append_lanes(uint32_t bits, typename Pack<W>::F depth, typename 
 #endif
 
 // x^p for x in [0, 1] and p >= 0 (the specular term of Blinn-Phong), as
-// 2^(p log2 x), each a short series: within 4e-7 of powf relative (the
-// shading tests bound it); 0 at x = 0 and below. Written once for every
-// instruction set with the extensions' casts (bits) and conversions.
+// 2^(p log2 x), each a short series: against pow in double, for x from
+// 1e-6 to 1 and p from 1 to 128, within 1.9e-7 absolute (relative 1.1e-5
+// at p = 128, where p log2 x in float rounds so); 0 at x = 0 and below.
+// Written once for every instruction set with the extensions' casts (bits)
+// and conversions.
 template <int W>
 inline typename Pack<W>::F vpow01(typename Pack<W>::F x, float p) {
   using F = typename Pack<W>::F;
