@@ -97,8 +97,8 @@ template <Integrator I>
 struct ShadedComposite {
   using Base = Composite<I>;
   static constexpr BlendMode kBlend = BlendMode::composite;
-  // (The packet walk shades only some frames: the near zone casts shaded
-  // rays whole.)
+  // (The near zone casts shaded rays whole: the packet walk's lanes
+  // carry no light to hand over.)
   static constexpr bool kHandsOver = false;
   static constexpr bool kShaded = true;
   using State = typename Base::State;
