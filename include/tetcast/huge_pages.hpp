@@ -33,4 +33,20 @@ void resize_huge(std::vector<T, A>& v, size_t n) {
   v.resize(n);
 }
 
+// v holds n copies of value, on huge pages.
+template <class T, class A>
+void assign_huge(std::vector<T, A>& v, size_t n, const T& value) {
+  reserve_huge(v, n);
+  v.assign(n, value);
+}
+
+// A copy of [first, last) on huge pages.
+template <class T, class It>
+std::vector<T> copy_huge(It first, It last) {
+  std::vector<T> v;
+  reserve_huge(v, size_t(last - first));
+  v.assign(first, last);
+  return v;
+}
+
 }  // namespace tetcast::memory

@@ -69,7 +69,8 @@ bool no_value(const TetMesh& mesh, size_t t) {
 std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn, progress::Meter& meter) {
   constexpr size_t kChunk = 4096;
   const size_t n = mesh.tet_count();
-  std::vector<uint8_t> state(n, kKeep);
+  std::vector<uint8_t> state;
+  memory::assign_huge(state, n, uint8_t(kKeep));
   std::atomic<uint64_t> flipped{0};
   // The volume by fixed chunks, added in order: the same sum on any
   // number of threads.
@@ -134,7 +135,7 @@ struct FaceBuckets {
 FaceBuckets bucket_faces(const TetMesh& mesh) {
   const size_t n = mesh.tet_count();
   FaceBuckets b;
-  b.offset.assign(mesh.point_count() + 1, 0);
+  memory::assign_huge(b.offset, mesh.point_count() + 1, 0u);
   // fn(tet, corner of the smallest vertex, corner of the second smallest)
   auto for_tets = [&](auto&& fn) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](auto range) {
@@ -159,7 +160,7 @@ FaceBuckets bucket_faces(const TetMesh& mesh) {
     add(b.offset[v[second] + 1], 1);
   });
   std::partial_sum(b.offset.begin(), b.offset.end(), b.offset.begin());
-  std::vector<uint32_t> cursor(b.offset.begin(), b.offset.end() - 1);
+  std::vector<uint32_t> cursor = memory::copy_huge<uint32_t>(b.offset.begin(), b.offset.end() - 1);
   memory::resize_huge(b.handles, 4 * n);
   for_tets([&](size_t t, int low, int second) {
     const uint32_t* v = &mesh.tets[4 * t];
@@ -341,7 +342,8 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
 // read before it is overwritten.
 void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, LinkTable& neighbor) {
   const size_t n = mesh.tet_count();
-  std::vector<uint32_t> new_index(n, kNoNeighbor);
+  std::vector<uint32_t> new_index;
+  memory::assign_huge(new_index, n, kNoNeighbor);
   uint32_t kept = 0;
   for (size_t t = 0; t < n; ++t)
     if (state[t] == kKeep) new_index[t] = kept++;
@@ -362,7 +364,7 @@ void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, LinkTabl
   }
   neighbor.resize(4 * size_t(kept));
   mesh.tets.resize(4 * size_t(kept));
-  mesh.tets.shrink_to_fit();
+  mesh.tets = memory::copy_huge<uint32_t>(mesh.tets.begin(), mesh.tets.end());  // (shrunk)
   if (!mesh.cell_scalar.empty()) mesh.cell_scalar.resize(kept);
   if (!mesh.tet_cell.empty()) mesh.tet_cell.resize(kept);
 }
@@ -463,7 +465,8 @@ uint32_t find_root(std::vector<uint32_t>& parent, uint32_t x) {
 }
 
 uint64_t count_components(const Connectivity& conn, size_t tets) {
-  std::vector<uint32_t> parent(tets);
+  std::vector<uint32_t> parent;
+  memory::resize_huge(parent, tets);
   std::iota(parent.begin(), parent.end(), 0u);
   for (uint32_t h = 0; h < conn.handles(); ++h) {
     uint32_t other = conn.neighbor(h);
@@ -535,7 +538,8 @@ std::vector<uint32_t> boundary_handles(const Connectivity& conn) {
   };
   for_blocks([&](size_t b, uint32_t) { ++start[b + 1]; });
   std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<uint32_t> out(start.back());
+  std::vector<uint32_t> out;
+  memory::resize_huge(out, start.back());
   std::vector<size_t> cursor(start.begin(), start.end() - 1);
   for_blocks([&](size_t b, uint32_t h) { out[cursor[b]++] = h; });
   return out;
@@ -570,7 +574,7 @@ void complete_links(const TetMesh& mesh, Connectivity& conn) {
     }
   });
   conn.boundary_faces = boundary_handles(conn);
-  conn.boundary_points.resize(3 * conn.boundary_faces.size());
+  memory::resize_huge(conn.boundary_points, 3 * conn.boundary_faces.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, conn.boundary_faces.size(), 1 << 14), [&](auto range) {
     for (size_t k = range.begin(); k != range.end(); ++k) {
       const uint32_t h = conn.boundary_faces[k];

@@ -82,7 +82,8 @@ uint32_t smallest_point(const uint32_t* v) { return std::min(std::min(v[0], v[1]
 // so the order does not depend on threads): rank[old] = new.
 std::vector<uint32_t> tet_ranks(const TetMesh& mesh) {
   const size_t n = mesh.tet_count();
-  std::vector<uint32_t> start(mesh.point_count() + 1, 0);
+  std::vector<uint32_t> start;
+  memory::assign_huge(start, mesh.point_count() + 1, 0u);
   for (size_t t = 0; t < n; ++t) ++start[smallest_point(&mesh.tets[4 * t]) + 1];
   for (size_t p = 1; p < start.size(); ++p) start[p] += start[p - 1];
   std::vector<uint32_t> rank;
@@ -103,7 +104,7 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn, std::vector<uint32_t>*
     memory::resize_huge(rank, order.size());
     parallel_range(order.size(), [&](size_t r) { rank[order[r]] = uint32_t(r); });
     parallel_range(mesh.tets.size(), [&](size_t i) { mesh.tets[i] = rank[mesh.tets[i]]; });
-    if (point_source) *point_source = order;
+    if (point_source) *point_source = memory::copy_huge<uint32_t>(order.begin(), order.end());
   }
   const std::vector<uint32_t> rank = tet_ranks(mesh);
   // The links' second halves (the points off the faces, made again at the

@@ -30,6 +30,7 @@
 #include "io/whole_mesh_readers.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -188,7 +189,7 @@ void read_values(const io::BinaryDecoder& b, size_t start, size_t n, int precisi
                  progress::Meter& meter) {
   constexpr size_t kChunk = size_t(1) << 20;
   const io::NumberType type = precision == 4 ? io::NumberType::f32 : io::NumberType::f64;
-  out.resize(n);
+  memory::resize_huge(out, n);
   for (size_t first = 0; first < n; first += kChunk) {
     const size_t count = std::min(n - first, kChunk);
     double* to = out.data() + first;
@@ -325,9 +326,12 @@ constexpr double kGamma = 1.4;
 constexpr const char* kQuantities[] = {"density",    "pressure",   "energy",    "velocity-magnitude",
                                        "momentum-x", "momentum-y", "momentum-z", "momentum"};
 
-void add_solution_arrays(CellMesh& m, const BlockSolution& s) {
+void add_solution_arrays(CellMesh& m, BlockSolution&& s) {
   const size_t n = s[0].size();
-  std::vector<double> pressure(n), speed(n), momentum(3 * n);
+  std::vector<double> pressure, speed, momentum;
+  memory::resize_huge(pressure, n);
+  memory::resize_huge(speed, n);
+  memory::resize_huge(momentum, 3 * n);
   for (size_t i = 0; i < n; ++i) {
     const double rho = s[0][i];
     const double m2 = s[1][i] * s[1][i] + s[2][i] * s[2][i] + s[3][i] * s[3][i];
@@ -335,12 +339,12 @@ void add_solution_arrays(CellMesh& m, const BlockSolution& s) {
     pressure[i] = (kGamma - 1) * (s[4][i] - 0.5 * m2 / rho);
     for (int c = 0; c < 3; ++c) momentum[3 * i + size_t(c)] = s[size_t(1 + c)][i];
   }
-  m.point_data.push_back({"density", 1, s[0]});
+  m.point_data.push_back({"density", 1, std::move(s[0])});
   m.point_data.push_back({"momentum", 3, std::move(momentum)});
-  m.point_data.push_back({"momentum-x", 1, s[1]});
-  m.point_data.push_back({"momentum-y", 1, s[2]});
-  m.point_data.push_back({"momentum-z", 1, s[3]});
-  m.point_data.push_back({"energy", 1, s[4]});
+  m.point_data.push_back({"momentum-x", 1, std::move(s[1])});
+  m.point_data.push_back({"momentum-y", 1, std::move(s[2])});
+  m.point_data.push_back({"momentum-z", 1, std::move(s[3])});
+  m.point_data.push_back({"energy", 1, std::move(s[4])});
   m.point_data.push_back({"pressure", 1, std::move(pressure)});
   m.point_data.push_back({"velocity-magnitude", 1, std::move(speed)});
   m.active_scalars = "density";
@@ -384,7 +388,7 @@ CellMesh read_plot3d_cells(const std::string& path, const LoadOptions& options, 
     m.y = std::move(grid.blocks[k][1]);
     m.z = std::move(grid.blocks[k][2]);
     m.structured_dims = blocks[k];
-    if (!solution.empty()) add_solution_arrays(m, solution[k]);
+    if (!solution.empty()) add_solution_arrays(m, std::move(solution[k]));
     return m;
   };
   CellMesh mesh;

@@ -25,6 +25,7 @@
 #include "io/whole_mesh_readers.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -399,7 +400,7 @@ class VtkReader {
     const Block b{"POINTS", n, 3, "points"};
     const size_t values = checked_total(b, t);
     memory::check_file(path_, n, 0, 0);
-    xyz_.resize(values);
+    memory::resize_huge(xyz_, values);
     read_reals(b, t, [&](size_t i, double v) {
       if (!std::isfinite(v))
         fail("POINTS: point " + std::to_string(i / 3) + ": coordinate " + "xyz"[i % 3] + " is " +
@@ -481,9 +482,9 @@ class VtkReader {
     checked_total(b, t);
     // After the byte check: a count the file cannot hold is refused as such.
     memory::check_file(path_, points_.value_or(0), cells, size - cells);
-    offsets_.reserve(cells + 1);
+    memory::reserve_huge(offsets_, cells + 1);
     offsets_.push_back(0);
-    connectivity_.reserve(size - cells);
+    memory::reserve_huge(connectivity_, size - cells);
     size_t left = 0;  // values still to come in the current cell
     read_integers(b, t, [&](size_t i, int64_t v) {
       const size_t cell = offsets_.size() - 1;
@@ -511,7 +512,7 @@ class VtkReader {
     const size_t offsets = checked_total(ob, offset_type);
     // After the byte check: a count the file cannot hold is refused as such.
     memory::check_file(path_, points_.value_or(0), offset_count ? offset_count - 1 : 0, connectivity_size);
-    offsets_.resize(offsets);
+    memory::resize_huge(offsets_, offsets);
     read_integers(ob, offset_type, [&](size_t i, int64_t v) {
       const int64_t previous = i == 0 ? 0 : int64_t(offsets_[i - 1]);
       if (v < previous || uint64_t(v) > connectivity_size || (i == 0 && v != 0))
@@ -527,7 +528,7 @@ class VtkReader {
     const DataType index_type = type_on_line("CONNECTIVITY");
     end_line("CONNECTIVITY");
     const Block cb{"CONNECTIVITY", connectivity_size, 1, "point indices"};
-    connectivity_.resize(checked_total(cb, index_type));
+    memory::resize_huge(connectivity_, checked_total(cb, index_type));
     size_t cell = 0;
     read_integers(cb, index_type, [&](size_t i, int64_t v) {
       while (offsets_[cell + 1] <= i) ++cell;
@@ -544,7 +545,7 @@ class VtkReader {
       fail("CELL_TYPES: " + std::to_string(n) + " types for " + std::to_string(offsets_.size() - 1) + " cells");
     const Block b{"CELL_TYPES", n, 1, "cell types"};
     const DataType t{io::NumberType::i32};
-    types_.resize(checked_total(b, t));
+    memory::resize_huge(types_, checked_total(b, t));
     read_integers(b, t, [&](size_t i, int64_t type) {
       if (type < 0 || type > 255 || cell_dimension(int(type)) < 0)
         fail("CELL_TYPES: cell " + std::to_string(i) + " has cell type " + std::to_string(type) +
@@ -730,9 +731,7 @@ class VtkReader {
 
   void take_points(CellMesh& mesh) {
     const size_t n = xyz_.size() / 3;
-    mesh.x.resize(n);
-    mesh.y.resize(n);
-    mesh.z.resize(n);
+    for (std::vector<double>* v : {&mesh.x, &mesh.y, &mesh.z}) memory::resize_huge(*v, n);
     for (size_t i = 0; i < n; ++i) {
       mesh.x[i] = xyz_[3 * i];
       mesh.y[i] = xyz_[3 * i + 1];
@@ -881,9 +880,7 @@ class VtkReader {
   void fill_grid(CellMesh& mesh, Coordinate&& coordinate) {
     const auto [ni, nj, nk] = *dims_;
     const size_t n = ni * nj * nk;
-    mesh.x.resize(n);
-    mesh.y.resize(n);
-    mesh.z.resize(n);
+    for (std::vector<double>* v : {&mesh.x, &mesh.y, &mesh.z}) memory::resize_huge(*v, n);
     size_t p = 0;
     for (size_t k = 0; k < nk; ++k)
       for (size_t j = 0; j < nj; ++j)

@@ -8,7 +8,6 @@
 // a multiblock) are appended and then welded by coordinate, which is how
 // they share their interface points: the result is one seamless mesh.
 #include <pugixml.hpp>
-#include <sys/mman.h>
 
 #include <algorithm>
 #include <charconv>
@@ -26,6 +25,7 @@
 #include "io/vtk_xml_arrays.hpp"
 #include "memory/memory_limit.hpp"
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "tetcast/io.hpp"
 
 namespace tetcast {
@@ -158,17 +158,10 @@ std::vector<T> numbers_attribute(const XmlFile& f, pugi::xml_node node, const ch
 // ---------------------------------------------------------------- destinations
 
 // Room for n values, without writing them (resize would zero-fill the whole
-// array first: one more pass over memory). Big arrays are asked to use huge
-// pages, which saves most of the page faults of filling them.
+// array first: one more pass over memory), on huge pages when big.
 template <class T>
 void reserve_for(std::vector<T>& v, size_t n) {
-  v.reserve(n);
-  const size_t bytes = n * sizeof(T);
-  if (bytes < (size_t(4) << 20)) return;
-  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
-  const uintptr_t begin = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
-  const uintptr_t end = (reinterpret_cast<uintptr_t>(v.data()) + bytes) & ~(kHuge - 1);
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  memory::reserve_huge(v, n);
 }
 
 // reserve_for an array the file sizes, counted against the read's memory
@@ -549,7 +542,7 @@ void read_rectilinear_points(const XmlFile& f, pugi::xml_node piece, const Exten
     const ArrayRef r = structural_array(f, da, "DataArray " + in_quotes(da.attribute("Name").as_string("coordinates")) + " of " + where, 1);
     const uint64_t n = uint64_t(x.dim(a));
     std::vector<double>& out = axis[a];
-    decode_into(f, r, n, [&] { memory::charge(r.what, 8 * n, "the coordinates"); out.resize(n); }, [&](uint64_t first, const auto* v, size_t k) {
+    decode_into(f, r, n, [&] { memory::charge(r.what, 8 * n, "the coordinates"); memory::resize_huge(out, n); }, [&](uint64_t first, const auto* v, size_t k) {
       for (size_t i = 0; i < k; ++i) out[first + i] = double(v[i]);
     });
     ++a;
@@ -557,9 +550,7 @@ void read_rectilinear_points(const XmlFile& f, pugi::xml_node piece, const Exten
   if (a != 3) f.fail(where + ": <Coordinates> needs 3 DataArrays, it has " + std::to_string(a));
   const size_t ni = axis[0].size(), nj = axis[1].size(), nk = axis[2].size();
   memory::charge(f.path + ": " + where, 24 * uint64_t(ni * nj * nk), "the points of the grid");
-  m.x.resize(ni * nj * nk);
-  m.y.resize(m.x.size());
-  m.z.resize(m.x.size());
+  for (std::vector<double>* v : {&m.x, &m.y, &m.z}) memory::resize_huge(*v, ni * nj * nk);
   size_t p = 0;
   for (size_t k = 0; k < nk; ++k)
     for (size_t j = 0; j < nj; ++j)
@@ -573,9 +564,7 @@ void image_points(const XmlFile& f, pugi::xml_node grid, const Extent& x, const 
   if (grid.attribute("Direction")) dir = numbers_attribute<double>(f, grid, "Direction", 9, where);
   const size_t n = size_t(x.dim(0)) * size_t(x.dim(1)) * size_t(x.dim(2));
   memory::charge(f.path + ": " + where, 24 * uint64_t(n), "the points of the image");
-  m.x.resize(n);
-  m.y.resize(n);
-  m.z.resize(n);
+  for (std::vector<double>* v : {&m.x, &m.y, &m.z}) memory::resize_huge(*v, n);
   size_t p = 0;
   for (int64_t k = x.e[4]; k <= x.e[5]; ++k)
     for (int64_t j = x.e[2]; j <= x.e[3]; ++j)

@@ -10,6 +10,7 @@
 
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "tetcast/mesh.hpp"
 #include "progress/meter.hpp"
 #include "tetrahedralize/tetrahedralize.hpp"
@@ -129,8 +130,10 @@ std::vector<ArraySummary> summarise(const CellMesh& m) {
 std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s, const DataArray& a,
                                     int component, size_t points) {
   const size_t file_points = points - s.added_cell.size();
-  std::vector<double> sum(points, 0);
-  std::vector<uint32_t> n(points, 0);
+  std::vector<double> sum;
+  std::vector<uint32_t> n;
+  memory::assign_huge(sum, points, 0.0);
+  memory::assign_huge(n, points, 0u);
   auto add = [&](uint32_t p, double v) {
     sum[p] += v;
     ++n[p];
@@ -179,9 +182,9 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
     mesh.y = std::move(points_donor->y);
     mesh.z = std::move(points_donor->z);
   } else {
-    mesh.x = cells.x;
-    mesh.y = cells.y;
-    mesh.z = cells.z;
+    mesh.x = memory::copy_huge<double>(cells.x.begin(), cells.x.end());
+    mesh.y = memory::copy_huge<double>(cells.y.begin(), cells.y.end());
+    mesh.z = memory::copy_huge<double>(cells.z.begin(), cells.z.end());
   }
   mesh.x.insert(mesh.x.end(), s.added_x.begin(), s.added_x.end());
   mesh.y.insert(mesh.y.end(), s.added_y.begin(), s.added_y.end());
@@ -210,7 +213,7 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
                          " tets of collapsed cells (repeated points) were left out");
   const size_t total = n + added;
   if (!pick.array) {
-    mesh.scalar.assign(total, 0.0);
+    memory::assign_huge(mesh.scalar, total, 0.0);
     mesh.scalar_name = "";
     o.warnings.push_back(cells.source + ": the file has no point or cell arrays; the scalar is 0 everywhere");
   } else {
@@ -219,7 +222,7 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
     o.scalar_component = pick.component_name;
     o.cell_scalar = pick.cell;
     if (!pick.cell) {
-      mesh.scalar.resize(total);
+      memory::resize_huge(mesh.scalar, total);
       for (size_t p = 0; p < n; ++p) mesh.scalar[p] = tuple_value(a, p, pick.component);
       // A polyhedron's centre takes the mean of its points' values.
       for (size_t q = 0; q < added; ++q) {
@@ -231,7 +234,7 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
     } else {
       mesh.scalar = cells_to_points(cells, s, a, pick.component, total);
       if (selection.cell_data == CellDataMode::exact) {
-        mesh.cell_scalar.resize(mesh.tet_count());
+        memory::resize_huge(mesh.cell_scalar, mesh.tet_count());
         for (size_t t = 0; t < mesh.tet_count(); ++t) mesh.cell_scalar[t] = tuple_value(a, mesh.tet_cell[t], pick.component);
       }
     }

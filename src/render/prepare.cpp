@@ -13,6 +13,7 @@
 #include "progress/meter.hpp"
 #include "render/execution.hpp"
 #include "scene/prepared_mesh.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "tetcast/render.hpp"
 #include "tetcast/error.hpp"
 
@@ -53,7 +54,7 @@ std::shared_ptr<const PreparedMesh> prepare(TetMesh mesh, const PrepareOptions& 
   // with_scalars() may be given later onto the tets Prep.I keeps and
   // renumbers (4 bytes a tet, counted in MeshInfo::memory_bytes).
   if (pm->mesh.tet_cell.empty()) {
-    pm->mesh.tet_cell.resize(pm->mesh.tet_count());
+    memory::resize_huge(pm->mesh.tet_cell, pm->mesh.tet_count());
     std::iota(pm->mesh.tet_cell.begin(), pm->mesh.tet_cell.end(), uint32_t(0));
   }
   make_arena(threads).execute([&] {

@@ -318,7 +318,7 @@ TetSplit tetrahedralize(const CellMesh& cells, progress::Meter* meter) {
     const size_t tets = out.tets.size() / 4;
     // (The grid's split above is one call: the meter jumps over it.)
     if (meter) meter->phase(0.7, 0.9, tets);
-    out.tet_cell.resize(tets);
+    memory::resize_huge(out.tet_cell, tets);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, tets, size_t(1) << 16), [&](auto r) {
       for (size_t t = r.begin(); t != r.end(); ++t) out.tet_cell[t] = uint32_t(t / 5);
       if (meter) meter->add(r.size());
