@@ -100,16 +100,6 @@ std::vector<uint8_t> orient_tets(TetMesh& mesh, Connectivity& conn, progress::Me
   return state;
 }
 
-// The three vertices of a tet face in ascending order.
-void sorted_face(const TetMesh& mesh, uint32_t handle, uint32_t out[3]) {
-  const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(handle))];
-  const int* fv = kFaceVertices[handle_face(handle)];
-  out[0] = v[fv[0]];
-  out[1] = v[fv[1]];
-  out[2] = v[fv[2]];
-  std::sort(out, out + 3);
-}
-
 // True when the outward order (p,q,r) is an even permutation (a rotation)
 // of the ascending order. The two tets of an interior triangle must see it
 // with opposite parity, i.e. lie on opposite sides of it.
@@ -176,18 +166,6 @@ std::string face_text(uint32_t a, uint32_t b, uint32_t c) {
   return "points " + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c);
 }
 
-// True when the two tets of a shared face lie on the same side of it: both
-// see its vertices in an order of the same parity (a folded or tangled
-// mesh: one tet is folded over the other).
-bool conflicting(const TetMesh& mesh, uint32_t a, uint32_t b) {
-  auto parity = [&](uint32_t h) {
-    const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(h))];
-    const int* fv = kFaceVertices[handle_face(h)];
-    return even_order(v[fv[0]], v[fv[1]], v[fv[2]]);
-  };
-  return parity(a) == parity(b);
-}
-
 constexpr uint64_t kNoFold = ~uint64_t(0);
 
 // Links of the input tets, before anything is dropped.
@@ -208,29 +186,50 @@ struct MatchCounts {
   uint64_t first_folded = kNoFold;
 };
 
-// Links two tet faces that see one triangle, if both tets are kept. Tets
-// on the same side of it (folded) are not linked: the face is a boundary
-// face of both, so a ray leaves one there and the pixel lists take it on
-// (into the other tet, or wherever the mesh goes on), and a walk never
-// crosses from one tet into another that overlaps it.
-void link_pair(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t a, uint32_t b,
-               Links& links, MatchCounts& counts) {
-  if (state[handle_tet(a)] != kKeep || state[handle_tet(b)] != kKeep) return;
-  if (conflicting(mesh, a, b)) {
-    ++counts.folded;
-    const uint64_t lo = std::min(handle_tet(a), handle_tet(b)), hi = std::max(handle_tet(a), handle_tet(b));
-    counts.first_folded = std::min(counts.first_folded, lo << 32 | hi);
-    return;
-  }
-  links.neighbor[a] = b;
-  links.neighbor[b] = a;
-}
-
-// A face of a bucket: the other two vertices as one key (mid, high).
+// A face of a bucket: the other two vertices as one key (mid, high), and
+// whether the tet lists them in an even order (a rotation of ascending),
+// taken from one read of the tet's row.
 struct KeyedFace {
   uint64_t key;
   uint32_t handle;
+  bool even;
 };
+
+KeyedFace keyed_face(const TetMesh& mesh, uint32_t handle) {
+  const uint32_t* v = &mesh.tets[4 * size_t(handle_tet(handle))];
+  const int* fv = kFaceVertices[handle_face(handle)];
+  uint32_t s[3] = {v[fv[0]], v[fv[1]], v[fv[2]]};
+  const bool even = even_order(s[0], s[1], s[2]);
+  std::sort(s, s + 3);
+  return {uint64_t(s[1]) << 32 | s[2], handle, even};
+}
+
+// What matching reads besides the tets: each tet's state, or null when
+// every tet is kept (the common case, which then reads none).
+struct MatchInput {
+  const TetMesh& mesh;
+  const uint8_t* state;
+  bool kept(uint32_t handle) const { return !state || state[handle_tet(handle)] == kKeep; }
+};
+
+// Links two tet faces that see one triangle, if both tets are kept. Tets
+// on the same side of it (folded: both see its vertices in an order of the
+// same parity) are not linked: the face is a boundary face of both, so a
+// ray leaves one there and the pixel lists take it on (into the other tet,
+// or wherever the mesh goes on), and a walk never crosses from one tet
+// into another that overlaps it.
+void link_pair(const MatchInput& in, const KeyedFace& a, const KeyedFace& b, Links& links, MatchCounts& counts) {
+  if (!in.kept(a.handle) || !in.kept(b.handle)) return;
+  if (a.even == b.even) {
+    ++counts.folded;
+    const uint64_t lo = std::min(handle_tet(a.handle), handle_tet(b.handle));
+    const uint64_t hi = std::max(handle_tet(a.handle), handle_tet(b.handle));
+    counts.first_folded = std::min(counts.first_folded, lo << 32 | hi);
+    return;
+  }
+  links.neighbor[a.handle] = b.handle;
+  links.neighbor[b.handle] = a.handle;
+}
 
 // Buckets up to this size are paired by scanning (quadratic, but short
 // and well predicted); larger ones, and any with a non-manifold triangle,
@@ -240,8 +239,7 @@ constexpr size_t kScanBucket = 48;
 // Pairs the faces of a small bucket by scanning for equal keys. Returns
 // false, having linked nothing and counted nothing, when a triangle has
 // three or more faces: the sorted path then names it.
-bool pair_by_scan(const TetMesh& mesh, const std::vector<uint8_t>& state, KeyedFace* faces, size_t k,
-                  Links& links, MatchCounts& counts) {
+bool pair_by_scan(const MatchInput& in, const KeyedFace* faces, size_t k, Links& links, MatchCounts& counts) {
   uint32_t partner[kScanBucket];
   uint8_t taken[kScanBucket] = {};
   size_t pairs = 0, singles = 0;
@@ -258,7 +256,7 @@ bool pair_by_scan(const TetMesh& mesh, const std::vector<uint8_t>& state, KeyedF
     if (found) pairs += 2; else ++singles;
   }
   for (size_t p = 0; p < pairs; p += 2)
-    link_pair(mesh, state, faces[partner[p]].handle, faces[partner[p + 1]].handle, links, counts);
+    link_pair(in, faces[partner[p]], faces[partner[p + 1]], links, counts);
   counts.triangles += pairs / 2 + singles;
   counts.boundary += singles;
   return true;
@@ -268,16 +266,12 @@ bool pair_by_scan(const TetMesh& mesh, const std::vector<uint8_t>& state, KeyedF
 // mesh overlaps itself there) links none of them: it is boundary on every
 // side, so rays leave and the pixel lists take them on again. Returns the
 // description of the first such triangle, or "".
-std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state, uint32_t low,
-                         const uint32_t* first_handle, const uint32_t* last_handle,
-                         std::vector<KeyedFace>& faces, Links& links, MatchCounts& counts) {
+std::string match_bucket(const MatchInput& in, uint32_t low, const uint32_t* first_handle,
+                         const uint32_t* last_handle, std::vector<KeyedFace>& faces, Links& links,
+                         MatchCounts& counts) {
   faces.clear();
-  for (const uint32_t* h = first_handle; h != last_handle; ++h) {
-    uint32_t s[3];
-    sorted_face(mesh, *h, s);
-    faces.push_back({uint64_t(s[1]) << 32 | s[2], *h});
-  }
-  if (faces.size() <= kScanBucket && pair_by_scan(mesh, state, faces.data(), faces.size(), links, counts))
+  for (const uint32_t* h = first_handle; h != last_handle; ++h) faces.push_back(keyed_face(in.mesh, *h));
+  if (faces.size() <= kScanBucket && pair_by_scan(in, faces.data(), faces.size(), links, counts))
     return "";
   std::sort(faces.begin(), faces.end(), [](const KeyedFace& a, const KeyedFace& b) {
     return a.key != b.key ? a.key < b.key : a.handle < b.handle;
@@ -289,7 +283,7 @@ std::string match_bucket(const TetMesh& mesh, const std::vector<uint8_t>& state,
     ++counts.triangles;
     const size_t count = size_t(stop - run);
     counts.boundary += count == 1;
-    if (count == 2) link_pair(mesh, state, run[0].handle, run[1].handle, links, counts);
+    if (count == 2) link_pair(in, run[0], run[1], links, counts);
     if (count > 2) {
       ++counts.non_manifold;
       if (first.empty()) {
@@ -310,6 +304,8 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
   memory::reserve_huge(links.neighbor, 8 * mesh.tet_count());
   links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
   const uint32_t points = uint32_t(mesh.point_count());
+  const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
+  const MatchInput in{mesh, all_kept ? nullptr : state.data()};
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
   std::mutex first_lock;
   uint32_t first_bucket = points;
@@ -318,7 +314,7 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
     MatchCounts counts;
     for (uint32_t v = range.begin(); v != range.end(); ++v) {
       const uint32_t* h = b.handles.data();
-      std::string bad = match_bucket(mesh, state, v, h + b.offset[v], h + b.offset[v + 1], faces, links, counts);
+      std::string bad = match_bucket(in, v, h + b.offset[v], h + b.offset[v + 1], faces, links, counts);
       if (bad.empty()) continue;
       std::lock_guard<std::mutex> hold(first_lock);
       if (v < first_bucket) {
