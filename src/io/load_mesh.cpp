@@ -126,8 +126,9 @@ TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
   // to be (structured blocks, polyhedra) before the tetrahedra are made.
   const uint64_t points = cells.x.size();
   const uint64_t count = cells.cell_count();
-  const uint64_t connectivity = cells.structured() ? 8 * count : cells.connectivity.size();
-  memory::require(path, memory::mesh_estimate(points, count, connectivity),
+  memory::require(path,
+                  cells.structured() ? memory::grid_estimate(points, count)
+                                     : memory::mesh_estimate(points, count, cells.connectivity.size()),
                   std::to_string(points) + " points and " + std::to_string(count) +
                       " cells: their tetrahedra with neighbours and the point arrays",
                   options.max_memory);

@@ -224,7 +224,7 @@ void check_grid_memory(const std::string& path) {
     points += point_count(d);
     cells += uint64_t(std::max(d[0] - 1, 0)) * uint64_t(std::max(d[1] - 1, 0)) * uint64_t(std::max(d[2] - 1, 0));
   }
-  memory::check_file(path, points, cells, 8 * cells);
+  memory::check_grid(path, points, cells);
 }
 
 Grid read_grid(const std::string& path, progress::Meter& meter, double share) {

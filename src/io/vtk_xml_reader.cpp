@@ -582,7 +582,7 @@ CellMesh read_structured_piece(const XmlFile& f, pugi::xml_node grid, pugi::xml_
   m.source = f.path;
   const Extent x = read_extent(f, piece, "Extent", where);
   const uint64_t npoints = extent_points(f, x, where);
-  memory::check_file(f.path, npoints, extent_cells(x), 8 * extent_cells(x));
+  memory::check_grid(f.path, npoints, extent_cells(x));
   f.contents.prefetch();
   // The arrays first: their sizes are checked against the file's bytes, so
   // they vouch for an extent that image and rectilinear points (made here,

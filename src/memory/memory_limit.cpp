@@ -57,6 +57,15 @@ void require(const std::string& what, uint64_t estimate, const std::string& why,
               format_bytes(in_force) + (limit ? " (max memory)" : " (the memory this machine has available)"));
 }
 
+namespace {
+
+// Per tet: 4 indices, the source cell, 8 words of links (4 bytes each);
+// a lower bound (matching faces briefly holds 16 bytes per tet more). Per
+// point: x, y, z as read and as tets (moved, not copied) and a scalar.
+uint64_t tets_and_points(uint64_t tets, uint64_t points) { return add(mul(tets, 52), mul(points, 32)); }
+
+}  // namespace
+
 uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity) {
   // Cells as read: a type, an offset, the connectivity (4 bytes each).
   const uint64_t cells_read = add(mul(cells, 9), mul(connectivity, 4));
@@ -64,13 +73,10 @@ uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity) {
   // 3/4 of the connectivity is a fair upper figure, never below the cells.
   uint64_t tets = connectivity / 4 * 3;
   if (tets < cells) tets = cells;
-  // Per tet: 4 indices, the source cell, 8 words of links (4 bytes each);
-  // a lower bound (matching faces briefly holds 16 bytes per tet more).
-  const uint64_t tet_bytes = mul(tets, 52);
-  // Per point: x, y, z as read and as tets (moved, not copied) and a scalar.
-  const uint64_t point_bytes = mul(points, 32);
-  return add(add(cells_read, tet_bytes), point_bytes);
+  return add(cells_read, tets_and_points(tets, points));
 }
+
+uint64_t grid_estimate(uint64_t points, uint64_t hexes) { return tets_and_points(mul(hexes, 5), points); }
 
 ReadLimitScope::ReadLimitScope(uint64_t limit)
     : limit_(effective_limit(limit)), given_(limit != 0), previous_(t_read) {
@@ -78,11 +84,9 @@ ReadLimitScope::ReadLimitScope(uint64_t limit)
 }
 ReadLimitScope::~ReadLimitScope() { t_read = previous_; }
 
-void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity) {
-  const uint64_t estimate = mesh_estimate(points, cells, connectivity);
-  const std::string why = "the header declares " + std::to_string(points) + " points" +
-                          (cells ? " and " + std::to_string(cells) + " cells" : std::string()) +
-                          ": the cells as read, their tetrahedra with neighbours and the point arrays";
+namespace {
+
+void check_estimate(const std::string& path, uint64_t estimate, const std::string& why) {
   if (!t_read) return require(path, estimate, why, 0);
   // The read's limit as it was fixed when the read started (the user's
   // max memory, or what the machine had then), not what is left of it.
@@ -90,6 +94,21 @@ void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64
     throw Error(path + ": needs about " + format_bytes(estimate) + " (" + why + "); the limit is " +
                 format_bytes(t_read->limit()) +
                 (t_read->given() ? " (max memory)" : " (the memory this machine has available)"));
+}
+
+}  // namespace
+
+void check_file(const std::string& path, uint64_t points, uint64_t cells, uint64_t connectivity) {
+  check_estimate(path, mesh_estimate(points, cells, connectivity),
+                 "the header declares " + std::to_string(points) + " points" +
+                     (cells ? " and " + std::to_string(cells) + " cells" : std::string()) +
+                     ": the cells as read, their tetrahedra with neighbours and the point arrays");
+}
+
+void check_grid(const std::string& path, uint64_t points, uint64_t hexes) {
+  check_estimate(path, grid_estimate(points, hexes),
+                 "the header declares a grid of " + std::to_string(points) + " points and " + std::to_string(hexes) +
+                     " cells: their tetrahedra with neighbours and the point arrays");
 }
 
 void ReadLimitScope::charge(const std::string& what, uint64_t bytes, const std::string& why) {

@@ -27,6 +27,10 @@ void require(const std::string& what, uint64_t estimate, const std::string& why,
 // the tetrahedra made from them, their links (neighbours) and the per-point
 // arrays (structured: cells come from the grid, connectivity is implicit).
 uint64_t mesh_estimate(uint64_t points, uint64_t cells, uint64_t connectivity);
+// The same for a structured grid of `hexes` cells: none read, 5 tets each.
+uint64_t grid_estimate(uint64_t points, uint64_t hexes);
+// For the readers of structured grids: check_file with grid_estimate.
+void check_grid(const std::string& path, uint64_t points, uint64_t hexes);
 
 // The read in progress on this thread (read_cells opens one for the time of
 // the read, so that every reader can count what it allocates without a new

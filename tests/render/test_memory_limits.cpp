@@ -64,7 +64,7 @@ TEST(MemoryLimits, SizesAreWrittenReadably) {
 TEST(MemoryLimits, AHeaderAskingForMoreThanTheMachineHasIsRefused) {
   const uint64_t points = uint64_t(1500) * 1500 * 1500;
   const uint64_t cells = uint64_t(1499) * 1499 * 1499;
-  const uint64_t estimate = memory::mesh_estimate(points, cells, 8 * cells);
+  const uint64_t estimate = memory::grid_estimate(points, cells);
   if (estimate <= memory::available_bytes()) GTEST_SKIP() << "this machine has more than the file asks for";
   const fs::path vti = scratch() / "huge.vti";
   test::write_file(vti, R"(<?xml version="1.0"?>
