@@ -113,7 +113,7 @@ bool even_order(uint32_t p, uint32_t q, uint32_t r) {
 // memory of a 12-byte record for every one of the 4n faces.
 struct FaceBuckets {
   std::vector<uint32_t> offset;  // per vertex, prefix sums
-  std::vector<uint32_t> handles;
+  uint32_t* handles;             // 4 per tet (the caller's room)
 };
 
 // Counting sort of the 4n faces by smallest vertex, in parallel: the
@@ -122,9 +122,9 @@ struct FaceBuckets {
 // Of a tet's faces, the three around its smallest vertex go to that
 // vertex's bucket and the fourth to the second smallest's: two counter
 // updates per tet, not four.
-FaceBuckets bucket_faces(const TetMesh& mesh) {
+FaceBuckets bucket_faces(const TetMesh& mesh, uint32_t* room) {
   const size_t n = mesh.tet_count();
-  FaceBuckets b;
+  FaceBuckets b{{}, room};
   memory::assign_huge(b.offset, mesh.point_count() + 1, 0u);
   // fn(tet, corner of the smallest vertex, corner of the second smallest)
   auto for_tets = [&](auto&& fn) {
@@ -151,7 +151,6 @@ FaceBuckets bucket_faces(const TetMesh& mesh) {
   });
   std::partial_sum(b.offset.begin(), b.offset.end(), b.offset.begin());
   std::vector<uint32_t> cursor = memory::copy_huge<uint32_t>(b.offset.begin(), b.offset.end() - 1);
-  memory::resize_huge(b.handles, 4 * n);
   for_tets([&](size_t t, int low, int second) {
     const uint32_t* v = &mesh.tets[4 * t];
     uint32_t at = add(cursor[v[low]], 3);
@@ -299,10 +298,14 @@ std::string match_bucket(const MatchInput& in, uint32_t low, const uint32_t* fir
 }
 
 void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, progress::Meter& meter) {
-  FaceBuckets b = bucket_faces(mesh);
-  // Room for Connectivity::links, which the table becomes in place.
-  memory::reserve_huge(links.neighbor, 8 * mesh.tet_count());
-  links.neighbor.assign(4 * mesh.tet_count(), kNoNeighbor);
+  // Connectivity::links' room (8 words a tet) from the start: the faces'
+  // buckets take its second halves (made only later, from the links) and
+  // the neighbours its first, so that matching touches no memory the links
+  // do not keep (fresh pages are most of Prep.I's cost on a large mesh).
+  const size_t n = mesh.tet_count();
+  memory::resize_huge(links.neighbor, 8 * n);
+  const FaceBuckets b = bucket_faces(mesh, links.neighbor.data() + 4 * n);
+  std::fill_n(links.neighbor.data(), 4 * n, kNoNeighbor);
   const uint32_t points = uint32_t(mesh.point_count());
   const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   const MatchInput in{mesh, all_kept ? nullptr : state.data()};
@@ -313,7 +316,7 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
     std::vector<KeyedFace> faces;
     MatchCounts counts;
     for (uint32_t v = range.begin(); v != range.end(); ++v) {
-      const uint32_t* h = b.handles.data();
+      const uint32_t* h = b.handles;
       std::string bad = match_bucket(in, v, h + b.offset[v], h + b.offset[v + 1], faces, links, counts);
       if (bad.empty()) continue;
       std::lock_guard<std::mutex> hold(first_lock);
@@ -369,12 +372,12 @@ void compact_in_place(TetMesh& mesh, const std::vector<uint8_t>& state, LinkTabl
 
 namespace {
 
-// Moves the table of the neighbour of every handle (4 per tet) into the
-// first halves of Connectivity::links' rows, in place: the table's
-// capacity should hold 8 per tet (else it grows, and for a while both
-// sizes are held), so that Prep.I's peak memory holds one table, not two.
-void spread_to_link_rows(LinkTable& table) {
-  const size_t n = table.size() / 4;
+// Moves the table of the neighbour of every handle (4 per tet, at its
+// start) into the first halves of Connectivity::links' rows of n tets, in
+// place: the table's capacity should hold 8 per tet (else it grows, and for
+// a while both sizes are held), so that Prep.I's peak memory holds one
+// table, not two.
+void spread_to_link_rows(LinkTable& table, size_t n) {
   table.resize(8 * n);
   // Row t moves from word 4t to word 8t, last rows first. Rows [a, b) with
   // 2a >= b land at or beyond word 4b, past every row not yet moved, so
@@ -394,7 +397,7 @@ void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Con
              LinkCompletion complete) {
   const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   if (!all_kept) compact_in_place(mesh, state, links.neighbor);
-  spread_to_link_rows(links.neighbor);
+  spread_to_link_rows(links.neighbor, mesh.tet_count());
   conn.links = std::move(links.neighbor);
   if (complete == LinkCompletion::now) complete_links(mesh, conn);
 }
