@@ -121,17 +121,20 @@ void FileContents::read_all(const std::string& path, int fd, size_t max_bytes) {
 }
 
 TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
+  // Taken before the read: the read's own arrays are part of what the
+  // estimate below counts, not a reason to shrink the limit.
+  const memory::Limit limit = memory::limit_now(options.max_memory);
   CellMesh cells = read_cells(path, options);
   // The readers checked their headers; this covers what the cells turned out
   // to be (structured blocks, polyhedra) before the tetrahedra are made.
   const uint64_t points = cells.x.size();
   const uint64_t count = cells.cell_count();
-  memory::require(path,
-                  cells.structured() ? memory::grid_estimate(points, count)
-                                     : memory::mesh_estimate(points, count, cells.connectivity.size()),
-                  std::to_string(points) + " points and " + std::to_string(count) +
-                      " cells: their tetrahedra with neighbours and the point arrays",
-                  options.max_memory);
+  memory::require_within(path,
+                         cells.structured() ? memory::grid_estimate(points, count)
+                                            : memory::mesh_estimate(points, count, cells.connectivity.size()),
+                         std::to_string(points) + " points and " + std::to_string(count) +
+                             " cells: their tetrahedra with neighbours and the point arrays",
+                         limit);
   // What the reader left out (elements of unknown types, arrays it could
   // not read) explains a mesh with nothing left to render: an error says it.
   const std::vector<std::string> warnings = cells.warnings;
@@ -144,7 +147,7 @@ TetMesh load_mesh(const std::string& path, const LoadOptions& options) {
     throw Error(message);
   } catch (const std::bad_alloc&) {
     throw Error(path + ": out of memory while splitting the cells into tetrahedra (the limit is " +
-                memory::format_bytes(memory::effective_limit(options.max_memory)) + ")");
+                memory::format_bytes(limit.bytes) + ")");
   }
 }
 

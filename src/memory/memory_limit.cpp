@@ -50,11 +50,16 @@ uint64_t effective_limit(uint64_t limit) {
   return available ? available : UINT64_MAX;
 }
 
-void require(const std::string& what, uint64_t estimate, const std::string& why, uint64_t limit) {
-  const uint64_t in_force = effective_limit(limit);
-  if (estimate <= in_force) return;
+void require_within(const std::string& what, uint64_t estimate, const std::string& why, const Limit& limit) {
+  if (estimate <= limit.bytes) return;
   throw Error(what + ": needs about " + format_bytes(estimate) + " (" + why + "); the limit is " +
-              format_bytes(in_force) + (limit ? " (max memory)" : " (the memory this machine has available)"));
+              format_bytes(limit.bytes) + (limit.given ? " (max memory)" : " (the memory this machine has available)"));
+}
+
+Limit limit_now(uint64_t limit) { return {effective_limit(limit), limit != 0}; }
+
+void require(const std::string& what, uint64_t estimate, const std::string& why, uint64_t limit) {
+  require_within(what, estimate, why, limit_now(limit));
 }
 
 namespace {
@@ -87,13 +92,9 @@ ReadLimitScope::~ReadLimitScope() { t_read = previous_; }
 namespace {
 
 void check_estimate(const std::string& path, uint64_t estimate, const std::string& why) {
-  if (!t_read) return require(path, estimate, why, 0);
   // The read's limit as it was fixed when the read started (the user's
   // max memory, or what the machine had then), not what is left of it.
-  if (estimate > t_read->limit())
-    throw Error(path + ": needs about " + format_bytes(estimate) + " (" + why + "); the limit is " +
-                format_bytes(t_read->limit()) +
-                (t_read->given() ? " (max memory)" : " (the memory this machine has available)"));
+  require_within(path, estimate, why, t_read ? Limit{t_read->limit(), t_read->given()} : limit_now(0));
 }
 
 }  // namespace

@@ -19,8 +19,19 @@ std::string format_bytes(uint64_t bytes);
 // when that is unknown).
 uint64_t effective_limit(uint64_t limit);
 
+// A limit in bytes, and whether it was given (max memory) rather than
+// what the machine had available when it was taken.
+struct Limit {
+  uint64_t bytes;
+  bool given;
+};
+// The limit in force now: `limit` if non-zero, else what is available.
+Limit limit_now(uint64_t limit);
+
 // Throws Error("WHAT: needs about X (WHY); the limit is Y (SOURCE)") when
-// `estimate` is above the effective limit.
+// `estimate` is above the limit.
+void require_within(const std::string& what, uint64_t estimate, const std::string& why, const Limit& limit);
+// require_within(limit_now(limit)).
 void require(const std::string& what, uint64_t estimate, const std::string& why, uint64_t limit);
 
 // What reading a mesh and rendering it takes at least: the cells as read,
