@@ -127,8 +127,10 @@ std::vector<ArraySummary> summarise(const CellMesh& m) {
 
 // Mean of the cell values over the 3D cells around each point.
 // `points` counts the split's added points too; they follow the file's.
-std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s, const DataArray& a,
-                                    int component, size_t points) {
+// `tets`: the split's, which are the cells' connectivity where the split
+// took it (split::take_tets).
+std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s, const std::vector<uint32_t>& tets,
+                                    const DataArray& a, int component, size_t points) {
   const size_t file_points = points - s.added_cell.size();
   std::vector<double> sum;
   std::vector<uint32_t> n;
@@ -149,10 +151,11 @@ std::vector<double> cells_to_points(const CellMesh& m, const split::TetSplit& s,
             add(uint32_t((i + (corner & 1)) + size_t(ni) * ((j + (corner >> 1 & 1)) + size_t(nj) * (k + (corner >> 2)))), v);
         }
   } else {
+    const std::vector<uint32_t>& connectivity = m.connectivity.empty() ? tets : m.connectivity;
     for (size_t c = 0; c < m.types.size(); ++c) {
       if (cell_dimension(m.types[c]) < 3) continue;
       const double v = tuple_value(a, c, component);
-      for (uint64_t k = m.offsets[c]; k < m.offsets[c + 1]; ++k) add(m.connectivity[k], v);
+      for (uint64_t k = m.offsets[c]; k < m.offsets[c + 1]; ++k) add(connectivity[k], v);
     }
     for (size_t q = 0; q < s.added_cell.size(); ++q) add(uint32_t(file_points + q), tuple_value(a, s.added_cell[q], component));
   }
@@ -172,7 +175,8 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
                     progress::Meter* meter) {
   validate_cells(cells);
   const ArrayPick pick = pick_array(cells, selection.name);
-  split::TetSplit s = split::tetrahedralize(cells, meter);
+  split::TetSplit s = points_donor && split::tets_as_they_are(cells) ? split::take_tets(*points_donor)
+                                                                     : split::tetrahedralize(cells, meter);
 
   TetMesh mesh;
   mesh.source = cells.source;
@@ -232,7 +236,7 @@ TetMesh split_cells(const CellMesh& cells, const ScalarSelection& selection, Cel
         mesh.scalar[n + q] = sum / double(cells.offsets[c + 1] - cells.offsets[c]);
       }
     } else {
-      mesh.scalar = cells_to_points(cells, s, a, pick.component, total);
+      mesh.scalar = cells_to_points(cells, s, mesh.tets, a, pick.component, total);
       if (selection.cell_data == CellDataMode::exact) {
         memory::resize_huge(mesh.cell_scalar, mesh.tet_count());
         for (size_t t = 0; t < mesh.tet_count(); ++t) mesh.cell_scalar[t] = tuple_value(a, mesh.tet_cell[t], pick.component);

@@ -11,6 +11,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "tetrahedralize/structured_grid.hpp"
 #include "tetcast/huge_pages.hpp"
@@ -305,6 +306,37 @@ class Splitter {
 };
 
 }  // namespace
+
+bool tets_as_they_are(const CellMesh& cells) {
+  if (cells.structured() || !cells.face_offsets.empty()) return false;
+  const size_t n = cells.cell_count();
+  if (n == 0 || n > kMaxTets || cells.offsets.size() != n + 1 || cells.offsets[0] != 0 ||
+      cells.connectivity.size() != 4 * n)
+    return false;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, n, kGrain), true,
+      [&](const tbb::blocked_range<size_t>& r, bool ok) {
+        for (size_t c = r.begin(); ok && c != r.end(); ++c) {
+          const uint32_t* v = &cells.connectivity[4 * c];
+          ok = cells.types[c] == kTetra && cells.offsets[c + 1] == 4 * (c + 1) && v[0] != v[1] && v[0] != v[2] &&
+               v[0] != v[3] && v[1] != v[2] && v[1] != v[3] && v[2] != v[3];
+        }
+        return ok;
+      },
+      [](bool a, bool b) { return a && b; });
+}
+
+TetSplit take_tets(CellMesh& cells) {
+  TetSplit out;
+  out.cell_types = {{kTetra, cells.cell_count()}};
+  out.tets = std::move(cells.connectivity);
+  cells.connectivity.clear();
+  memory::resize_huge(out.tet_cell, out.tets.size() / 4);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, out.tet_cell.size(), size_t(1) << 16), [&](auto r) {
+    for (size_t t = r.begin(); t != r.end(); ++t) out.tet_cell[t] = uint32_t(t);
+  });
+  return out;
+}
 
 TetSplit tetrahedralize(const CellMesh& cells, progress::Meter* meter) {
   if (cells.structured()) {

@@ -43,4 +43,14 @@ struct TetSplit {
 // `meter` (may be null) is counted by cells, from 0 to 0.9 of its stage.
 TetSplit tetrahedralize(const CellMesh& cells, progress::Meter* meter = nullptr);
 
+// True when every cell is a tetrahedron of 4 distinct points, listed one
+// after the other (offsets 0, 4, 8, ...): the split then has nothing to do
+// but take the connectivity as the tets.
+bool tets_as_they_are(const CellMesh& cells);
+// The split of such a mesh (tets_as_they_are), its connectivity moved
+// into the tets, not copied (a 100 M-tet file's 1.6 GB of fresh memory
+// saved, which on a large mesh costs more than the split's work); each
+// tet's cell is itself.
+TetSplit take_tets(CellMesh& cells);
+
 }  // namespace tetcast::split

@@ -330,6 +330,42 @@ TEST(Tetrahedralize, CollapsedCellsLoseOnlyTheirFlatTets) {
   EXPECT_NEAR(summed_tet_volume(t), 0.5, 1e-12);
 }
 
+// A mesh of tets as they are: the split moved to the tets (from_cells of
+// an rvalue) gives what the split of every cell gives (of a const mesh),
+// with point and with cell data; a collapsed tet among them takes the
+// whole split, which drops it.
+TEST(Tetrahedralize, TetsTakenAsTheyAreEqualTheSplit) {
+  CellMesh m;
+  m.source = "tets";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int p = 0; p < 40; ++p) m.add_point(u(rng), u(rng), u(rng));
+  for (uint32_t c = 0; c < 60; ++c) {
+    const uint32_t v[4] = {c % 40, (c + 3) % 40, (c + 7) % 40, (c + 13) % 40};
+    m.add_cell(kTetra, v);
+  }
+  add_point_field(m);
+  DataArray cell{"g", 1, {}};
+  for (int c = 0; c < 60; ++c) cell.values.push_back(c * 0.5);
+  m.cell_data.push_back(cell);
+  for (const char* array : {"", "g"})
+    for (CellDataMode mode : {CellDataMode::exact, CellDataMode::average}) {
+      const TetMesh split = TetMesh::from_cells(m, {array, mode});
+      const TetMesh taken = TetMesh::from_cells(CellMesh(m), {array, mode});
+      EXPECT_EQ(taken.tets, split.tets) << array;
+      EXPECT_EQ(taken.tet_cell, split.tet_cell) << array;
+      EXPECT_EQ(taken.scalar, split.scalar) << array;
+      EXPECT_EQ(taken.cell_scalar, split.cell_scalar) << array;
+      EXPECT_EQ(taken.origin.cell_types, split.origin.cell_types) << array;
+    }
+  const uint32_t collapsed[4] = {1, 2, 2, 5};
+  m.add_cell(kTetra, collapsed);
+  m.cell_data[0].values.push_back(1);
+  const TetMesh t = TetMesh::from_cells(std::move(m));
+  EXPECT_EQ(t.origin.dropped_tets, 1u);
+  EXPECT_EQ(t.tet_count(), 60u);
+}
+
 TEST(Tetrahedralize, LowerDimensionalCellsAreSkippedAndCounted) {
   CellMesh m = grid_cells(1, [](CellMesh& mesh, int, int, int, const uint32_t* h) { add_hex(mesh, h); }, "with faces");
   const uint32_t tri[3] = {0, 1, 2}, line[2] = {0, 1};
