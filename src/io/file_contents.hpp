@@ -28,6 +28,13 @@ class FileContents {
 
   std::string_view bytes() const { return {data_, size_}; }
   void prefetch() const;
+  // For a reader that goes through the file once, a part at a time: reads
+  // `part` (of bytes()) in now, and lets it go once used, so that the
+  // process holds the arrays it makes and the part it is at, not the whole
+  // file as well (the pages stay in the system's cache). Nothing happens
+  // for a file that is not mapped.
+  void read_in(std::string_view part) const;
+  void let_go(std::string_view part) const;
   uint64_t file_size() const { return file_size_; }  // the whole file's
 
  private:

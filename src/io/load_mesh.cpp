@@ -5,6 +5,7 @@
 #include <cstring>
 #include <new>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <fcntl.h>
@@ -94,6 +95,35 @@ void FileContents::open(const std::string& path, size_t max_bytes, bool populate
     }
   }
   read_all(path, file.fd, max_bytes);
+}
+
+namespace {
+
+// The whole pages within [p, p + n).
+std::pair<uintptr_t, uintptr_t> pages_within(const char* p, size_t n) {
+  const uintptr_t page = uintptr_t(::sysconf(_SC_PAGESIZE));
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + page - 1) & ~(page - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + n) & ~(page - 1);
+  return {begin, std::max(begin, end)};
+}
+
+}  // namespace
+
+void FileContents::read_in(std::string_view part) const {
+  if (!mapping_ || part.empty()) return;
+  const uintptr_t page = uintptr_t(::sysconf(_SC_PAGESIZE));
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(part.data()) & ~(page - 1);
+  const size_t length = size_t(reinterpret_cast<uintptr_t>(part.data()) + part.size() - begin);
+#ifdef MADV_POPULATE_READ
+  if (::madvise(reinterpret_cast<void*>(begin), length, MADV_POPULATE_READ) == 0) return;
+#endif
+  ::madvise(reinterpret_cast<void*>(begin), length, MADV_WILLNEED);
+}
+
+void FileContents::let_go(std::string_view part) const {
+  if (!mapping_) return;  // (never on copied bytes: it would zero them)
+  const auto [begin, end] = pages_within(part.data(), part.size());
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_DONTNEED);
 }
 
 FileContents::~FileContents() {

@@ -9,6 +9,8 @@
 // padding) or together with the data; the stream below decodes both.
 #include "io/vtk_xml_arrays.hpp"
 
+#include "io/file_contents.hpp"
+
 #include "io/text_cursor.hpp"
 #include "memory/memory_limit.hpp"
 
@@ -253,7 +255,17 @@ void decode_uncompressed(const FileEncoding& e, const ArrayRef& a, ByteSource& i
   sized();
   Converter conv(a.type, byte_order(e), sink);
   if (in.raw()) {
-    conv.feed(in.view(bytes, "the values"), bytes);
+    // A slice at a time from the file, each let go once converted.
+    constexpr uint64_t kSlice = uint64_t(32) << 20;
+    const uint8_t* values = in.view(bytes, "the values");
+    for (uint64_t done = 0; done < bytes;) {
+      const uint64_t step = std::min(bytes - done, kSlice);
+      const std::string_view slice(reinterpret_cast<const char*>(values + done), size_t(step));
+      if (e.file) e.file->read_in(slice);
+      conv.feed(values + done, size_t(step));
+      if (e.file) e.file->let_go(slice);
+      done += step;
+    }
     return;
   }
   std::vector<uint8_t> buffer(std::min<uint64_t>(bytes, 1 << 16));

@@ -14,6 +14,10 @@
 #include "io/binary_decoder.hpp"
 #include "tetcast/error.hpp"
 
+namespace tetcast {
+class FileContents;
+}
+
 namespace tetcast::io::vtkxml {
 
 using ScalarType = NumberType;
@@ -33,6 +37,8 @@ struct FileEncoding {
   bool has_appended = false;
   bool appended_base64 = false;
   std::string_view appended;  // the bytes after the '_' of <AppendedData>
+  // The file they are in, read a slice at a time (raw values); may be null.
+  const FileContents* file = nullptr;
 };
 
 enum class ArrayFormat : uint8_t { ascii, binary, appended };

@@ -66,6 +66,13 @@ struct XmlFile {
   [[noreturn]] void fail(const std::string& what) const { throw Error(path + ": " + what); }
 };
 
+// Reads the file in ahead of its arrays, except raw appended ones, which
+// the decoder reads a slice at a time (FileContents::read_in).
+void prefetch(const XmlFile& f) {
+  const FileEncoding& e = f.encoding;
+  if (!(e.has_appended && !e.appended_base64 && e.compressor == Compressor::none)) f.contents.prefetch();
+}
+
 // The XML part of the file ends where appended data starts: raw appended
 // bytes are not XML. The tree is parsed from the text before the '_'
 // marker, closed by hand, and the rest is kept as the appended data.
@@ -90,6 +97,7 @@ void parse_xml(XmlFile& f) {
     result = f.doc.load_buffer(xml.data(), xml.size(), pugi::parse_default, pugi::encoding_utf8);
     f.encoding.has_appended = true;
     f.encoding.appended = bytes.substr(marker + 1);
+    f.encoding.file = &f.contents;
   }
   if (!result)
     f.fail(std::string("not well-formed XML (") + result.description() + " at byte " + str(uint64_t(result.offset)) + ")");
@@ -480,7 +488,7 @@ CellMesh read_unstructured_piece(const XmlFile& f, pugi::xml_node piece, const s
   const uint64_t ncells = count_attribute(f, piece, "NumberOfCells", where);
   if (npoints > std::numeric_limits<uint32_t>::max()) f.fail(where + ": NumberOfPoints=" + str(npoints) + " is more than 2^32-1");
   memory::check_file(f.path, npoints, ncells, 0);
-  f.contents.prefetch();
+  prefetch(f);
   if (npoints > 0) {
     const pugi::xml_node points = piece.child("Points");
     if (!points) f.fail(where + " has NumberOfPoints=" + str(npoints) + " but no <Points>");
@@ -583,7 +591,7 @@ CellMesh read_structured_piece(const XmlFile& f, pugi::xml_node grid, pugi::xml_
   const Extent x = read_extent(f, piece, "Extent", where);
   const uint64_t npoints = extent_points(f, x, where);
   memory::check_grid(f.path, npoints, extent_cells(x));
-  f.contents.prefetch();
+  prefetch(f);
   // The arrays first: their sizes are checked against the file's bytes, so
   // they vouch for an extent that image and rectilinear points (made here,
   // not read) would otherwise take on trust.
