@@ -515,5 +515,49 @@ TEST(VtkXmlSamples, EverySampleDoesWhatTheReadmeSays) {
   }
 }
 
+// Raw appended arrays larger than the reader's 32 MiB slices (a 1.6 M-tet
+// mesh written by scripts/make_vtu_tets.py: 50 MB of Int64 connectivity)
+// read as VTK's own XML reader reads them: the counts and weighted sums of
+// the connectivity, the points and the point array.
+TEST(VtkXmlReader, ArraysOfManySlicesReadAsVtkReadsThem) {
+  const std::string py = vtk_python();
+  if (py.empty()) GTEST_SKIP() << "no python3 with VTK";
+  const fs::path dir = test::temp_dir("vtk_xml_slices"), vtu = dir / "tets.vtu", sums = dir / "sums.txt";
+  const std::string src = TETCAST_SOURCE_DIR;
+  const std::string write = py + " '" + src + "/scripts/make_vtu_tets.py' 64 '" + vtu.string() + "' >/dev/null";
+  ASSERT_EQ(std::system(write.c_str()), 0);
+  const std::string reference = py + " -c \"import sys, numpy as np\n"
+      "from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader\n"
+      "from vtkmodules.util.numpy_support import vtk_to_numpy\n"
+      "r = vtkXMLUnstructuredGridReader(); r.SetFileName(sys.argv[1]); r.Update(); g = r.GetOutput()\n"
+      "c = vtk_to_numpy(g.GetCells().GetConnectivityArray()).astype(np.float64)\n"
+      "p = vtk_to_numpy(g.GetPoints().GetData()).astype(np.float64).reshape(-1)\n"
+      "f = vtk_to_numpy(g.GetPointData().GetArray('f')).astype(np.float64)\n"
+      "w = lambda n: np.arange(n) % 7 + 1.0\n"
+      "print(g.GetNumberOfPoints(), g.GetNumberOfCells(), repr(float(c @ w(len(c)))), repr(float(p @ w(len(p)))), "
+      "repr(float(f @ w(len(f)))))\" '" + vtu.string() + "' > '" + sums.string() + "'";
+  ASSERT_EQ(std::system(reference.c_str()), 0);
+  std::ifstream in(sums);
+  uint64_t points = 0, cells = 0;
+  double connectivity = 0, coordinates = 0, field = 0;
+  in >> points >> cells >> connectivity >> coordinates >> field;
+  const CellMesh m = read_cells(vtu.string());
+  ASSERT_EQ(m.point_count(), points);
+  ASSERT_EQ(m.cell_count(), cells);
+  ASSERT_GT(m.connectivity.size() * 8, size_t(32) << 20);  // the Int64 array spans slices
+  double c = 0, p = 0, f = 0;
+  for (size_t i = 0; i < m.connectivity.size(); ++i) c += double(m.connectivity[i]) * double(i % 7 + 1);
+  for (size_t i = 0; i < m.point_count(); ++i) {
+    const double xyz[3] = {m.x[i], m.y[i], m.z[i]};
+    for (int k = 0; k < 3; ++k) p += xyz[k] * double((3 * i + size_t(k)) % 7 + 1);
+  }
+  ASSERT_EQ(m.point_data.size(), 1u);
+  for (size_t i = 0; i < m.point_data[0].values.size(); ++i) f += m.point_data[0].values[i] * double(i % 7 + 1);
+  EXPECT_EQ(c, connectivity);  // (integers below 2^53: exact)
+  EXPECT_NEAR(p, coordinates, 1e-9 * std::abs(coordinates));
+  EXPECT_NEAR(f, field, 1e-9 * std::abs(field));
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace tetcast
