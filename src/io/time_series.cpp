@@ -6,6 +6,9 @@
 #include <filesystem>
 #include <new>
 #include <optional>
+#include <vector>
+
+#include <tbb/parallel_for.h>
 
 #include "io/pvd_collection.hpp"
 #include "io/reader_registry.hpp"
@@ -150,19 +153,40 @@ CellMesh read_time_step(const TimeSeries& series, size_t step, const LoadOptions
   return read_step_file(series.path, o);
 }
 
+namespace {
+
+constexpr uint64_t kFnvBasis = 1469598103934665603ull, kFnvPrime = 1099511628211ull;
+
+// FNV-1a over the 8-byte words of [p, p + bytes) (and the tail's bytes).
+uint64_t fnv_words(const unsigned char* p, size_t bytes) {
+  uint64_t h = kFnvBasis;
+  size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    h = (h ^ w) * kFnvPrime;
+  }
+  for (; i < bytes; ++i) h = (h ^ p[i]) * kFnvPrime;
+  return h;
+}
+
+}  // namespace
+
 uint64_t geometry_fingerprint(const CellMesh& m) {
-  // FNV-1a over 8-byte words: order-sensitive, and cheap next to reading.
-  uint64_t h = 1469598103934665603ull;
+  // FNV-1a of 1 MiB blocks in parallel, the blocks' hashes then mixed in
+  // order: order-sensitive, the same on any number of threads, and cheap
+  // next to reading (one chain of multiplies over a 5 M-tet step's 150 MB
+  // took a third of the step's update).
+  uint64_t h = kFnvBasis;
   auto mix = [&](const void* data, size_t bytes) {
+    constexpr size_t kBlock = size_t(1) << 20;
     const unsigned char* p = static_cast<const unsigned char*>(data);
-    size_t i = 0;
-    for (; i + 8 <= bytes; i += 8) {
-      uint64_t w;
-      std::memcpy(&w, p + i, 8);
-      h = (h ^ w) * 1099511628211ull;
-    }
-    for (; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
-    h = (h ^ bytes) * 1099511628211ull;
+    std::vector<uint64_t> blocks((bytes + kBlock - 1) / kBlock);
+    tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
+      blocks[b] = fnv_words(p + b * kBlock, std::min(kBlock, bytes - b * kBlock));
+    });
+    for (uint64_t b : blocks) h = (h ^ b) * kFnvPrime;
+    h = (h ^ bytes) * kFnvPrime;
   };
   mix(m.x.data(), m.x.size() * sizeof(double));
   mix(m.y.data(), m.y.size() * sizeof(double));

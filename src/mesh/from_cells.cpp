@@ -266,7 +266,7 @@ SelectedScalar select_scalar(const CellMesh& cells, const std::string& selection
   out.cell = pick.cell;
   out.name = pick.array->name;
   out.component = pick.component_name;
-  out.values.resize(pick.array->tuples());
+  memory::resize_huge(out.values, pick.array->tuples());
   for (size_t i = 0; i < out.values.size(); ++i) out.values[i] = tuple_value(*pick.array, i, pick.component);
   return out;
 }

@@ -8,10 +8,12 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "scene/prepared_mesh.hpp"
 #include "tetcast/cells.hpp"
 #include "tetcast/error.hpp"
+#include "tetcast/huge_pages.hpp"
 #include "tetcast/render.hpp"
 
 namespace tetcast {
@@ -52,7 +54,7 @@ std::shared_ptr<const PreparedMesh> with_scalars(const std::shared_ptr<const Pre
       throw Error(pm.mesh.source + ": " + std::to_string(values.size()) + " point values for a mesh of " +
                   std::to_string(points) + " points");
     check_finite(pm, values, "point");
-    s->scalar.resize(points);
+    memory::resize_huge(s->scalar, points);
     const std::vector<uint32_t>& from = pm.point_source;
     if (from.empty()) std::copy(values.begin(), values.end(), s->scalar.begin());
     else parallel(points, [&](size_t p) { s->scalar[p] = values[from[p]]; });
@@ -63,11 +65,11 @@ std::shared_ptr<const PreparedMesh> with_scalars(const std::shared_ptr<const Pre
                   std::to_string(cells) + " cells");
     check_finite(pm, values, "cell");
     const std::vector<uint32_t>& cell = pm.mesh.tet_cell;
-    s->cell_scalar.resize(pm.mesh.tet_count());
+    memory::resize_huge(s->cell_scalar, pm.mesh.tet_count());
     parallel(s->cell_scalar.size(), [&](size_t t) { s->cell_scalar[t] = values[cell[t]]; });
     // The kernels read cell data from the tets alone; the point values
     // only fill the projected points' slot.
-    s->scalar.assign(points, 0.0);
+    memory::assign_huge(s->scalar, points, 0.0);
   }
   const std::vector<double>& used = s->cell_scalar.empty() ? s->scalar : s->cell_scalar;
   auto out = std::make_shared<PreparedMesh>(pm, std::move(s));
@@ -95,12 +97,22 @@ std::string scalars_need_prepare(const PreparedMesh& pm, const CellMesh& arrays,
     if (arrays.cell_count() != source_cells(pm))
       return "the step has " + std::to_string(arrays.cell_count()) + " cells, the prepared mesh " +
              std::to_string(source_cells(pm)) + " (the geometry changed)";
+    // In parallel; the first moved point in the prepared order is named.
     const std::vector<uint32_t>& from = pm.point_source;
-    for (size_t p = 0; p < pm.mesh.point_count(); ++p) {
-      const size_t q = from.empty() ? p : from[p];
-      if (q < n && (arrays.x[q] != pm.mesh.x[p] || arrays.y[q] != pm.mesh.y[p] || arrays.z[q] != pm.mesh.z[p]))
-        return "point " + std::to_string(q) + " moved (a moving mesh)";
-    }
+    const size_t none = pm.mesh.point_count();
+    const size_t moved = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, none, size_t(1) << 14), none,
+        [&](const tbb::blocked_range<size_t>& r, size_t first) {
+          for (size_t p = r.begin(); p != r.end() && p < first; ++p) {
+            const size_t q = from.empty() ? p : from[p];
+            if (q < n && (arrays.x[q] != pm.mesh.x[p] || arrays.y[q] != pm.mesh.y[p] || arrays.z[q] != pm.mesh.z[p]))
+              return p;
+          }
+          return first;
+        },
+        [](size_t a, size_t b) { return std::min(a, b); });
+    if (moved != none)
+      return "point " + std::to_string(from.empty() ? moved : from[moved]) + " moved (a moving mesh)";
   }
   const std::vector<DataArray>* all[2] = {&arrays.point_data, &arrays.cell_data};
   for (int k = 0; k < 2; ++k)
