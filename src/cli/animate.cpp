@@ -154,7 +154,10 @@ int run_animate(const AnimateContext& c, const AnimateArgs& args) {
       prepared = prepare(TetMesh::from_cells(std::move(cells), c.selection), options.threads);
       shown = prepared;
     } else {
-      shown = with_scalars(prepared, cells, c.selection);
+      // (Checked above: the values alone, not scalars_need_prepare again.)
+      const SelectedScalar pick = select_scalar(cells, c.selection.name);
+      shown = with_scalars(prepared, pick.values, pick.cell ? ScalarAssociation::cell : ScalarAssociation::point,
+                           pick.name);
     }
     const double update_s = seconds_since(t);
     // The mesh's defaults (transfer function, unit distance) from the first

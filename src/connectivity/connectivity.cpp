@@ -297,7 +297,8 @@ std::string match_bucket(const MatchInput& in, uint32_t low, const uint32_t* fir
   return first;
 }
 
-void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, progress::Meter& meter) {
+// `state`: each tet's (orient_tets), or null when every tet is kept.
+void match_faces(const TetMesh& mesh, const uint8_t* state, Links& links, progress::Meter& meter) {
   // Connectivity::links' room (8 words a tet) from the start: the faces'
   // buckets take its second halves (made only later, from the links) and
   // the neighbours its first, so that matching touches no memory the links
@@ -307,8 +308,7 @@ void match_faces(const TetMesh& mesh, const std::vector<uint8_t>& state, Links& 
   const FaceBuckets b = bucket_faces(mesh, links.neighbor.data() + 4 * n);
   std::fill_n(links.neighbor.data(), 4 * n, kNoNeighbor);
   const uint32_t points = uint32_t(mesh.point_count());
-  const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
-  const MatchInput in{mesh, all_kept ? nullptr : state.data()};
+  const MatchInput in{mesh, state};
   // The lowest bucket with a non-manifold triangle names it, whatever the threads.
   std::mutex first_lock;
   uint32_t first_bucket = points;
@@ -393,9 +393,8 @@ void spread_to_link_rows(LinkTable& table, size_t n) {
 
 // Keeps the tets marked kKeep, renumbers them and their links (nothing to
 // do when every tet is kept: the links then already are the result).
-void compact(TetMesh& mesh, const std::vector<uint8_t>& state, Links& links, Connectivity& conn,
+void compact(TetMesh& mesh, const std::vector<uint8_t>& state, bool all_kept, Links& links, Connectivity& conn,
              LinkCompletion complete) {
-  const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   if (!all_kept) compact_in_place(mesh, state, links.neighbor);
   spread_to_link_rows(links.neighbor, mesh.tet_count());
   conn.links = std::move(links.neighbor);
@@ -495,9 +494,10 @@ Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double sh
   // meter only needs them to grow.
   m.phase(0, 0.2 * share, (mesh.tet_count() + 4095) / 4096);
   std::vector<uint8_t> state = orient_tets(mesh, conn, m);
+  const bool all_kept = std::all_of(state.begin(), state.end(), [](uint8_t s) { return s == kKeep; });
   Links links;
   m.phase(0.2 * share, 0.8 * share, mesh.point_count());
-  match_faces(mesh, state, links, m);
+  match_faces(mesh, all_kept ? nullptr : state.data(), links, m);
   conn.triangles = links.triangles.load();
   conn.input_boundary = links.boundary.load();
   if (links.non_manifold.load())
@@ -514,7 +514,7 @@ Connectivity build_connectivity(TetMesh& mesh, progress::Meter* meter, double sh
   }
   report_dropped(mesh, state, conn);
   m.phase(0.8 * share, 0.95 * share, 1);
-  compact(mesh, state, links, conn, complete);
+  compact(mesh, state, all_kept, links, conn, complete);
   m.add(1);
   conn.components = count_components(conn, mesh.tet_count());
   m.phase(share, share, 1);  // (reports `share`: the caller's part comes after)

@@ -4,6 +4,7 @@
 // within few pages and cache lines.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
@@ -98,13 +99,13 @@ void order_along_curve(TetMesh& mesh, Connectivity& conn, std::vector<uint32_t>*
   const size_t n = mesh.tet_count();
   if (n < 2) return;
   {
-    const std::vector<uint32_t> order = point_order(mesh);
+    std::vector<uint32_t> order = point_order(mesh);
     for (std::vector<double>* a : {&mesh.x, &mesh.y, &mesh.z, &mesh.scalar}) gather(*a, order);
     std::vector<uint32_t> rank;
     memory::resize_huge(rank, order.size());
     parallel_range(order.size(), [&](size_t r) { rank[order[r]] = uint32_t(r); });
     parallel_range(mesh.tets.size(), [&](size_t i) { mesh.tets[i] = rank[mesh.tets[i]]; });
-    if (point_source) *point_source = memory::copy_huge<uint32_t>(order.begin(), order.end());
+    if (point_source) *point_source = std::move(order);
   }
   const std::vector<uint32_t> rank = tet_ranks(mesh);
   // The links' second halves (the points off the faces, made again at the

@@ -10,7 +10,6 @@
 #include "io/vtk_xml_arrays.hpp"
 
 #include "io/file_contents.hpp"
-
 #include "io/text_cursor.hpp"
 #include "memory/memory_limit.hpp"
 

@@ -165,19 +165,13 @@ std::vector<T> numbers_attribute(const XmlFile& f, pugi::xml_node node, const ch
 
 // ---------------------------------------------------------------- destinations
 
-// Room for n values, without writing them (resize would zero-fill the whole
-// array first: one more pass over memory), on huge pages when big.
-template <class T>
-void reserve_for(std::vector<T>& v, size_t n) {
-  memory::reserve_huge(v, n);
-}
-
-// reserve_for an array the file sizes, counted against the read's memory
-// limit first (memory::charge): `what` names the file and the array.
+// Room for n values of an array the file sizes (reserved, not zero-filled
+// as resize would: one pass over memory fewer), counted against the read's
+// memory limit first (memory::charge): `what` names the file and the array.
 template <class T>
 void reserve_counted(const std::string& what, std::vector<T>& v, size_t n) {
   memory::charge(what, uint64_t(n) * sizeof(T), std::to_string(n) + " values");
-  reserve_for(v, n);
+  memory::reserve_huge(v, n);
 }
 
 // Appends conv(0) .. conv(n-1) through a small buffer that stays in cache.
@@ -265,9 +259,7 @@ void read_points(const XmlFile& f, pugi::xml_node points, uint64_t npoints, cons
       f, a, 3 * npoints,
       [&] {
         memory::charge(a.what, 24 * npoints, std::to_string(npoints) + " points");
-        reserve_for(m.x, npoints);
-        reserve_for(m.y, npoints);
-        reserve_for(m.z, npoints);
+        for (std::vector<double>* v : {&m.x, &m.y, &m.z}) memory::reserve_huge(*v, npoints);
       },
       [&](uint64_t, const auto* v, size_t n) {
         size_t k = 0;
@@ -313,7 +305,7 @@ void read_data_arrays(const XmlFile& f, pugi::xml_node data, uint64_t tuples, co
       decode_into(f, a, tuples * uint64_t(nc), [&] {
                     memory::charge(a.what, tuples * uint64_t(nc) * sizeof(double),
                                    std::to_string(tuples) + " tuples of " + std::to_string(nc) + " components");
-                    reserve_for(arr.values, tuples * uint64_t(nc));
+                    memory::reserve_huge(arr.values, tuples * uint64_t(nc));
                   },
                   [&](uint64_t, const auto* v, size_t n) {
                     append_converted(arr.values, n, [&](size_t k) { return double(v[k]); });

@@ -64,9 +64,10 @@ void require(const std::string& what, uint64_t estimate, const std::string& why,
 
 namespace {
 
-// Per tet: 4 indices, the source cell, 8 words of links (4 bytes each);
-// a lower bound (matching faces briefly holds 16 bytes per tet more). Per
-// point: x, y, z as read and as tets (moved, not copied) and a scalar.
+// Per tet: 4 indices, the source cell, 8 words of links (4 bytes each; the
+// faces' buckets live in the links' room while they are matched); a lower
+// bound (Prep.I's own temporaries come on top). Per point: x, y, z as read
+// and as tets (moved, not copied) and a scalar.
 uint64_t tets_and_points(uint64_t tets, uint64_t points) { return add(mul(tets, 52), mul(points, 32)); }
 
 }  // namespace
