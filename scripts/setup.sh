@@ -33,10 +33,14 @@ packages=(
   clang libclang-rt-dev
 )
 
+# Installed for this machine's architecture (or for all): a package also
+# installed for another one (arm64, by check.sh arm64) has one status line
+# per architecture.
+native=$(dpkg --print-architecture)
 missing=()
 for p in "${packages[@]}"; do
-  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
-  [[ $status == "install ok installed" ]] || missing+=("$p")
+  status=$(dpkg-query -W -f='${Status} ${Architecture}\n' "$p" 2>/dev/null || true)
+  grep -qxE "install ok installed ($native|all)" <<<"$status" || missing+=("$p")
 done
 
 if ((${#missing[@]})); then
